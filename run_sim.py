@@ -1,0 +1,180 @@
+#!/usr/bin/env python3
+"""Command line of the versatile-locomotion stack: run a scenario headless and write its figures as JSON.
+
+Examples:
+    python run_sim.py                                   # the default scenario (standing balance)
+    python run_sim.py stand --json out.json
+    python run_sim.py step-in-place --planner lip --json out.json
+    python run_sim.py ipf-stairs-push --json out.json   # the paper's IPF simulation (Section IV-A)
+
+Exit status: 0 when the run completed (whether the robot fell or not), 2 for bad arguments or input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+DEFAULT_SCENARIO = "stand"
+
+
+@dataclass(frozen=True)
+class ScenarioEntry:
+    """A CLI scenario: its one-line description and the function running it from the parsed options."""
+
+    description: str
+    run: Callable[[argparse.Namespace], dict[str, Any]]
+
+
+def _push_options(args: argparse.Namespace) -> dict[str, float] | None:
+    if args.push_force is None or args.push_force == 0.0:
+        return None
+    return {
+        "force_N": args.push_force,
+        "direction_deg": args.push_direction,
+        "time_s": args.push_time,
+        "duration_s": args.push_duration,
+    }
+
+
+def _run_wbc(scenario: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
+    def run(args: argparse.Namespace) -> dict[str, Any]:
+        from sim.loop import run_wbc_scenario
+
+        return run_wbc_scenario(
+            scenario,
+            planner=args.planner,
+            feet=args.feet,
+            duration_s=args.duration,
+            push=_push_options(args),
+            seed=args.seed,
+        )
+
+    return run
+
+
+def _run_ipf(scenario: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
+    def run(args: argparse.Namespace) -> dict[str, Any]:
+        from planner.ipf_scenarios import run_ipf_scenario
+
+        return run_ipf_scenario(scenario, duration_s=args.duration, seed=args.seed)
+
+    return run
+
+
+SCENARIOS: dict[str, ScenarioEntry] = {
+    "stand": ScenarioEntry("stand on both feet from the 'stand' keyframe (whole-body QP, MuJoCo)", _run_wbc("stand")),
+    "step-in-place": ScenarioEntry(
+        "step in place, 0.8 s step period, finite feet (whole-body QP + stepping reference)", _run_wbc("step-in-place")
+    ),
+    "walk": ScenarioEntry("walk forward with 0.10 m steps (whole-body QP + stepping reference)", _run_wbc("walk")),
+    "ipf-stairs-push": ScenarioEntry(
+        "paper IV-A1: NMPC on the nonlinear IPF, 5 cm stairs and a 180 N / 100 N push at 2 s", _run_ipf("ipf-stairs-push")
+    ),
+    "ipf-point-feet": ScenarioEntry(
+        "paper IV-A2: NMPC on the IPF with point feet, 0.2 s steps, hard vs soft CoP constraints",
+        _run_ipf("ipf-point-feet"),
+    ),
+}
+
+
+def _positive_time(text: str) -> float:
+    value = float(text)
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a positive time in seconds, got {text!r}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = float(text)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"must be a finite value >= 0, got {text!r}")
+    return value
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    scenario_lines = "\n".join(f"  {name:<18} {entry.description}" for name, entry in SCENARIOS.items())
+    parser = argparse.ArgumentParser(
+        prog="run_sim.py",
+        description="Run a versatile-locomotion scenario headless.",
+        epilog=f"scenarios:\n{scenario_lines}",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "scenario", nargs="?", default=DEFAULT_SCENARIO, choices=list(SCENARIOS), metavar="SCENARIO",
+        help=f"scenario to run (default: {DEFAULT_SCENARIO}); see the list below",
+    )
+    parser.add_argument("--json", type=Path, metavar="PATH", help="write the run's figures to this JSON file")
+    parser.add_argument("--duration", type=_positive_time, metavar="S", help="simulated duration in seconds")
+    parser.add_argument("--planner", choices=("lip",), default="lip", help="reference generator (lip: DCM/LIP stepping)")
+    parser.add_argument("--feet", choices=("finite", "point"), default="finite", help="foot type")
+    parser.add_argument("--push-force", type=_non_negative, metavar="N", help="push magnitude in newtons (0 = none)")
+    parser.add_argument(
+        "--push-direction", type=_finite, default=0.0, metavar="DEG", help="push direction in degrees (0 = +x forward, 90 = +y left)"
+    )
+    parser.add_argument("--push-time", type=_non_negative, default=2.4, metavar="S", help="push start time in seconds")
+    parser.add_argument("--push-duration", type=_non_negative, default=0.1, metavar="S", help="push duration in seconds")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (runs are deterministic for a seed)")
+    parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    return parser
+
+
+def _summary(result: dict[str, Any]) -> str:
+    keys = (
+        "scenario", "planner", "recovered", "fell", "fall_time_s", "fall_reason", "diverged",
+        "dcm_offset_within_bounds", "max_cop_slack_m", "sim_time_s", "wall_time_s", "real_time_factor",
+        "nmpc_solve_ms", "wbc_step_ms", "max_foot_slip_m",
+    )
+    lines = []
+    for key in keys:
+        if key in result:
+            value = result[key]
+            if isinstance(value, float):
+                value = f"{value:.4g}"
+            elif isinstance(value, dict):
+                value = ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in value.items())
+            lines.append(f"  {key:<26} {value}")
+    return "\n".join(lines)
+
+
+def _jsonable(value: Any) -> Any:
+    """JSON encoder fallback for numpy scalars and arrays."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        result = SCENARIOS[args.scenario].run(args)
+    except (ValueError, FileNotFoundError) as error:
+        print(f"run_sim.py: error: {error}", file=sys.stderr)
+        return 2
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result, indent=1, default=_jsonable))
+    if not args.quiet:
+        print(f"{args.scenario}:")
+        print(_summary(result))
+        if args.json is not None:
+            print(f"  figures written to {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

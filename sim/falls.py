@@ -1,0 +1,77 @@
+"""Fall detection: pelvis too low, a non-foot geom touching the environment, or the torso tilted too far."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from sim.contacts import ContactMeasurement
+from sim.scene import SOLE_SITES
+
+
+@dataclass(frozen=True)
+class FallConfig:
+    """Thresholds of :class:`FallDetector`.
+
+    Attributes:
+        min_pelvis_height: the pelvis (``Waist`` body origin) must stay at least this high (m) above the
+            lower of the two sole sites; the nominal crouch has it about 0.48 m above the soles.
+        max_torso_tilt: largest angle (rad) between the torso's z axis and the world vertical.
+        pelvis_body: body whose origin is the pelvis.
+        torso_body: body whose z axis is the torso's.
+    """
+
+    min_pelvis_height: float = 0.30
+    max_torso_tilt: float = math.radians(45.0)
+    pelvis_body: str = "Waist"
+    torso_body: str = "DWYTorso"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.min_pelvis_height) and self.min_pelvis_height > 0.0):
+            raise ValueError(f"min_pelvis_height must be positive, got {self.min_pelvis_height!r} m")
+        if not (0.0 < self.max_torso_tilt < math.pi):
+            raise ValueError(f"max_torso_tilt must be in (0, pi), got {self.max_torso_tilt!r} rad")
+
+
+@dataclass(frozen=True)
+class Fall:
+    """A detected fall: ``kind`` is ``pelvis_height``, ``non_foot_contact`` or ``torso_tilt``."""
+
+    kind: str
+    detail: str
+
+    def __str__(self) -> str:
+        return f"{self.kind}: {self.detail}"
+
+
+class FallDetector:
+    """Checks a MuJoCo state for a fall and returns the reason."""
+
+    def __init__(self, model: mujoco.MjModel, config: FallConfig = FallConfig()) -> None:
+        self.config = config
+        self._pelvis = model.body(config.pelvis_body).id
+        self._torso = model.body(config.torso_body).id
+        self._soles = [model.site(name).id for name in SOLE_SITES.values()]
+
+    def check(self, data: mujoco.MjData, contacts: ContactMeasurement | None = None) -> Fall | None:
+        """Return the first fall reason found in ``data``, or None; ``contacts`` adds the non-foot-contact test."""
+        if contacts is not None and contacts.non_foot_floor_contacts:
+            return Fall("non_foot_contact", f"{', '.join(contacts.non_foot_floor_contacts)} touched the environment")
+        sole_height = min(float(data.site_xpos[site][2]) for site in self._soles)
+        pelvis_height = float(data.xpos[self._pelvis][2]) - sole_height
+        if pelvis_height < self.config.min_pelvis_height:
+            return Fall(
+                "pelvis_height",
+                f"pelvis {pelvis_height:.3f} m above the lower sole, below {self.config.min_pelvis_height:.3f} m",
+            )
+        torso_z = data.xmat[self._torso].reshape(3, 3)[:, 2]
+        tilt = math.acos(float(np.clip(torso_z[2], -1.0, 1.0)))
+        if tilt > self.config.max_torso_tilt:
+            return Fall(
+                "torso_tilt",
+                f"torso tilted {math.degrees(tilt):.1f} deg, above {math.degrees(self.config.max_torso_tilt):.1f} deg",
+            )
+        return None

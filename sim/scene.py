@@ -1,0 +1,172 @@
+"""Loading the COMAN-like MJCF scenes, with the point-foot variant and terrain generated from the one source file.
+
+``models/coman_mjcf/scene.xml`` (floor + light, including ``coman.xml``) is the single source of truth.
+The point-foot variant and the terrain scenes are derived from it with :class:`mujoco.MjSpec` edits, so no
+MJCF is copied: each sole box (geom class ``sole``) becomes a small sphere whose lowest point is the sole site.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "coman_mjcf"
+"""Folder of the MJCF model."""
+ROBOT_XML = MODEL_DIR / "coman.xml"
+"""The robot MJCF, loaded by both MuJoCo and Pinocchio."""
+SCENE_XML = MODEL_DIR / "scene.xml"
+"""The flat-floor scene including :data:`ROBOT_XML`."""
+
+FEET_TYPES = ("finite", "point")
+"""Foot variants: ``finite`` = the real 0.20 x 0.10 m sole box, ``point`` = one small sphere per foot."""
+SOLE_GEOMS = {"left": "l_sole_geom", "right": "r_sole_geom"}
+"""Names of the sole collision geoms in ``coman.xml``."""
+SOLE_SITES = {"left": "l_sole", "right": "r_sole"}
+"""Names of the sole-centre sites in ``coman.xml``."""
+POINT_FOOT_RADIUS = 0.01
+"""Radius (m) of the point-foot contact sphere."""
+
+
+@dataclass(frozen=True)
+class TerrainBox:
+    """A static box added to the world, used for stairs and ceilings.
+
+    Attributes:
+        name: geom name (unique in the scene).
+        center: box centre (m, world frame).
+        half_size: half extents (m) along x, y, z.
+        collides: whether the box has contacts (stairs do; a ceiling does too, so a touch is detected).
+    """
+
+    name: str
+    center: tuple[float, float, float]
+    half_size: tuple[float, float, float]
+    collides: bool = True
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """Terrain added to the flat scene: a list of boxes. The planner receives the matching heights separately."""
+
+    boxes: tuple[TerrainBox, ...] = field(default_factory=tuple)
+
+
+def stairs_terrain(
+    first_edge_x: float = 0.375,
+    step_depth: float = 0.30,
+    step_height: float = 0.05,
+    num_steps: int = 3,
+    width: float = 1.0,
+    top_length: float = 2.0,
+) -> Terrain:
+    """Stairs going up along +x: ``num_steps`` steps of ``step_height`` (m), each ``step_depth`` (m) deep.
+
+    The last step continues as a landing of ``top_length`` (m).
+    """
+    boxes = []
+    for index in range(num_steps):
+        height = step_height * (index + 1)
+        x_start = first_edge_x + index * step_depth
+        depth = step_depth if index < num_steps - 1 else top_length
+        boxes.append(
+            TerrainBox(
+                name=f"stair_{index}",
+                center=(x_start + depth / 2.0, 0.0, height / 2.0),
+                half_size=(depth / 2.0, width / 2.0, height / 2.0),
+            )
+        )
+    return Terrain(boxes=tuple(boxes))
+
+
+def ceiling_terrain(
+    x_start: float, x_end: float, clearance: float = 0.91, thickness: float = 0.05, width: float = 1.0
+) -> Terrain:
+    """A ceiling slab whose underside is ``clearance`` (m) above the floor between ``x_start`` and ``x_end`` (m)."""
+    return Terrain(
+        boxes=(
+            TerrainBox(
+                name="ceiling",
+                center=((x_start + x_end) / 2.0, 0.0, clearance + thickness / 2.0),
+                half_size=((x_end - x_start) / 2.0, width / 2.0, thickness / 2.0),
+            ),
+        )
+    )
+
+
+SCENES: dict[str, Callable[[], Terrain]] = {
+    "flat": Terrain,
+    "stairs": stairs_terrain,
+}
+"""Named scenes; each maps to a function returning the terrain added to the flat floor."""
+
+
+def _check_choice(kind: str, value: str, choices: Sequence[str]) -> None:
+    if value not in choices:
+        raise ValueError(f"unknown {kind} {value!r}; choose one of {', '.join(sorted(choices))}")
+
+
+def make_point_feet(spec: mujoco.MjSpec, radius: float = POINT_FOOT_RADIUS) -> None:
+    """Replace each sole box of ``spec`` by a sphere of ``radius`` (m) touching the ground at the sole site."""
+    if not radius > 0.0:
+        raise ValueError(f"point-foot radius must be positive, got {radius!r} m")
+    for side, geom_name in SOLE_GEOMS.items():
+        geom = spec.geom(geom_name)
+        site = spec.site(SOLE_SITES[side])
+        if geom is None or site is None:
+            raise ValueError(f"model has no sole geom {geom_name!r} or site {SOLE_SITES[side]!r}")
+        geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
+        geom.size = [radius, 0.0, 0.0]
+        geom.pos = np.asarray(site.pos) + np.array([0.0, 0.0, radius])
+
+
+def add_terrain(spec: mujoco.MjSpec, terrain: Terrain) -> None:
+    """Add the static boxes of ``terrain`` to the world body of ``spec``."""
+    for box in terrain.boxes:
+        geom = spec.worldbody.add_geom()
+        geom.name = box.name
+        geom.type = mujoco.mjtGeom.mjGEOM_BOX
+        geom.pos = list(box.center)
+        geom.size = list(box.half_size)
+        geom.rgba = [0.55, 0.5, 0.45, 1.0] if box.name != "ceiling" else [0.4, 0.5, 0.7, 0.5]
+        geom.contype = 1 if box.collides else 0
+        geom.conaffinity = 1 if box.collides else 0
+
+
+def load_spec(
+    scene: str = "flat",
+    feet: str = "finite",
+    terrain: Terrain | None = None,
+    scene_path: Path | str | None = None,
+) -> mujoco.MjSpec:
+    """Return the editable spec of a named scene.
+
+    Args:
+        scene: one of :data:`SCENES`; ignored when ``terrain`` is given.
+        feet: ``"finite"`` or ``"point"``.
+        terrain: explicit terrain (overrides the scene's default terrain).
+        scene_path: MJCF scene file; default :data:`SCENE_XML`.
+    """
+    _check_choice("scene", scene, list(SCENES))
+    _check_choice("feet type", feet, FEET_TYPES)
+    path = Path(scene_path) if scene_path is not None else SCENE_XML
+    if not path.is_file():
+        raise FileNotFoundError(f"model file not found: {path}")
+    spec = mujoco.MjSpec.from_file(str(path))
+    if feet == "point":
+        make_point_feet(spec)
+    add_terrain(spec, terrain if terrain is not None else SCENES[scene]())
+    return spec
+
+
+def load_model(
+    scene: str = "flat",
+    feet: str = "finite",
+    terrain: Terrain | None = None,
+    scene_path: Path | str | None = None,
+) -> mujoco.MjModel:
+    """Compile a named scene into a :class:`mujoco.MjModel` (see :func:`load_spec` for the arguments)."""
+    return load_spec(scene, feet, terrain, scene_path).compile()

@@ -1,0 +1,80 @@
+"""State conversion between MuJoCo and Pinocchio for a free-floating robot.
+
+Conventions (see ``shared/reference/stack_notes.md``):
+
+* base quaternion: MuJoCo ``qpos[3:7]`` is (w, x, y, z); Pinocchio ``q[3:7]`` is (x, y, z, w);
+* base linear velocity: MuJoCo ``qvel[0:3]`` is expressed in the world frame, Pinocchio ``v[0:3]``
+  in the base (local) frame; the angular velocity ``[3:6]`` is local in both;
+* joint coordinates are identical when both models come from the same MJCF.
+
+Hence ``v_pin = T @ qvel`` with ``T = blockdiag(R^T, I_3, I_{n})`` (:func:`base_velocity_map`), and
+``M_mujoco = T^T M_pin T``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+BASE_NQ = 7
+"""Configuration size of the free joint (position + unit quaternion)."""
+BASE_NV = 6
+"""Velocity size of the free joint (linear + angular)."""
+
+
+def quat_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) of a unit quaternion given as (w, x, y, z)."""
+    w, x, y, z = np.asarray(quat_wxyz, dtype=float) / np.linalg.norm(quat_wxyz)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _check_sizes(qpos: np.ndarray, qvel: np.ndarray) -> None:
+    if qpos.ndim != 1 or qvel.ndim != 1 or qpos.size < BASE_NQ or qvel.size != qpos.size - 1:
+        raise ValueError(
+            f"expected a free-floating state with len(qvel) == len(qpos) - 1 >= 6, "
+            f"got qpos shape {qpos.shape} and qvel shape {qvel.shape}"
+        )
+    if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
+        raise ValueError("state contains NaN or inf values")
+
+
+def mujoco_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Convert a MuJoCo (qpos, qvel) of a free-floating robot to Pinocchio (q, v)."""
+    qpos = np.asarray(qpos, dtype=float)
+    qvel = np.asarray(qvel, dtype=float)
+    _check_sizes(qpos, qvel)
+    q = qpos.copy()
+    q[3:6] = qpos[4:7]
+    q[6] = qpos[3]
+    v = qvel.copy()
+    rotation = quat_to_rotation(qpos[3:7])
+    v[0:3] = rotation.T @ qvel[0:3]
+    return q, v
+
+
+def pinocchio_to_mujoco(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Convert a Pinocchio (q, v) of a free-floating robot to MuJoCo (qpos, qvel)."""
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    _check_sizes(q, v)
+    qpos = q.copy()
+    qpos[3] = q[6]
+    qpos[4:7] = q[3:6]
+    qvel = v.copy()
+    rotation = quat_to_rotation(qpos[3:7])
+    qvel[0:3] = rotation @ v[0:3]
+    return qpos, qvel
+
+
+def base_velocity_map(qpos: np.ndarray) -> np.ndarray:
+    """Matrix ``T`` (nv, nv) with ``v_pinocchio = T @ qvel_mujoco`` at configuration ``qpos`` (MuJoCo order)."""
+    qpos = np.asarray(qpos, dtype=float)
+    nv = qpos.size - 1
+    velocity_map = np.eye(nv)
+    velocity_map[0:3, 0:3] = quat_to_rotation(qpos[3:7]).T
+    return velocity_map
