@@ -1,0 +1,46 @@
+"""The max-push search: exact on a synthetic monotone verdict, parallel equals sequential."""
+
+from __future__ import annotations
+
+import pytest
+
+from sim.max_push import MaxPushQuery, find_max_push, sweep_max_push
+
+
+def threshold_verdict(query: MaxPushQuery, force: float) -> bool:
+    """Synthetic robot: survives pushes up to a direction-dependent threshold (N)."""
+    threshold = {0.0: 137.0, 90.0: 212.5, 180.0: -1.0}.get(query.direction_deg, 1000.0)
+    return force <= threshold
+
+
+@pytest.mark.parametrize("candidates", [1, 2, 3])
+def test_search_brackets_the_threshold_to_the_resolution(candidates):
+    result = find_max_push(MaxPushQuery(direction_deg=0.0), threshold_verdict, parallel_candidates=candidates)
+    assert result.max_push_N <= 137.0 < result.fallen_above_N
+    assert result.fallen_above_N - result.max_push_N <= 5.0
+    assert all(recovered == (force <= 137.0) for force, recovered in result.tried)
+    assert result.tried[:2] == [(0.0, True), (400.0, False)]
+
+
+def test_search_edges():
+    always = find_max_push(MaxPushQuery(direction_deg=45.0), threshold_verdict)
+    assert always.max_push_N == 400.0 and always.fallen_above_N is None
+    never = find_max_push(MaxPushQuery(direction_deg=180.0), threshold_verdict)
+    assert never.max_push_N == 0.0 and len(never.tried) == 2
+
+
+def test_sweep_in_processes_matches_sequential():
+    queries = [MaxPushQuery(direction_deg=0.0), MaxPushQuery(direction_deg=90.0)]
+    parallel = sweep_max_push(queries, threshold_verdict, processes=2)
+    sequential = sweep_max_push(queries, threshold_verdict, processes=1)
+    assert [r.max_push_N for r in parallel] == [r.max_push_N for r in sequential]
+    assert parallel[1].max_push_N <= 212.5 < parallel[1].fallen_above_N
+    json_row = parallel[0].to_json()
+    assert json_row["direction_deg"] == 0.0 and json_row["tried"][0] == [0.0, True]
+
+
+def test_bad_query_is_rejected():
+    with pytest.raises(ValueError, match="-0.1"):
+        MaxPushQuery(push_duration_s=-0.1)
+    with pytest.raises(ValueError, match="nan"):
+        MaxPushQuery(direction_deg=float("nan"))
