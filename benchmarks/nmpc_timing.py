@@ -1,0 +1,133 @@
+"""Table I of the paper, measured: termination value epsilon and time per NMPC update for N_s = 1..6.
+
+Runs the ``ipf-stairs-push`` IPF scenario per N_s and QP back-end (ProxQP and quadprog in the same run)
+and reports, over all updates, the median achieved termination value (12) and the median (and p99) wall
+time of one NMPC update (state in, plan out: references, constraint building, all SQP iterations).
+
+As in Table I every update runs exactly N_s SQP iterations (epsilon = 0). ``eps`` is the value of (12)
+after the last iteration (min over the channel blocks of max |Delta X|, the paper's rule); ``delta_max``
+is the strict max over the blocks. A second set of columns (``*_eps1e-8``) uses the real-time setting
+epsilon = 1e-8, where the loop may stop before N_s.
+
+    python benchmarks/nmpc_timing.py --json out.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from planner.ipf_scenarios import run_ipf_scenario  # noqa: E402
+
+SOLVERS = ("proxqp", "quadprog")
+PAPER_TABLE_I = {  # N_s: (epsilon, t [ms]) on a 3.3 GHz CPU in C++ (QuadProg++)
+    1: (1e-2, 1.31), 2: (2e-6, 2.36), 3: (1e-8, 3.39), 4: (4e-9, 4.21), 5: (8e-10, 4.90), 6: (2e-10, 5.52),
+}
+
+
+def machine_info() -> dict:
+    from importlib import metadata
+
+    cpu = platform.processor()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "proxsuite": metadata.version("proxsuite"),
+        "quadprog": metadata.version("quadprog"),
+        "platform": platform.platform(),
+    }
+
+
+def measure(ns: int, solver: str, repeats: int, duration_s: float | None, sqp_epsilon: float) -> dict:
+    times: list[float] = []
+    eps: list[float] = []
+    dmax: list[float] = []
+    iters: list[int] = []
+    failures = 0
+    diverged = False
+    for _ in range(repeats):
+        r = run_ipf_scenario(
+            "ipf-stairs-push", solver=solver, sqp_max_iterations=ns, duration_s=duration_s, sqp_epsilon=sqp_epsilon
+        )
+        s = r["series"]
+        times += s["solve_ms"][1:]  # the first update includes the one-off solver set-up
+        eps += [e for e in s["epsilon"] if e is not None]
+        dmax += [e for e in s["delta_max"] if e is not None]
+        iters += s["sqp_iterations"]
+        failures += r["qp_failures"]
+        diverged |= r["diverged"]
+    return {
+        "t_ms_median": float(np.median(times)),
+        "t_ms_p99": float(np.percentile(times, 99)),
+        "eps_median": float(np.median(eps)) if eps else float("nan"),
+        "delta_max_median": float(np.median(dmax)) if dmax else float("nan"),
+        "sqp_iterations_median": float(np.median(iters)),
+        "qp_failures": failures,
+        "diverged": diverged,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", type=Path, help="write the results here")
+    ap.add_argument("--repeats", type=int, default=3, help="scenario runs per (N_s, solver)")
+    ap.add_argument("--duration", type=float, default=None, help="simulated time per run [s]")
+    args = ap.parse_args(argv)
+    rows = []
+    for ns in range(1, 7):
+        row: dict = {"Ns": ns}
+        for solver in SOLVERS:
+            m = measure(ns, solver, args.repeats, args.duration, 0.0)
+            row[f"t_ms_{solver}"] = m["t_ms_median"]
+            row[f"t_ms_p99_{solver}"] = m["t_ms_p99"]
+            row[f"eps_{solver}"] = m["eps_median"]
+            row[f"delta_max_{solver}"] = m["delta_max_median"]
+            row[f"sqp_iterations_{solver}"] = m["sqp_iterations_median"]
+            row[f"qp_failures_{solver}"] = m["qp_failures"]
+            row[f"diverged_{solver}"] = m["diverged"]
+            rt = measure(ns, solver, args.repeats, args.duration, 1e-8)
+            row[f"t_ms_{solver}_eps1e-8"] = rt["t_ms_median"]
+            row[f"sqp_iterations_{solver}_eps1e-8"] = rt["sqp_iterations_median"]
+        row["eps"] = row["eps_proxqp"]
+        row["paper_eps"], row["paper_t_ms"] = PAPER_TABLE_I[ns]
+        rows.append(row)
+    print("exactly N_s SQP iterations per update (Table I); last two columns: epsilon = 1e-8 early stop")
+    print(f"{'Ns':>3} {'eps px':>8} {'eps qp':>8} {'dmax px':>8} {'dmax qp':>8} {'ms px':>7} {'ms qp':>7} "
+          f"{'paper eps':>9} {'paper ms':>8} {'ms px e8':>9} {'ms qp e8':>9}")
+    for r in rows:
+        print(f"{r['Ns']:>3} {r['eps_proxqp']:>8.1e} {r['eps_quadprog']:>8.1e} {r['delta_max_proxqp']:>8.1e} "
+              f"{r['delta_max_quadprog']:>8.1e} {r['t_ms_proxqp']:>7.3f} {r['t_ms_quadprog']:>7.3f} "
+              f"{r['paper_eps']:>9.0e} {r['paper_t_ms']:>8.2f} {r['t_ms_proxqp_eps1e-8']:>9.3f} "
+              f"{r['t_ms_quadprog_eps1e-8']:>9.3f}")
+    out = {
+        "scenario": "ipf-stairs-push",
+        "metric": "median over all NMPC updates (first update excluded from times) of the achieved termination "
+        "value (12) and of the wall time per update",
+        "rows": rows,
+        "machine": machine_info(),
+    }
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,165 @@
+"""Cost terms of eq. (4), one small object per term family.
+
+Each term returns its quadratic model (H, g) over the whole decision vector X (5) so that the term
+equals 1/2 X^T H X + g^T X + const. The Hessians are constant (they depend on the weights, dt and the
+horizon only) and are computed once at construction; only the gradients change with the state and
+the references.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from .config import NmpcWeights
+from .prediction import PredictionMatrices
+from .problem import DecisionLayout, UpdateData
+
+__all__ = [
+    "CostTerm",
+    "PositionTrackingCost",
+    "VelocityRegularisationCost",
+    "AccelerationRegularisationCost",
+    "FootstepTrackingCost",
+    "SlackCost",
+    "default_cost_terms",
+]
+
+
+class CostTerm(ABC):
+    """A quadratic cost term 1/2 X^T H X + g^T X."""
+
+    def __init__(self, layout: DecisionLayout) -> None:
+        self.layout = layout
+        self._hessian = np.zeros((layout.size, layout.size))
+        self._build_hessian(self._hessian)
+        self._hessian.setflags(write=False)
+
+    @abstractmethod
+    def _build_hessian(self, out: np.ndarray) -> None:
+        """Fill the constant Hessian."""
+
+    @property
+    def hessian(self) -> np.ndarray:
+        """Constant Hessian H (Nt, Nt)."""
+        return self._hessian
+
+    @abstractmethod
+    def gradient(self, data: UpdateData) -> np.ndarray:
+        """Linear term g (Nt,) for this update."""
+
+    def matrices(self, data: UpdateData) -> tuple[np.ndarray, np.ndarray]:
+        """(H, g) of the term."""
+        return self._hessian, self.gradient(data)
+
+    def value(self, data: UpdateData, x: np.ndarray) -> float:
+        """Cost value (up to the constant) at X, for tests and diagnostics."""
+        return float(0.5 * x @ self._hessian @ x + self.gradient(data) @ x)
+
+
+class PositionTrackingCost(CostTerm):
+    """sum_x alpha_x / 2 ||P_ps x_hat + P_pu x_dd - x_ref||^2 over the five channels."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, weights: NmpcWeights) -> None:
+        self.prediction = prediction
+        self.weights = np.asarray(weights.alpha, dtype=float)
+        super().__init__(layout)
+
+    def _build_hessian(self, out: np.ndarray) -> None:
+        ppu = self.prediction.ppu
+        block = ppu.T @ ppu
+        for c, w in enumerate(self.weights):  # five channels, not horizon samples
+            s = self.layout.acc(c)
+            out[s, s] = w * block
+
+    def gradient(self, data: UpdateData) -> np.ndarray:
+        p = self.prediction
+        residual = p.pps @ data.x_hat.T - data.refs.T  # (Nh, 5)
+        g = np.zeros(self.layout.size)
+        g[self.layout.all_acc] = (p.ppu.T @ (residual * self.weights)).T.ravel()
+        return g
+
+
+class VelocityRegularisationCost(CostTerm):
+    """sum_x beta_x / 2 ||P_vs x_hat + P_vu x_dd||^2 over the five channels."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, weights: NmpcWeights) -> None:
+        self.prediction = prediction
+        self.weights = np.asarray(weights.beta, dtype=float)
+        super().__init__(layout)
+
+    def _build_hessian(self, out: np.ndarray) -> None:
+        pvu = self.prediction.pvu
+        block = pvu.T @ pvu
+        for c, w in enumerate(self.weights):
+            s = self.layout.acc(c)
+            out[s, s] = w * block
+
+    def gradient(self, data: UpdateData) -> np.ndarray:
+        p = self.prediction
+        g = np.zeros(self.layout.size)
+        g[self.layout.all_acc] = (p.pvu.T @ ((p.pvs @ data.x_hat.T) * self.weights)).T.ravel()
+        return g
+
+
+class AccelerationRegularisationCost(CostTerm):
+    """sum_x gamma_x / 2 ||x_dd||^2 over the five channels."""
+
+    def __init__(self, layout: DecisionLayout, weights: NmpcWeights) -> None:
+        self.weights = np.asarray(weights.gamma, dtype=float)
+        super().__init__(layout)
+
+    def _build_hessian(self, out: np.ndarray) -> None:
+        diag = np.repeat(self.weights, self.layout.horizon_steps)
+        idx = np.arange(self.layout.all_acc.start, self.layout.all_acc.stop)
+        out[idx, idx] = diag
+
+    def gradient(self, data: UpdateData) -> np.ndarray:
+        return np.zeros(self.layout.size)
+
+
+class FootstepTrackingCost(CostTerm):
+    """sum_d delta_d / 2 ||d - d_ref||^2 for d in (d_x, d_y, d_z)."""
+
+    def __init__(self, layout: DecisionLayout, weights: NmpcWeights) -> None:
+        self.weights = np.asarray(weights.delta, dtype=float)
+        super().__init__(layout)
+
+    def _build_hessian(self, out: np.ndarray) -> None:
+        diag = np.repeat(self.weights, self.layout.num_future_steps)
+        idx = np.arange(self.layout.all_steps.start, self.layout.all_steps.stop)
+        out[idx, idx] = diag
+
+    def gradient(self, data: UpdateData) -> np.ndarray:
+        g = np.zeros(self.layout.size)
+        g[self.layout.all_steps] = -(data.step_ref * self.weights).T.ravel()
+        return g
+
+
+class SlackCost(CostTerm):
+    """sum_xi lambda_xi / 2 xi^2 over the four CoP slacks."""
+
+    def __init__(self, layout: DecisionLayout, weights: NmpcWeights) -> None:
+        self.weight = float(weights.slack)
+        super().__init__(layout)
+
+    def _build_hessian(self, out: np.ndarray) -> None:
+        idx = np.arange(self.layout.slacks.start, self.layout.slacks.stop)
+        out[idx, idx] = self.weight
+
+    def gradient(self, data: UpdateData) -> np.ndarray:
+        return np.zeros(self.layout.size)
+
+
+def default_cost_terms(
+    layout: DecisionLayout, prediction: PredictionMatrices, weights: NmpcWeights
+) -> list[CostTerm]:
+    """The five term families of (4)."""
+    return [
+        PositionTrackingCost(layout, prediction, weights),
+        VelocityRegularisationCost(layout, prediction, weights),
+        AccelerationRegularisationCost(layout, weights),
+        FootstepTrackingCost(layout, weights),
+        SlackCost(layout, weights),
+    ]

@@ -1,0 +1,299 @@
+"""Gait schedule, footstep mapping over the horizon (15)-(16) and references (6)-(8).
+
+Step timing is fixed. Step j (j = 0, 1, ...) lasts from ``start_time + j T`` to ``start_time + (j + 1) T``;
+before ``start_time`` the robot is in step 0 (which therefore lasts until ``start_time + T``).
+The support foot of step 0 is ``first_support_foot``; sides alternate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+__all__ = [
+    "SIDES",
+    "GaitSchedule",
+    "HorizonSchedule",
+    "horizon_schedule",
+    "lip_reference",
+    "periodic_lip_state",
+]
+
+SIDES: tuple[str, str] = ("left", "right")
+#: Tolerance [s] used when a time falls on a step boundary (float round-off of k * dt).
+_TIME_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class GaitSchedule:
+    """Fixed-timing gait.
+
+    Attributes:
+        step_period: step duration T [s] (single support, the double support is inside it).
+        double_support_fraction: share of T spent in double support at the start of each step [-]
+            (swing timing and force distribution only; the CoP constraint uses the single assigned foot).
+        step_length: forward distance between consecutive footsteps [m].
+        step_width: lateral distance between the feet [m].
+        first_support_foot: 'left' or 'right', the stance foot of step 0.
+        terrain_heights: absolute height z of the foothold of step j [m], as a sequence (the last value
+            holds for later steps) or a callable step_index -> height.
+        com_height_schedule: h_c over time for low passages: None (use NmpcConfig.com_height), a callable
+            t -> h_c [m], or a sequence of (t [s], h_c [m]) knots interpolated linearly (constant outside).
+        start_time: time at which stepping starts [s].
+    """
+
+    step_period: float = 0.8
+    double_support_fraction: float = 0.2
+    step_length: float = 0.15
+    step_width: float = 0.145
+    first_support_foot: str = "left"
+    terrain_heights: Sequence[float] | Callable[[int], float] = (0.0,)
+    com_height_schedule: Callable[[float], float] | Sequence[tuple[float, float]] | None = None
+    start_time: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.step_period) and self.step_period > 0.0):
+            raise ValueError(f"GaitSchedule.step_period must be > 0, got {self.step_period!r}")
+        if not (0.0 <= self.double_support_fraction < 1.0):
+            raise ValueError(
+                f"GaitSchedule.double_support_fraction must be in [0, 1), got {self.double_support_fraction!r}"
+            )
+        if not math.isfinite(self.step_length):
+            raise ValueError(f"GaitSchedule.step_length must be finite, got {self.step_length!r}")
+        if not (math.isfinite(self.step_width) and self.step_width >= 0.0):
+            raise ValueError(f"GaitSchedule.step_width must be >= 0, got {self.step_width!r}")
+        if self.first_support_foot not in SIDES:
+            raise ValueError(f"GaitSchedule.first_support_foot must be 'left' or 'right', got {self.first_support_foot!r}")
+        if not math.isfinite(self.start_time):
+            raise ValueError(f"GaitSchedule.start_time must be finite, got {self.start_time!r}")
+        if not callable(self.terrain_heights):
+            heights = np.asarray(self.terrain_heights, dtype=float)
+            if heights.ndim != 1 or heights.size == 0 or not np.all(np.isfinite(heights)):
+                raise ValueError(f"GaitSchedule.terrain_heights must be a non-empty finite sequence, got {self.terrain_heights!r}")
+            object.__setattr__(self, "_terrain", heights)
+        sched = self.com_height_schedule
+        if sched is not None and not callable(sched):
+            knots = np.asarray(sched, dtype=float)
+            if knots.ndim != 2 or knots.shape[1] != 2 or knots.shape[0] == 0:
+                raise ValueError(f"GaitSchedule.com_height_schedule must be (t, h_c) pairs, got {sched!r}")
+            if np.any(np.diff(knots[:, 0]) < 0.0):
+                raise ValueError(f"GaitSchedule.com_height_schedule times must be sorted, got {knots[:, 0]!r}")
+            if np.any(knots[:, 1] <= 0.0) or not np.all(np.isfinite(knots)):
+                raise ValueError(f"GaitSchedule.com_height_schedule heights must be > 0, got {knots[:, 1]!r}")
+            object.__setattr__(self, "_hc_knots", knots)
+
+    # --- timing -------------------------------------------------------------------------------
+    def step_index(self, t: float | np.ndarray) -> int | np.ndarray:
+        """Index of the step that is active at time t (vectorised)."""
+        if np.ndim(t) == 0:
+            return max(math.floor((float(t) - self.start_time) / self.step_period + _TIME_TOLERANCE), 0)
+        raw = np.floor((np.asarray(t, dtype=float) - self.start_time) / self.step_period + _TIME_TOLERANCE)
+        return np.maximum(raw, 0.0).astype(int)
+
+    def step_start_time(self, j: int) -> float:
+        """Start time of step j [s] (step 0 is open to the past)."""
+        return self.start_time + j * self.step_period
+
+    def step_end_time(self, j: int) -> float:
+        """End time of step j [s]."""
+        return self.start_time + (j + 1) * self.step_period
+
+    def time_remaining(self, t: float) -> float:
+        """Time left in the step active at t [s]."""
+        return self.step_end_time(self.step_index(t)) - t
+
+    # --- sides, terrain, heights ----------------------------------------------------------------
+    def support_side(self, j: int) -> str:
+        """'left' or 'right', the stance foot of step j."""
+        first_left = self.first_support_foot == "left"
+        return "left" if ((j % 2 == 0) == first_left) else "right"
+
+    def terrain_height(self, j: int | np.ndarray) -> float | np.ndarray:
+        """Absolute foothold height of step j [m] (vectorised)."""
+        j_arr = np.asarray(j)
+        if callable(self.terrain_heights):
+            vals = np.array([float(self.terrain_heights(int(k))) for k in j_arr.ravel()]).reshape(j_arr.shape)
+        else:
+            terrain = self._terrain  # type: ignore[attr-defined]
+            vals = terrain[np.clip(j_arr, 0, terrain.size - 1)]
+        return float(vals) if vals.ndim == 0 else vals
+
+    def com_height(self, t: float | np.ndarray, default: float) -> float | np.ndarray:
+        """Scheduled h_c at time t [m] (vectorised); ``default`` when no schedule is set."""
+        sched = self.com_height_schedule
+        if sched is None:
+            return float(default) if np.ndim(t) == 0 else np.full(np.shape(t), float(default))
+        t_arr = np.asarray(t, dtype=float)
+        if callable(sched):
+            vals = np.array([float(sched(float(x))) for x in t_arr.ravel()]).reshape(t_arr.shape)
+        else:
+            knots = self._hc_knots  # type: ignore[attr-defined]
+            vals = np.interp(t_arr, knots[:, 0], knots[:, 1])
+        return float(vals) if vals.ndim == 0 else vals
+
+    def lateral_step(self, support_side: str) -> float:
+        """Lateral displacement from a foot of side ``support_side`` to the next foot [m]."""
+        return -self.step_width if support_side == "left" else self.step_width
+
+    def reference_step_locations(self, step_index: int, support_side: str, support_pos: np.ndarray, num: int) -> np.ndarray:
+        """Reference locations (num, 3) of the next ``num`` footsteps given the ACTUAL current support location.
+
+        x advances by step_length per step, y alternates by step_width, z is the terrain height of each step.
+        """
+        support_pos = np.asarray(support_pos, dtype=float)
+        m = np.arange(1, num + 1)
+        sign0 = -1.0 if support_side == "left" else 1.0
+        # y offsets alternate: -w, 0, -w, 0 ... (left start) relative to the current foot
+        y_off = np.where(m % 2 == 1, sign0 * self.step_width, 0.0)
+        out = np.empty((num, 3))
+        out[:, 0] = support_pos[0] + m * self.step_length
+        out[:, 1] = support_pos[1] + y_off
+        out[:, 2] = self.terrain_height(step_index + m)
+        return out
+
+
+@dataclass(frozen=True)
+class HorizonSchedule:
+    """Footstep mapping over the horizon (15)-(16) for one NMPC update.
+
+    Sample i (i = 1..N_h, array index i-1) is the end of the i-th interval; it belongs to the step active
+    during that interval.
+
+    Attributes:
+        sample_times: (N_h,) absolute times t + i dt [s].
+        step_offset: (N_h,) step of each sample relative to the current one (0 = current, unclipped).
+        e_c: (N_h,) 1 for samples on the current support foot (15).
+        E_c: (N_h, N_f) selects the future footstep of each sample (samples beyond the N_f-th future step
+            stay on the last one).
+        samples_in_current_step: k_i - k, number of samples in the current step.
+        time_remaining: time left in the current step [s].
+        step_sides_left: (N_f + 1,) True where the current (0) and future (1..N_f) steps stand on the left foot.
+        sample_left: (N_h,) True where the sample's support foot is the left foot.
+        future_terrain: (N_f,) absolute terrain height of the future footsteps [m].
+        sample_terrain: (N_h,) absolute terrain height of each sample's support foot [m].
+        com_height: (N_h,) h_c of each sample [m].
+        step_end_in_horizon: the current step ends at sample k_i inside the horizon (1 <= k_i <= N_h), so the
+            final DCM of the step (10) is predicted.
+    """
+
+    sample_times: np.ndarray
+    step_offset: np.ndarray
+    e_c: np.ndarray
+    E_c: np.ndarray
+    samples_in_current_step: int
+    time_remaining: float
+    step_sides_left: np.ndarray
+    sample_left: np.ndarray
+    future_terrain: np.ndarray
+    sample_terrain: np.ndarray
+    com_height: np.ndarray
+    step_end_in_horizon: bool
+
+
+def horizon_schedule(
+    gait: GaitSchedule,
+    time: float,
+    step_index: int,
+    support_side: str,
+    support_z: float,
+    dt: float,
+    horizon_steps: int,
+    num_future_steps: int,
+    default_com_height: float,
+    z_origin: float = 0.0,
+) -> HorizonSchedule:
+    """Build the sample-to-footstep mapping for an update at ``time`` in step ``step_index``.
+
+    The step timing comes from the gait; the step index and side come from the state (so a caller whose
+    contact switch lags the clock still gets a consistent current step). ``support_z`` is the actual
+    height of the current stance foot (used for the current-step samples). Terrain heights in the result
+    are relative to ``z_origin``.
+    """
+    i = np.arange(1, horizon_steps + 1)
+    sample_times = time + i * dt
+    current = gait.step_index(time)
+    # step of each interval (its midpoint), relative to the current step
+    step_offset = np.maximum(gait.step_index(sample_times - 0.5 * dt) - current, 0)
+    foot = np.minimum(step_offset, num_future_steps)
+    e_c = (foot == 0).astype(float)
+    E_c = (foot[:, None] == np.arange(1, num_future_steps + 1)[None, :]).astype(float)
+    k_i = int(horizon_steps - np.count_nonzero(step_offset))
+    first_left = support_side == "left"
+    offsets = np.arange(num_future_steps + 1)
+    step_sides_left = (offsets % 2 == 0) == first_left
+    future_terrain = (
+        np.asarray(gait.terrain_height(step_index + offsets[1:]), dtype=float).reshape(num_future_steps) - z_origin
+    )
+    step_terrain = np.concatenate([[support_z - z_origin], future_terrain])
+    time_remaining = float(gait.step_end_time(current) - time)
+    return HorizonSchedule(
+        sample_times=sample_times,
+        step_offset=step_offset,
+        e_c=e_c,
+        E_c=E_c,
+        samples_in_current_step=k_i,
+        time_remaining=time_remaining,
+        step_sides_left=step_sides_left,
+        sample_left=step_sides_left[foot],
+        future_terrain=future_terrain,
+        sample_terrain=step_terrain[foot],
+        com_height=np.asarray(gait.com_height(sample_times, default_com_height), dtype=float).reshape(horizon_steps),
+        step_end_in_horizon=bool(k_i >= 1 and time_remaining <= horizon_steps * dt + _TIME_TOLERANCE),
+    )
+
+
+def lip_reference(
+    schedule: HorizonSchedule,
+    step_period: float,
+    dt: float,
+    omega0: float,
+    com_xy: np.ndarray,
+    footholds_xy: np.ndarray,
+) -> np.ndarray:
+    """Horizontal CoM reference (N_h, 2) from the LIP two-point boundary problems (7)-(8).
+
+    During step o (o = 0 current) the LIP pivots about foothold F_o. The current step starts at the
+    actual CoM (8) and ends at the midpoint (F_0 + F_1) / 2; a future step o starts at (F_{o-1} + F_o) / 2
+    and ends at (F_o + F_{o+1}) / 2. Each segment is c(t) - F_o = A cosh(w t) + B sinh(w t), solved for
+    A, B from its two boundary points.
+
+    Args:
+        footholds_xy: (M, 2) footholds F_0 (current support), F_1, ...; M >= max(step_offset) + 2.
+    """
+    offsets = schedule.step_offset
+    n_steps = int(offsets.max()) + 1
+    if footholds_xy.shape[0] < n_steps + 1:
+        raise ValueError(f"lip_reference needs {n_steps + 1} footholds, got {footholds_xy.shape[0]}")
+    f = footholds_xy[: n_steps + 1]
+    mids = 0.5 * (f[:-1] + f[1:])  # end point of each step o = 0..n_steps-1
+    starts = np.vstack([com_xy[None, :], mids[:-1]])
+    durations = np.full(n_steps, step_period)
+    durations[0] = max(schedule.time_remaining, dt * _TIME_TOLERANCE)
+    step_start = np.concatenate([[0.0], schedule.time_remaining + step_period * np.arange(n_steps - 1)])
+    a = starts - f[:-1]
+    ch = np.cosh(omega0 * durations)[:, None]
+    sh = np.sinh(omega0 * durations)[:, None]
+    b = (mids - f[:-1] - a * ch) / sh
+    t_local = (np.arange(1, offsets.size + 1) * dt - step_start[offsets])[:, None]
+    return f[offsets] + a[offsets] * np.cosh(omega0 * t_local) + b[offsets] * np.sinh(omega0 * t_local)
+
+
+def periodic_lip_state(
+    gait: GaitSchedule, omega0: float, support_side: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """CoM position and velocity (2,) relative to the support foot at the START of a step on the periodic LIP gait.
+
+    Sagittal: the DCM starts s / (e^{wT} - 1) ahead of the foot (11); the CoM starts at the midpoint
+    behind the foot. Lateral: the DCM starts w / (1 + e^{wT}) from the support foot towards the other foot
+    (the periodic solution of the lateral LIP with alternating feet), the CoM at the midpoint between the feet.
+    """
+    e = math.exp(omega0 * gait.step_period)
+    length = gait.step_length
+    width = gait.step_width
+    inward = -1.0 if support_side == "left" else 1.0  # direction from the support foot to the other foot
+    pos = np.array([-0.5 * length, 0.5 * inward * width])
+    dcm = np.array([length / (e - 1.0), inward * width / (1.0 + e)])
+    return pos, omega0 * (dcm - pos)

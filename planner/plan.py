@@ -1,0 +1,172 @@
+"""The NMPC output: a plan over the horizon in the world frame."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Plan", "PlanStats", "PlanSample"]
+
+#: Tolerance [s] when a query time falls on the horizon limits.
+_TIME_TOLERANCE = 1e-9
+
+
+@dataclass
+class PlanStats:
+    """Solver statistics of one update.
+
+    Attributes:
+        iterations: SQP iterations done (QPs solved successfully).
+        solve_time_s: wall time of the whole update [s].
+        epsilon: termination value of (12) of the last SQP iteration (min over the free channel blocks of
+            max |Delta X|); ``inf`` when no QP succeeded.
+        status: 'solved' (epsilon reached), 'max_iterations' (N_s reached), 'qp_failed_fallback' (the first
+            QP failed: shifted previous plan), 'qp_failed_partial' (a later QP failed: last good iterate kept).
+        qp_statuses: status string of every QP solved in this update.
+        qp_iterations: solver iterations of every accepted QP.
+        max_violation: largest (scaled) constraint violation of the accepted QP solutions.
+        epsilon_history: termination value after each SQP iteration.
+        delta_max: max over the free channel blocks of max |Delta X| of the last SQP iteration (the strict
+            'max_block' measure, reported whatever rule terminates the loop); ``inf`` when no QP succeeded.
+    """
+
+    iterations: int
+    solve_time_s: float
+    epsilon: float
+    status: str
+    qp_statuses: list[str] = field(default_factory=list)
+    qp_iterations: list[int] = field(default_factory=list)
+    max_violation: float = 0.0
+    epsilon_history: list[float] = field(default_factory=list)
+    delta_max: float = float("inf")
+
+
+@dataclass
+class PlanSample:
+    """State of the plan at one time (world frame)."""
+
+    com_pos: np.ndarray
+    com_vel: np.ndarray
+    com_acc: np.ndarray
+    theta: np.ndarray
+    theta_rate: np.ndarray
+    theta_acc: np.ndarray
+
+
+@dataclass
+class Plan:
+    """NMPC plan over the horizon (world frame, SI units).
+
+    Sample i (array index i) is the end of interval i+1: ``times[i] = time + (i + 1) dt``; ``com_acc[i]``
+    is the constant acceleration applied during that interval; ``cop[i]`` is eq. (1) at that sample.
+
+    Attributes:
+        time: time of the update (start of the horizon) [s].
+        dt: sampling time [s].
+        times: (Nh,) sample times [s].
+        com_pos0, com_vel0, theta0, theta_rate0: the initial state the plan starts from.
+        com_pos, com_vel, com_acc: (Nh, 3) CoM trajectory [m, m/s, m/s^2].
+        theta, theta_rate, theta_acc: (Nh, 2) body roll / pitch [rad, rad/s, rad/s^2].
+        cop: (Nh, 2) CoP from (1) [m].
+        support_location: (Nh, 3) support foot of every sample (15)-(16) [m].
+        step_locations: (Nf, 3) adjusted future footsteps; step_locations[0] is the next landing point [m].
+        step_locations_ref: (Nf, 3) their references [m].
+        com_ref: (Nh, 3) CoM references (7)-(8) and (6) [m].
+        slacks: (4,) CoP slacks (xi_xl, xi_xu, xi_yl, xi_yu) [m].
+        final_dcm_offset: (2,) final DCM of the current step minus the next footstep (10) [m]
+            (zeros when the step end is beyond the horizon, see ``final_dcm_in_horizon``).
+        dcm_bounds: (4,) (b_x^min, b_x^max, b_y^min, b_y^max) of (11) [m].
+        final_dcm_in_horizon: whether the current step ends inside the horizon.
+        step_index: current step index; support_side: 'left' or 'right'.
+        stats: solver statistics.
+    """
+
+    time: float
+    dt: float
+    times: np.ndarray
+    com_pos0: np.ndarray
+    com_vel0: np.ndarray
+    theta0: np.ndarray
+    theta_rate0: np.ndarray
+    com_pos: np.ndarray
+    com_vel: np.ndarray
+    com_acc: np.ndarray
+    theta: np.ndarray
+    theta_rate: np.ndarray
+    theta_acc: np.ndarray
+    cop: np.ndarray
+    support_location: np.ndarray
+    step_locations: np.ndarray
+    step_locations_ref: np.ndarray
+    com_ref: np.ndarray
+    slacks: np.ndarray
+    final_dcm_offset: np.ndarray
+    dcm_bounds: np.ndarray
+    final_dcm_in_horizon: bool
+    step_index: int
+    support_side: str
+    stats: PlanStats
+    _interval_starts: tuple[np.ndarray, ...] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def horizon_end(self) -> float:
+        return self.time + self.dt * self.times.size
+
+    def _interval(self, t: float | np.ndarray) -> tuple[np.ndarray | int, np.ndarray | float]:
+        if np.ndim(t) == 0:  # scalar fast path (the 1 kHz loops)
+            rel = float(t) - self.time
+            if rel < -_TIME_TOLERANCE or rel > self.dt * self.times.size + _TIME_TOLERANCE:
+                raise ValueError(f"time {t!r} outside the plan [{self.time}, {self.horizon_end}]")
+            i = min(max(math.floor(rel / self.dt + _TIME_TOLERANCE), 0), self.times.size - 1)
+            return i, rel - i * self.dt
+        t_arr = np.asarray(t, dtype=float)
+        if np.any(t_arr < self.time - _TIME_TOLERANCE) or np.any(t_arr > self.horizon_end + _TIME_TOLERANCE):
+            raise ValueError(f"time {t!r} outside the plan [{self.time}, {self.horizon_end}]")
+        rel = t_arr - self.time
+        idx = np.clip(np.floor(rel / self.dt + _TIME_TOLERANCE).astype(int), 0, self.times.size - 1)
+        return idx, rel - idx * self.dt
+
+    def state_at(self, t: float | np.ndarray) -> PlanSample:
+        """Plan state at absolute time(s) t within the horizon.
+
+        Piecewise-constant accelerations integrated from the initial state, so position and velocity are
+        continuous. At a sample time the acceleration of the following interval is returned. Vectorised:
+        an array of times gives arrays with a leading time axis.
+        """
+        idx, tau = self._interval(t)
+        if np.ndim(tau):
+            tau = tau[..., None]
+        if self._interval_starts is None:  # states at the start of every interval, built on first use
+            self._interval_starts = (
+                np.vstack([self.com_pos0[None, :], self.com_pos[:-1]]),
+                np.vstack([self.com_vel0[None, :], self.com_vel[:-1]]),
+                np.vstack([self.theta0[None, :], self.theta[:-1]]),
+                np.vstack([self.theta_rate0[None, :], self.theta_rate[:-1]]),
+            )
+        p0, v0, a0, w0 = self._interval_starts
+        acc = self.com_acc[idx]
+        tacc = self.theta_acc[idx]
+        return PlanSample(
+            com_pos=p0[idx] + v0[idx] * tau + 0.5 * acc * tau * tau,
+            com_vel=v0[idx] + acc * tau,
+            com_acc=acc,
+            theta=a0[idx] + w0[idx] * tau + 0.5 * tacc * tau * tau,
+            theta_rate=w0[idx] + tacc * tau,
+            theta_acc=tacc,
+        )
+
+    def to_dict(self) -> dict:
+        """JSON-ready dictionary."""
+        out: dict = {}
+        for key, value in self.__dict__.items():
+            if key.startswith("_"):
+                continue
+            if isinstance(value, np.ndarray):
+                out[key] = value.tolist()
+            elif isinstance(value, PlanStats):
+                out[key] = dict(value.__dict__)
+            else:
+                out[key] = value
+        return out

@@ -1,0 +1,69 @@
+"""Reduced-order prediction model, eq. (2)-(3).
+
+Every channel x in {c_x, c_y, c_z, theta_roll, theta_pitch} is a double integrator driven by a
+piecewise-constant acceleration over each interval Delta t:
+
+    x_hat(k+1) = A x_hat(k) + B x_dd(k),   A = [[1, dt], [0, 1]],  B = [dt^2 / 2, dt].
+
+Stacking N_h samples gives the prediction matrices of (3):
+
+    x = P_ps x_hat + P_pu x_dd,   x_dot = P_vs x_hat + P_vu x_dd,
+
+where x = [x(k+1) .. x(k+N_h)], x_dd = [x_dd(k+1) .. x_dd(k+N_h)] and x_dd(k+i) is the acceleration
+applied during the i-th interval (ending at sample k+i).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["PredictionMatrices", "prediction_matrices", "double_integrator"]
+
+
+def double_integrator(dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """A (2, 2) and B (2,) of eq. (2) for the sampling time dt [s]."""
+    a = np.array([[1.0, dt], [0.0, 1.0]])
+    b = np.array([0.5 * dt * dt, dt])
+    return a, b
+
+
+@dataclass(frozen=True)
+class PredictionMatrices:
+    """P_ps, P_vs (N_h, 2) and P_pu, P_vu (N_h, N_h) of eq. (3)."""
+
+    dt: float
+    pps: np.ndarray
+    ppu: np.ndarray
+    pvs: np.ndarray
+    pvu: np.ndarray
+
+    @property
+    def horizon_steps(self) -> int:
+        return self.ppu.shape[0]
+
+
+def prediction_matrices(dt: float, horizon_steps: int) -> PredictionMatrices:
+    """Prediction matrices obtained by applying (2) recursively.
+
+    Row i of [P_ps | P_pu] is the first row of A^(i+1) and of A^(i-j) B; this closed form of the
+    recursion is computed without a Python loop over the horizon.
+    """
+    if horizon_steps < 1:
+        raise ValueError(f"horizon_steps must be >= 1, got {horizon_steps!r}")
+    if not dt > 0.0:
+        raise ValueError(f"dt must be > 0, got {dt!r}")
+    n = int(horizon_steps)
+    i = np.arange(n)[:, None]
+    j = np.arange(n)[None, :]
+    lower = (j <= i).astype(float)
+    # position after i+1 intervals from the input of interval j: dt^2 (i - j + 1/2) for j <= i
+    ppu = lower * (dt * dt) * (i - j + 0.5)
+    pvu = lower * dt
+    steps = np.arange(1, n + 1, dtype=float)
+    pps = np.column_stack([np.ones(n), steps * dt])
+    pvs = np.column_stack([np.zeros(n), np.ones(n)])
+    for m in (pps, ppu, pvs, pvu):
+        m.setflags(write=False)
+    return PredictionMatrices(dt=float(dt), pps=pps, ppu=ppu, pvs=pvs, pvu=pvu)

@@ -1,0 +1,196 @@
+"""QP sub-problem solvers with one interface: ProxQP (dense) and quadprog (Goldfarb-Idnani).
+
+Problem: minimise 1/2 x^T H x + g^T x  s.t.  A x = b,  l <= C x <= u  (infinite bounds allowed).
+A failed solve is reported in :class:`QpResult` (``success=False``); it never raises and never returns NaN.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import QpSettings
+
+__all__ = ["QpProblem", "QpResult", "QpSolver", "ProxQpSolver", "QuadprogSolver", "make_qp_solver", "QP_SOLVERS"]
+
+
+@dataclass
+class QpProblem:
+    """Dense QP data (see module docstring). ``hessian_id`` lets a solver skip an unchanged Hessian."""
+
+    H: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    C: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+    hessian_id: int | None = None
+
+    def max_violation(self, x: np.ndarray) -> float:
+        """Largest violation of the equality and inequality rows at x (0 when feasible)."""
+        viol = 0.0
+        if self.A.shape[0]:
+            viol = float(np.max(np.abs(self.A @ x - self.b)))
+        if self.C.shape[0]:
+            cx = self.C @ x
+            viol = max(viol, float(np.max(np.maximum(self.l - cx, 0.0))), float(np.max(np.maximum(cx - self.u, 0.0))))
+        return viol
+
+
+@dataclass
+class QpResult:
+    """Outcome of one QP solve."""
+
+    x: np.ndarray
+    success: bool
+    status: str
+    iterations: int
+    solve_time_s: float
+
+
+class QpSolver(ABC):
+    """Common interface of the QP back-ends."""
+
+    name: str = "qp"
+
+    def __init__(self, settings: QpSettings) -> None:
+        self.settings = settings
+
+    @abstractmethod
+    def solve(self, problem: QpProblem) -> QpResult:
+        """Solve the problem; failures are reported in the result."""
+
+    def _failure(self, n: int, status: str, t0: float, iterations: int = 0) -> QpResult:
+        return QpResult(np.zeros(n), False, status, iterations, time.perf_counter() - t0)
+
+
+class ProxQpSolver(QpSolver):
+    """ProxQP dense back-end: the solver object is created and ``init``-ed once, then ``update``-d.
+
+    It is re-created only if the problem dimensions change.
+    """
+
+    name = "proxqp"
+
+    def __init__(self, settings: QpSettings) -> None:
+        super().__init__(settings)
+        from proxsuite import proxqp  # local import: optional dependency for users of quadprog only
+
+        self._proxqp = proxqp
+        self._qp = None
+        self._dims: tuple[int, int, int] | None = None
+        self._hessian_id: int | None = None
+        self._duals: tuple[np.ndarray, np.ndarray] | None = None
+        self.num_inits = 0
+
+    def _configure(self, qp: object) -> None:
+        s = qp.settings  # type: ignore[attr-defined]
+        s.eps_abs = self.settings.eps_abs
+        s.eps_rel = 0.0
+        s.max_iter = self.settings.max_iter
+        s.verbose = False
+        guess = self._proxqp.InitialGuess
+        s.initial_guess = guess.WARM_START if self.settings.proxqp_dual_warm_start else guess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+        s.compute_preconditioner = self.settings.compute_preconditioner
+        s.eps_primal_inf = self.settings.proxqp_eps_infeasibility
+        s.eps_dual_inf = self.settings.proxqp_eps_infeasibility
+        if self.settings.proxqp_mu_in is not None:
+            s.default_mu_in = self.settings.proxqp_mu_in
+
+    def solve(self, problem: QpProblem) -> QpResult:
+        t0 = time.perf_counter()
+        n = problem.H.shape[0]
+        dims = (n, problem.A.shape[0], problem.C.shape[0])
+        a = problem.A if dims[1] else None
+        b = problem.b if dims[1] else None
+        try:
+            if self._qp is None or dims != self._dims:
+                self._qp = self._proxqp.dense.QP(*dims)
+                self._configure(self._qp)
+                self._qp.init(
+                    problem.H, problem.g, a, b, problem.C, problem.l, problem.u,
+                    compute_preconditioner=self.settings.compute_preconditioner,
+                )
+                self._dims = dims
+                self._duals = None
+                self.num_inits += 1
+            else:
+                same_h = problem.hessian_id is not None and problem.hessian_id == self._hessian_id
+                self._qp.update(
+                    None if same_h else problem.H, problem.g, a, b, problem.C, problem.l, problem.u,
+                    update_preconditioner=False,
+                )
+            self._hessian_id = problem.hessian_id
+            if self.settings.proxqp_dual_warm_start:
+                y, z = self._duals if self._duals is not None else (np.zeros(dims[1]), np.zeros(dims[2]))
+                self._qp.solve(np.zeros(n), y, z)
+            else:
+                self._qp.solve()
+        except (RuntimeError, ValueError, TypeError) as exc:  # bad data reported by the binding
+            self._qp = None
+            return self._failure(n, f"proxqp_error: {exc}", t0)
+        res = self._qp.results
+        status = res.info.status
+        x = np.array(res.x, dtype=float)
+        ok = status == self._proxqp.QPSolverOutput.PROXQP_SOLVED and bool(np.all(np.isfinite(x)))
+        name = str(status).rsplit(".", 1)[-1]
+        if not ok:
+            self._duals = None
+            return self._failure(n, name, t0, int(res.info.iter))
+        self._duals = (np.array(res.y, dtype=float), np.array(res.z, dtype=float))
+        return QpResult(x, True, name, int(res.info.iter), time.perf_counter() - t0)
+
+
+class QuadprogSolver(QpSolver):
+    """quadprog (Goldfarb-Idnani dual active set). The Cholesky factor of an unchanged Hessian is reused."""
+
+    name = "quadprog"
+
+    def __init__(self, settings: QpSettings) -> None:
+        super().__init__(settings)
+        import quadprog
+
+        self._quadprog = quadprog
+        self._hessian_id: int | None = None
+        self._r_inv: np.ndarray | None = None
+
+    def solve(self, problem: QpProblem) -> QpResult:
+        t0 = time.perf_counter()
+        n = problem.H.shape[0]
+        if self._r_inv is None or problem.hessian_id is None or problem.hessian_id != self._hessian_id:
+            try:
+                chol = np.linalg.cholesky(problem.H)  # H = L L^T, R = L^T
+            except np.linalg.LinAlgError:
+                return self._failure(n, "hessian_not_positive_definite", t0)
+            self._r_inv = np.linalg.inv(chol.T)
+            self._hessian_id = problem.hessian_id
+        lo = np.isfinite(problem.l)
+        hi = np.isfinite(problem.u)
+        cmat = np.vstack([problem.A, problem.C[lo], -problem.C[hi]])
+        bvec = np.concatenate([problem.b, problem.l[lo], -problem.u[hi]])
+        try:
+            out = self._quadprog.solve_qp(
+                self._r_inv, -problem.g, np.ascontiguousarray(cmat.T), bvec, problem.A.shape[0], factorized=True
+            )
+        except ValueError as exc:
+            return self._failure(n, f"infeasible: {exc}", t0)
+        x = np.asarray(out[0], dtype=float)
+        if not np.all(np.isfinite(x)):
+            return self._failure(n, "non_finite", t0)
+        return QpResult(x, True, "solved", int(out[3][0]), time.perf_counter() - t0)
+
+
+QP_SOLVERS: dict[str, type[QpSolver]] = {"proxqp": ProxQpSolver, "quadprog": QuadprogSolver}
+
+
+def make_qp_solver(name: str, settings: QpSettings) -> QpSolver:
+    """Solver by name ('proxqp' or 'quadprog')."""
+    try:
+        cls = QP_SOLVERS[name]
+    except KeyError:
+        raise ValueError(f"unknown QP solver {name!r}; known: {', '.join(QP_SOLVERS)}") from None
+    return cls(settings)

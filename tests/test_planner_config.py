@@ -1,0 +1,81 @@
+"""Bad configuration gives a clear ValueError naming the bad value."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner import (
+    TABLE_II_FINITE_FEET,
+    TABLE_II_POINT_FEET,
+    GaitSchedule,
+    Nmpc,
+    NmpcConfig,
+    NmpcLimits,
+    NmpcState,
+    NmpcWeights,
+)
+
+
+def test_presets_follow_table_ii() -> None:
+    ff, pf = NmpcConfig.finite_feet(), NmpcConfig.point_feet()
+    assert ff.weights is TABLE_II_FINITE_FEET and pf.weights is TABLE_II_POINT_FEET
+    assert ff.weights.alpha == (1e4, 5e3, 2e7, 8e3, 2e4) and ff.weights.slack == 5e8
+    assert pf.weights.alpha == (1e7, 5e5, 1e9, 5e8, 5e8) and pf.weights.slack == 1e7
+    assert ff.num_variables == 60
+    assert pf.effective_cop_bounds == ((0.0, 0.0), (0.0, 0.0))
+    assert ff.effective_cop_bounds == ((-0.1, 0.1), (-0.05, 0.05))
+    np.testing.assert_allclose(NmpcConfig(cop_margin=0.01).effective_cop_bounds, ((-0.09, 0.09), (-0.04, 0.04)))
+
+
+@pytest.mark.parametrize("period", [-0.8, 0.0, float("nan")])
+def test_bad_step_period(period: float) -> None:
+    with pytest.raises(ValueError, match="step_period"):
+        GaitSchedule(step_period=period)
+
+
+@pytest.mark.parametrize("nh", [0, -3])
+def test_bad_horizon(nh: int) -> None:
+    with pytest.raises(ValueError, match=r"horizon_steps \(Nh\).*" + str(nh)):
+        NmpcConfig(horizon_steps=nh)
+
+
+def test_inconsistent_foot_bounds() -> None:
+    with pytest.raises(ValueError, match=r"cop_x_bounds: min 0.1 > max -0.1"):
+        NmpcConfig(cop_x_bounds=(0.1, -0.1))
+    with pytest.raises(ValueError, match="cop_y_bounds"):
+        NmpcConfig(cop_y_bounds=(0.05, -0.05))
+    with pytest.raises(ValueError, match="cop_margin"):
+        NmpcConfig(cop_margin=0.06)
+    with pytest.raises(ValueError, match="step_width_range"):
+        NmpcLimits(step_width_range=(0.3, 0.1))
+
+
+def test_other_bad_values() -> None:
+    with pytest.raises(ValueError, match="num_future_steps"):
+        NmpcConfig(num_future_steps=0)
+    with pytest.raises(ValueError, match="dt"):
+        NmpcConfig(dt=-0.1)
+    with pytest.raises(ValueError, match="mass"):
+        NmpcConfig(mass=0.0)
+    with pytest.raises(ValueError, match=r"NmpcWeights.gamma\[2\]"):
+        NmpcWeights(alpha=(1,) * 5, beta=(1,) * 5, gamma=(1, 1, 0, 1, 1), delta=(1, 1, 1), slack=1)
+    with pytest.raises(ValueError, match="first_support_foot"):
+        GaitSchedule(first_support_foot="middle")
+    with pytest.raises(ValueError, match="step_period 0.05"):
+        Nmpc(NmpcConfig(), GaitSchedule(step_period=0.05))
+
+
+def test_bad_state_names_the_field() -> None:
+    ok = dict(time=0.0, com_pos=np.zeros(3), com_vel=np.zeros(3))
+    NmpcState(**ok)
+    with pytest.raises(ValueError, match="com_pos"):
+        NmpcState(**{**ok, "com_pos": np.zeros(2)})
+    with pytest.raises(ValueError, match="com_vel"):
+        NmpcState(**{**ok, "com_vel": np.array([0.0, np.nan, 0.0])})
+    with pytest.raises(ValueError, match="support_side"):
+        NmpcState(**ok, support_side="up")
+    with pytest.raises(ValueError, match="time"):
+        NmpcState(**{**ok, "time": float("inf")})
+    with pytest.raises(ValueError, match="step_index"):
+        NmpcState(**ok, step_index=-1)
