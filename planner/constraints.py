@@ -193,7 +193,8 @@ class CopConstraint(ConstraintFamily):
         rx = pos[:, 0] - sup[:, 0]
         ry = pos[:, 1] - sup[:, 1]
         # u for the four row blocks: x upper, x lower, y upper, y lower
-        u = np.stack([rx - xu, rx - xl, ry - yu, ry - yl]) - self._bounds
+        bounds = self._bounds if data.cop_bounds is None else data.cop_bounds
+        u = np.stack([rx - xu, rx - xl, ry - yu, ry - yl]) - bounds
         m = np.stack([e * ax + self._ky * acc[4], e * ay - self._kx * acc[3]])
         value = (self._sign * (u * w - m[[0, 0, 1, 1]])).ravel()
         if not with_jacobian:

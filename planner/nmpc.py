@@ -59,6 +59,10 @@ class NmpcState:
         support_foot_pos: (3,) actual location of the current stance foot / support centre [m].
         support_side: 'left' or 'right'.
         step_index: index of the current step of the gait schedule.
+        trailing_foot_pos: (3,) position of the foot the current step leaves behind while it is still on the
+            ground, i.e. during the double support at the start of the step [m]; None (the paper's model) =
+            the CoP region is the single support foot's throughout. When given, the samples of the current
+            step's double support get the CoP region spanning both feet (see ``UpdateData.cop_bounds``).
     """
 
     time: float
@@ -69,6 +73,7 @@ class NmpcState:
     support_foot_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
     support_side: str = "left"
     step_index: int = 0
+    trailing_foot_pos: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.time, (int, float, np.floating)) and math.isfinite(float(self.time))):
@@ -84,6 +89,8 @@ class NmpcState:
         if int(self.step_index) != self.step_index or self.step_index < 0:
             raise ValueError(f"NmpcState.step_index must be an integer >= 0, got {self.step_index!r}")
         self.step_index = int(self.step_index)
+        if self.trailing_foot_pos is not None:
+            self.trailing_foot_pos = _vector("trailing_foot_pos", self.trailing_foot_pos, 3)
 
 
 @dataclass
@@ -250,8 +257,30 @@ class Nmpc:
             dcm_bounds=dcm_offset_bounds(cfg.limits, gait.step_period, omega0, support_left),
             prediction=self.prediction,
             warm_steps=steps_prev,
+            cop_bounds=self._cop_bounds(state, sched, origin),
         )
         return data
+
+    def _cop_bounds(self, state: NmpcState, sched, origin: np.ndarray) -> np.ndarray | None:
+        """Per-sample CoP region (4, Nh) rows (x upper, x lower, y upper, y lower) about each sample's support.
+
+        None unless the state gives the trailing foot: then the samples of the current step's double support
+        (sample time before the step's lift-off) may put the CoP anywhere in the bounding box of both feet's
+        regions, as the real support polygon allows.
+        """
+        if state.trailing_foot_pos is None:
+            return None
+        gait = self.gait
+        (px_min, px_max), (py_min, py_max) = self.config.effective_cop_bounds
+        bounds = np.repeat(np.array([[px_max], [px_min], [py_max], [py_min]]), self.layout.horizon_steps, axis=1)
+        liftoff = gait.step_start_time(gait.step_index(state.time)) + gait.double_support_fraction * gait.step_period
+        in_double_support = (sched.sample_times < liftoff - 1e-9) & (sched.e_c > 0.0)
+        offset = state.trailing_foot_pos[:2] - origin[:2]
+        bounds[0, in_double_support] = max(px_max, offset[0] + px_max)
+        bounds[1, in_double_support] = min(px_min, offset[0] + px_min)
+        bounds[2, in_double_support] = max(py_max, offset[1] + py_max)
+        bounds[3, in_double_support] = min(py_min, offset[1] + py_min)
+        return bounds
 
     def _shifted_steps(self, state: NmpcState, step_ref: np.ndarray) -> np.ndarray:
         """Previous footsteps (rebased) shifted to the current step index; references where unknown."""

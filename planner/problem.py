@@ -79,6 +79,8 @@ class UpdateData:
         prediction: the prediction matrices (3).
         warm_steps: (Nf, 3) footsteps of the previous solution shifted to this update (rebased), used by the
             references (8) and the warm start.
+        cop_bounds: (4, Nh) per-sample CoP region (x upper, x lower, y upper, y lower) about each sample's support
+            foot [m], or None for the constant region of the configuration (single support, the paper).
     """
 
     origin: np.ndarray
@@ -92,3 +94,4 @@ class UpdateData:
     dcm_bounds: np.ndarray
     prediction: PredictionMatrices
     warm_steps: np.ndarray | None = None
+    cop_bounds: np.ndarray | None = None

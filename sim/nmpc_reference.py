@@ -1,0 +1,281 @@
+"""The NMPC as a reference source of the whole-body controller (the closed loop of the paper, Section IV-B).
+
+Every ``update_period`` (0.1 s, 10 Hz) the NMPC is re-solved from the measured state: CoM position and velocity
+(Pinocchio on the MuJoCo state), pelvis roll/pitch and their rates, the measured position of the current stance
+sole and the step index of the fixed-timing gait. Between updates its plan is sampled at the controller rate:
+piecewise-constant accelerations integrated from the plan's initial state. At each update the difference between
+the previous reference and the new plan (position, velocity and acceleration of the CoM and body angles) is
+faded out with a quintic over ``blend_time``, so the reference is continuous in position, velocity and
+acceleration across updates. The adjusted next footstep becomes the swing-foot landing target; the swing foot
+lifts after the double support at the start of each step and lands at the step's end (or earlier on contact).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controller.config import ContactConfig
+from controller.contact_schedule import ContactSchedule, StepTiming
+from controller.reference import LEFT, RIGHT, ControllerReference, FootReference, MeasuredState
+from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan
+
+SIDE_INDEX = {"left": LEFT, "right": RIGHT}
+_TIME_TOLERANCE = 1e-9
+"""Tolerance (s) when comparing a tick time with an update time."""
+
+
+@dataclass(frozen=True)
+class NmpcLoopConfig:
+    """How the NMPC drives the controller.
+
+    Attributes:
+        update_period: time between NMPC updates (s); the paper's 10 Hz. Must be a multiple of the tick.
+        blend_time: duration (s) over which the jump between the previous reference and a new plan is faded out.
+        rate_filter_time_constant: first-order filter (s) on the finite-difference rates of the measured body angles.
+        solver: QP solver of the SQP (``proxqp`` or ``quadprog``).
+    """
+
+    update_period: float = 0.1
+    blend_time: float = 0.1
+    rate_filter_time_constant: float = 0.01
+    solver: str = "proxqp"
+
+    def __post_init__(self) -> None:
+        for name in ("update_period", "blend_time", "rate_filter_time_constant"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"NmpcLoopConfig.{name} must be a positive time, got {value!r} s")
+
+
+def quintic_fade(
+    offset: np.ndarray, offset_rate: np.ndarray, offset_acc: np.ndarray, tau: float, duration: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quintic that starts at (offset, rate, acceleration) and reaches zero with zero rate and acceleration.
+
+    Returns value, first and second derivative at ``tau`` (s) in [0, duration]; zero after ``duration``.
+    """
+    if tau >= duration:
+        zero = np.zeros_like(offset)
+        return zero, zero.copy(), zero.copy()
+    d = duration
+    # delta(t) = e0 + e1 t + e2 t^2 / 2 + c3 t^3 + c4 t^4 + c5 t^5 with delta, delta', delta'' = 0 at t = d.
+    c3 = (-20.0 * offset - 12.0 * offset_rate * d - 3.0 * offset_acc * d * d) / (2.0 * d**3)
+    c4 = (30.0 * offset + 16.0 * offset_rate * d + 3.0 * offset_acc * d * d) / (2.0 * d**4)
+    c5 = (-12.0 * offset - 6.0 * offset_rate * d - offset_acc * d * d) / (2.0 * d**5)
+    t = tau
+    value = offset + offset_rate * t + 0.5 * offset_acc * t * t + c3 * t**3 + c4 * t**4 + c5 * t**5
+    rate = offset_rate + offset_acc * t + 3.0 * c3 * t * t + 4.0 * c4 * t**3 + 5.0 * c5 * t**4
+    acc = offset_acc + 6.0 * c3 * t + 12.0 * c4 * t * t + 20.0 * c5 * t**3
+    return value, rate, acc
+
+
+@dataclass
+class NmpcUpdateRecord:
+    """What one NMPC update produced (kept for the run's figures and recordings)."""
+
+    time: float
+    solve_time_s: float
+    iterations: int
+    status: str
+    epsilon: float
+    slacks: np.ndarray
+    step_location: np.ndarray
+    step_location_ref: np.ndarray
+    final_dcm_offset: np.ndarray
+    dcm_bounds: np.ndarray
+    final_dcm_in_horizon: bool
+    planned_cop: np.ndarray
+    support_location: np.ndarray
+    support_side: str
+    step_index: int
+
+
+@dataclass
+class _Blend:
+    start: float
+    value: np.ndarray = field(default_factory=lambda: np.zeros(5))
+    rate: np.ndarray = field(default_factory=lambda: np.zeros(5))
+    acc: np.ndarray = field(default_factory=lambda: np.zeros(5))
+
+
+class NmpcReference:
+    """A :class:`controller.reference.ReferenceSource` backed by the NMPC.
+
+    Args:
+        nmpc_config: NMPC configuration (weights preset, strategies, limits, robot mass and inertia).
+        gait: the planner's gait schedule; its timing also drives the controller's contact schedule.
+        initial_soles: (2, 3) sole positions at t = 0 (left, right), m.
+        num_steps: number of steps scheduled.
+        contact: touch-down detection thresholds of the controller.
+        loop: update rate, blending and solver.
+        initial_yaw: yaw held by the body-orientation task (rad).
+    """
+
+    def __init__(
+        self,
+        nmpc_config: NmpcConfig,
+        gait: GaitSchedule,
+        initial_soles: np.ndarray,
+        num_steps: int,
+        contact: ContactConfig = ContactConfig(),
+        loop: NmpcLoopConfig = NmpcLoopConfig(),
+        initial_yaw: float = 0.0,
+    ) -> None:
+        if abs(nmpc_config.dt - loop.update_period) > _TIME_TOLERANCE:
+            raise ValueError(
+                f"NMPC sampling time {nmpc_config.dt!r} s must equal the update period {loop.update_period!r} s"
+            )
+        if num_steps < 1:
+            raise ValueError(f"num_steps must be >= 1, got {num_steps!r}")
+        self.config = nmpc_config
+        self.gait = gait
+        self.loop = loop
+        self.nmpc = Nmpc(nmpc_config, gait, solver=loop.solver)
+        self.initial_yaw = float(initial_yaw)
+        self.initial_soles = np.asarray(initial_soles, dtype=float).copy()
+        double_support = gait.double_support_fraction * gait.step_period
+        steps = []
+        for index in range(num_steps):
+            swing = RIGHT if gait.support_side(index) == "left" else LEFT
+            steps.append(StepTiming(swing, gait.step_start_time(index) + double_support, gait.step_end_time(index)))
+        self.schedule = ContactSchedule(
+            steps, double_support, contact.touchdown_force_threshold, contact.touchdown_min_swing_fraction
+        )
+        self.end_time = gait.step_end_time(num_steps - 1)
+        self.plan: Plan | None = None
+        self.updates: list[NmpcUpdateRecord] = []
+        self._next_update = 0.0
+        self._blend = _Blend(start=-math.inf)
+        self._landing = [self.initial_soles[LEFT].copy(), self.initial_soles[RIGHT].copy()]
+        self._last_rpy: np.ndarray | None = None
+        self._rpy_rate = np.zeros(2)
+        self._last_time: float | None = None
+
+    # -- measured state -----------------------------------------------------------------------------------------
+    def _body_rates(self, t: float, measured: MeasuredState) -> np.ndarray:
+        rpy = np.asarray(measured.base_rpy[:2], dtype=float)
+        if self._last_rpy is not None and self._last_time is not None and t > self._last_time:
+            step = t - self._last_time
+            raw = (rpy - self._last_rpy) / step
+            alpha = step / (self.loop.rate_filter_time_constant + step)
+            self._rpy_rate = self._rpy_rate + alpha * (raw - self._rpy_rate)
+        self._last_rpy, self._last_time = rpy, t
+        return self._rpy_rate
+
+    def nmpc_state(self, t: float, measured: MeasuredState, theta_rate: np.ndarray) -> NmpcState:
+        """The NMPC's view of the measured state at ``t``."""
+        step_index = int(self.gait.step_index(t))
+        side = self.gait.support_side(step_index)
+        trailing = 1 - SIDE_INDEX[side]
+        # While the trailing foot is still down (double support), the CoP may be anywhere between both feet.
+        trailing_down = self.schedule.foot_state(t, trailing).in_contact
+        return NmpcState(
+            time=t,
+            com_pos=measured.com_position,
+            com_vel=measured.com_velocity,
+            theta=np.asarray(measured.base_rpy[:2], dtype=float),
+            theta_rate=theta_rate,
+            support_foot_pos=measured.sole_positions[SIDE_INDEX[side]],
+            support_side=side,
+            step_index=step_index,
+            trailing_foot_pos=measured.sole_positions[trailing] if trailing_down else None,
+        )
+
+    # -- plan sampling ------------------------------------------------------------------------------------------
+    def _plan_channels(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        assert self.plan is not None
+        sample = self.plan.state_at(min(max(t, self.plan.time), self.plan.horizon_end))
+        value = np.concatenate([sample.com_pos, sample.theta])
+        rate = np.concatenate([sample.com_vel, sample.theta_rate])
+        acc = np.concatenate([sample.com_acc, sample.theta_acc])
+        return value, rate, acc
+
+    def _channels(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        value, rate, acc = self._plan_channels(t)
+        fade = quintic_fade(self._blend.value, self._blend.rate, self._blend.acc, t - self._blend.start,
+                            self.loop.blend_time)
+        return value + fade[0], rate + fade[1], acc + fade[2]
+
+    def _update(self, t: float, measured: MeasuredState, theta_rate: np.ndarray) -> None:
+        previous = self._channels(t) if self.plan is not None else None
+        plan = self.nmpc.update(self.nmpc_state(t, measured, theta_rate))
+        self.plan = plan
+        if previous is not None:
+            new = self._plan_channels(t)
+            self._blend = _Blend(t, previous[0] - new[0], previous[1] - new[1], previous[2] - new[2])
+        self.updates.append(
+            NmpcUpdateRecord(
+                time=t,
+                solve_time_s=plan.stats.solve_time_s,
+                iterations=plan.stats.iterations,
+                status=plan.stats.status,
+                epsilon=plan.stats.epsilon,
+                slacks=plan.slacks.copy(),
+                step_location=plan.step_locations[0].copy(),
+                step_location_ref=plan.step_locations_ref[0].copy(),
+                final_dcm_offset=plan.final_dcm_offset.copy(),
+                dcm_bounds=plan.dcm_bounds.copy(),
+                final_dcm_in_horizon=bool(plan.final_dcm_in_horizon),
+                planned_cop=plan.cop[0].copy(),
+                support_location=plan.support_location[0].copy(),
+                support_side=plan.support_side,
+                step_index=plan.step_index,
+            )
+        )
+
+    # -- the reference ------------------------------------------------------------------------------------------
+    def reference(self, t: float, measured: MeasuredState) -> ControllerReference:
+        """Reference at time ``t`` (call once per tick, in increasing time)."""
+        self.schedule.update(t, measured.normal_forces)
+        theta_rate = self._body_rates(t, measured)
+        if t >= self._next_update - _TIME_TOLERANCE:
+            self._update(t, measured, theta_rate)
+            self._next_update += self.loop.update_period
+            while self._next_update <= t + _TIME_TOLERANCE:
+                self._next_update += self.loop.update_period
+        value, rate, acc = self._channels(t)
+        assert self.plan is not None
+        feet = []
+        for foot in (LEFT, RIGHT):
+            state = self.schedule.foot_state(t, foot)
+            if state.step_index >= 0:
+                step = self.schedule.steps[state.step_index]
+                if not state.in_contact:
+                    # Swinging: land on the NMPC's adjusted next footstep.
+                    self._landing[foot] = self.plan.step_locations[0].copy()
+                target = self._landing[foot] if not state.in_contact else measured.sole_positions[foot].copy()
+                feet.append(FootReference(state.in_contact, state.load, target, self.initial_yaw,
+                                          step.liftoff_time, step.touchdown_time))
+            else:
+                feet.append(FootReference(state.in_contact, state.load, measured.sole_positions[foot].copy(),
+                                          self.initial_yaw))
+        body_rpy = np.array([value[3], value[4], self.initial_yaw])
+        body_rate = np.array([rate[3], rate[4], 0.0])
+        body_acc = np.array([acc[3], acc[4], 0.0])
+        momentum_rate = np.array([self.config.inertia_x * acc[3], self.config.inertia_y * acc[4], 0.0])
+        return ControllerReference(
+            t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
+            (feet[0], feet[1]), momentum_rate,
+        )
+
+    # -- figures ------------------------------------------------------------------------------------------------
+    def figures(self) -> dict:
+        """Solve-time statistics, slacks and DCM-offset checks of the updates so far (JSON-ready)."""
+        if not self.updates:
+            return {"nmpc_updates": 0}
+        solve_ms = np.array([record.solve_time_s for record in self.updates]) * 1e3
+        slacks = np.array([record.slacks for record in self.updates])
+        statuses: dict[str, int] = {}
+        for record in self.updates:
+            statuses[record.status] = statuses.get(record.status, 0) + 1
+        return {
+            "nmpc_updates": len(self.updates),
+            "nmpc_solve_ms": {"median": float(np.median(solve_ms)), "p99": float(np.percentile(solve_ms, 99))},
+            "nmpc_iterations": {"median": float(np.median([r.iterations for r in self.updates])),
+                                "max": int(max(r.iterations for r in self.updates))},
+            "nmpc_statuses": statuses,
+            "max_cop_slack_m": float(np.max(np.abs(slacks))),
+        }

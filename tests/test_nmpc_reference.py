@@ -1,0 +1,89 @@
+"""The NMPC as the controller's reference source: quintic fade and continuity across 10 Hz updates."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controller.reference import MeasuredState
+from planner import GaitSchedule, NmpcConfig
+from sim.nmpc_reference import NmpcLoopConfig, NmpcReference, quintic_fade
+
+COM_HEIGHT = 0.508
+SOLES = np.array([[0.0, 0.0726, 0.0], [0.0, -0.0726, 0.0]])
+
+
+def test_quintic_fade_boundary_conditions():
+    rng = np.random.default_rng(3)
+    value, rate, acc = rng.normal(size=(3, 5))
+    at_start = quintic_fade(value, rate, acc, 0.0, 0.1)
+    for got, expected in zip(at_start, (value, rate, acc)):
+        np.testing.assert_allclose(got, expected, atol=1e-12)
+    near_end = quintic_fade(value, rate, acc, 0.1 - 1e-10, 0.1)  # the end jerk is O(60 e / d^3)
+    for got in near_end:
+        np.testing.assert_allclose(got, 0.0, atol=1e-4)
+    after = quintic_fade(value, rate, acc, 0.2, 0.1)
+    assert all(np.all(part == 0.0) for part in after)
+    # the derivatives are consistent with the value (finite differences)
+    tau, h = 0.037, 1e-6
+    plus, minus = quintic_fade(value, rate, acc, tau + h, 0.1), quintic_fade(value, rate, acc, tau - h, 0.1)
+    middle = quintic_fade(value, rate, acc, tau, 0.1)
+    np.testing.assert_allclose((plus[0] - minus[0]) / (2 * h), middle[1], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose((plus[1] - minus[1]) / (2 * h), middle[2], rtol=1e-5, atol=1e-5)
+
+
+def make_source() -> NmpcReference:
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    return NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=4)
+
+
+def test_reference_is_continuous_across_updates_when_the_robot_lags():
+    source = make_source()
+    dt = 0.001
+    previous = None
+    jumps = []
+    for tick in range(350):
+        t = tick * dt
+        # a robot that lags its reference by a growing error, so every replan starts off the previous plan
+        lag = np.array([0.0, -0.01 * t, 0.002 * t])
+        com = np.array([0.0, 0.0, COM_HEIGHT]) + (previous.com_position - np.array([0.0, 0.0, COM_HEIGHT]) if previous else 0.0) + lag * dt
+        measured = MeasuredState(t, com, np.zeros(3), SOLES, np.array([150.0, 150.0]), np.zeros(3))
+        ref = source.reference(t, measured)
+        if previous is not None:
+            jumps.append(
+                (
+                    np.abs(ref.com_position - previous.com_position).max(),
+                    np.abs(ref.com_velocity - previous.com_velocity).max(),
+                )
+            )
+        previous = ref
+    jumps = np.array(jumps)
+    assert len(source.updates) == 4
+    # Between ticks the position moves by at most v dt and the velocity by at most a dt: no jumps at updates.
+    assert jumps[:, 0].max() < 1e-3
+    assert jumps[:, 1].max() < 0.05
+    assert all(record.status in {"solved", "max_iterations"} for record in source.updates)
+
+
+def test_swing_target_is_the_adjusted_footstep():
+    source = make_source()
+    dt = 0.001
+    for tick in range(900):
+        t = tick * dt
+        measured = MeasuredState(t, np.array([0.0, 0.05, COM_HEIGHT]), np.zeros(3), SOLES, np.array([300.0, 0.0]),
+                                 np.zeros(3))
+        ref = source.reference(t, measured)
+    # at 0.9 s the right foot swings (step 0: lift-off 0.76 s, touch-down 1.4 s) towards the planned step
+    right = ref.feet[1]
+    assert not right.in_contact and ref.feet[0].in_contact
+    np.testing.assert_allclose(right.target_position, source.plan.step_locations[0])
+    assert right.touchdown_time == pytest.approx(1.4)
+
+
+def test_bad_loop_configuration_is_rejected():
+    with pytest.raises(ValueError, match="update_period"):
+        NmpcLoopConfig(update_period=-0.1)
+    gait = GaitSchedule(step_period=0.8)
+    with pytest.raises(ValueError, match="0.05"):
+        NmpcReference(NmpcConfig.finite_feet(dt=0.05), gait, SOLES, num_steps=2)
