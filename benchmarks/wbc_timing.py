@@ -1,0 +1,68 @@
+"""Whole-body controller timing: per-tick time and the real-time factor of a 10 s stepping run.
+
+Per tick (1 kHz): kinematics + dynamics (Pinocchio ``computeAllTerms`` + drift pass), QP build
+(reference -> command, tasks, constraints) and QP solve (ProxQP update + solve), measured inside
+the closed loop of ``sim.loop.run_wbc_scenario`` (MuJoCo, built-in LIP stepping reference). The
+real-time factor is simulated time / wall time of the whole loop, MuJoCo included, on one core
+(BLAS threads are pinned to 1 before numpy is imported).
+
+Usage: ``python benchmarks/wbc_timing.py [--duration 10] [--feet finite] [--json out.json]``
+Targets (issue 4): median tick <= 250 us, real-time factor >= 3.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from sim.loop import run_wbc_scenario  # noqa: E402
+
+TARGET_MEDIAN_TICK_US = 250.0
+"""Issue-4 target for the median controller tick [us]."""
+TARGET_REAL_TIME_FACTOR = 3.0
+"""Issue-4 target for the real-time factor [-]."""
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated stepping time [s]")
+    parser.add_argument("--feet", choices=("finite", "point"), default="finite")
+    parser.add_argument("--json", type=Path, default=None, help="write the results to this file")
+    args = parser.parse_args(argv)
+    run = run_wbc_scenario("step-in-place", planner="lip", feet=args.feet, duration_s=args.duration,
+                           record_series=False)
+    parts = run["wbc_step_parts_us"]
+    result = {
+        "scenario": "step-in-place",
+        "feet": args.feet,
+        "controller_rate_hz": run["controller_rate_hz"],
+        "sim_time_s": run["sim_time_s"],
+        "fell": run["fell"],
+        "tick_us": {"median": run["wbc_step_ms"]["median"] * 1e3, "p99": run["wbc_step_ms"]["p99"] * 1e3},
+        "tick_parts_us": parts,
+        "real_time_factor": run["real_time_factor"],
+        "targets": {"median_tick_us": TARGET_MEDIAN_TICK_US, "real_time_factor": TARGET_REAL_TIME_FACTOR},
+        "meets_targets": bool(run["wbc_step_ms"]["median"] * 1e3 <= TARGET_MEDIAN_TICK_US
+                              and run["real_time_factor"] >= TARGET_REAL_TIME_FACTOR),
+    }
+    print(f"tick (kinematics + dynamics + QP build + solve): median {result['tick_us']['median']:.0f} us, "
+          f"p99 {result['tick_us']['p99']:.0f} us")
+    for name, stats in parts.items():
+        print(f"  {name:20s} median {stats['median']:6.0f} us   p99 {stats['p99']:6.0f} us")
+    print(f"real-time factor of a {run['sim_time_s']:.1f} s stepping run: {result['real_time_factor']:.2f}")
+    if args.json is not None:
+        args.json.write_text(json.dumps(result, indent=2))
+    return result
+
+
+if __name__ == "__main__":
+    main()

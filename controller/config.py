@@ -1,0 +1,217 @@
+"""Configuration of the whole-body controller (frozen dataclasses, SI units).
+
+Every numeric constant used by the controller code paths lives here, with its unit
+in the docstring of the field's dataclass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+GRAVITY: float = 9.81
+"""Gravitational acceleration [m/s^2]."""
+
+
+@dataclass(frozen=True)
+class PdGains:
+    """Proportional-derivative gains of an acceleration-level task.
+
+    Attributes:
+        kp: stiffness [1/s^2].
+        kd: damping [1/s].
+    """
+
+    kp: float
+    kd: float
+
+    def __post_init__(self) -> None:
+        if self.kp < 0.0 or self.kd < 0.0:
+            raise ValueError(f"gains must be non-negative, got kp={self.kp}, kd={self.kd}")
+
+
+@dataclass(frozen=True)
+class TaskWeights:
+    """Weights of the quadratic cost terms (dimensionless after normalisation).
+
+    Each task's residual is expressed in its natural acceleration unit (m/s^2, rad/s^2) and
+    weighted by these numbers; forces are normalised by the robot weight m*g before weighting.
+
+    Attributes:
+        com: CoM acceleration task [1/(m/s^2)^2].
+        pelvis_orientation: pelvis roll/pitch/yaw acceleration task [1/(rad/s^2)^2].
+        torso_orientation: torso (chest) orientation task [1/(rad/s^2)^2].
+        swing_foot_position: swing-sole linear acceleration task [1/(m/s^2)^2].
+        swing_foot_orientation: swing-sole angular acceleration task [1/(rad/s^2)^2].
+        posture: joint-space posture task [1/(rad/s^2)^2].
+        angular_momentum: centroidal angular momentum damping [1/(N m)^2].
+        acceleration_regularisation: generalized acceleration regularisation [1/(rad/s^2)^2].
+        force_regularisation: contact force regularisation at full load [1/(m g)^2] per component.
+        leaving_foot_force: largest extra force penalty of an unloading foot (weight = base / load,
+            capped at base + this) [1/(m g)^2].
+    """
+
+    com: float = 10.0
+    pelvis_orientation: float = 3.0
+    torso_orientation: float = 1.0
+    swing_foot_position: float = 10.0
+    swing_foot_orientation: float = 3.0
+    posture: float = 0.05
+    angular_momentum: float = 0.01
+    acceleration_regularisation: float = 1.0e-4
+    force_regularisation: float = 1.0e-3
+    leaving_foot_force: float = 1.0
+
+
+@dataclass(frozen=True)
+class TaskGains:
+    """Feedback gains of the tasks (acceleration level).
+
+    Attributes:
+        com: CoM position/velocity feedback [1/s^2, 1/s].
+        pelvis_orientation: pelvis orientation feedback.
+        torso_orientation: torso orientation feedback.
+        swing_foot_position: swing-sole position feedback.
+        swing_foot_orientation: swing-sole orientation feedback.
+        posture: joint posture feedback.
+        angular_momentum_damping: centroidal angular momentum damping rate [1/s].
+        contact_damping: Baumgarte velocity damping of the stance-sole acceleration constraint [1/s].
+    """
+
+    com: PdGains = field(default_factory=lambda: PdGains(kp=100.0, kd=20.0))
+    pelvis_orientation: PdGains = field(default_factory=lambda: PdGains(kp=200.0, kd=28.0))
+    torso_orientation: PdGains = field(default_factory=lambda: PdGains(kp=100.0, kd=20.0))
+    swing_foot_position: PdGains = field(default_factory=lambda: PdGains(kp=400.0, kd=40.0))
+    swing_foot_orientation: PdGains = field(default_factory=lambda: PdGains(kp=200.0, kd=28.0))
+    posture: PdGains = field(default_factory=lambda: PdGains(kp=50.0, kd=14.0))
+    angular_momentum_damping: float = 10.0
+    contact_damping: float = 20.0
+
+
+@dataclass(frozen=True)
+class ContactConfig:
+    """Contact model of the QP.
+
+    Attributes:
+        friction_coefficient: Coulomb friction coefficient used in the QP (a conservative value
+            below the simulated one) [-].
+        max_normal_force_factor: upper bound of one foot's total normal force, in robot weights [-].
+        min_normal_force: lower bound of each contact point's normal force when fully loaded [N].
+        touchdown_force_threshold: measured normal force that declares an early touch-down [N].
+        touchdown_min_swing_fraction: fraction of the swing after which an early touch-down is accepted [-].
+        cop_margin: the corner forces act this far inside the sole edges, keeping the CoP inside [m].
+        torsional_friction_radius: lever arm of the yaw-moment friction bound of a finite foot [m].
+    """
+
+    friction_coefficient: float = 0.6
+    max_normal_force_factor: float = 2.0
+    min_normal_force: float = 0.0
+    touchdown_force_threshold: float = 30.0
+    touchdown_min_swing_fraction: float = 0.6
+    cop_margin: float = 0.01
+    torsional_friction_radius: float = 0.05
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """ProxQP settings and failure handling.
+
+    Attributes:
+        eps_abs: absolute primal/dual tolerance [-].
+        max_iter: maximum ProxQP iterations per tick [-].
+        warm_start: use the previous solution as initial guess [-].
+        fallback_torque_decay: factor applied to the previous torques on a QP failure (damped hold) [-].
+        fallback_joint_damping: joint damping added to the held torques on a QP failure [N m s/rad].
+    """
+
+    eps_abs: float = 1.0e-5
+    max_iter: int = 200
+    warm_start: bool = True
+    fallback_torque_decay: float = 0.98
+    fallback_joint_damping: float = 1.0
+
+
+@dataclass(frozen=True)
+class WbcConfig:
+    """Whole-body controller configuration.
+
+    Attributes:
+        dt: controller period [s] (1 kHz: one tick per MuJoCo step of 0.001 s).
+        weights: cost weights.
+        gains: task feedback gains.
+        contact: contact model.
+        solver: solver settings.
+        torque_limit_margin: fraction of the model torque limit the QP may use [-].
+        pelvis_frame: body frame name of the pelvis / floating base.
+        torso_frame: body frame name of the chest (None: no torso task).
+    """
+
+    dt: float = 0.001
+    weights: TaskWeights = field(default_factory=TaskWeights)
+    gains: TaskGains = field(default_factory=TaskGains)
+    contact: ContactConfig = field(default_factory=ContactConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    torque_limit_margin: float = 0.95
+    pelvis_frame: str = "Waist"
+    torso_frame: str | None = "DWYTorso"
+
+
+@dataclass(frozen=True)
+class SwingConfig:
+    """Swing-foot trajectory parameters.
+
+    Attributes:
+        lift_height: apex height above the higher of lift-off and landing heights [m].
+        landing_penetration: the landing target is placed this far below the ground so the sole
+            reaches it just before the scheduled touch-down time [m].
+        liftoff_weight_factor: swing-task weight multiplier right at lift-off, blending the hard
+            stance constraint into the soft swing task (no torque jump) [-].
+        liftoff_blend_duration: time over which the multiplier decays to 1 (smoothstep) [s].
+        retarget_lock_time: landing-point changes arriving later than this before touch-down are ignored [s].
+    """
+
+    lift_height: float = 0.05
+    landing_penetration: float = 0.002
+    liftoff_weight_factor: float = 100.0
+    liftoff_blend_duration: float = 0.05
+    retarget_lock_time: float = 0.05
+
+
+@dataclass(frozen=True)
+class GaitConfig:
+    """Timing and geometry of the built-in DCM/LIP stepping reference.
+
+    Attributes:
+        step_period: duration of one step (single + double support) [s].
+        double_support_fraction: fraction of the step spent in double support [-].
+        step_length: forward displacement per step [m].
+        n_steps: number of steps [-].
+        initial_standing: double-support time before the first lift-off [s].
+        final_standing: double-support time after the last touch-down [s].
+        footstep_adjustment_gain: gain on the predicted end-of-step DCM error [-].
+        max_footstep_adjustment: bound on the footstep correction per axis [m].
+        footstep_adjustment_deadband: predicted touch-down DCM error ignored by the adjustment [m].
+        min_step_width: smallest lateral distance of a landing point to the stance sole (no leg crossing) [m].
+        footstep_lock_time: the landing point is frozen this long before the touch-down [s].
+        footstep_adjustment_time_constant: first-order filter of the adjustment entering the plan, so
+            the reference DCM / CoM velocity do not jump [s].
+        relative_footstep_adjustment: landing points relative to the measured stance sole (True)
+            or to the nominal footstep plan (False) [-].
+        dcm_feedback_gain: point feet: VRP = r_ref + gain * (xi_meas - xi_ref) in double support [-].
+        lateral_vrp_offset: VRP shift from the sole centre towards the body midline [m].
+    """
+
+    step_period: float = 0.8
+    double_support_fraction: float = 0.2
+    step_length: float = 0.0
+    n_steps: int = 20
+    initial_standing: float = 0.6
+    final_standing: float = 1.0
+    footstep_adjustment_gain: float = 1.0
+    max_footstep_adjustment: float = 0.05
+    footstep_adjustment_deadband: float = 0.02
+    footstep_adjustment_time_constant: float = 0.05
+    footstep_lock_time: float = 0.1
+    min_step_width: float = 0.1
+    dcm_feedback_gain: float = 3.0
+    relative_footstep_adjustment: bool = False
+    lateral_vrp_offset: float = 0.0

@@ -1,0 +1,18 @@
+"""Whole-body QP constraints (each returns its rows)."""
+
+from controller.constraints.contact import ContactAcceleration
+from controller.constraints.cop import CopSupportConstraint
+from controller.constraints.dynamics import FloatingBaseDynamics
+from controller.constraints.friction import FrictionPyramid
+from controller.constraints.layout import ContactLayout, contact_wrench_jacobian_transpose
+from controller.constraints.torque_limits import TorqueLimits
+
+__all__ = [
+    "ContactAcceleration",
+    "ContactLayout",
+    "CopSupportConstraint",
+    "FloatingBaseDynamics",
+    "FrictionPyramid",
+    "TorqueLimits",
+    "contact_wrench_jacobian_transpose",
+]

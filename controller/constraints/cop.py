@@ -1,0 +1,56 @@
+"""Unilateral contact and CoP-inside-the-sole rows.
+
+With a 3-D force at each of the 4 sole corners, every corner normal force f_z,i >= 0 is exactly
+equivalent to the foot's CoP lying inside the sole rectangle (the CoP is the normal-force-weighted
+mean of the corners). Rows per point: f_min * load <= f_z,i <= load * F_max; per foot:
+sum_i f_z,i <= load * F_max (F_max = max_normal_force_factor * m g). ``load`` in [0, 1] comes from
+the contact schedule and ramps over double support for a smooth force hand-over; a swing foot has
+load 0, so its forces (and, through the friction rows, its tangential forces) are zero.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.constraints.layout import ContactLayout
+
+
+class CopSupportConstraint:
+    """Normal-force bounds (unilaterality, CoP in the sole, force hand-over).
+
+    Args:
+        layout: QP variable layout.
+        max_normal_force_factor: F_max in robot weights [-].
+        min_normal_force: per-point lower bound at full load [N].
+    """
+
+    def __init__(self, layout: ContactLayout, max_normal_force_factor: float, min_normal_force: float) -> None:
+        self.layout = layout
+        self.max_normal = max_normal_force_factor  # already in units of m g
+        self.min_normal = min_normal_force / layout.force_scale
+        npf = layout.points_per_foot
+        self.n_rows = 2 * npf + 2
+        c = np.zeros((self.n_rows, layout.n))
+        normals = layout.normal_indices()  # per foot, contiguous blocks of points_per_foot
+        c[np.arange(2 * npf), normals] = 1.0
+        for k in range(2):
+            c[2 * npf + k, normals[k * npf : (k + 1) * npf]] = 1.0
+        self._c = c
+        self._l = np.zeros(self.n_rows)
+        self._u = np.zeros(self.n_rows)
+        self._key: tuple[float, float] | None = None
+
+    def rows(self, loads: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(C, l, u) for the per-foot loads (2,) in [0, 1]."""
+        key = (float(loads[0]), float(loads[1]))
+        if key == self._key:
+            return self._c, self._l, self._u
+        self._key = key
+        npf = self.layout.points_per_foot
+        loads = np.clip(loads, 0.0, 1.0)
+        per_point_upper = np.repeat(loads * self.max_normal, npf)
+        self._u[: 2 * npf] = per_point_upper
+        self._l[: 2 * npf] = np.repeat(loads * self.min_normal, npf)
+        self._u[2 * npf :] = loads * self.max_normal
+        self._l[2 * npf :] = 0.0
+        return self._c, self._l, self._u

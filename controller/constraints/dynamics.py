@@ -1,0 +1,29 @@
+"""Floating-base (unactuated) rows of the equations of motion as equalities:
+
+    M_u v_dot + h_u - J_c,u^T f = 0        (6 rows)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.constraints.layout import ContactLayout
+
+
+class FloatingBaseDynamics:
+    """Equality rows of the 6 unactuated dynamics equations."""
+
+    n_rows = 6
+
+    def __init__(self, layout: ContactLayout) -> None:
+        self.layout = layout
+        self._a = np.zeros((6, layout.n))
+        self._b = np.zeros(6)
+
+    def rows(self, mass_matrix: np.ndarray, bias: np.ndarray, jc_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(A, b) with A x = b; jc_t is J_c^T (nv, n_f) of the normalised forces."""
+        nv = self.layout.nv
+        self._a[:, :nv] = mass_matrix[:6]
+        self._a[:, nv:] = -jc_t[:6]
+        np.negative(bias[:6], out=self._b)
+        return self._a, self._b

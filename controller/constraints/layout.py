@@ -1,0 +1,130 @@
+"""Layout of the QP decision vector x = [v_dot (nv); f_hat (n_f)] and the contact force map.
+
+Contact force variables are in world axes and normalised by the robot weight m g (f = m g f_hat),
+so the QP is well scaled. They are always present for both feet (fixed QP dimension): an unloaded
+or swing foot has its normal-force upper bound set to zero.
+
+* Finite feet, per foot (7 variables): the normal forces f_z,i at the 4 sole corners, the foot's
+  tangential force (f_x, f_y) and its yaw moment tau_z, all at the sole. Non-negative corner normals
+  make the CoP-inside-the-sole condition exact; friction is a linearised pyramid on the resultant
+  (|f_t| <= mu_l sum f_z,i) plus a torsion bound. (Full 3-D forces at the corners would need 24
+  variables instead of 14 and ~40 friction rows instead of 12; the solve is ~30 % slower.)
+* Point feet, per foot (3 variables): the force (f_x, f_y, f_z) at the sole site.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from controller.robot_model import RobotModel
+
+FINITE_FOOT_CORNERS = 4
+"""Contact corners per finite foot."""
+
+
+@dataclass(frozen=True)
+class ContactLayout:
+    """Index bookkeeping of the QP variables.
+
+    Attributes:
+        nv: generalized velocity dimension.
+        points_per_foot: 4 (finite feet, sole corners) or 1 (point feet).
+        force_scale: m g [N], the unit of the normalised force variables.
+    """
+
+    nv: int
+    points_per_foot: int
+    force_scale: float
+
+    @property
+    def point_feet(self) -> bool:
+        return self.points_per_foot == 1
+
+    @property
+    def forces_per_foot(self) -> int:
+        """3 for a point foot; corner normals + (f_x, f_y, tau_z) for a finite foot."""
+        return 3 if self.point_feet else self.points_per_foot + 3
+
+    @property
+    def n_forces(self) -> int:
+        return 2 * self.forces_per_foot
+
+    @property
+    def n(self) -> int:
+        return self.nv + self.n_forces
+
+    def force_slice(self, foot: int) -> slice:
+        start = self.nv + foot * self.forces_per_foot
+        return slice(start, start + self.forces_per_foot)
+
+    def normal_indices(self, foot: int | None = None) -> np.ndarray:
+        """Indices in x of the normal force variables (of one foot, or of both)."""
+        feet = range(2) if foot is None else (foot,)
+        if self.point_feet:
+            return np.array([self.nv + 3 * k + 2 for k in feet])
+        return np.concatenate([self.nv + k * self.forces_per_foot + np.arange(self.points_per_foot) for k in feet])
+
+    def tangential_indices(self, foot: int) -> tuple[int, int]:
+        """Indices in x of the foot's (f_x, f_y)."""
+        base = self.nv + foot * self.forces_per_foot + (0 if self.point_feet else self.points_per_foot)
+        return base, base + 1
+
+    def torsion_index(self, foot: int) -> int | None:
+        """Index in x of the foot's yaw moment (None for point feet)."""
+        return None if self.point_feet else self.nv + foot * self.forces_per_foot + self.points_per_foot + 2
+
+    def foot_wrenches(self, f_hat: np.ndarray) -> np.ndarray:
+        """(2, 4) per foot [f_x, f_y, f_z, tau_z] [N, N m] from the normalised variables."""
+        x = f_hat.reshape(2, self.forces_per_foot) * self.force_scale
+        out = np.zeros((2, 4))
+        if self.point_feet:
+            out[:, :3] = x
+        else:
+            npf = self.points_per_foot
+            out[:, 0:2] = x[:, npf : npf + 2]
+            out[:, 2] = x[:, :npf].sum(axis=1)
+            out[:, 3] = x[:, npf + 2]
+        return out
+
+
+def contact_wrench_jacobian_transpose(robot: RobotModel, layout: ContactLayout, cop_margin: float = 0.0) -> np.ndarray:
+    """J_c^T (nv, n_f): generalized force of the normalised contact variables (scaled by m g).
+
+    Per foot J_c^T = J_sole^T G with J_sole the 6-D sole Jacobian (LOCAL_WORLD_ALIGNED) and G the
+    (6, n) map from the foot's variables to its wrench at the sole: a corner normal force f_z e_z at
+    world offset r gives (0, 0, f_z, r_y f_z, -r_x f_z, 0); (f_x, f_y) act at the sole origin and
+    tau_z about the vertical. The corners are moved ``cop_margin`` [m] inwards, which keeps the CoP
+    that far from the sole edges.
+    """
+    out = np.empty((layout.nv, layout.n_forces))
+    npf, fpf = layout.points_per_foot, layout.forces_per_foot
+    grasp = _grasp_template(layout)
+    for k in range(2):
+        jac = robot.sole_jacobian(k)
+        if not layout.point_feet:
+            r = robot.corner_offsets_world(k, cop_margin)  # (npf, 3)
+            grasp[3, :npf] = r[:, 1] * layout.force_scale
+            grasp[4, :npf] = r[:, 0] * -layout.force_scale
+        np.matmul(jac.T, grasp, out=out[:, k * fpf : (k + 1) * fpf])
+    return out
+
+
+_GRASP_TEMPLATES: dict[ContactLayout, np.ndarray] = {}
+
+
+def _grasp_template(layout: ContactLayout) -> np.ndarray:
+    """The constant part of the per-foot wrench map G (6, forces_per_foot), scaled by m g (cached)."""
+    grasp = _GRASP_TEMPLATES.get(layout)
+    if grasp is None:
+        grasp = np.zeros((6, layout.forces_per_foot))
+        if layout.point_feet:
+            grasp[:3, :3] = np.eye(3)
+        else:
+            npf = layout.points_per_foot
+            grasp[2, :npf] = 1.0
+            grasp[0, npf], grasp[1, npf + 1], grasp[5, npf + 2] = 1.0, 1.0, 1.0
+        grasp *= layout.force_scale
+        _GRASP_TEMPLATES[layout] = grasp
+    return grasp

@@ -1,0 +1,45 @@
+"""Actuated rows of the equations of motion as torque-limit inequalities (tau is eliminated):
+
+    tau = M_a v_dot + h_a - J_c,a^T f,    -tau_max <= tau <= tau_max
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.constraints.layout import ContactLayout
+
+
+class TorqueLimits:
+    """Inequality rows of the actuated torques.
+
+    Args:
+        layout: QP variable layout.
+        torque_limits: (nv - 6,) [N m], already including any safety margin.
+    """
+
+    def __init__(self, layout: ContactLayout, torque_limits: np.ndarray) -> None:
+        self.layout = layout
+        self.torque_limits = np.asarray(torque_limits, float).copy()
+        self.n_rows = layout.nv - 6
+        self._c = np.zeros((self.n_rows, layout.n))
+        self._l = np.zeros(self.n_rows)
+        self._u = np.zeros(self.n_rows)
+
+    def rows(
+        self, mass_matrix: np.ndarray, bias: np.ndarray, jc_t: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(C, l, u) with l <= C x <= u."""
+        nv = self.layout.nv
+        self._c[:, :nv] = mass_matrix[6:]
+        self._c[:, nv:] = -jc_t[6:]
+        np.subtract(-self.torque_limits, bias[6:], out=self._l)
+        np.subtract(self.torque_limits, bias[6:], out=self._u)
+        return self._c, self._l, self._u
+
+    @staticmethod
+    def torques(
+        mass_matrix: np.ndarray, bias: np.ndarray, jc_t: np.ndarray, v_dot: np.ndarray, forces: np.ndarray
+    ) -> np.ndarray:
+        """tau = M_a v_dot + h_a - J_c,a^T f_hat."""
+        return mass_matrix[6:] @ v_dot + bias[6:] - jc_t[6:] @ forces

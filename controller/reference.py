@@ -1,0 +1,92 @@
+"""Per-tick reference fed to the whole-body controller by a reference source (LIP or NMPC).
+
+The closed loop calls ``source.reference(t, measured)`` every controller tick and passes the
+result to :class:`controller.locomotion.LocomotionController`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+LEFT, RIGHT = 0, 1
+"""Foot indices used throughout the controller."""
+
+
+@dataclass(frozen=True)
+class FootReference:
+    """Contact state and swing target of one foot.
+
+    Attributes:
+        in_contact: the sole is a stance contact (no-acceleration constraint active).
+        load: allowed share of the normal force in [0, 1] (ramps during double support) [-].
+        target_position: landing position of the sole site (world) for the current/next swing [m].
+        target_yaw: landing yaw of the sole [rad].
+        liftoff_time: start of the current/next swing [s].
+        touchdown_time: scheduled end of the current/next swing [s].
+    """
+
+    in_contact: bool
+    load: float
+    target_position: np.ndarray
+    target_yaw: float = 0.0
+    liftoff_time: float = float("inf")
+    touchdown_time: float = float("inf")
+
+
+@dataclass(frozen=True)
+class ControllerReference:
+    """Everything the whole-body controller tracks at one tick (world frame, SI units).
+
+    Attributes:
+        time: reference time [s].
+        com_position, com_velocity, com_acceleration: desired CoM [m, m/s, m/s^2].
+        body_rpy: desired upper-body roll, pitch, yaw [rad] (yaw is held).
+        body_rpy_rate: their rates [rad/s]; body_rpy_acceleration: [rad/s^2].
+        feet: (left, right) foot references.
+        angular_momentum_rate: feed-forward centroidal angular momentum rate [N m] (from the planner).
+    """
+
+    time: float
+    com_position: np.ndarray
+    com_velocity: np.ndarray
+    com_acceleration: np.ndarray
+    body_rpy: np.ndarray
+    body_rpy_rate: np.ndarray
+    body_rpy_acceleration: np.ndarray
+    feet: tuple[FootReference, FootReference]
+    angular_momentum_rate: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+@dataclass(frozen=True)
+class MeasuredState:
+    """What a reference source may read from the robot each tick (ground truth for now).
+
+    Attributes:
+        time: simulation time [s].
+        com_position, com_velocity: measured CoM [m, m/s].
+        sole_positions: (2, 3) sole site positions [m].
+        normal_forces: (2,) measured normal contact force per foot [N].
+        base_rpy: measured pelvis roll, pitch, yaw [rad].
+        base_angular_velocity: pelvis angular velocity, world axes [rad/s].
+        angular_momentum: centroidal angular momentum, world axes [N m s].
+    """
+
+    time: float
+    com_position: np.ndarray
+    com_velocity: np.ndarray
+    sole_positions: np.ndarray
+    normal_forces: np.ndarray
+    base_rpy: np.ndarray
+    base_angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    angular_momentum: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+class ReferenceSource(Protocol):
+    """Anything that produces a :class:`ControllerReference` per tick (LIP stepping, NMPC...)."""
+
+    def reference(self, t: float, measured: MeasuredState) -> ControllerReference:
+        """Reference at time t [s]."""
+        ...

@@ -1,0 +1,151 @@
+"""Swing-foot trajectories: quintic segments, smooth re-targeting mid-swing.
+
+Horizontal motion: one quintic from the lift-off state to the landing point with zero velocity and
+acceleration at the touch-down time. Vertical motion: a rise quintic to the apex (lift height above
+the higher of the lift-off and landing heights) at mid-swing, then a descent quintic to the landing
+height with zero velocity and acceleration at touch-down. When a new landing point or touch-down time
+arrives (the NMPC moves footsteps at 10 Hz), the active segments are re-planned from the current
+desired position, velocity and acceleration, so the reference stays C2 (no jumps in p, v or a).
+Changes arriving within ``SwingConfig.retarget_lock_time`` of the touch-down are ignored (a re-plan
+over a few milliseconds would demand huge accelerations).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from controller.config import SwingConfig
+
+_MIN_SEGMENT_DURATION = 1.0e-3
+"""Shortest segment re-planned [s]; closer to its end a segment is left as it is."""
+_RETARGET_TOLERANCE = 5.0e-4
+"""Landing-point change below which no re-planning happens [m] (a filtered target moves a little
+every tick; re-planning only when it has moved this much keeps the cost down)."""
+
+
+@dataclass(frozen=True)
+class QuinticSegment:
+    """Quintic polynomial p(t) on [t0, t1] for each column (axis), with p, v, a given at both ends."""
+
+    t0: float
+    t1: float
+    coefficients: np.ndarray  # (6, n_axes), in powers of tau = t - t0
+
+    @classmethod
+    def from_boundary(
+        cls,
+        t0: float,
+        t1: float,
+        p0: np.ndarray,
+        v0: np.ndarray,
+        a0: np.ndarray,
+        p1: np.ndarray,
+        v1: np.ndarray,
+        a1: np.ndarray,
+    ) -> "QuinticSegment":
+        """Segment matching (p, v, a) at t0 and t1 [m, m/s, m/s^2]."""
+        T = max(t1 - t0, _MIN_SEGMENT_DURATION)
+        p0, v0, a0, p1, v1, a1 = (np.atleast_1d(np.asarray(x, float)) for x in (p0, v0, a0, p1, v1, a1))
+        c0, c1, c2 = p0, v0, 0.5 * a0
+        # remaining three coefficients from the end conditions
+        dp = p1 - (c0 + c1 * T + c2 * T**2)
+        dv = v1 - (c1 + 2 * c2 * T)
+        da = a1 - 2 * c2
+        c3 = (10 * dp - 4 * dv * T + 0.5 * da * T**2) / T**3
+        c4 = (-15 * dp + 7 * dv * T - da * T**2) / T**4
+        c5 = (6 * dp - 3 * dv * T + 0.5 * da * T**2) / T**5
+        return cls(t0, t0 + T, np.vstack((c0, c1, c2, c3, c4, c5)))
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(p, v, a) at t, clamped to the segment (constant end state after t1)."""
+        hold = t >= self.t1
+        tau = (self.t1 - self.t0) if hold else max(t - self.t0, 0.0)
+        t2 = tau * tau
+        t3 = t2 * tau
+        basis = np.array([
+            [1.0, tau, t2, t3, t2 * t2, t3 * t2],
+            [0.0, 1.0, 2.0 * tau, 3.0 * t2, 4.0 * t3, 5.0 * t2 * t2],
+            [0.0, 0.0, 2.0, 6.0 * tau, 12.0 * t2, 20.0 * t3],
+        ])
+        pva = basis @ self.coefficients
+        if hold:
+            pva[1:] = 0.0
+        return pva[0], pva[1], pva[2]
+
+
+class SwingTrajectory:
+    """Swing-sole position reference from lift-off to touch-down.
+
+    Args:
+        start_position: sole position at lift-off (3,) [m].
+        liftoff_time: [s]; target: landing position (3,) [m]; touchdown_time: [s].
+        config: lift height and landing penetration.
+    """
+
+    def __init__(
+        self,
+        start_position: np.ndarray,
+        liftoff_time: float,
+        target: np.ndarray,
+        touchdown_time: float,
+        config: SwingConfig = SwingConfig(),
+    ) -> None:
+        self.config = config
+        self.liftoff_time = liftoff_time
+        self.start_position = np.asarray(start_position, float).copy()
+        self.target = np.asarray(target, float).copy()
+        self.touchdown_time = touchdown_time
+        zero2, zero1 = np.zeros(2), np.zeros(1)
+        self._xy = QuinticSegment.from_boundary(
+            liftoff_time, touchdown_time, self.start_position[:2], zero2, zero2, self.target[:2], zero2, zero2
+        )
+        self._apex_time = 0.5 * (liftoff_time + touchdown_time)
+        apex = self._apex_height()
+        self._rise = QuinticSegment.from_boundary(
+            liftoff_time, self._apex_time, self.start_position[2:], zero1, zero1, [apex], zero1, zero1
+        )
+        self._descent = QuinticSegment.from_boundary(
+            self._apex_time, touchdown_time, [apex], zero1, zero1, [self._landing_height()], zero1, zero1
+        )
+
+    def _apex_height(self) -> float:
+        return max(self.start_position[2], self.target[2]) + self.config.lift_height
+
+    def _landing_height(self) -> float:
+        return self.target[2] - self.config.landing_penetration
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Desired sole (position, velocity, acceleration) (3,) each at time t."""
+        pxy, vxy, axy = self._xy.evaluate(t)
+        segment = self._rise if t < self._apex_time else self._descent
+        pz, vz, az = segment.evaluate(t)
+        return (np.array([pxy[0], pxy[1], pz[0]]), np.array([vxy[0], vxy[1], vz[0]]),
+                np.array([axy[0], axy[1], az[0]]))
+
+    def retarget(self, t: float, target: np.ndarray, touchdown_time: float) -> None:
+        """Move the landing point / time at time t without discontinuity in p, v, a."""
+        target = np.asarray(target, float)
+        moved = (abs(target[0] - self.target[0]) >= _RETARGET_TOLERANCE
+                 or abs(target[1] - self.target[1]) >= _RETARGET_TOLERANCE
+                 or abs(target[2] - self.target[2]) >= _RETARGET_TOLERANCE)
+        if not moved and abs(touchdown_time - self.touchdown_time) < _MIN_SEGMENT_DURATION * 1e-3:
+            return
+        if min(touchdown_time, self.touchdown_time) - t < max(self.config.retarget_lock_time, _MIN_SEGMENT_DURATION):
+            return
+        p, v, a = self.evaluate(t)
+        self.target = target.copy()
+        self.touchdown_time = touchdown_time
+        zero2, zero1 = np.zeros(2), np.zeros(1)
+        self._xy = QuinticSegment.from_boundary(t, touchdown_time, p[:2], v[:2], a[:2], target[:2], zero2, zero2)
+        landing = [self._landing_height()]
+        if t < self._apex_time:
+            self._apex_time = max(0.5 * (self.liftoff_time + touchdown_time), t + _MIN_SEGMENT_DURATION)
+            apex = [self._apex_height()]
+            self._rise = QuinticSegment.from_boundary(t, self._apex_time, p[2:], v[2:], a[2:], apex, zero1, zero1)
+            self._descent = QuinticSegment.from_boundary(
+                self._apex_time, touchdown_time, apex, zero1, zero1, landing, zero1, zero1
+            )
+        else:
+            self._descent = QuinticSegment.from_boundary(t, touchdown_time, p[2:], v[2:], a[2:], landing, zero1, zero1)

@@ -1,0 +1,53 @@
+"""Centre-of-mass task: feed-forward acceleration plus PD feedback.
+
+    J_com v_dot + J_com_dot v = c_ddot_ref + Kp (c_ref - c) + Kd (c_dot_ref - c_dot)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.config import PdGains
+from controller.robot_model import RobotModel
+from controller.tasks.base import Task
+
+
+class CoMTask(Task):
+    """CoM position task.
+
+    Args:
+        weight: [1/(m/s^2)^2].
+        gains: kp [1/s^2], kd [1/s].
+    """
+
+    def __init__(self, weight: float, gains: PdGains) -> None:
+        super().__init__(weight)
+        self.gains = gains
+        self.position = np.zeros(3)
+        self.velocity = np.zeros(3)
+        self.acceleration = np.zeros(3)
+
+    @property
+    def dim(self) -> int:
+        return 3
+
+    def set_target(self, position: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> None:
+        """Desired CoM position [m], velocity [m/s] and acceleration [m/s^2] (world)."""
+        self.position = np.asarray(position, float)
+        self.velocity = np.asarray(velocity, float)
+        self.acceleration = np.asarray(acceleration, float)
+
+    def compute_error(self, robot: RobotModel) -> np.ndarray:
+        return self.position - robot.com_pos
+
+    def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
+        return robot.com_jacobian
+
+    def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
+        g = self.gains
+        return (
+            self.acceleration
+            + g.kp * (self.position - robot.com_pos)
+            + g.kd * (self.velocity - robot.com_vel)
+            - robot.com_drift
+        )

@@ -1,0 +1,331 @@
+"""Whole-body inverse-dynamics QP (assembly + ProxQP).
+
+Decision variables x = [v_dot (nv); f_hat (n_f)], f = m g f_hat: per finite foot the 4 sole-corner
+normal forces plus the tangential force and yaw moment, per point foot one 3-D force (see
+:mod:`controller.constraints.layout`), always present (fixed dimension, so the single dense ProxQP
+object is initialised once and only updated afterwards).
+
+    minimise    sum_tasks w ||A v_dot - b||^2 + f_hat^T W_f f_hat
+    subject to  M_u v_dot + h_u = J_c,u^T f                        (floating base, 6)
+                J_k v_dot + J_k_dot v = -K_d J_k v   (stance k)      (contacts)
+                l_load <= f_z,i <= u_load, |f_t| <= mu F_z           (unilateral, CoP, friction)
+                -tau_max <= M_a v_dot + h_a - J_c,a^T f <= tau_max   (torque limits)
+
+The torques follow from the actuated rows. A failed solve returns the previous torques, decayed
+and joint-damped, with the failure in ``WbcOutput.status``; the torques are never NaN.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+
+from controller.config import GRAVITY, WbcConfig
+from controller.constraints import (
+    ContactAcceleration,
+    ContactLayout,
+    CopSupportConstraint,
+    FloatingBaseDynamics,
+    FrictionPyramid,
+    TorqueLimits,
+    contact_wrench_jacobian_transpose,
+)
+from controller.robot_model import RobotModel
+from controller.tasks import (
+    AccelerationRegularisation,
+    AngularMomentumDamping,
+    BodyOrientationTask,
+    CoMTask,
+    ForceRegularisation,
+    PostureTask,
+    SolePoseTask,
+    Task,
+)
+
+STATUS_SOLVED = "solved"
+"""Status of a tick whose QP was solved."""
+
+
+@dataclass(frozen=True)
+class WbcCommand:
+    """Low-level per-tick targets of the QP (world frame, SI).
+
+    Attributes:
+        com_position, com_velocity, com_acceleration: CoM target [m, m/s, m/s^2].
+        body_rpy, body_rpy_rate, body_rpy_acceleration: upper-body orientation target [rad, rad/s, rad/s^2].
+        in_contact: per foot, stance constraint active.
+        loads: per foot normal-force share in [0, 1].
+        sole_positions, sole_velocities, sole_accelerations: (2, 3) sole targets (used for swing feet) [m, m/s, m/s^2].
+        sole_rotations: (2, 3, 3) sole orientation targets.
+        angular_momentum_rate: feed-forward centroidal angular momentum rate [N m].
+        swing_weight_scale: per foot multiplier of the swing-task weights (lift-off blending) [-].
+    """
+
+    com_position: np.ndarray
+    com_velocity: np.ndarray
+    com_acceleration: np.ndarray
+    body_rpy: np.ndarray
+    body_rpy_rate: np.ndarray
+    body_rpy_acceleration: np.ndarray
+    in_contact: tuple[bool, bool]
+    loads: np.ndarray
+    sole_positions: np.ndarray
+    sole_velocities: np.ndarray
+    sole_accelerations: np.ndarray
+    sole_rotations: np.ndarray
+    angular_momentum_rate: np.ndarray
+    swing_weight_scale: tuple[float, float] = (1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class WbcOutput:
+    """Result of one controller tick.
+
+    Attributes:
+        tau: actuated joint torques, Pinocchio order (nv - 6,) [N m].
+        status: ``"solved"`` or ``"fallback: <reason>"``.
+        v_dot: generalized accelerations of the QP (zeros on fallback).
+        foot_forces: (2, 3) total world force per foot from the QP [N].
+        foot_wrenches: (2, 4) per foot [f_x, f_y, f_z, tau_z] at the sole [N, N m].
+        force_variables: the normalised contact variables f_hat of the QP (f = m g f_hat).
+        iterations: ProxQP iterations.
+        solve_time_s: wall time of the ProxQP update + solve [s].
+        build_time_s: wall time of the QP assembly (targets, tasks, constraints) [s].
+    """
+
+    tau: np.ndarray
+    status: str
+    v_dot: np.ndarray
+    foot_forces: np.ndarray
+    foot_wrenches: np.ndarray
+    force_variables: np.ndarray
+    iterations: int
+    solve_time_s: float
+    build_time_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == STATUS_SOLVED
+
+
+class WholeBodyController:
+    """Assembles the tasks and constraints and solves the QP with one reused ProxQP object.
+
+    Args:
+        robot: robot model (updated by :meth:`step`).
+        config: controller configuration.
+        point_feet: one 3-D force per foot at the sole site instead of 4 corner forces.
+    """
+
+    def __init__(self, robot: RobotModel, config: WbcConfig = WbcConfig(), point_feet: bool = False) -> None:
+        self.robot = robot
+        self.config = config
+        w, gains, contact = config.weights, config.gains, config.contact
+        self.layout = ContactLayout(robot.nv, 1 if point_feet else 4, robot.mass * GRAVITY)
+        n = self.layout.n
+        # tasks
+        self.pelvis_id = robot.frame_id(config.pelvis_frame)
+        self.torso_id = robot.frame_id(config.torso_frame) if config.torso_frame else None
+        self.extra_frames = (self.pelvis_id,) + ((self.torso_id,) if self.torso_id is not None else ())
+        self.com_task = CoMTask(w.com, gains.com)
+        self.pelvis_task = BodyOrientationTask(self.pelvis_id, w.pelvis_orientation, gains.pelvis_orientation)
+        self.torso_task = (
+            BodyOrientationTask(self.torso_id, w.torso_orientation, gains.torso_orientation)
+            if self.torso_id is not None
+            else None
+        )
+        self.sole_tasks = [
+            SolePoseTask(k, w.swing_foot_position, w.swing_foot_orientation, gains.swing_foot_position,
+                         gains.swing_foot_orientation)
+            for k in range(2)
+        ]
+        self.posture_task = PostureTask(robot.nv, robot.q_reference, w.posture, gains.posture)
+        self.momentum_task = AngularMomentumDamping(w.angular_momentum, gains.angular_momentum_damping)
+        self.acc_reg = AccelerationRegularisation(robot.nv, w.acceleration_regularisation)
+        self.force_reg = ForceRegularisation(w.force_regularisation, w.leaving_foot_force)
+        self.tasks: list[Task] = [self.com_task, self.pelvis_task]
+        if self.torso_task is not None:
+            self.tasks.append(self.torso_task)
+        self.tasks += [*self.sole_tasks, self.posture_task, self.momentum_task]
+        # constraints
+        self.dynamics = FloatingBaseDynamics(self.layout)
+        self.contacts = ContactAcceleration(self.layout, gains.contact_damping)
+        self.friction = FrictionPyramid(self.layout, contact.friction_coefficient, contact.torsional_friction_radius)
+        self.cop = CopSupportConstraint(self.layout, contact.max_normal_force_factor, contact.min_normal_force)
+        self.torque_limits = TorqueLimits(self.layout, robot.torque_limits * config.torque_limit_margin)
+        self.n_eq = self.dynamics.n_rows + self.contacts.n_rows
+        self.n_in = self.torque_limits.n_rows + self.cop.n_rows + self.friction.n_rows
+        # preallocated QP data; constant rows are written once
+        self._h = np.zeros((n, n))
+        self._g = np.zeros(n)
+        self._a = np.zeros((self.n_eq, n))
+        self._b = np.zeros(self.n_eq)
+        self._c = np.zeros((self.n_in, n))
+        self._l = np.zeros(self.n_in)
+        self._u = np.zeros(self.n_in)
+        i0 = self.torque_limits.n_rows
+        i1 = i0 + self.cop.n_rows
+        self._rows_tau = slice(0, i0)
+        self._rows_cop = slice(i0, i1)
+        self._rows_fric = slice(i1, self.n_in)
+        fc, fl, fu = self.friction.rows()
+        self._c[self._rows_fric], self._l[self._rows_fric], self._u[self._rows_fric] = fc, fl, fu
+        self._c[self._rows_cop] = self.cop.rows(np.ones(2))[0]
+        self._force_diag = np.arange(robot.nv, n)
+        self._task_rows = sum(t.dim for t in self.tasks)
+        self._stack_a = np.zeros((self._task_rows, robot.nv))
+        self._stack_b = np.zeros(self._task_rows)
+        self._hvv = np.zeros((robot.nv, robot.nv))
+        self._gv = np.zeros(robot.nv)
+        self._diag_v = np.arange(robot.nv)
+        self.qp = proxsuite.proxqp.dense.QP(n, self.n_eq, self.n_in)
+        s = self.qp.settings
+        s.eps_abs = config.solver.eps_abs
+        s.eps_rel = 0.0
+        s.max_iter = config.solver.max_iter
+        s.verbose = False
+        self._warm = config.solver.warm_start
+        self._warm_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        self._cold_guess = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+        s.initial_guess = self._warm_guess if self._warm else self._cold_guess
+        self._initialised = False
+        self.previous_tau = np.zeros(robot.na)
+        self.failures = 0
+        self._jc_t = np.zeros((robot.nv, self.layout.n_forces))
+
+    # ------------------------------------------------------------------ assembly
+    def _set_targets(self, cmd: WbcCommand) -> None:
+        self.com_task.set_target(cmd.com_position, cmd.com_velocity, cmd.com_acceleration)
+        self.pelvis_task.set_rpy_target(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration)
+        if self.torso_task is not None:
+            self.torso_task.set_target(self.pelvis_task.rotation, self.pelvis_task.angular_velocity,
+                                       self.pelvis_task.angular_acceleration)
+        w = self.config.weights
+        for k, task in enumerate(self.sole_tasks):
+            task.set_target(cmd.sole_positions[k], cmd.sole_velocities[k], cmd.sole_accelerations[k],
+                            cmd.sole_rotations[k])
+            if not cmd.in_contact[k]:
+                task.active = True
+                scale = cmd.swing_weight_scale[k]
+                task.set_weights(w.swing_foot_position * scale, w.swing_foot_orientation * scale)
+            elif self.layout.point_feet:
+                # a point foot can rotate about its contact: keep the stance sole's orientation
+                task.active = True
+                task.set_weights(0.0, w.swing_foot_orientation)
+            else:
+                task.active = False
+        self.momentum_task.set_target(cmd.angular_momentum_rate)
+
+    def _assemble(self, cmd: WbcCommand) -> None:
+        robot, nv = self.robot, self.robot.nv
+        row = 0
+        stack_a, stack_b = self._stack_a, self._stack_b
+        for task in self.tasks:
+            k = task.dim
+            if not task.is_active():
+                stack_a[row : row + k] = 0.0
+                stack_b[row : row + k] = 0.0
+                row += k
+                continue
+            scale = task.row_scales()
+            a, b = task.residual(robot)
+            np.multiply(a, scale[:, None], out=stack_a[row : row + k])
+            np.multiply(b, scale, out=stack_b[row : row + k])
+            row += k
+        h = self._h
+        np.matmul(stack_a.T, stack_a, out=self._hvv)
+        self._hvv[self._diag_v, self._diag_v] += self.acc_reg.weight
+        h[:nv, :nv] = self._hvv
+        np.matmul(stack_a.T, stack_b, out=self._gv)
+        np.negative(self._gv, out=self._g[:nv])
+        h[self._force_diag, self._force_diag] = self.force_reg.diagonal(cmd.loads, self.layout.forces_per_foot)
+        jc_t = contact_wrench_jacobian_transpose(robot, self.layout, self.config.contact.cop_margin)
+        self._jc_t = jc_t
+        m, bias = robot.mass_matrix, robot.bias_forces
+        a_dyn, b_dyn = self.dynamics.rows(m, bias, jc_t)
+        a_con, b_con = self.contacts.rows(robot, cmd.in_contact)
+        nd = self.dynamics.n_rows
+        self._a[:nd], self._b[:nd] = a_dyn, b_dyn
+        self._a[nd:], self._b[nd:] = a_con, b_con
+        c_tau, l_tau, u_tau = self.torque_limits.rows(m, bias, jc_t)
+        self._c[self._rows_tau], self._l[self._rows_tau], self._u[self._rows_tau] = c_tau, l_tau, u_tau
+        loads = cmd.loads if (cmd.in_contact[0] and cmd.in_contact[1]) else np.where(cmd.in_contact, cmd.loads, 0.0)
+        _, l_cop, u_cop = self.cop.rows(loads)
+        self._l[self._rows_cop], self._u[self._rows_cop] = l_cop, u_cop
+
+    # ------------------------------------------------------------------ tick
+    def step(
+        self, q: np.ndarray, v: np.ndarray, cmd: WbcCommand, force_failure: bool = False, update_model: bool = True
+    ) -> WbcOutput:
+        """One controller tick: update the model, build and solve the QP, return torques.
+
+        Args:
+            q, v: state in Pinocchio conventions.
+            cmd: targets of this tick.
+            force_failure: treat this tick's QP as failed (for testing the fallback path).
+            update_model: run ``robot.update(q, v)`` first (False when the caller already did).
+        """
+        robot = self.robot
+        lp = self.layout
+        zero_forces = np.zeros(lp.n_forces)
+        if not math.isfinite(float(q.sum() + v.sum())):
+            return self._fallback(v, "non-finite state", zero_forces)
+        if update_model:
+            robot.update(q, v, self.extra_frames)
+        t_build = time.perf_counter()
+        self._set_targets(cmd)
+        self._assemble(cmd)
+        build_time = time.perf_counter() - t_build
+        if not math.isfinite(float(self._h.sum() + self._g.sum() + self._b.sum() + self._l[self._rows_tau].sum())):
+            return self._fallback(v, "non-finite QP data", zero_forces)
+        t0 = time.perf_counter()
+        if not self._initialised:
+            self.qp.init(self._h, self._g, self._a, self._b, self._c, self._l, self._u)
+            self._initialised = True
+        else:
+            self.qp.update(self._h, self._g, self._a, self._b, self._c, self._l, self._u)
+        self.qp.solve()
+        res = self.qp.results
+        status = res.info.status
+        iterations = int(res.info.iter)
+        if status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED and self._warm:
+            # a warm start across a contact change can trip ProxQP's infeasibility test: retry cold
+            self.qp.settings.initial_guess = self._cold_guess
+            self.qp.solve()
+            self.qp.settings.initial_guess = self._warm_guess
+            res = self.qp.results
+            status = res.info.status
+            iterations += int(res.info.iter)
+        solve_time = time.perf_counter() - t0
+        x = res.x
+        if force_failure:
+            return self._fallback(v, "forced failure", zero_forces, iterations, solve_time)
+        if status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED or not math.isfinite(float(x.sum())):
+            return self._fallback(v, f"solver status {status.name}", zero_forces, iterations, solve_time)
+        v_dot = x[: robot.nv].copy()
+        f_hat = x[robot.nv :]
+        tau = TorqueLimits.torques(robot.mass_matrix, robot.bias_forces, self._jc_t, v_dot, f_hat)
+        limit = robot.torque_limits
+        np.minimum(tau, limit, out=tau)
+        np.maximum(tau, -limit, out=tau)
+        self.previous_tau = tau
+        wrenches = lp.foot_wrenches(f_hat)
+        return WbcOutput(tau.copy(), STATUS_SOLVED, v_dot, wrenches[:, :3].copy(), wrenches, f_hat.copy(),
+                         iterations, solve_time, build_time)
+
+    def _fallback(
+        self, v: np.ndarray, reason: str, zero_forces: np.ndarray, iterations: int = 0, solve_time: float = 0.0
+    ) -> WbcOutput:
+        """Safe output on failure: previous torques, decayed, plus joint damping; never NaN."""
+        self.failures += 1
+        s = self.config.solver
+        joint_v = np.nan_to_num(v[6:], nan=0.0, posinf=0.0, neginf=0.0)
+        tau = s.fallback_torque_decay * self.previous_tau - s.fallback_joint_damping * joint_v
+        tau = np.clip(np.nan_to_num(tau), -self.robot.torque_limits, self.robot.torque_limits)
+        self.previous_tau = tau
+        return WbcOutput(tau, f"fallback: {reason}", np.zeros(self.robot.nv), np.zeros((2, 3)), np.zeros((2, 4)),
+                         zero_forces, iterations, solve_time)

@@ -1,0 +1,55 @@
+"""Swing-foot trajectories: boundary conditions, lift height, C2 re-targeting."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controller.config import SwingConfig
+from controller.swing_trajectory import QuinticSegment, SwingTrajectory
+
+CONFIG = SwingConfig()
+
+
+def test_quintic_boundary_conditions() -> None:
+    seg = QuinticSegment.from_boundary(1.0, 2.0, [0.0], [1.0], [2.0], [3.0], [-1.0], [0.5])
+    p, v, a = seg.evaluate(1.0)
+    np.testing.assert_allclose([p[0], v[0], a[0]], [0.0, 1.0, 2.0], atol=1e-12)
+    p, v, a = seg.evaluate(2.0 - 1e-12)
+    np.testing.assert_allclose([p[0], v[0], a[0]], [3.0, -1.0, 0.5], atol=1e-8)
+
+
+def test_swing_lifts_and_lands_with_zero_velocity() -> None:
+    start, target = np.array([0.0, -0.07, 0.0]), np.array([0.2, -0.07, 0.0])
+    traj = SwingTrajectory(start, 1.0, target, 1.64, CONFIG)
+    p, v, a = traj.evaluate(1.0)
+    np.testing.assert_allclose(p, start, atol=1e-12)
+    np.testing.assert_allclose(v, 0.0, atol=1e-12)
+    p_mid, _, _ = traj.evaluate(1.32)
+    assert p_mid[2] == pytest.approx(CONFIG.lift_height)
+    p, v, a = traj.evaluate(1.64)
+    np.testing.assert_allclose(p[:2], target[:2], atol=1e-12)
+    assert p[2] == pytest.approx(-CONFIG.landing_penetration)
+    np.testing.assert_allclose(v, 0.0, atol=1e-9)
+    np.testing.assert_allclose(a, 0.0, atol=1e-9)
+    heights = [traj.evaluate(t)[0][2] for t in np.linspace(1.0, 1.64, 65)]
+    assert max(heights) <= CONFIG.lift_height + 1e-9
+
+
+@pytest.mark.parametrize("t_retarget", [1.1, 1.4, 1.55])
+def test_retargeting_is_continuous(t_retarget: float) -> None:
+    traj = SwingTrajectory(np.zeros(3), 1.0, np.array([0.1, 0.0, 0.0]), 1.64, CONFIG)
+    before = traj.evaluate(t_retarget)
+    new_target = np.array([0.15, 0.03, 0.02])
+    traj.retarget(t_retarget, new_target, 1.7)
+    after = traj.evaluate(t_retarget)
+    for x, y in zip(before, after):
+        np.testing.assert_allclose(x, y, atol=1e-9)
+    p, v, _ = traj.evaluate(1.7)
+    np.testing.assert_allclose(p[:2], new_target[:2], atol=1e-9)
+    assert p[2] == pytest.approx(new_target[2] - CONFIG.landing_penetration)
+    np.testing.assert_allclose(v, 0.0, atol=1e-9)
+    # no jumps afterwards: velocity changes per ms stay bounded
+    ts = np.arange(t_retarget, 1.7, 1e-3)
+    vel = np.array([traj.evaluate(t)[1] for t in ts])
+    assert np.abs(np.diff(vel, axis=0)).max() < 0.05

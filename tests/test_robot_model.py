@@ -1,0 +1,106 @@
+"""RobotModel (Pinocchio) against MuJoCo and finite differences."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from controller.g1 import g1_robot
+from controller.robot_model import RobotModel
+from sim.scene import ROBOT_XML, load_model
+from sim.state import mujoco_to_pinocchio
+
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel.from_mjcf(ROBOT_XML)
+
+
+def _random_state(robot: RobotModel, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    q = robot.q_reference.copy()
+    q[:3] += rng.normal(0.0, 0.05, 3)
+    quat = pin.Quaternion(pin.exp3(rng.normal(0.0, 0.2, 3)))
+    q[3:7] = quat.coeffs()
+    q[7:] += rng.normal(0.0, 0.2, robot.na)
+    return q, rng.normal(0.0, 0.5, robot.nv)
+
+
+def test_mass_limits_and_keyframe_match_mujoco(robot: RobotModel) -> None:
+    model = load_model()
+    data = mujoco.MjData(model)
+    assert robot.mass == pytest.approx(float(model.body_subtreemass[1]), rel=1e-9)
+    assert robot.na == model.nu == 23
+    for a in range(model.nu):
+        joint = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(model.actuator_trnid[a, 0]))
+        k = robot.actuated_joint_names.index(joint)
+        assert robot.torque_limits[k] == pytest.approx(model.actuator_ctrlrange[a, 1])
+    mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
+    mujoco.mj_forward(model, data)
+    q, v = mujoco_to_pinocchio(data.qpos, data.qvel)
+    np.testing.assert_allclose(q, robot.q_reference, atol=1e-12)
+    robot.update(q, v)
+    np.testing.assert_allclose(robot.com_pos, data.subtree_com[1], atol=1e-9)
+    for k, site in enumerate(("l_sole", "r_sole")):
+        np.testing.assert_allclose(robot.sole_placement(k).translation, data.site(site).xpos, atol=1e-9)
+
+
+def test_velocities_match_mujoco(robot: RobotModel) -> None:
+    model = load_model()
+    data = mujoco.MjData(model)
+    q, v = _random_state(robot, 1)
+    from sim.state import pinocchio_to_mujoco
+
+    data.qpos[:], data.qvel[:] = pinocchio_to_mujoco(q, v)
+    mujoco.mj_forward(model, data)
+    robot.update(q, v)
+    vel6 = np.zeros(6)
+    for k, site in enumerate(("l_sole", "r_sole")):
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, model.site(site).id, vel6, 0)
+        np.testing.assert_allclose(robot.sole_velocity(k)[:3], vel6[3:], atol=1e-9)
+        np.testing.assert_allclose(robot.sole_velocity(k)[3:], vel6[:3], atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_drift_terms_match_finite_differences(robot: RobotModel, seed: int) -> None:
+    """J_dot v from the zero-acceleration pass equals d/dt (J v) along (q, v) at zero v_dot."""
+    q, v = _random_state(robot, seed)
+    h = 1e-6
+    robot.update(q, v)
+    sole_v0 = [robot.sole_velocity(k).copy() for k in range(2)]
+    com_v0 = robot.com_vel.copy()
+    drift = [robot.sole_drift(k).copy() for k in range(2)]
+    com_drift = robot.com_drift.copy()
+    q1 = pin.integrate(robot.model, q, v * h)
+    robot.update(q1, v)
+    for k in range(2):
+        # the LOCAL_WORLD_ALIGNED velocity derivative is the classical acceleration
+        np.testing.assert_allclose((robot.sole_velocity(k) - sole_v0[k]) / h, drift[k], atol=1e-4, rtol=1e-4)
+    np.testing.assert_allclose((robot.com_vel - com_v0) / h, com_drift, atol=1e-4, rtol=1e-4)
+
+
+def test_com_jacobian_matches_finite_differences(robot: RobotModel) -> None:
+    q, _ = _random_state(robot, 3)
+    robot.update(q, np.zeros(robot.nv))
+    jac = robot.com_jacobian.copy()
+    com0 = robot.com_pos.copy()
+    h = 1e-7
+    numeric = np.zeros_like(jac)
+    for i in range(robot.nv):
+        dv = np.zeros(robot.nv)
+        dv[i] = h
+        robot.update(pin.integrate(robot.model, q, dv), np.zeros(robot.nv))
+        numeric[:, i] = (robot.com_pos - com0) / h
+    np.testing.assert_allclose(numeric, jac, atol=1e-5)
+
+
+def test_g1_urdf_builds_with_sole_frames() -> None:
+    robot = g1_robot()
+    assert robot.mass == pytest.approx(33.34, abs=0.05)
+    assert robot.na == 29
+    assert np.all(np.isfinite(robot.torque_limits)) and np.all(robot.torque_limits > 0)
+    robot.update(robot.q_reference, np.zeros(robot.nv))
+    assert min(robot.sole_placement(k).translation[2] for k in range(2)) == pytest.approx(0.0, abs=1e-12)
