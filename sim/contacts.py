@@ -70,62 +70,117 @@ class ContactMeasurement:
         return self.left if side == "left" else self.right
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays (numpy's ``np.cross`` costs ~30 us on small arrays)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
 class ContactSensor:
-    """Reads contact forces of the soles and reports CoPs and non-foot contacts."""
+    """Reads contact forces of the soles and reports CoPs and non-foot contacts (vectorised over contacts)."""
 
     def __init__(self, model: mujoco.MjModel, min_normal_force: float = DEFAULT_MIN_NORMAL_FORCE) -> None:
         if not (np.isfinite(min_normal_force) and min_normal_force >= 0.0):
             raise ValueError(f"min_normal_force must be a finite non-negative force, got {min_normal_force!r} N")
         self.model = model
         self.min_normal_force = float(min_normal_force)
-        self._sole_geom = {side: model.geom(SOLE_GEOMS[side]).id for side in SIDES}
-        self._sole_site = {side: model.site(SOLE_SITES[side]).id for side in SIDES}
-        self._geom_side = {geom_id: side for side, geom_id in self._sole_geom.items()}
+        self._sole_site = np.array([model.site(SOLE_SITES[side]).id for side in SIDES])
+        # Side index (0 left, 1 right) of every geom, -1 for geoms that are not soles.
+        self._geom_side = np.full(model.ngeom, -1, dtype=int)
+        for index, side in enumerate(SIDES):
+            self._geom_side[model.geom(SOLE_GEOMS[side]).id] = index
         # Environment = geoms of the world body (floor, stairs, ceiling).
         self._is_environment = model.geom_bodyid == 0
         self._force6 = np.zeros(6)
 
+    def sole_wrenches(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
+        """Per-foot contact force (2, 3) and moment about the sole site (2, 3) in the world frame, the number of
+        contact points per foot (2,), and the names of non-foot robot geoms touching the environment."""
+        forces = np.zeros((2, 3))
+        moments = np.zeros((2, 3))
+        counts = np.zeros(2, dtype=int)
+        ncon = data.ncon
+        if ncon == 0:
+            return forces, moments, counts, ()
+        geoms = data.contact.geom[:ncon]
+        env = self._is_environment[geoms]
+        mixed = env[:, 0] != env[:, 1]
+        robot_is_first = ~env[:, 0]
+        robot_geom = np.where(robot_is_first, geoms[:, 0], geoms[:, 1])
+        side = np.where(mixed, self._geom_side[robot_geom], -2)
+        others = self._names(robot_geom[side == -1])
+        feet = np.flatnonzero(side >= 0)
+        if feet.size == 0:
+            return forces, moments, counts, others
+        local = np.empty((feet.size, 3))
+        for row, index in enumerate(feet):
+            mujoco.mj_contactForce(self.model, data, int(index), self._force6)
+            local[row] = self._force6[:3]
+        frames = data.contact.frame[feet].reshape(-1, 3, 3)
+        # Force on geom2 (the normal points from geom1 to geom2); the robot gets the opposite when it is geom1.
+        world = (frames.transpose(0, 2, 1) @ local[:, :, None])[:, :, 0]
+        world[robot_is_first[feet]] *= -1.0
+        foot_side = side[feet]
+        lever = data.contact.pos[feet] - data.site_xpos[self._sole_site[foot_side]]
+        torque = _cross(lever, world)
+        for index in range(2):
+            mask = foot_side == index
+            forces[index] = world[mask].sum(axis=0)
+            moments[index] = torque[mask].sum(axis=0)
+            counts[index] = int(mask.sum())
+        return forces, moments, counts, others
+
+    def _names(self, geom_ids: np.ndarray) -> tuple[str, ...]:
+        return tuple(
+            mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, int(geom)) or str(int(geom))
+            for geom in np.unique(geom_ids)
+        )
+
+    def non_foot_contacts(self, data: mujoco.MjData) -> tuple[str, ...]:
+        """Names of robot geoms other than the soles touching the environment (for fall detection)."""
+        ncon = data.ncon
+        if ncon == 0:
+            return ()
+        geoms = data.contact.geom[:ncon]
+        env = self._is_environment[geoms]
+        robot_geom = np.where(env[:, 0], geoms[:, 1], geoms[:, 0])[env[:, 0] != env[:, 1]]
+        return self._names(robot_geom[self._geom_side[robot_geom] < 0])
+
+    def sole_cops(self, data: mujoco.MjData) -> tuple[np.ndarray, list[np.ndarray | None]]:
+        """Per-foot vertical force (2,) and CoP (world, on the sole plane; None without contact): the cheap
+        per-tick subset of :meth:`measure`."""
+        forces, moments, _, _ = self.sole_wrenches(data)
+        cops: list[np.ndarray | None] = []
+        for index in range(2):
+            normal = forces[index, 2]
+            if normal > self.min_normal_force:
+                origin = data.site_xpos[self._sole_site[index]]
+                cops.append(origin + np.array([-moments[index, 1] / normal, moments[index, 0] / normal, 0.0]))
+            else:
+                cops.append(None)
+        return forces[:, 2].copy(), cops
+
     def measure(self, data: mujoco.MjData) -> ContactMeasurement:
         """Measure the contact state of ``data`` (after ``mj_forward`` or ``mj_step``)."""
-        forces = {side: np.zeros(3) for side in SIDES}
-        moments = {side: np.zeros(3) for side in SIDES}
-        counts = {side: 0 for side in SIDES}
-        origins = {side: data.site_xpos[self._sole_site[side]].copy() for side in SIDES}
-        others: list[str] = []
-        for index in range(data.ncon):
-            contact = data.contact[index]
-            geom1, geom2 = int(contact.geom1), int(contact.geom2)
-            env1, env2 = self._is_environment[geom1], self._is_environment[geom2]
-            if env1 == env2:
-                continue
-            robot_geom = geom2 if env1 else geom1
-            side = self._geom_side.get(robot_geom)
-            if side is None:
-                others.append(mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, robot_geom) or str(robot_geom))
-                continue
-            mujoco.mj_contactForce(self.model, data, index, self._force6)
-            frame = contact.frame.reshape(3, 3)
-            # Force on geom2 (the normal points from geom1 to geom2); the robot gets the opposite when it is geom1.
-            force_world = frame.T @ self._force6[:3]
-            if robot_geom == geom1:
-                force_world = -force_world
-            forces[side] += force_world
-            moments[side] += np.cross(contact.pos - origins[side], force_world)
-            counts[side] += 1
+        forces, moments, counts, others = self.sole_wrenches(data)
         feet = {}
-        for side in SIDES:
-            normal = float(forces[side][2])
+        for index, side in enumerate(SIDES):
+            origin = data.site_xpos[self._sole_site[index]]
+            normal = float(forces[index, 2])
             in_contact = normal > self.min_normal_force
             cop = None
             if in_contact:
-                cop = origins[side] + np.array([-moments[side][1] / normal, moments[side][0] / normal, 0.0])
-            feet[side] = FootContact(side, in_contact, normal, forces[side], cop, counts[side])
+                cop = origin + np.array([-moments[index, 1] / normal, moments[index, 0] / normal, 0.0])
+            feet[side] = FootContact(side, in_contact, normal, forces[index].copy(), cop, int(counts[index]))
         return ContactMeasurement(
             left=feet["left"],
             right=feet["right"],
             global_cop=self._global_cop(feet),
             total_normal_force=feet["left"].normal_force + feet["right"].normal_force,
-            non_foot_floor_contacts=tuple(others),
+            non_foot_floor_contacts=others,
         )
 
     @staticmethod

@@ -27,10 +27,10 @@ from controller.locomotion import LocomotionController
 from controller.reference import ControllerReference, MeasuredState, ReferenceSource
 from controller.robot_model import RobotModel
 from controller.standing_reference import BodyPitchConfig, StandingReference, SwayConfig
+from sim.contacts import ContactSensor
 from sim.falls import Fall, FallDetector
 from sim.push import Push, PushSchedule
-from sim.contacts import DEFAULT_MIN_NORMAL_FORCE
-from sim.scene import ROBOT_XML, SOLE_GEOMS, SOLE_SITES, load_model
+from sim.scene import ROBOT_XML, load_model
 from sim.state import mujoco_to_pinocchio, pinocchio_to_mujoco
 
 SCENARIOS = ("stand", "sway", "step-in-place", "walk")
@@ -66,65 +66,6 @@ class PushSpec:
     direction_deg: float
     time: float
     duration: float
-
-
-class SoleContactReader:
-    """Per-foot normal force and CoP from the MuJoCo contacts, cheap enough for every tick.
-
-    (Same physics as :class:`sim.contacts.ContactSensor`, vectorised, without its per-contact
-    ``np.cross`` calls, which cost ~40 us each; tests check both agree.)
-    """
-
-    def __init__(self, model: mujoco.MjModel, min_normal_force: float) -> None:
-        self.model = model
-        self.min_normal_force = min_normal_force
-        self.sole_geoms = np.array([model.geom(SOLE_GEOMS[side]).id for side in ("left", "right")])
-        self.sole_sites = [model.site(SOLE_SITES[side]).id for side in ("left", "right")]
-        self._f6 = np.zeros(6)
-        self._is_environment = model.geom_bodyid == 0
-
-    def non_foot_contacts(self, data: mujoco.MjData) -> tuple[str, ...]:
-        """Names of robot geoms other than the soles touching the environment (vectorised)."""
-        ncon = data.ncon
-        if ncon == 0:
-            return ()
-        g1, g2 = data.contact.geom1[:ncon], data.contact.geom2[:ncon]
-        env1, env2 = self._is_environment[g1], self._is_environment[g2]
-        robot_geom = np.where(env1, g2, g1)[env1 != env2]
-        others = robot_geom[(robot_geom != self.sole_geoms[0]) & (robot_geom != self.sole_geoms[1])]
-        return tuple(mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) or str(int(g))
-                     for g in np.unique(others))
-
-    def read(self, data: mujoco.MjData) -> tuple[np.ndarray, list[np.ndarray | None]]:
-        """(normal forces (2,) [N], CoPs (world, on the sole plane) or None per foot)."""
-        ncon = data.ncon
-        normal = np.zeros(2)
-        cops: list[np.ndarray | None] = [None, None]
-        if ncon == 0:
-            return normal, cops
-        contact = data.contact
-        g1, g2 = contact.geom1[:ncon], contact.geom2[:ncon]
-        origins = [data.site_xpos[s] for s in self.sole_sites]
-        for k in range(2):
-            sole = self.sole_geoms[k]
-            idx = np.flatnonzero((g1 == sole) | (g2 == sole))
-            if idx.size == 0:
-                continue
-            local = np.empty((idx.size, 3))
-            for j, i in enumerate(idx):
-                mujoco.mj_contactForce(self.model, data, int(i), self._f6)
-                local[j] = self._f6[:3]
-            frames = contact.frame[idx].reshape(-1, 3, 3)
-            world = np.einsum("nji,nj->ni", frames, local)  # frame rows are the contact axes
-            world[g1[idx] == sole] *= -1.0  # force on geom2; the sole gets the opposite when it is geom1
-            r = contact.pos[idx] - origins[k]
-            fz = float(world[:, 2].sum())
-            normal[k] = fz
-            if fz > self.min_normal_force:
-                mx = float(np.sum(r[:, 1] * world[:, 2] - r[:, 2] * world[:, 1]))
-                my = float(np.sum(r[:, 2] * world[:, 0] - r[:, 0] * world[:, 2]))
-                cops[k] = origins[k] + np.array([-my / fz, mx / fz, 0.0])
-        return normal, cops
 
 
 def _rpy(rotation: np.ndarray) -> np.ndarray:
@@ -232,8 +173,8 @@ def run_wbc_scenario(
         for a in range(model.nu)
     ])
     limits = robot.torque_limits
-    reader = SoleContactReader(model, DEFAULT_MIN_NORMAL_FORCE)
     falls = FallDetector(model)
+    sensor = ContactSensor(model)
     pushes: list[Push] = []
     if push is not None:
         if isinstance(push, PushSpec):
@@ -289,7 +230,7 @@ def run_wbc_scenario(
         t0 = time.perf_counter()
         controller.update_model(q, v)
         t_model = time.perf_counter() - t0
-        normal_forces, cops = reader.read(data)
+        normal_forces, cops = sensor.sole_cops(data)
         soles = np.stack([robot.sole_placement(k).translation for k in range(2)])
         base_rot = robot.frame_placement(controller.wbc.pelvis_id).rotation
         measured = MeasuredState(t, robot.com_pos.copy(), robot.com_vel.copy(), soles, normal_forces,
@@ -360,7 +301,7 @@ def run_wbc_scenario(
         push_schedule.apply(data)
         mujoco.mj_step(model, data)
         if tick % FALL_CHECK_PERIOD == 0 or tick == n_ticks - 1:
-            others = reader.non_foot_contacts(data)
+            others = sensor.non_foot_contacts(data)
             if others:
                 non_foot_ticks += 1
                 non_foot_names.update(others)
