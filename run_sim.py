@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-DEFAULT_SCENARIO = "stand"
+DEFAULT_SCENARIO = "push"
 
 
 @dataclass(frozen=True)
@@ -49,14 +49,52 @@ def _run_wbc(scenario: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
 
         return run_wbc_scenario(
             scenario,
-            planner=args.planner,
-            feet=args.feet,
+            planner="lip",
+            feet=args.feet or "finite",
             duration_s=args.duration,
             push=_push_options(args),
             seed=args.seed,
         )
 
     return run
+
+
+def _run_closed_loop(scenario: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
+    def run(args: argparse.Namespace) -> dict[str, Any]:
+        from sim.closed_loop import run_closed_loop
+
+        return run_closed_loop(
+            scenario,
+            planner=args.planner,
+            feet=args.feet,
+            strategies=args.strategies,
+            duration_s=args.duration,
+            push=_push_options(args),
+            seed=args.seed,
+        )
+
+    return run
+
+
+def _run_max_push(args: argparse.Namespace) -> dict[str, Any]:
+    from sim.closed_loop import push_verdict
+    from sim.max_push import MaxPushQuery, sweep_max_push
+
+    directions = args.push_direction_list or [args.push_direction]
+    queries = [
+        MaxPushQuery(
+            direction_deg=direction,
+            strategies=args.strategies,
+            feet=args.feet or "finite",
+            planner=args.planner,
+            push_time_s=args.push_time,
+            push_duration_s=args.push_duration,
+            options=(("scenario", "point-feet" if args.feet == "point" else "push"), ("seed", args.seed)),
+        )
+        for direction in directions
+    ]
+    results = sweep_max_push(queries, push_verdict, processes=args.processes)
+    return {"scenario": "max-push", "results": [result.to_json() for result in results]}
 
 
 def _run_ipf(scenario: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
@@ -68,12 +106,19 @@ def _run_ipf(scenario: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
     return run
 
 
+def _closed_loop_entries() -> dict[str, ScenarioEntry]:
+    from sim.closed_loop import SCENARIOS as CLOSED_LOOP
+
+    return {name: ScenarioEntry(spec.description, _run_closed_loop(name)) for name, spec in CLOSED_LOOP.items()}
+
+
 SCENARIOS: dict[str, ScenarioEntry] = {
-    "stand": ScenarioEntry("stand on both feet from the 'stand' keyframe (whole-body QP, MuJoCo)", _run_wbc("stand")),
-    "step-in-place": ScenarioEntry(
-        "step in place, 0.8 s step period, finite feet (whole-body QP + stepping reference)", _run_wbc("step-in-place")
+    **_closed_loop_entries(),
+    "max-push": ScenarioEntry(
+        "largest recovered 0.1 s pelvis push (bracketing + bisection to 5 N in [0, 400] N), both cores", _run_max_push
     ),
-    "walk": ScenarioEntry("walk forward with 0.10 m steps (whole-body QP + stepping reference)", _run_wbc("walk")),
+    "stand": ScenarioEntry("stand on both feet from the 'stand' keyframe (whole-body QP alone)", _run_wbc("stand")),
+    "sway": ScenarioEntry("lateral CoM sway +-3 cm at 0.5 Hz in double support (whole-body QP alone)", _run_wbc("sway")),
     "ipf-stairs-push": ScenarioEntry(
         "paper IV-A1: NMPC on the nonlinear IPF, 5 cm stairs and a 180 N / 100 N push at 2 s", _run_ipf("ipf-stairs-push")
     ),
@@ -105,6 +150,16 @@ def _finite(text: str) -> float:
     return value
 
 
+def _directions(text: str) -> list[float]:
+    try:
+        values = [float(item) for item in text.split(",") if item.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be degrees or a comma list of degrees, got {text!r}") from None
+    if not values or not all(math.isfinite(value) for value in values):
+        raise argparse.ArgumentTypeError(f"must be finite degrees, got {text!r}")
+    return values
+
+
 def build_parser() -> argparse.ArgumentParser:
     scenario_lines = "\n".join(f"  {name:<18} {entry.description}" for name, entry in SCENARIOS.items())
     parser = argparse.ArgumentParser(
@@ -119,11 +174,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--json", type=Path, metavar="PATH", help="write the run's figures to this JSON file")
     parser.add_argument("--duration", type=_positive_time, metavar="S", help="simulated duration in seconds")
-    parser.add_argument("--planner", choices=("lip",), default="lip", help="reference generator (lip: DCM/LIP stepping)")
-    parser.add_argument("--feet", choices=("finite", "point"), default="finite", help="foot type")
+    parser.add_argument(
+        "--planner", choices=("nmpc", "lip"), default="nmpc",
+        help="reference generator: nmpc (the paper's NMPC at 10 Hz) or lip (built-in DCM/LIP stepping baseline)",
+    )
+    parser.add_argument("--feet", choices=("finite", "point"), default=None, help="foot type (default: the scenario's)")
+    parser.add_argument(
+        "--strategies", default="ankle,hip,step,height", metavar="LIST",
+        help="NMPC balance strategies, comma-separated from ankle, hip, step, height",
+    )
+    parser.add_argument("--processes", type=int, default=2, metavar="N", help="worker processes of max-push (cores)")
     parser.add_argument("--push-force", type=_non_negative, metavar="N", help="push magnitude in newtons (0 = none)")
     parser.add_argument(
-        "--push-direction", type=_finite, default=0.0, metavar="DEG", help="push direction in degrees (0 = +x forward, 90 = +y left)"
+        "--push-direction", type=_directions, default=[0.0], metavar="DEG",
+        help="push direction in degrees (0 = +x forward, 90 = +y left); max-push takes a comma list",
     )
     parser.add_argument("--push-time", type=_non_negative, default=2.4, metavar="S", help="push start time in seconds")
     parser.add_argument("--push-duration", type=_non_negative, default=0.1, metavar="S", help="push duration in seconds")
@@ -136,9 +200,15 @@ def _summary(result: dict[str, Any]) -> str:
     keys = (
         "scenario", "planner", "recovered", "fell", "fall_time_s", "fall_reason", "diverged",
         "dcm_offset_within_bounds", "max_cop_slack_m", "sim_time_s", "wall_time_s", "real_time_factor",
-        "nmpc_solve_ms", "wbc_step_ms", "max_foot_slip_m",
+        "nmpc_solve_ms", "wbc_step_ms", "max_foot_slip_m", "strategies", "final_com_speed_mps",
     )
     lines = []
+    for row in result.get("results", []):
+        tried = ", ".join(f"{force:g} {'ok' if ok else 'fell'}" for force, ok in row["tried"])
+        lines.append(
+            f"  direction {row['direction_deg']:g} deg, {row['strategies']} ({row['planner']}, {row['feet']} feet): "
+            f"max push {row['max_push_N']:g} N   [{tried}]"
+        )
     for key in keys:
         if key in result:
             value = result[key]
@@ -160,6 +230,12 @@ def _jsonable(value: Any) -> Any:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.push_direction_list = args.push_direction
+    args.push_direction = args.push_direction[0]
+    if args.processes < 1:
+        parser.error(f"--processes must be >= 1, got {args.processes}")
+    if args.scenario != "max-push" and len(args.push_direction_list) > 1:
+        parser.error("several --push-direction values are only meaningful for max-push")
     try:
         result = SCENARIOS[args.scenario].run(args)
     except (ValueError, FileNotFoundError) as error:

@@ -288,6 +288,9 @@ class NmpcConfig:
         cop_margin: safety margin that shrinks the CoP region on every side [m].
         gravity: gravitational acceleration g [m/s^2].
         qp: QP solver settings.
+        held_channel_frequency: natural frequency (rad/s, critically damped) with which a switched-off channel
+            (CoM height with the height strategy off, body angles with the hip strategy off) returns to its
+            reference; the channel is then not optimised.
     """
 
     dt: float = 0.1
@@ -309,6 +312,7 @@ class NmpcConfig:
     cop_margin: float = 0.0
     gravity: float = STANDARD_GRAVITY
     qp: QpSettings = field(default_factory=QpSettings)
+    held_channel_frequency: float = 4.0
 
     def __post_init__(self) -> None:
         _check_positive("dt", self.dt)
@@ -328,6 +332,7 @@ class NmpcConfig:
         _check_positive("inertia_y", self.inertia_y)
         _check_positive("com_height", self.com_height)
         _check_positive("gravity", self.gravity)
+        _check_positive("held_channel_frequency", self.held_channel_frequency)
         _check_range("cop_x_bounds", self.cop_x_bounds)
         _check_range("cop_y_bounds", self.cop_y_bounds)
         _check_non_negative("cop_margin", self.cop_margin)

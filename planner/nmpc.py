@@ -19,12 +19,19 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .config import NmpcConfig
-from .constraints import ConstraintFamily, build_constraint_families, dcm_offset_bounds
+from .constraints import (
+    BodyAngleConstraint,
+    ComHeightBandConstraint,
+    ConstraintFamily,
+    DcmOffsetConstraint,
+    build_constraint_families,
+    dcm_offset_bounds,
+)
 from .costs import CostTerm, default_cost_terms
 from .gait import SIDES, GaitSchedule, horizon_schedule, lip_reference
 from .ipf_model import cop as ipf_cop
@@ -35,6 +42,11 @@ from .problem import BLOCK_NAMES, DecisionLayout, UpdateData
 from .qp_solvers import QpProblem, QpResult, QpSolver, make_qp_solver
 
 __all__ = ["NmpcState", "Nmpc"]
+
+_RELAXABLE = (DcmOffsetConstraint, BodyAngleConstraint, ComHeightBandConstraint)
+"""State-bound families dropped for one retry when a QP is infeasible (status suffix ``_relaxed``)."""
+_RELAXED_BOUND = 1e20
+"""Bound written into the DCM-offset rows when they are relaxed after an infeasible QP (ProxQP reads it as inf)."""
 
 
 def _vector(name: str, value: object, size: int) -> np.ndarray:
@@ -141,6 +153,10 @@ class Nmpc:
         self._hessian_token = id(self._hessian_scaled)
         self._eq_slices = self._row_slices(self.equalities)
         self._in_slices = self._row_slices(self.inequalities)
+        relaxable = [sl for fam, sl in zip(self.inequalities, self._in_slices) if isinstance(fam, _RELAXABLE)]
+        self._relaxable_rows = (
+            np.concatenate([np.arange(sl.start, sl.stop) for sl in relaxable]) if relaxable else None
+        )
         self._n_eq = sum(f.num_rows for f in self.equalities)
         self._n_in = sum(f.num_rows for f in self.inequalities)
         self._a = np.zeros((self._n_eq, nt))
@@ -414,6 +430,7 @@ class Nmpc:
         n_ok = 0
         eps = math.inf
         delta_max = math.inf
+        relaxed = False
         for _ in range(cfg.sqp_max_iterations):
             self._assemble_iterate_rows(data, x)
             problem = self.step_problem(data, x, self._hessian @ x + h_lin)
@@ -422,6 +439,17 @@ class Nmpc:
                 result, viol, second = self._solve_checked(self.backup_solver, problem)
                 qp_status = f"{qp_status}>{self.backup_solver.name}:{second}"
                 self.backup_solves += int(result is not None)
+            if result is None and self._relaxable_rows is not None:
+                # After a large push the state bounds can be unreachable: the DCM offset (10) with footsteps
+                # fixed (stepping off) or at their limits, the body angles when the measured rates are large.
+                # Solve once more without those state rows (inputs, CoP and footstep limits stay) rather than
+                # fall back to the previous plan.
+                relaxed = replace(problem, l=problem.l.copy(), u=problem.u.copy())
+                relaxed.l[self._relaxable_rows] = -_RELAXED_BOUND
+                relaxed.u[self._relaxable_rows] = _RELAXED_BOUND
+                result, viol, third = self._solve_checked(self.solver, relaxed)
+                qp_status = f"{qp_status}>relaxed:{third}"
+                relaxed = relaxed or result is not None
             statuses.append(qp_status)
             if result is None:
                 status = "qp_failed_fallback" if n_ok == 0 else "qp_failed_partial"
@@ -440,6 +468,8 @@ class Nmpc:
                 break
         if status == "qp_failed_fallback":
             x = x_fallback
+        elif relaxed:
+            status = f"{status}_relaxed"
         self.last_solution = x.copy()
         stats = PlanStats(
             iterations=n_ok, solve_time_s=0.0, epsilon=eps, status=status, qp_statuses=statuses,

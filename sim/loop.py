@@ -20,17 +20,17 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from controller.config import GaitConfig, WbcConfig
+from controller.config import GRAVITY, GaitConfig, WbcConfig
 from controller.initial_posture import com_over_soles_configuration
 from controller.lip_reference import LipSteppingReference
 from controller.locomotion import LocomotionController
 from controller.reference import ControllerReference, MeasuredState, ReferenceSource
 from controller.robot_model import RobotModel
 from controller.standing_reference import BodyPitchConfig, StandingReference, SwayConfig
-from sim.contacts import ContactSensor
+from sim.contacts import ContactSensor, combine_cops
 from sim.falls import Fall, FallDetector
 from sim.push import Push, PushSchedule
-from sim.scene import ROBOT_XML, load_model
+from sim.scene import ROBOT_XML, Terrain, load_model
 from sim.state import mujoco_to_pinocchio, pinocchio_to_mujoco
 
 SCENARIOS = ("stand", "sway", "step-in-place", "walk")
@@ -129,6 +129,8 @@ def run_wbc_scenario(
     body_pitch_deg: float | None = None,
     force_qp_failure_at: tuple[float, float] | None = None,
     record_series: bool = True,
+    terrain: Terrain | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> dict:
     """Run one closed-loop scenario and return a JSON-ready summary.
 
@@ -145,9 +147,11 @@ def run_wbc_scenario(
         body_pitch_deg: pelvis pitch reference for ``stand``/``sway`` [deg].
         force_qp_failure_at: (start, end) [s] window in which every QP is declared failed (test hook).
         record_series: include the 100 Hz time series.
+        terrain: static boxes (stairs, ceiling) added to the flat scene.
+        progress: called with the completed fraction of the run, about 100 times per run.
     """
     config = config or WbcConfig()
-    model = load_model(feet=feet)
+    model = load_model(feet=feet, terrain=terrain)
     data = mujoco.MjData(model)
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "stand")
     mujoco.mj_resetDataKeyframe(model, data, key)
@@ -199,13 +203,14 @@ def run_wbc_scenario(
     if duration_s is None:
         duration_s = DEFAULT_DURATIONS.get(scenario, getattr(source, "end_time", 10.0))
     n_ticks = int(round(duration_s / dt))
+    progress_every = max(1, n_ticks // 100)
 
     half = np.array([[s.half_length, s.half_width] for s in robot.soles])
     step_times: list[float] = []
     part_times: list[tuple[float, float, float]] = []
     series: dict[str, list] = {k: [] for k in (
         "t", "com", "com_ref", "base_rpy", "body_rpy_ref", "in_contact", "load", "measured_normal_force",
-        "sole_pos", "sole_tilt")}
+        "sole_pos", "sole_tilt", "cop", "dcm", "qpos", "tau", "push_force")}
     fell, fall_time, fall_reason = False, None, None
     qp_failures, status_first_failure = 0, None
     failure_times: list[float] = []
@@ -296,10 +301,19 @@ def run_wbc_scenario(
             series["load"].append([f.load for f in ref.feet])
             series["measured_normal_force"].append(measured.normal_forces.tolist())
             series["sole_pos"].append(soles.tolist())
+            global_cop = combine_cops(normal_forces, cops)
+            series["cop"].append(None if global_cop is None else global_cop[:2].tolist())
+            omega = math.sqrt(GRAVITY / max(measured.com_position[2] - float(np.min(soles[:, 2])), 1e-3))
+            series["dcm"].append((measured.com_position[:2] + measured.com_velocity[:2] / omega).tolist())
+            series["qpos"].append(data.qpos.tolist())
+            series["tau"].append(np.asarray(data.ctrl).tolist())
+            series["push_force"].append(push_schedule.active_force(t).tolist())
             series["sole_tilt"].append([
                 math.acos(max(-1.0, min(1.0, float(robot.sole_placement(k).rotation[2, 2])))) for k in range(2)])
         push_schedule.apply(data)
         mujoco.mj_step(model, data)
+        if progress is not None and tick % progress_every == 0:
+            progress(tick / n_ticks)
         if tick % FALL_CHECK_PERIOD == 0 or tick == n_ticks - 1:
             others = sensor.non_foot_contacts(data)
             if others:
@@ -358,4 +372,6 @@ def run_wbc_scenario(
         "n_steps_completed": int(sum(1 for s in getattr(getattr(source, "schedule", None), "steps", [])
                                      if s.touchdown_time <= sim_time)),
         "series": series if record_series else None,
+        **(source.figures() if hasattr(source, "figures") else {}),
+        **({"nmpc": source.series()} if hasattr(source, "series") and record_series else {}),
     }

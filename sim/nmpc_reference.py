@@ -36,12 +36,16 @@ class NmpcLoopConfig:
         blend_time: duration (s) over which the jump between the previous reference and a new plan is faded out.
         rate_filter_time_constant: first-order filter (s) on the finite-difference rates of the measured body angles.
         solver: QP solver of the SQP (``proxqp`` or ``quadprog``).
+        body_angle_feedback: feed the measured pelvis roll/pitch (and rates) to the NMPC (True), or the body
+            angles of the current reference (False: the flywheel state is the planner's own, the controller
+            tracks it).
     """
 
     update_period: float = 0.1
-    blend_time: float = 0.1
+    blend_time: float = 0.3
     rate_filter_time_constant: float = 0.01
     solver: str = "proxqp"
+    body_angle_feedback: bool = True
 
     def __post_init__(self) -> None:
         for name in ("update_period", "blend_time", "rate_filter_time_constant"):
@@ -201,7 +205,11 @@ class NmpcReference:
 
     def _update(self, t: float, measured: MeasuredState, theta_rate: np.ndarray) -> None:
         previous = self._channels(t) if self.plan is not None else None
-        plan = self.nmpc.update(self.nmpc_state(t, measured, theta_rate))
+        state = self.nmpc_state(t, measured, theta_rate)
+        if not self.loop.body_angle_feedback and previous is not None:
+            state.theta = previous[0][3:5].copy()
+            state.theta_rate = previous[1][3:5].copy()
+        plan = self.nmpc.update(state)
         self.plan = plan
         if previous is not None:
             new = self._plan_channels(t)
@@ -260,6 +268,25 @@ class NmpcReference:
             t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
             (feet[0], feet[1]), momentum_rate,
         )
+
+    def series(self) -> dict:
+        """The 10 Hz update series (JSON-ready lists) for recordings and plots."""
+        records = self.updates
+        return {
+            "t": [r.time for r in records],
+            "slacks": [r.slacks.tolist() for r in records],
+            "step_location": [r.step_location.tolist() for r in records],
+            "step_location_ref": [r.step_location_ref.tolist() for r in records],
+            "final_dcm_offset": [r.final_dcm_offset.tolist() for r in records],
+            "final_dcm_in_horizon": [r.final_dcm_in_horizon for r in records],
+            "dcm_bounds": [r.dcm_bounds.tolist() for r in records],
+            "planned_cop": [r.planned_cop.tolist() for r in records],
+            "support_location": [r.support_location.tolist() for r in records],
+            "support_side": [r.support_side for r in records],
+            "solve_ms": [r.solve_time_s * 1e3 for r in records],
+            "iterations": [r.iterations for r in records],
+            "status": [r.status for r in records],
+        }
 
     # -- figures ------------------------------------------------------------------------------------------------
     def figures(self) -> dict:

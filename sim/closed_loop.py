@@ -1,0 +1,273 @@
+"""The paper's dynamic simulations (Section IV-B) on the COMAN-like model: NMPC at 10 Hz + whole-body QP at 1 kHz
+in MuJoCo, headless and deterministic; push-recovery verdicts and the per-push verdict used by the max-push search.
+
+Scenarios (the CLI's names): ``step-in-place``, ``push``, ``walk``, ``stairs``, ``passage``, ``point-feet``.
+``planner="nmpc"`` drives the controller with :class:`sim.nmpc_reference.NmpcReference`; ``planner="lip"`` with
+the controller's built-in DCM/LIP stepping reference, the baseline (flat ground only).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controller.config import GaitConfig
+from planner import GaitSchedule, NmpcConfig, Strategies
+from sim.max_push import MaxPushQuery
+from sim.nmpc_reference import NmpcReference
+from sim.scene import Terrain, TerrainBox, ceiling_terrain, stairs_terrain
+
+STRATEGY_ALIASES = {"step": "stepping"}
+"""CLI spellings of the planner's strategy names."""
+RECOVERY_TIME_AFTER_PUSH = 4.0
+"""A push counts as recovered only if the run continues this long (s) after it without a fall."""
+RECOVERY_MAX_COM_SPEED = 0.15
+"""... and the horizontal CoM speed averaged over the last step is below this (m/s)."""
+DEFAULT_PUSH_TIME = 2.4
+"""Push start (s) of the paper's stepping-in-place push tests."""
+DEFAULT_PUSH_DURATION = 0.1
+"""Push length (s)."""
+DEFAULT_PUSH_FORCE = 150.0
+"""Push of the ``push`` scenario when no force is given (N): the paper's Fig. 6."""
+DOUBLE_SUPPORT_FRACTION = 0.2
+"""Share of each step spent in double support (author implementation notes)."""
+STEPPING_START_TIME = 0.6
+"""Double support before the first step starts (s): the NMPC shifts the CoM over the first stance foot."""
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """One closed-loop scenario.
+
+    Attributes:
+        name: CLI name.
+        description: one line for ``--help``.
+        feet: ``finite`` or ``point``.
+        step_period: step duration T (s).
+        step_length: forward step (m).
+        duration_s: default simulated time (s).
+        terrain: static boxes added to the floor (stairs, ceiling).
+        terrain_heights: foothold height (m) of step j, the last value holding afterwards (planner references).
+        com_height_offsets: (t s, offset m) knots added to the nominal CoM height (low passages).
+        push: default push (force N, direction deg, start s, duration s) or None.
+        lip_supported: whether the LIP baseline can run it (flat ground).
+    """
+
+    name: str
+    description: str
+    feet: str = "finite"
+    step_period: float = 0.8
+    step_length: float = 0.0
+    duration_s: float = 10.0
+    terrain: Terrain | None = None
+    terrain_heights: tuple[float, ...] = (0.0,)
+    com_height_offsets: tuple[tuple[float, float], ...] = ()
+    push: tuple[float, float, float, float] | None = None
+    lip_supported: bool = True
+
+
+STAIRS_FIRST_EDGE = 0.41
+"""x (m) of the first riser: footholds every 0.15 m put two feet on each 0.30 m tread (heels overhanging 6 cm)."""
+PASSAGE = {"ceiling_start": 0.55, "ceiling_end": 1.25, "clearance": 0.91, "step_edge": 1.55, "step_height": 0.02}
+"""Passage geometry (m): a ceiling 0.91 m above the floor, then a 2 cm step up (paper IV-B2)."""
+
+
+def _passage_terrain() -> Terrain:
+    ceiling = ceiling_terrain(PASSAGE["ceiling_start"], PASSAGE["ceiling_end"], PASSAGE["clearance"])
+    height = PASSAGE["step_height"]
+    step = TerrainBox("step_up", (PASSAGE["step_edge"] + 1.0, 0.0, height / 2), (1.0, 0.5, height / 2))
+    return Terrain(boxes=ceiling.boxes + (step,))
+
+
+def _scenarios() -> dict[str, ScenarioSpec]:
+    walk_length = 0.15
+    passage_length, passage_period = 0.10, 0.4
+    first_high = math.ceil((PASSAGE["step_edge"] + 0.05) / passage_length)
+    return {
+        spec.name: spec
+        for spec in (
+            ScenarioSpec("step-in-place", "stepping in place, 0.8 s steps, finite feet, 10 s"),
+            ScenarioSpec(
+                "push", "stepping in place with a pelvis push (default 150 N forward at 2.4 s for 0.1 s)",
+                push=(DEFAULT_PUSH_FORCE, 0.0, DEFAULT_PUSH_TIME, DEFAULT_PUSH_DURATION),
+            ),
+            ScenarioSpec("walk", "forward walking, 0.15 m steps, 12 steps", step_length=walk_length, duration_s=10.4),
+            ScenarioSpec(
+                "stairs", "walking up three 5 cm steps (0.30 m treads) and on", step_length=walk_length,
+                duration_s=10.4, terrain=stairs_terrain(STAIRS_FIRST_EDGE, 0.30, 0.05, 3),
+                terrain_heights=(0.0, 0.0, 0.0, 0.05, 0.05, 0.10, 0.10, 0.15), lip_supported=False,
+            ),
+            ScenarioSpec(
+                "passage", "point feet: a 0.91 m ceiling with h_c lowered by 4 cm, then a 2 cm step up",
+                feet="point", step_period=passage_period, step_length=passage_length, duration_s=9.0,
+                terrain=_passage_terrain(), terrain_heights=(0.0,) * first_high + (PASSAGE["step_height"],),
+                com_height_offsets=((0.0, 0.0), (1.0, 0.0), (1.6, -0.04), (5.6, -0.04), (6.2, 0.0)),
+                lip_supported=False,
+            ),
+            ScenarioSpec("point-feet", "point-foot model stepping in place, 0.3 s steps", feet="point",
+                         step_period=0.3, duration_s=10.0),
+        )
+    }
+
+
+SCENARIOS: dict[str, ScenarioSpec] = _scenarios()
+"""The closed-loop scenarios by CLI name."""
+
+
+def parse_strategies(names: str) -> Strategies:
+    """Strategies from a comma list such as ``ankle,hip,step,height`` (``step`` = the planner's ``stepping``)."""
+    items = [STRATEGY_ALIASES.get(item.strip(), item.strip()) for item in names.split(",") if item.strip()]
+    return Strategies.from_names(items)
+
+
+def strategy_label(strategies: Strategies) -> str:
+    """The CLI spelling of a strategy set."""
+    inverse = {value: key for key, value in STRATEGY_ALIASES.items()}
+    return ",".join(inverse.get(name, name) for name in strategies.names())
+
+
+@dataclass
+class _NmpcFactory:
+    """Builds the NMPC reference source from the robot's initial CoM and soles (called by the loop)."""
+
+    spec: ScenarioSpec
+    strategies: Strategies
+    mass: float
+    num_steps: int
+    source: NmpcReference | None = field(default=None, init=False)
+
+    def __call__(self, initial_com: np.ndarray, initial_soles: np.ndarray) -> NmpcReference:
+        spec = self.spec
+        ground = float(np.mean(initial_soles[:, 2]))
+        com_height = float(initial_com[2] - ground)
+        knots = tuple((t, com_height + offset) for t, offset in spec.com_height_offsets) or None
+        gait = GaitSchedule(
+            step_period=spec.step_period,
+            double_support_fraction=DOUBLE_SUPPORT_FRACTION,
+            step_length=spec.step_length,
+            step_width=float(initial_soles[0, 1] - initial_soles[1, 1]),
+            first_support_foot="left",
+            terrain_heights=tuple(ground + height for height in spec.terrain_heights),
+            com_height_schedule=knots,
+            start_time=STEPPING_START_TIME,
+        )
+        preset = NmpcConfig.point_feet if spec.feet == "point" else NmpcConfig.finite_feet
+        base = preset(com_height=com_height, mass=self.mass, strategies=self.strategies)
+        # Every step inside the horizon gets its own footstep (the paper's N_f = 2 covers T = 0.8 s).
+        num_future = max(base.num_future_steps, math.ceil(base.horizon_steps * base.dt / spec.step_period - 1e-9))
+        config = base.with_(num_future_steps=num_future)
+        self.source = NmpcReference(config, gait, initial_soles, self.num_steps)
+        return self.source
+
+
+def run_closed_loop(
+    scenario: str,
+    *,
+    planner: str = "nmpc",
+    feet: str | None = None,
+    strategies: str = "ankle,hip,step,height",
+    duration_s: float | None = None,
+    push: dict[str, float] | None = None,
+    seed: int = 0,
+    record_series: bool = True,
+    progress: Callable[[float], None] | None = None,
+) -> dict:
+    """Run a closed-loop scenario and return its JSON-ready figures with the push-recovery verdict.
+
+    Args:
+        scenario: one of :data:`SCENARIOS`.
+        planner: ``nmpc`` or ``lip`` (baseline).
+        feet: override of the scenario's foot type.
+        strategies: comma list of the NMPC's balance strategies.
+        duration_s: simulated time (s); default: the scenario's, extended to 4 s after a push.
+        push: {"force_N", "direction_deg", "time_s", "duration_s"}; default: the scenario's push.
+        seed: seed of the small initial perturbation (0 = none); runs are deterministic for a seed.
+        record_series: include the time series (off for max-push searches).
+        progress: called with the completed fraction.
+    """
+    from sim.loop import run_wbc_scenario
+
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; choose one of {', '.join(SCENARIOS)}")
+    if planner not in ("nmpc", "lip"):
+        raise ValueError(f"unknown planner {planner!r}; choose nmpc or lip")
+    spec = SCENARIOS[scenario]
+    feet = feet or spec.feet
+    if feet != spec.feet:
+        spec = ScenarioSpec(**{**spec.__dict__, "feet": feet})
+    strategy_set = parse_strategies(strategies)
+    if push is None and spec.push is not None:
+        force, direction, start, length = spec.push
+        push = {"force_N": force, "direction_deg": direction, "time_s": start, "duration_s": length}
+    if push is not None and push.get("force_N", 0.0) == 0.0:
+        push = None
+    if duration_s is None:
+        duration_s = spec.duration_s
+        if push is not None:
+            duration_s = max(duration_s, push["time_s"] + push["duration_s"] + RECOVERY_TIME_AFTER_PUSH)
+    num_steps = math.ceil((duration_s - STEPPING_START_TIME) / spec.step_period) + 1
+    if planner == "lip":
+        if not spec.lip_supported:
+            raise ValueError(f"the LIP baseline has no terrain model; scenario {scenario!r} needs --planner nmpc")
+        lip_scenario = "walk" if spec.step_length > 0.0 else "step-in-place"
+        gait = GaitConfig(step_period=spec.step_period, step_length=spec.step_length, n_steps=num_steps) \
+            if feet == "finite" else None
+        result = run_wbc_scenario(lip_scenario, planner="lip", feet=feet, duration_s=duration_s, push=push,
+                                  seed=seed, gait=gait, record_series=True, terrain=spec.terrain,
+                                  progress=progress)
+    else:
+        from sim.scene import load_model
+
+        mass = float(load_model(feet=feet).body_subtreemass[1])
+        factory = _NmpcFactory(spec, strategy_set, mass, num_steps)
+        result = run_wbc_scenario(scenario, planner="nmpc", feet=feet, duration_s=duration_s, push=push, seed=seed,
+                                  reference_source=factory, record_series=True, terrain=spec.terrain,
+                                  progress=progress)
+    result["scenario"] = scenario
+    result["planner"] = planner
+    result["strategies"] = strategy_label(strategy_set) if planner == "nmpc" else None
+    result["push"] = push and {"force_N": push["force_N"], "direction_deg": push["direction_deg"],
+                               "time_s": push["time_s"], "duration_s": push["duration_s"]}
+    result.update(_verdict(result, spec, push))
+    if not record_series:
+        result.pop("series", None)
+        result.pop("nmpc", None)
+    return result
+
+
+def _verdict(result: dict, spec: ScenarioSpec, push: dict[str, float] | None) -> dict:
+    """recovered = no fall until the end, the run lasting >= 4 s after the push, CoM speed low over the last step."""
+    series = result.get("series") or {}
+    times = np.asarray(series.get("t", []), dtype=float)
+    com = np.asarray(series.get("com", []), dtype=float)
+    speed = None
+    if times.size > 2:
+        window = times >= times[-1] - spec.step_period
+        if np.count_nonzero(window) >= 2:
+            travelled = com[window][-1, :2] - com[window][0, :2]
+            elapsed = times[window][-1] - times[window][0]
+            nominal = spec.step_length / spec.step_period
+            # Walking moves on purpose: the speed that counts is the deviation from the nominal walking speed.
+            speed = float(np.linalg.norm(travelled / elapsed - np.array([nominal, 0.0])))
+    long_enough = push is None or result["sim_time_s"] >= push["time_s"] + push["duration_s"] + RECOVERY_TIME_AFTER_PUSH - 1e-6
+    recovered = (not result["fell"]) and long_enough and speed is not None and speed < RECOVERY_MAX_COM_SPEED
+    return {"recovered": bool(recovered), "final_com_speed_mps": speed}
+
+
+def push_verdict(query: MaxPushQuery, force: float) -> bool:
+    """Run the query's scenario with a push of ``force`` (N) and return whether it was recovered (for the search)."""
+    options = dict(query.options)
+    result = run_closed_loop(
+        options.get("scenario", "push"),
+        planner=query.planner,
+        feet=query.feet,
+        strategies=query.strategies,
+        push={"force_N": force, "direction_deg": query.direction_deg, "time_s": query.push_time_s,
+              "duration_s": query.push_duration_s},
+        seed=int(options.get("seed", 0)),
+        record_series=False,
+    )
+    return bool(result["recovered"])
