@@ -16,6 +16,7 @@ import argparse
 import json
 import math
 import sys
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -54,6 +55,7 @@ def _run_wbc(scenario: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
             duration_s=args.duration,
             push=_push_options(args),
             seed=args.seed,
+            progress=args.progress,
         )
 
     return run
@@ -71,6 +73,7 @@ def _run_closed_loop(scenario: str) -> Callable[[argparse.Namespace], dict[str, 
             duration_s=args.duration,
             push=_push_options(args),
             seed=args.seed,
+            progress=args.progress,
         )
 
     return run
@@ -192,7 +195,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--push-time", type=_non_negative, default=2.4, metavar="S", help="push start time in seconds")
     parser.add_argument("--push-duration", type=_non_negative, default=0.1, metavar="S", help="push duration in seconds")
     parser.add_argument("--seed", type=int, default=0, help="random seed (runs are deterministic for a seed)")
-    parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    parser.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress bar)")
+    parser.add_argument("--rrd", type=Path, metavar="PATH", help="write a Rerun recording (open it with `rerun PATH`)")
+    parser.add_argument("--plot", type=Path, metavar="PATH", help="write a multi-panel PNG figure of the run")
+    parser.add_argument("--config", type=Path, metavar="PATH", help="TOML scenario file (see sim/cli_support.py)")
+    parser.add_argument("--viewer", action="store_true", help="replay the run in the MuJoCo viewer (needs a display)")
+    parser.add_argument("--video", type=Path, metavar="PATH", help="render an MP4 at 30 fps offscreen (EGL/OSMesa)")
     return parser
 
 
@@ -227,17 +235,137 @@ def _jsonable(value: Any) -> Any:
     raise TypeError(f"cannot write {type(value).__name__} to JSON")
 
 
+CONFIG_TO_OPTIONS = {"duration_s": "duration", "seed": "seed", "feet": "feet", "planner": "planner"}
+"""Top-level keys of a TOML scenario file and the CLI options they set."""
+RUNS_DIR = Path("runs")
+"""Where the default run writes its recording and plot (git-ignored)."""
+
+
+def _apply_config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    """Options from ``--config``: the file sets what the command line left at its default."""
+    from sim.cli_support import load_scenario_config
+
+    config = load_scenario_config(args.config)
+    unsupported = sorted(set(config) & {"gait", "terrain", "weights"})
+    if unsupported:
+        raise ValueError(
+            f"{args.config}: section(s) {', '.join(unsupported)} are parsed but not yet applied to the closed loop; "
+            "remove them (scenario, duration_s, seed, feet, planner, [push] and [strategies] are applied)"
+        )
+    if "scenario" in config:
+        if config["scenario"] not in SCENARIOS:
+            raise ValueError(f"{args.config}: unknown scenario {config['scenario']!r}")
+        if args.scenario == DEFAULT_SCENARIO:
+            args.scenario = config["scenario"]
+    for key, option in CONFIG_TO_OPTIONS.items():
+        if key in config and getattr(args, option) == parser.get_default(option):
+            setattr(args, option, config[key])
+    push = config.get("push", {})
+    for key, option in (("force_N", "push_force"), ("direction_deg", "push_direction"), ("time_s", "push_time"),
+                        ("duration_s", "push_duration")):
+        if key in push:
+            setattr(args, option, push[key])
+    if "strategies" in config:
+        enabled = [name for name, on in config["strategies"].items() if on]
+        args.strategies = ",".join("step" if name == "stepping" else name for name in enabled)
+
+
+def _outputs(args: argparse.Namespace, result: dict[str, Any]) -> tuple[Path | None, Path | None]:
+    """Write the recording, plot, video and viewer replay asked for; returns (recording, plot) paths."""
+    recording = plot = None
+    if args.scenario == "max-push":
+        if args.plot is not None:
+            from sim.plots import plot_max_push
+
+            plot = plot_max_push(result["results"], args.plot)
+        return None, plot
+    is_ipf = args.scenario.startswith("ipf-")
+    model = None
+    if not is_ipf:
+        from sim.closed_loop import SCENARIOS as CLOSED_LOOP
+        from sim.scene import load_model
+
+        spec = CLOSED_LOOP.get(args.scenario)
+        model = load_model(feet=result.get("feet", "finite"), terrain=spec.terrain if spec is not None else None)
+    if args.rrd is not None:
+        from sim.recording import record_closed_loop_result, record_ipf_result
+
+        recording = record_ipf_result(result, args.rrd) if is_ipf else record_closed_loop_result(result, args.rrd, model)
+    if args.plot is not None:
+        from sim.plots import plot_closed_loop_result, plot_ipf_result
+
+        plot = plot_ipf_result(result, args.plot) if is_ipf else plot_closed_loop_result(
+            result, args.plot, torque_limits=model.actuator_ctrlrange[:, 1])
+    series = result.get("series") or {}
+    if (args.video is not None or args.viewer) and (is_ipf or not series.get("qpos")):
+        raise ValueError("--video and --viewer need a MuJoCo scenario run with its time series")
+    if args.video is not None:
+        import numpy as np
+
+        from sim.cli_support import render_video
+
+        render_video(model, np.asarray(series["qpos"]), np.asarray(series["t"]), args.video)
+    if args.viewer:
+        _replay_in_viewer(model, series)
+    return recording, plot
+
+
+def _replay_in_viewer(model, series: dict[str, Any]) -> None:
+    import time
+
+    import mujoco
+
+    from sim.cli_support import launch_viewer
+
+    data = mujoco.MjData(model)
+    with launch_viewer(model, data) as viewer:
+        start = time.perf_counter()
+        for t, qpos in zip(series["t"], series["qpos"]):
+            data.qpos[:] = qpos
+            mujoco.mj_kinematics(model, data)
+            viewer.sync()
+            delay = t - (time.perf_counter() - start)
+            if delay > 0:
+                time.sleep(delay)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    default_run = not (sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    if args.config is not None:
+        try:
+            _apply_config(args, parser)
+        except (ValueError, FileNotFoundError) as error:
+            print(f"run_sim.py: error: {error}", file=sys.stderr)
+            return 2
+        if isinstance(args.push_direction, (int, float)):
+            args.push_direction = [float(args.push_direction)]
+    if args.viewer:
+        from sim.cli_support import viewer_available
+
+        available, why = viewer_available()
+        if not available:
+            print(f"run_sim.py: error: --viewer: {why}", file=sys.stderr)
+            return 2
+    if default_run:
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        args.rrd = RUNS_DIR / f"{args.scenario}-{stamp}.rrd"
+        args.plot = RUNS_DIR / f"{args.scenario}-{stamp}.png"
     args.push_direction_list = args.push_direction
     args.push_direction = args.push_direction[0]
     if args.processes < 1:
         parser.error(f"--processes must be >= 1, got {args.processes}")
     if args.scenario != "max-push" and len(args.push_direction_list) > 1:
         parser.error("several --push-direction values are only meaningful for max-push")
+    from sim.cli_support import ProgressBar
+
+    progress = ProgressBar(args.scenario, quiet=args.quiet)
+    args.progress = progress
     try:
-        result = SCENARIOS[args.scenario].run(args)
+        with progress:
+            result = SCENARIOS[args.scenario].run(args)
+        recording, plot = _outputs(args, result)
     except (ValueError, FileNotFoundError) as error:
         print(f"run_sim.py: error: {error}", file=sys.stderr)
         return 2
@@ -249,6 +377,10 @@ def main(argv: list[str] | None = None) -> int:
         print(_summary(result))
         if args.json is not None:
             print(f"  figures written to {args.json}")
+        if plot is not None:
+            print(f"  plot written to {plot}")
+        if recording is not None:
+            print(f"  recording written to {recording}; open it with: rerun {recording}")
     return 0
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -36,6 +36,11 @@ DOUBLE_SUPPORT_FRACTION = 0.2
 """Share of each step spent in double support (author implementation notes)."""
 STEPPING_START_TIME = 0.6
 """Double support before the first step starts (s): the NMPC shifts the CoM over the first stance foot."""
+NOMINAL_CROUCH_DEPTH = 0.0
+"""The NMPC's nominal height h_c is this much (m) below the 'stand' keyframe's CoM height: the authors squat the
+robot before walking, which leaves the knees room for the height strategy and for long recovery steps."""
+COM_HEIGHT_BAND = 0.05
+"""Half width (m) of the CoM height band about h_c: straight legs put the CoM only ~4 cm above the keyframe."""
 
 
 @dataclass(frozen=True)
@@ -142,7 +147,7 @@ class _NmpcFactory:
     def __call__(self, initial_com: np.ndarray, initial_soles: np.ndarray) -> NmpcReference:
         spec = self.spec
         ground = float(np.mean(initial_soles[:, 2]))
-        com_height = float(initial_com[2] - ground)
+        com_height = float(initial_com[2] - ground) - NOMINAL_CROUCH_DEPTH
         knots = tuple((t, com_height + offset) for t, offset in spec.com_height_offsets) or None
         gait = GaitSchedule(
             step_period=spec.step_period,
@@ -156,6 +161,7 @@ class _NmpcFactory:
         )
         preset = NmpcConfig.point_feet if spec.feet == "point" else NmpcConfig.finite_feet
         base = preset(com_height=com_height, mass=self.mass, strategies=self.strategies)
+        base = base.with_(limits=replace(base.limits, com_height_band=COM_HEIGHT_BAND))
         # Every step inside the horizon gets its own footstep (the paper's N_f = 2 covers T = 0.8 s).
         num_future = max(base.num_future_steps, math.ceil(base.horizon_steps * base.dt / spec.step_period - 1e-9))
         config = base.with_(num_future_steps=num_future)

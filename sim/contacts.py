@@ -70,6 +70,16 @@ class ContactMeasurement:
         return self.left if side == "left" else self.right
 
 
+def combine_cops(normal_forces, cops) -> np.ndarray | None:
+    """Global CoP of feet on a common plane: the force-weighted mean of the feet's CoPs (each foot's moment
+    vanishes about its own CoP); None when no foot has a CoP."""
+    active = [(float(force), cop) for force, cop in zip(normal_forces, cops) if cop is not None]
+    if not active:
+        return None
+    weights = np.array([force for force, _ in active])
+    return weights @ np.array([cop for _, cop in active]) / weights.sum()
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross product of (n, 3) arrays (numpy's ``np.cross`` costs ~30 us on small arrays)."""
     out = np.empty_like(a)
@@ -178,17 +188,7 @@ class ContactSensor:
         return ContactMeasurement(
             left=feet["left"],
             right=feet["right"],
-            global_cop=self._global_cop(feet),
+            global_cop=combine_cops([f.normal_force for f in feet.values()], [f.cop for f in feet.values()]),
             total_normal_force=feet["left"].normal_force + feet["right"].normal_force,
             non_foot_floor_contacts=others,
         )
-
-    @staticmethod
-    def _global_cop(feet: dict[str, FootContact]) -> np.ndarray | None:
-        active = [foot for foot in feet.values() if foot.in_contact and foot.cop is not None]
-        if not active:
-            return None
-        weights = np.array([foot.normal_force for foot in active])
-        cops = np.array([foot.cop for foot in active])
-        # Moments of each foot vanish about its own CoP, so the combined CoP is the force-weighted mean.
-        return weights @ cops / weights.sum()

@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from controller.config import GRAVITY, GaitConfig, WbcConfig
 from controller.initial_posture import com_over_soles_configuration
@@ -150,6 +151,32 @@ def run_wbc_scenario(
         terrain: static boxes (stairs, ceiling) added to the flat scene.
         progress: called with the completed fraction of the run, about 100 times per run.
     """
+    # One BLAS thread: the matrices are small (threads only add overhead) and summation order stays fixed, so
+    # runs are bit-for-bit deterministic.
+    with threadpool_limits(limits=1):
+        return _run(scenario, planner=planner, feet=feet, duration_s=duration_s, push=push, seed=seed,
+                    reference_source=reference_source, config=config, gait=gait, body_pitch_deg=body_pitch_deg,
+                    force_qp_failure_at=force_qp_failure_at, record_series=record_series, terrain=terrain,
+                    progress=progress)
+
+
+def _run(
+    scenario: str,
+    *,
+    planner: str,
+    feet: str,
+    duration_s: float | None,
+    push: PushSpec | tuple[float, float, float, float] | dict[str, float] | None,
+    seed: int,
+    reference_source: ReferenceSource | Callable[..., ReferenceSource] | None,
+    config: WbcConfig | None,
+    gait: GaitConfig | None,
+    body_pitch_deg: float | None,
+    force_qp_failure_at: tuple[float, float] | None,
+    record_series: bool,
+    terrain: Terrain | None,
+    progress: Callable[[float], None] | None,
+) -> dict:
     config = config or WbcConfig()
     model = load_model(feet=feet, terrain=terrain)
     data = mujoco.MjData(model)

@@ -1,0 +1,55 @@
+"""The closed loop (NMPC 10 Hz + whole-body QP 1 kHz in MuJoCo): push recovery and its verdict, deterministic."""
+
+from __future__ import annotations
+
+import pytest
+
+from sim.closed_loop import SCENARIOS, parse_strategies, run_closed_loop, strategy_label
+
+RUN_KEYS = ("scenario", "recovered", "fell", "fall_time_s", "fall_reason", "sim_time_s", "wall_time_s",
+            "real_time_factor", "nmpc_solve_ms", "wbc_step_ms", "max_cop_slack_m", "strategies", "push")
+
+
+@pytest.fixture(scope="module")
+def pushed():
+    return run_closed_loop("push", push={"force_N": 120.0, "direction_deg": 0.0, "time_s": 2.4, "duration_s": 0.1})
+
+
+def test_forward_push_is_recovered_by_the_nmpc(pushed):
+    assert pushed["recovered"], pushed["fall_reason"]
+    assert pushed["sim_time_s"] >= 2.5 + 4.0
+    assert pushed["final_com_speed_mps"] < 0.15
+    assert pushed["nmpc_statuses"].get("qp_failed_fallback", 0) == 0
+    for key in RUN_KEYS:
+        assert key in pushed
+    assert pushed["push"] == {"force_N": 120.0, "direction_deg": 0.0, "time_s": 2.4, "duration_s": 0.1}
+
+
+def test_the_push_makes_the_nmpc_move_the_cop_forward(pushed):
+    """The ankle strategy: after the push the planned and measured CoP move to the front of the sole."""
+    nmpc = pushed["nmpc"]
+    planned_after = max(cop[0] for t, cop in zip(nmpc["t"], nmpc["planned_cop"]) if 2.4 <= t <= 3.0)
+    planned_before = max(cop[0] for t, cop in zip(nmpc["t"], nmpc["planned_cop"]) if t < 2.4)
+    assert planned_after > planned_before + 0.05
+
+
+def test_run_is_deterministic():
+    first = run_closed_loop("step-in-place", duration_s=1.5, record_series=False)
+    second = run_closed_loop("step-in-place", duration_s=1.5, record_series=False)
+    assert first["com_final"] == second["com_final"]
+
+
+def test_huge_push_is_a_fall_not_a_crash():
+    result = run_closed_loop("push", push={"force_N": 400.0, "direction_deg": 90.0, "time_s": 1.0, "duration_s": 0.1},
+                             duration_s=3.0, record_series=False)
+    assert result["fell"] and not result["recovered"]
+    assert result["fall_reason"]
+
+
+def test_strategy_names_and_scenarios():
+    assert strategy_label(parse_strategies("ankle,step")) == "ankle,step"
+    with pytest.raises(ValueError, match="teleport"):
+        parse_strategies("ankle,teleport")
+    with pytest.raises(ValueError, match="moonwalk"):
+        run_closed_loop("moonwalk")
+    assert {"step-in-place", "push", "walk", "stairs", "passage", "point-feet"} <= set(SCENARIOS)

@@ -1,0 +1,49 @@
+"""CI gate on push recovery: the largest forward push recovered with all strategies must not fall below the
+threshold kept in ``tests/push_gate.toml``, and the paper's strategy ladder (IV-B1) must be ordered.
+
+Each search runs the closed loop (NMPC at 10 Hz + whole-body QP at 1 kHz in MuJoCo) for every force tried,
+spread over two worker processes.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from sim.closed_loop import push_verdict
+from sim.max_push import MaxPushQuery, sweep_max_push
+
+GATE = tomllib.loads((Path(__file__).with_name("push_gate.toml")).read_text())["gate"]
+
+
+def query(strategies: str) -> MaxPushQuery:
+    return MaxPushQuery(
+        direction_deg=float(GATE["direction_deg"]),
+        strategies=strategies,
+        feet=GATE["feet"],
+        planner="nmpc",
+        push_time_s=float(GATE["push_time_s"]),
+        push_duration_s=float(GATE["push_duration_s"]),
+    )
+
+
+@pytest.fixture(scope="module")
+def ladder():
+    names = GATE["ladder"]
+    results = sweep_max_push([query(strategies) for strategies in names], push_verdict, processes=2)
+    return dict(zip(names, results))
+
+
+def test_max_forward_push_with_all_strategies_meets_the_gate(ladder):
+    result = ladder[GATE["strategies"]]
+    tried = ", ".join(f"{force:g} N {'recovered' if ok else 'fell'}" for force, ok in result.tried)
+    assert result.max_push_N >= GATE["min_max_push_N"], (
+        f"max recoverable push {result.max_push_N:g} N is below the gate {GATE['min_max_push_N']:g} N ({tried})"
+    )
+
+
+def test_strategy_ladder_is_ordered(ladder):
+    figures = [ladder[strategies].max_push_N for strategies in GATE["ladder"]]
+    assert figures == sorted(figures), f"ladder {dict(zip(GATE['ladder'], figures))} is not ordered"
