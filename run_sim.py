@@ -12,6 +12,11 @@ Exit status: 0 when the run completed (whether the robot fell or not), 2 for bad
 
 from __future__ import annotations
 
+import os
+
+# One OpenBLAS thread, set before numpy loads: small matrices, and a fixed summation order keeps runs deterministic.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import json
 import math

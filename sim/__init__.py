@@ -1,4 +1,13 @@
-"""MuJoCo side of the stack: scenes, state conversion, contact/CoP measurement, pushes, fall detection."""
+"""MuJoCo side of the stack: scenes, state conversion, contact/CoP measurement, pushes, fall detection.
+
+Importing this package first pins OpenBLAS to one thread (unless the environment says otherwise): the QPs are
+small, threads only add overhead, and with several threads the summation order, hence the closed loop, varies
+from run to run. It takes effect only if numpy is not imported yet (run_sim.py and the tests import it first).
+"""
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from sim.contacts import ContactMeasurement, ContactSensor, FootContact
 from sim.falls import Fall, FallConfig, FallDetector

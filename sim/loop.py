@@ -19,7 +19,6 @@ from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from controller.config import GRAVITY, GaitConfig, WbcConfig
 from controller.initial_posture import com_over_soles_configuration
@@ -151,13 +150,10 @@ def run_wbc_scenario(
         terrain: static boxes (stairs, ceiling) added to the flat scene.
         progress: called with the completed fraction of the run, about 100 times per run.
     """
-    # One BLAS thread: the matrices are small (threads only add overhead) and summation order stays fixed, so
-    # runs are bit-for-bit deterministic.
-    with threadpool_limits(limits=1):
-        return _run(scenario, planner=planner, feet=feet, duration_s=duration_s, push=push, seed=seed,
-                    reference_source=reference_source, config=config, gait=gait, body_pitch_deg=body_pitch_deg,
-                    force_qp_failure_at=force_qp_failure_at, record_series=record_series, terrain=terrain,
-                    progress=progress)
+    return _run(scenario, planner=planner, feet=feet, duration_s=duration_s, push=push, seed=seed,
+                reference_source=reference_source, config=config, gait=gait, body_pitch_deg=body_pitch_deg,
+                force_qp_failure_at=force_qp_failure_at, record_series=record_series, terrain=terrain,
+                progress=progress)
 
 
 def _run(

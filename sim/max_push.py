@@ -147,6 +147,38 @@ def find_max_push(
     return MaxPushResult(query, low, tried, fallen_above_N=high)
 
 
+def _parallel_searches(
+    queries: Sequence[MaxPushQuery], verdict: Verdict, pool: Executor, max_force: float, resolution: float
+) -> list[MaxPushResult]:
+    """Bisection of several queries at once: every round evaluates the current midpoint of each open search."""
+    tried: list[list[tuple[float, bool]]] = [[] for _ in queries]
+    ends = [pool.submit(verdict, query, force) for query in queries for force in (0.0, max_force)]
+    low = [0.0] * len(queries)
+    high: list[float | None] = [max_force] * len(queries)
+    open_searches = []
+    for index, query in enumerate(queries):
+        at_zero, at_max = bool(ends[2 * index].result()), bool(ends[2 * index + 1].result())
+        tried[index] += [(0.0, at_zero), (max_force, at_max)]
+        if not at_zero:
+            high[index] = 0.0
+        elif at_max:
+            low[index], high[index] = max_force, None
+        else:
+            open_searches.append(index)
+    while open_searches:
+        forces = {index: round((low[index] + high[index]) / 2.0, 1) for index in open_searches}  # type: ignore[operator]
+        futures = {index: pool.submit(verdict, queries[index], force) for index, force in forces.items()}
+        for index, future in futures.items():
+            recovered = bool(future.result())
+            tried[index].append((forces[index], recovered))
+            if recovered:
+                low[index] = forces[index]
+            else:
+                high[index] = forces[index]
+        open_searches = [i for i in open_searches if high[i] - low[i] > resolution]  # type: ignore[operator]
+    return [MaxPushResult(query, low[i], tried[i], fallen_above_N=high[i]) for i, query in enumerate(queries)]
+
+
 def sweep_max_push(
     queries: Sequence[MaxPushQuery],
     verdict: Verdict,
@@ -162,9 +194,14 @@ def sweep_max_push(
     """
     if processes < 1:
         raise ValueError(f"processes must be >= 1, got {processes!r}")
-    if processes == 1:
-        return [find_max_push(query, verdict, max_force=max_force, resolution=resolution) for query in queries]
-    with ProcessPoolExecutor(max_workers=processes) as pool:
+    # A fresh process per run: a verdict must not depend on which runs a worker did before (see the note in
+    # sim/closed_loop.py), and the search stays reproducible.
+    with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1) as pool:
+        if processes == 1:
+            return [
+                find_max_push(query, verdict, max_force=max_force, resolution=resolution, executor=pool)
+                for query in queries
+            ]
         if len(queries) == 1:
             return [
                 find_max_push(
@@ -172,9 +209,5 @@ def sweep_max_push(
                     parallel_candidates=processes, executor=pool,
                 )
             ]
-        # Several searches: each runs in its own worker, searches run side by side.
-        futures = [
-            pool.submit(find_max_push, query, verdict, max_force=max_force, resolution=resolution)
-            for query in queries
-        ]
-        return [future.result() for future in futures]
+        # Several searches side by side, round by round: each round submits the candidates of every search.
+        return _parallel_searches(queries, verdict, pool, max_force, resolution)

@@ -33,10 +33,17 @@ def test_the_push_makes_the_nmpc_move_the_cop_forward(pushed):
     assert planned_after > planned_before + 0.05
 
 
+def _final_com(duration: float) -> list[float]:
+    return run_closed_loop("step-in-place", duration_s=duration, record_series=False)["com_final"]
+
+
 def test_run_is_deterministic():
-    first = run_closed_loop("step-in-place", duration_s=1.5, record_series=False)
-    second = run_closed_loop("step-in-place", duration_s=1.5, record_series=False)
-    assert first["com_final"] == second["com_final"]
+    """The same run in two fresh processes (as the CLI and the max-push workers run it) gives the same state."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=2, max_tasks_per_child=1) as pool:
+        first, second = pool.map(_final_com, [1.5, 1.5])
+    assert first == second
 
 
 def test_huge_push_is_a_fall_not_a_crash():
