@@ -6,7 +6,9 @@ the closed loop of ``sim.loop.run_wbc_scenario`` (MuJoCo, built-in LIP stepping 
 real-time factor is simulated time / wall time of the whole loop, MuJoCo included, on one core
 (BLAS threads are pinned to 1 before numpy is imported).
 
-Usage: ``python benchmarks/wbc_timing.py [--duration 10] [--feet finite] [--json out.json]``
+Usage: ``python benchmarks/wbc_timing.py [--duration 10] [--feet finite] [--repeat 1] [--json out.json]``.
+With ``--repeat N`` the run is repeated N times and the median over the runs of each figure is
+reported (the machine is shared: single runs vary by 10-20 %).
 Targets (issue 4): median tick <= 250 us, real-time factor >= 3.
 """
 
@@ -19,6 +21,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import statistics  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -32,33 +35,49 @@ TARGET_REAL_TIME_FACTOR = 3.0
 """Issue-4 target for the real-time factor [-]."""
 
 
+def _median_of(values: list[float]) -> float:
+    return float(statistics.median(values))
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0, help="simulated stepping time [s]")
     parser.add_argument("--feet", choices=("finite", "point"), default="finite")
+    parser.add_argument("--repeat", type=int, default=1, help="number of runs; medians over the runs are reported")
     parser.add_argument("--json", type=Path, default=None, help="write the results to this file")
     args = parser.parse_args(argv)
-    run = run_wbc_scenario("step-in-place", planner="lip", feet=args.feet, duration_s=args.duration,
-                           record_series=False)
-    parts = run["wbc_step_parts_us"]
+    runs = [run_wbc_scenario("step-in-place", planner="lip", feet=args.feet, duration_s=args.duration,
+                             record_series=False) for _ in range(max(args.repeat, 1))]
+    run = runs[0]
+    part_names = list(run["wbc_step_parts_us"])
+    parts = {name: {stat: _median_of([r["wbc_step_parts_us"][name][stat] for r in runs]) for stat in ("median", "p99")}
+             for name in part_names}
+    tick_us = {stat: _median_of([r["wbc_step_ms"][stat] * 1e3 for r in runs]) for stat in ("median", "p99")}
+    rtf = _median_of([r["real_time_factor"] for r in runs])
     result = {
         "scenario": "step-in-place",
         "feet": args.feet,
         "controller_rate_hz": run["controller_rate_hz"],
         "sim_time_s": run["sim_time_s"],
-        "fell": run["fell"],
-        "tick_us": {"median": run["wbc_step_ms"]["median"] * 1e3, "p99": run["wbc_step_ms"]["p99"] * 1e3},
+        "fell": any(r["fell"] for r in runs),
+        "runs": len(runs),
+        "tick_us": tick_us,
         "tick_parts_us": parts,
-        "real_time_factor": run["real_time_factor"],
+        "real_time_factor": rtf,
+        "per_run": [{"tick_median_us": r["wbc_step_ms"]["median"] * 1e3, "tick_p99_us": r["wbc_step_ms"]["p99"] * 1e3,
+                     "real_time_factor": r["real_time_factor"]} for r in runs],
         "targets": {"median_tick_us": TARGET_MEDIAN_TICK_US, "real_time_factor": TARGET_REAL_TIME_FACTOR},
-        "meets_targets": bool(run["wbc_step_ms"]["median"] * 1e3 <= TARGET_MEDIAN_TICK_US
-                              and run["real_time_factor"] >= TARGET_REAL_TIME_FACTOR),
+        "meets_targets": bool(tick_us["median"] <= TARGET_MEDIAN_TICK_US and rtf >= TARGET_REAL_TIME_FACTOR),
     }
-    print(f"tick (kinematics + dynamics + QP build + solve): median {result['tick_us']['median']:.0f} us, "
-          f"p99 {result['tick_us']['p99']:.0f} us")
+    label = f" (median of {len(runs)} runs)" if len(runs) > 1 else ""
+    print(f"tick (kinematics + dynamics + QP build + solve){label}: median {tick_us['median']:.0f} us, "
+          f"p99 {tick_us['p99']:.0f} us")
     for name, stats in parts.items():
         print(f"  {name:20s} median {stats['median']:6.0f} us   p99 {stats['p99']:6.0f} us")
-    print(f"real-time factor of a {run['sim_time_s']:.1f} s stepping run: {result['real_time_factor']:.2f}")
+    print(f"real-time factor of a {run['sim_time_s']:.1f} s stepping run: {rtf:.2f}")
+    if len(runs) > 1:
+        print("  per run: " + ", ".join(f"{r['tick_median_us']:.0f} us / RTF {r['real_time_factor']:.2f}"
+                                        for r in result["per_run"]))
     if args.json is not None:
         args.json.write_text(json.dumps(result, indent=2))
     return result

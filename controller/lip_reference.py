@@ -73,11 +73,19 @@ class VrpPlan:
         dt = np.diff(self.times)
         safe = np.where(dt > 0.0, dt, 1.0)
         self.slopes = np.where(dt[:, None] > 0.0, np.diff(self.points, axis=0) / safe[:, None], 0.0)
+        # backward recursion on Python floats (the same operations as on the rows, without the
+        # per-row numpy overhead: the plan is rebuilt whenever a footstep adjustment moves)
+        decays = [math.exp(-omega * d) for d in dt.tolist()]
         xi = np.empty_like(self.points)
-        xi[-1] = self.points[-1]
-        for j in range(len(dt) - 1, -1, -1):
-            lead = self.slopes[j] / omega
-            xi[j] = self.points[j] + lead + (xi[j + 1] - self.points[j + 1] - lead) * math.exp(-omega * dt[j])
+        for axis in range(self.points.shape[1]):
+            points = self.points[:, axis].tolist()
+            leads = (self.slopes[:, axis] / omega).tolist()
+            column = [0.0] * len(points)
+            nxt = column[-1] = points[-1]
+            for j in range(len(decays) - 1, -1, -1):
+                lead = leads[j]
+                nxt = column[j] = points[j] + lead + (nxt - points[j + 1] - lead) * decays[j]
+            xi[:, axis] = column
         self.breakpoint_dcm = xi
 
     def _segment(self, t: float) -> int:
@@ -157,7 +165,13 @@ class LipSteppingReference:
                            else np.asarray(initial_com[:2], float) - soles[:, :2].mean(axis=0))
         self.adjustments = np.zeros((gait.n_steps, 2))  # in the VRP plan (CoM reference)
         self.landing_adjustments = np.zeros((gait.n_steps, 2))  # of the swing-foot landing points
-        self._nominal_plan = self._vrp_plan(np.zeros((gait.n_steps, 2)))
+        # the plan's VRP points are affine in the adjustments: points = points_0 + map @ adjustments
+        self._nominal_plan = self._vrp_plan_direct(np.zeros((gait.n_steps, 2)))
+        self._plan_map = np.zeros((len(self._nominal_plan.times), gait.n_steps))
+        for i in range(gait.n_steps):
+            unit = np.zeros((gait.n_steps, 2))
+            unit[i, 0] = 1.0
+            self._plan_map[:, i] = self._vrp_plan_direct(unit).points[:, 0] - self._nominal_plan.points[:, 0]
         self._plan = self._nominal_plan
         # nominal stance sole, landing offset and DCM offset at touch-down, per step (for the feedback)
         stance_soles = []
@@ -188,6 +202,11 @@ class LipSteppingReference:
         return sole_xy + self.vrp_offset + np.array([0.0, toward_mid * offset])
 
     def _vrp_plan(self, adjustments: np.ndarray) -> VrpPlan:
+        """The VRP plan for the footstep adjustments (n_steps, 2) [m] (same as :meth:`_vrp_plan_direct`)."""
+        nominal = self._nominal_plan
+        return VrpPlan(nominal.times, nominal.points + self._plan_map @ adjustments, self.omega)
+
+    def _vrp_plan_direct(self, adjustments: np.ndarray) -> VrpPlan:
         feet = [self.initial_soles[k, :2].copy() for k in range(2)]
         steps = self.schedule.steps
         times = [0.0]
@@ -313,13 +332,15 @@ class LipSteppingReference:
         else:
             vel[:2] = self.omega * (xi - self.com[:2])
             acc[:2] = self.omega**2 * (self.com[:2] - r)
-        footsteps = self._footsteps(self.landing_adjustments)
         feet = []
         for k in range(2):
             state = self.schedule.foot_state(t, k)
             if state.step_index >= 0:
                 s = self.schedule.steps[state.step_index]
-                target = np.array([*footsteps[state.step_index], self.ground_height])
+                i = state.step_index
+                target = np.empty(3)
+                np.add(self.nominal_targets[i][:2], self.landing_adjustments[i], out=target[:2])
+                target[2] = self.ground_height
                 feet.append(FootReference(state.in_contact, state.load, target, 0.0, s.liftoff_time, s.touchdown_time))
             else:
                 target = np.array([*measured.sole_positions[k][:2], self.ground_height])

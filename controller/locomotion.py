@@ -41,6 +41,9 @@ class LocomotionController:
         self._liftoff_rotation = [np.eye(3), np.eye(3)]
         self._yaw = [0.0, 0.0]
         self._yaw_rotation = [np.eye(3), np.eye(3)]
+        # log3(R_liftoff^T R_landing) per foot, with the (trajectory, yaw) it was computed for
+        self._swing_rotation_log = [np.zeros(3), np.zeros(3)]
+        self._swing_rotation_key: list[tuple[SwingTrajectory, float] | None] = [None, None]
 
     def update_model(self, q: np.ndarray, v: np.ndarray) -> None:
         """Kinematics + dynamics of this tick (call before reading measured quantities and :meth:`step`)."""
@@ -49,10 +52,8 @@ class LocomotionController:
     def command(self, ref: ControllerReference) -> WbcCommand:
         """QP targets of this tick (after :meth:`update_model`)."""
         robot = self.robot
-        pos = np.zeros((2, 3))
-        vel = np.zeros((2, 3))
-        acc = np.zeros((2, 3))
-        rot = np.zeros((2, 3, 3))
+        pva = np.zeros((3, 2, 3))  # sole positions, velocities, accelerations
+        rot = np.empty((2, 3, 3))
         for k, foot in enumerate(ref.feet):
             if foot.target_yaw != self._yaw[k]:
                 self._yaw[k] = foot.target_yaw
@@ -60,7 +61,7 @@ class LocomotionController:
             rot[k] = self._yaw_rotation[k]
             if foot.in_contact:
                 self.swing[k] = None
-                pos[k] = robot.sole_placement(k).translation
+                pva[0, k] = robot.sole_translation(k)
                 continue
             traj = self.swing[k]
             if traj is None:
@@ -70,11 +71,15 @@ class LocomotionController:
                 self._liftoff_rotation[k] = robot.sole_placement(k).rotation.copy()
             else:
                 traj.retarget(ref.time, foot.target_position, foot.touchdown_time)
-            pos[k], vel[k], acc[k] = traj.evaluate(ref.time)
+            traj.evaluate_into(ref.time, pva[:, k])
             # orientation: from the lift-off rotation to the landing rotation (no jump at lift-off)
             progress = (ref.time - traj.liftoff_time) / max(traj.touchdown_time - traj.liftoff_time, self.wbc.config.dt)
             start = self._liftoff_rotation[k]
-            rot[k] = start @ pin.exp3(smoothstep(progress) * pin.log3(start.T @ rot[k]))
+            key = (traj, self._yaw[k])
+            if self._swing_rotation_key[k] != key:
+                self._swing_rotation_key[k] = key
+                self._swing_rotation_log[k] = pin.log3(start.T @ rot[k])
+            rot[k] = start @ pin.exp3(smoothstep(progress) * self._swing_rotation_log[k])
         loads = np.array([f.load for f in ref.feet])
         scales = [1.0, 1.0]
         cfg = self.swing_config
@@ -85,7 +90,7 @@ class LocomotionController:
         return WbcCommand(
             ref.com_position, ref.com_velocity, ref.com_acceleration,
             ref.body_rpy, ref.body_rpy_rate, ref.body_rpy_acceleration,
-            (ref.feet[0].in_contact, ref.feet[1].in_contact), loads, pos, vel, acc, rot,
+            (ref.feet[0].in_contact, ref.feet[1].in_contact), loads, pva[0], pva[1], pva[2], rot,
             ref.angular_momentum_rate, (scales[0], scales[1]),
         )
 

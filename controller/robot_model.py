@@ -107,7 +107,11 @@ class RobotModel:
         # per-tick caches
         self._sole_jac = [np.zeros((6, self.nv)) for _ in soles]
         self._sole_drift = [np.zeros(6) for _ in soles]
+        self._sole_rotation = [np.eye(3) for _ in soles]
+        self._sole_translation = [np.zeros(3) for _ in soles]
         self._frame_jac: dict[int, np.ndarray] = {}
+        self._frame_angular_jac: dict[int, np.ndarray] = {}
+        self._frame_rotation: dict[int, np.ndarray] = {}
         self._frame_drift: dict[int, np.ndarray] = {}
         self._com_drift = np.zeros(3)
 
@@ -189,11 +193,15 @@ class RobotModel:
         pin.forwardKinematics(model, data, q, v, self._zero_v)
         pin.updateFramePlacements(model, data)
         for k, fid in enumerate(self.sole_ids):
+            placement = data.oMf[fid]
+            self._sole_rotation[k] = placement.rotation
+            self._sole_translation[k] = placement.translation
             self._sole_jac[k] = pin.getFrameJacobian(model, data, fid, LWA)
-            acc = pin.getFrameClassicalAcceleration(model, data, fid, LWA)
-            self._sole_drift[k] = np.concatenate((acc.linear, acc.angular))
+            self._sole_drift[k] = pin.getFrameClassicalAcceleration(model, data, fid, LWA).vector
         for fid in extra_frames:
-            self._frame_jac[fid] = pin.getFrameJacobian(model, data, fid, LWA)
+            self._frame_jac[fid] = jac = pin.getFrameJacobian(model, data, fid, LWA)
+            self._frame_angular_jac[fid] = jac[3:]
+            self._frame_rotation[fid] = data.oMf[fid].rotation
             self._frame_drift[fid] = pin.getFrameClassicalAcceleration(model, data, fid, LWA).angular.copy()
         pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, False)
         self._com_drift = data.acom[0].copy()
@@ -243,6 +251,14 @@ class RobotModel:
         """World placement of sole k (0 left, 1 right)."""
         return self.data.oMf[self.sole_ids[k]]
 
+    def sole_rotation(self, k: int) -> np.ndarray:
+        """World rotation of sole k at the last :meth:`update` (3, 3)."""
+        return self._sole_rotation[k]
+
+    def sole_translation(self, k: int) -> np.ndarray:
+        """World position of sole k at the last :meth:`update` (3,) [m]."""
+        return self._sole_translation[k]
+
     def sole_jacobian(self, k: int) -> np.ndarray:
         """6-D sole Jacobian (6, nv) in LOCAL_WORLD_ALIGNED: [linear; angular]."""
         return self._sole_jac[k]
@@ -259,9 +275,13 @@ class RobotModel:
         """World placement of frame ``fid`` (after :meth:`update`)."""
         return self.data.oMf[fid]
 
+    def frame_rotation(self, fid: int) -> np.ndarray:
+        """World rotation of frame ``fid`` at the last :meth:`update` (frame passed in ``extra_frames``)."""
+        return self._frame_rotation[fid]
+
     def frame_angular_jacobian(self, fid: int) -> np.ndarray:
         """Angular rows of the frame Jacobian (3, nv), world axes (frame passed in ``extra_frames``)."""
-        return self._frame_jac[fid][3:]
+        return self._frame_angular_jac[fid]
 
     def frame_angular_drift(self, fid: int) -> np.ndarray:
         """Angular acceleration of frame ``fid`` at zero v_dot (3,) [rad/s^2]."""

@@ -47,19 +47,32 @@ class QuinticSegment:
     ) -> "QuinticSegment":
         """Segment matching (p, v, a) at t0 and t1 [m, m/s, m/s^2]."""
         T = max(t1 - t0, _MIN_SEGMENT_DURATION)
-        p0, v0, a0, p1, v1, a1 = (np.atleast_1d(np.asarray(x, float)) for x in (p0, v0, a0, p1, v1, a1))
-        c0, c1, c2 = p0, v0, 0.5 * a0
-        # remaining three coefficients from the end conditions
-        dp = p1 - (c0 + c1 * T + c2 * T**2)
-        dv = v1 - (c1 + 2 * c2 * T)
-        da = a1 - 2 * c2
-        c3 = (10 * dp - 4 * dv * T + 0.5 * da * T**2) / T**3
-        c4 = (-15 * dp + 7 * dv * T - da * T**2) / T**4
-        c5 = (6 * dp - 3 * dv * T + 0.5 * da * T**2) / T**5
-        return cls(t0, t0 + T, np.vstack((c0, c1, c2, c3, c4, c5)))
+        boundary = np.array((p0, v0, a0, p1, v1, a1), dtype=float).reshape(6, -1)  # rows p0 v0 a0 p1 v1 a1
+        # c0 = p0, c1 = v0, c2 = a0 / 2; the end conditions give c3..c5 from the end-state defects
+        # dp = p1 - (p0 + v0 T + a0 T^2 / 2), dv = v1 - (v0 + a0 T), da = a1 - a0:
+        # c3 = (10 dp - 4 dv T + da T^2 / 2) / T^3, c4 = (-15 dp + 7 dv T - da T^2) / T^4,
+        # c5 = (6 dp - 3 dv T + da T^2 / 2) / T^5
+        t2, t3 = T * T, T * T * T
+        defects = np.array([[-1.0, -T, -0.5 * t2, 1.0, 0.0, 0.0],
+                            [0.0, -1.0, -T, 0.0, 1.0, 0.0],
+                            [0.0, 0.0, -1.0, 0.0, 0.0, 1.0]]) @ boundary
+        mix = np.array([[10.0 / t3, -4.0 / t2, 0.5 / T],
+                        [-15.0 / (t3 * T), 7.0 / t3, -1.0 / t2],
+                        [6.0 / (t3 * t2), -3.0 / (t3 * T), 0.5 / t3]])
+        coefficients = np.empty_like(boundary)
+        coefficients[:2] = boundary[:2]
+        np.multiply(boundary[2], 0.5, out=coefficients[2])
+        np.matmul(mix, defects, out=coefficients[3:])
+        return cls(t0, t0 + T, coefficients)
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(p, v, a) at t, clamped to the segment (constant end state after t1)."""
+        pva = np.empty((3, self.coefficients.shape[1]))
+        self.evaluate_into(t, pva)
+        return pva[0], pva[1], pva[2]
+
+    def evaluate_into(self, t: float, out: np.ndarray) -> None:
+        """Write the rows (p, v, a) at t into ``out`` (3, n_axes), clamped like :meth:`evaluate`."""
         hold = t >= self.t1
         tau = (self.t1 - self.t0) if hold else max(t - self.t0, 0.0)
         t2 = tau * tau
@@ -69,10 +82,9 @@ class QuinticSegment:
             [0.0, 1.0, 2.0 * tau, 3.0 * t2, 4.0 * t3, 5.0 * t2 * t2],
             [0.0, 0.0, 2.0, 6.0 * tau, 12.0 * t2, 20.0 * t3],
         ])
-        pva = basis @ self.coefficients
+        np.matmul(basis, self.coefficients, out=out)
         if hold:
-            pva[1:] = 0.0
-        return pva[0], pva[1], pva[2]
+            out[1:] = 0.0
 
 
 class SwingTrajectory:
@@ -118,11 +130,15 @@ class SwingTrajectory:
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Desired sole (position, velocity, acceleration) (3,) each at time t."""
-        pxy, vxy, axy = self._xy.evaluate(t)
+        pva = np.empty((3, 3))
+        self.evaluate_into(t, pva)
+        return pva[0], pva[1], pva[2]
+
+    def evaluate_into(self, t: float, out: np.ndarray) -> None:
+        """Write the rows (position, velocity, acceleration) at time t into ``out`` (3, 3)."""
+        self._xy.evaluate_into(t, out[:, :2])
         segment = self._rise if t < self._apex_time else self._descent
-        pz, vz, az = segment.evaluate(t)
-        return (np.array([pxy[0], pxy[1], pz[0]]), np.array([vxy[0], vxy[1], vz[0]]),
-                np.array([axy[0], axy[1], az[0]]))
+        segment.evaluate_into(t, out[:, 2:])
 
     def retarget(self, t: float, target: np.ndarray, touchdown_time: float) -> None:
         """Move the landing point / time at time t without discontinuity in p, v, a."""

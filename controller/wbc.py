@@ -28,11 +28,12 @@ from controller.config import GRAVITY, WbcConfig
 from controller.constraints import (
     ContactAcceleration,
     ContactLayout,
+    ContactWrenchMap,
     CopSupportConstraint,
     FloatingBaseDynamics,
     FrictionPyramid,
     TorqueLimits,
-    contact_wrench_jacobian_transpose,
+    write_equations_of_motion,
 )
 from controller.robot_model import RobotModel
 from controller.tasks import (
@@ -48,6 +49,7 @@ from controller.tasks import (
 
 STATUS_SOLVED = "solved"
 """Status of a tick whose QP was solved."""
+_PROXQP_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
 
 @dataclass(frozen=True)
@@ -159,29 +161,8 @@ class WholeBodyController:
         self.torque_limits = TorqueLimits(self.layout, robot.torque_limits * config.torque_limit_margin)
         self.n_eq = self.dynamics.n_rows + self.contacts.n_rows
         self.n_in = self.torque_limits.n_rows + self.cop.n_rows + self.friction.n_rows
-        # preallocated QP data; constant rows are written once
-        self._h = np.zeros((n, n))
-        self._g = np.zeros(n)
-        self._a = np.zeros((self.n_eq, n))
-        self._b = np.zeros(self.n_eq)
-        self._c = np.zeros((self.n_in, n))
-        self._l = np.zeros(self.n_in)
-        self._u = np.zeros(self.n_in)
-        i0 = self.torque_limits.n_rows
-        i1 = i0 + self.cop.n_rows
-        self._rows_tau = slice(0, i0)
-        self._rows_cop = slice(i0, i1)
-        self._rows_fric = slice(i1, self.n_in)
-        fc, fl, fu = self.friction.rows()
-        self._c[self._rows_fric], self._l[self._rows_fric], self._u[self._rows_fric] = fc, fl, fu
-        self._c[self._rows_cop] = self.cop.rows(np.ones(2))[0]
-        self._force_diag = np.arange(robot.nv, n)
-        self._task_rows = sum(t.dim for t in self.tasks)
-        self._stack_a = np.zeros((self._task_rows, robot.nv))
-        self._stack_b = np.zeros(self._task_rows)
-        self._hvv = np.zeros((robot.nv, robot.nv))
-        self._gv = np.zeros(robot.nv)
-        self._diag_v = np.arange(robot.nv)
+        self.wrench_map = ContactWrenchMap(robot, self.layout, contact.cop_margin)
+        self._allocate_qp()
         self.qp = proxsuite.proxqp.dense.QP(n, self.n_eq, self.n_in)
         s = self.qp.settings
         s.eps_abs = config.solver.eps_abs
@@ -195,7 +176,65 @@ class WholeBodyController:
         self._initialised = False
         self.previous_tau = np.zeros(robot.na)
         self.failures = 0
-        self._jc_t = np.zeros((robot.nv, self.layout.n_forces))
+
+    # ------------------------------------------------------------------ preallocated QP data
+    def _allocate_qp(self) -> None:
+        """Allocate H, g, A, b, C, l, u once and write their constant parts.
+
+        A = [floating base; contacts] and C = [torques; CoP; friction]. The floating-base and torque rows
+        come from one block [M, -J_c^T] built once per tick; the friction rows and the CoP matrix are
+        constant and written here. The tasks' weighted rows are stacked in one matrix J (rows sqrt(W) A)
+        and one vector (sqrt(W) b), so H_vv = J^T J + reg and g_v = -J^T b are one product each. The
+        tasks' per-row PD gains are read here (gains are fixed after construction; weights may change).
+        """
+        nv, n = self.robot.nv, self.layout.n
+        self._h = np.zeros((n, n))
+        self._h_diagonal = self._h.reshape(-1)[:: n + 1]  # writable view of diag(H)
+        self._g = np.zeros(n)
+        nd = self.dynamics.n_rows
+        self._a = np.zeros((self.n_eq, n))
+        self._c = np.zeros((self.n_in, n))
+        self._eom = np.zeros((nv, n))  # [M, -J_c^T]: floating-base rows, then torque rows
+        self._torque_rows = self._eom[nd:]
+        self._contact_rows = self._a[nd:, :nv]
+        self._b = np.zeros(self.n_eq)
+        self._b_dynamics, self._b_contact = self._b[:nd], self._b[nd:]
+        self._l = np.zeros(self.n_in)
+        self._u = np.zeros(self.n_in)
+        i0 = self.torque_limits.n_rows
+        i1 = i0 + self.cop.n_rows
+        self._rows_tau = slice(0, i0)
+        self._rows_cop = slice(i0, i1)
+        self._rows_fric = slice(i1, self.n_in)
+        fc, fl, fu = self.friction.rows()
+        self._c[self._rows_fric], self._l[self._rows_fric], self._u[self._rows_fric] = fc, fl, fu
+        self._c[self._rows_cop] = self.cop.matrix
+        self._l_tau, self._u_tau = self._l[self._rows_tau], self._u[self._rows_tau]
+        self._l_cop, self._u_cop = self._l[self._rows_cop], self._u[self._rows_cop]
+        self._jc_t = np.zeros((nv, self.layout.n_forces))
+        # stacked task rows: weighted Jacobians sqrt(W) A, and the terms of the PD targets
+        # b = ff + kp e + kd (v_ref - A v) - drift with their per-row gains and scales sqrt(W)
+        rows = sum(t.dim for t in self.tasks)
+        self._task_rows = rows
+        self._stack_a = np.zeros((rows, nv))
+        self._stack_b = np.zeros(rows)
+        self._feedforward, self._error, self._velocity_reference, self._drift = (np.zeros(rows) for _ in range(4))
+        self._row_scales = np.zeros(rows)
+        self._row_kp = np.zeros(rows)
+        self._row_kd = np.zeros(rows)
+        self._b_work = (np.zeros(rows), np.zeros(rows))
+        self._task_blocks: list[tuple[Task, slice, np.ndarray, tuple[np.ndarray, ...]]] = []
+        row = 0
+        for task in self.tasks:
+            block = slice(row, row + task.dim)
+            self._row_kp[block], self._row_kd[block] = task.row_gains()
+            terms = (self._feedforward[block], self._error[block], self._velocity_reference[block], self._drift[block])
+            self._task_blocks.append((task, block, self._stack_a[block], terms))
+            row += task.dim
+        self._written_scales: list[np.ndarray | None] = [None] * len(self.tasks)
+        self._zeroed = [False] * len(self.tasks)
+        self._acc_reg_diagonal = np.full(nv, self.acc_reg.weight)
+        self._force_diagonal: np.ndarray | None = None
 
     # ------------------------------------------------------------------ assembly
     def _set_targets(self, cmd: WbcCommand) -> None:
@@ -222,40 +261,60 @@ class WholeBodyController:
 
     def _assemble(self, cmd: WbcCommand) -> None:
         robot, nv = self.robot, self.robot.nv
-        row = 0
-        stack_a, stack_b = self._stack_a, self._stack_b
-        for task in self.tasks:
-            k = task.dim
+        # tasks: weighted Jacobian rows and PD terms into the stacks (an inactive task has zero rows)
+        for i, (task, block, a_out, terms) in enumerate(self._task_blocks):
             if not task.is_active():
-                stack_a[row : row + k] = 0.0
-                stack_b[row : row + k] = 0.0
-                row += k
+                if not self._zeroed[i]:
+                    a_out[:] = 0.0
+                    self._row_scales[block] = 0.0
+                    self._zeroed[i] = True
+                    self._written_scales[i] = None
                 continue
-            scale = task.row_scales()
-            a, b = task.residual(robot)
-            np.multiply(a, scale[:, None], out=stack_a[row : row + k])
-            np.multiply(b, scale, out=stack_b[row : row + k])
-            row += k
-        h = self._h
-        np.matmul(stack_a.T, stack_a, out=self._hvv)
-        self._hvv[self._diag_v, self._diag_v] += self.acc_reg.weight
-        h[:nv, :nv] = self._hvv
-        np.matmul(stack_a.T, stack_b, out=self._gv)
-        np.negative(self._gv, out=self._g[:nv])
-        h[self._force_diag, self._force_diag] = self.force_reg.diagonal(cmd.loads, self.layout.forces_per_foot)
-        jc_t = contact_wrench_jacobian_transpose(robot, self.layout, self.config.contact.cop_margin)
-        self._jc_t = jc_t
-        m, bias = robot.mass_matrix, robot.bias_forces
-        a_dyn, b_dyn = self.dynamics.rows(m, bias, jc_t)
-        a_con, b_con = self.contacts.rows(robot, cmd.in_contact)
+            self._zeroed[i] = False
+            scales = task.row_scales()  # the same array while the weights do not change
+            if scales is not self._written_scales[i]:
+                self._row_scales[block] = scales
+                self._written_scales[i] = scales
+                if task.constant_jacobian:
+                    task.write_weighted_jacobian(robot, a_out)
+            if not task.constant_jacobian:
+                task.write_weighted_jacobian(robot, a_out)
+            task.write_pd_terms(robot, *terms)
+        # sqrt(W) b = sqrt(W) (ff - drift + kp e + kd v_ref) - kd (sqrt(W) A) v, for all rows at once
+        b, work = self._b_work
+        np.subtract(self._feedforward, self._drift, out=b)
+        np.multiply(self._row_kp, self._error, out=work)
+        b += work
+        np.multiply(self._row_kd, self._velocity_reference, out=work)
+        b += work
+        b *= self._row_scales
+        np.matmul(self._stack_a, robot.v, out=work)
+        work *= self._row_kd
+        np.subtract(b, work, out=self._stack_b)
+        # H_vv = J^T J + reg and g_v = -J^T b
+        h_vv, g_v = self._h[:nv, :nv], self._g[:nv]
+        np.matmul(self._stack_a.T, self._stack_a, out=h_vv)
+        self._h_diagonal[:nv] += self._acc_reg_diagonal
+        np.matmul(self._stack_b, self._stack_a, out=g_v)
+        np.negative(g_v, out=g_v)
+        force_diagonal = self.force_reg.diagonal(cmd.loads, self.layout.forces_per_foot)
+        if force_diagonal is not self._force_diagonal:
+            self._h_diagonal[nv:] = force_diagonal
+            self._force_diagonal = force_diagonal
+        # constraints
+        self.wrench_map.compute(robot, out=self._jc_t)
+        bias = robot.bias_forces
+        write_equations_of_motion(robot.mass_matrix, self._jc_t, self._eom)
         nd = self.dynamics.n_rows
-        self._a[:nd], self._b[:nd] = a_dyn, b_dyn
-        self._a[nd:], self._b[nd:] = a_con, b_con
-        c_tau, l_tau, u_tau = self.torque_limits.rows(m, bias, jc_t)
-        self._c[self._rows_tau], self._l[self._rows_tau], self._u[self._rows_tau] = c_tau, l_tau, u_tau
-        loads = cmd.loads if (cmd.in_contact[0] and cmd.in_contact[1]) else np.where(cmd.in_contact, cmd.loads, 0.0)
-        _, l_cop, u_cop = self.cop.rows(loads)
-        self._l[self._rows_cop], self._u[self._rows_cop] = l_cop, u_cop
+        self._a[:nd] = self._eom[:nd]
+        self._c[self._rows_tau] = self._torque_rows
+        self.dynamics.write_rhs(bias, self._b_dynamics)
+        self.torque_limits.write_bounds(bias, self._l_tau, self._u_tau)
+        self.contacts.write_rows(robot, cmd.in_contact, self._contact_rows, self._b_contact)
+        loads = cmd.loads
+        if not (cmd.in_contact[0] and cmd.in_contact[1]):
+            loads = (loads[0] if cmd.in_contact[0] else 0.0, loads[1] if cmd.in_contact[1] else 0.0)
+        self.cop.write_bounds(np.asarray(loads, dtype=float), self._l_cop, self._u_cop)
 
     # ------------------------------------------------------------------ tick
     def step(
@@ -271,17 +330,17 @@ class WholeBodyController:
         """
         robot = self.robot
         lp = self.layout
-        zero_forces = np.zeros(lp.n_forces)
         if not math.isfinite(float(q.sum() + v.sum())):
-            return self._fallback(v, "non-finite state", zero_forces)
+            return self._fallback(v, "non-finite state")
         if update_model:
             robot.update(q, v, self.extra_frames)
         t_build = time.perf_counter()
         self._set_targets(cmd)
         self._assemble(cmd)
         build_time = time.perf_counter() - t_build
-        if not math.isfinite(float(self._h.sum() + self._g.sum() + self._b.sum() + self._l[self._rows_tau].sum())):
-            return self._fallback(v, "non-finite QP data", zero_forces)
+        # a non-finite task Jacobian also makes g non-finite (g = -J^T b), and non-finite loads the CoP bounds
+        if not math.isfinite(float(self._g.sum() + self._b.sum() + self._l.sum())):
+            return self._fallback(v, "non-finite QP data")
         t0 = time.perf_counter()
         if not self._initialised:
             self.qp.init(self._h, self._g, self._a, self._b, self._c, self._l, self._u)
@@ -292,7 +351,7 @@ class WholeBodyController:
         res = self.qp.results
         status = res.info.status
         iterations = int(res.info.iter)
-        if status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED and self._warm:
+        if status != _PROXQP_SOLVED and self._warm:
             # a warm start across a contact change can trip ProxQP's infeasibility test: retry cold
             self.qp.settings.initial_guess = self._cold_guess
             self.qp.solve()
@@ -303,12 +362,13 @@ class WholeBodyController:
         solve_time = time.perf_counter() - t0
         x = res.x
         if force_failure:
-            return self._fallback(v, "forced failure", zero_forces, iterations, solve_time)
-        if status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED or not math.isfinite(float(x.sum())):
-            return self._fallback(v, f"solver status {status.name}", zero_forces, iterations, solve_time)
+            return self._fallback(v, "forced failure", iterations, solve_time)
+        if status != _PROXQP_SOLVED or not math.isfinite(float(x.sum())):
+            return self._fallback(v, f"solver status {status.name}", iterations, solve_time)
         v_dot = x[: robot.nv].copy()
         f_hat = x[robot.nv :]
-        tau = TorqueLimits.torques(robot.mass_matrix, robot.bias_forces, self._jc_t, v_dot, f_hat)
+        tau = self._torque_rows @ x  # M_a v_dot - J_c,a^T f_hat
+        tau += robot.bias_forces[6:]
         limit = robot.torque_limits
         np.minimum(tau, limit, out=tau)
         np.maximum(tau, -limit, out=tau)
@@ -317,9 +377,7 @@ class WholeBodyController:
         return WbcOutput(tau.copy(), STATUS_SOLVED, v_dot, wrenches[:, :3].copy(), wrenches, f_hat.copy(),
                          iterations, solve_time, build_time)
 
-    def _fallback(
-        self, v: np.ndarray, reason: str, zero_forces: np.ndarray, iterations: int = 0, solve_time: float = 0.0
-    ) -> WbcOutput:
+    def _fallback(self, v: np.ndarray, reason: str, iterations: int = 0, solve_time: float = 0.0) -> WbcOutput:
         """Safe output on failure: previous torques, decayed, plus joint damping; never NaN."""
         self.failures += 1
         s = self.config.solver
@@ -328,4 +386,4 @@ class WholeBodyController:
         tau = np.clip(np.nan_to_num(tau), -self.robot.torque_limits, self.robot.torque_limits)
         self.previous_tau = tau
         return WbcOutput(tau, f"fallback: {reason}", np.zeros(self.robot.nv), np.zeros((2, 3)), np.zeros((2, 4)),
-                         zero_forces, iterations, solve_time)
+                         np.zeros(self.layout.n_forces), iterations, solve_time)

@@ -33,14 +33,22 @@ class ContactAcceleration:
 
     def rows(self, robot: RobotModel, in_contact: tuple[bool, bool]) -> tuple[np.ndarray, np.ndarray]:
         """(A, b) with A x = b."""
-        nv, r = self.layout.nv, self.rows_per_foot
+        self.write_rows(robot, in_contact, self._a[:, : self.layout.nv], self._b)
+        return self._a, self._b
+
+    def write_rows(self, robot: RobotModel, in_contact: tuple[bool, bool], a_out: np.ndarray, b_out: np.ndarray) -> None:
+        """Write the v_dot columns of A (n_rows, nv) and b (n_rows,) into ``a_out``, ``b_out``
+        (the force columns of these rows are zero)."""
+        r = self.rows_per_foot
         for k in range(2):
-            block = slice(k * r, (k + 1) * r)
+            a_k, b_k = a_out[k * r : (k + 1) * r], b_out[k * r : (k + 1) * r]
             if in_contact[k]:
                 jac = robot.sole_jacobian(k)[:r]
-                self._a[block, :nv] = jac
-                self._b[block] = -robot.sole_drift(k)[:r] - self.damping * (jac @ robot.v)
+                a_k[:] = jac
+                # b = -J_dot v - K_d J v
+                np.matmul(jac, robot.v, out=b_k)
+                b_k *= -self.damping
+                b_k -= robot.sole_drift(k)[:r]
             else:
-                self._a[block, :nv] = 0.0
-                self._b[block] = 0.0
-        return self._a, self._b
+                a_k[:] = 0.0
+                b_k[:] = 0.0

@@ -39,18 +39,28 @@ class CopSupportConstraint:
         self._l = np.zeros(self.n_rows)
         self._u = np.zeros(self.n_rows)
         self._key: tuple[float, float] | None = None
+        self._written: np.ndarray | None = None  # the ``upper`` buffer the key refers to
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """The constant rows C (n_rows, n)."""
+        return self._c
 
     def rows(self, loads: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(C, l, u) for the per-foot loads (2,) in [0, 1]."""
+        self.write_bounds(loads, self._l, self._u)
+        return self._c, self._l, self._u
+
+    def write_bounds(self, loads: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+        """Write l and u into ``lower``, ``upper``; nothing is done when the loads are those of the
+        previous call (the caller keeps the buffers between calls)."""
         key = (float(loads[0]), float(loads[1]))
-        if key == self._key:
-            return self._c, self._l, self._u
-        self._key = key
+        if key == self._key and upper is self._written:
+            return
+        self._key, self._written = key, upper
         npf = self.layout.points_per_foot
         loads = np.clip(loads, 0.0, 1.0)
-        per_point_upper = np.repeat(loads * self.max_normal, npf)
-        self._u[: 2 * npf] = per_point_upper
-        self._l[: 2 * npf] = np.repeat(loads * self.min_normal, npf)
-        self._u[2 * npf :] = loads * self.max_normal
-        self._l[2 * npf :] = 0.0
-        return self._c, self._l, self._u
+        upper[: 2 * npf] = np.repeat(loads * self.max_normal, npf)
+        lower[: 2 * npf] = np.repeat(loads * self.min_normal, npf)
+        upper[2 * npf :] = loads * self.max_normal
+        lower[2 * npf :] = 0.0

@@ -10,6 +10,14 @@ import numpy as np
 from controller.constraints.layout import ContactLayout
 
 
+def write_equations_of_motion(mass_matrix: np.ndarray, jc_t: np.ndarray, out: np.ndarray) -> None:
+    """Write [M, -J_c^T] (nv, nv + n_f) into ``out``: its first 6 rows are the floating-base equality
+    rows, the others the torque rows of :class:`~controller.constraints.torque_limits.TorqueLimits`."""
+    nv = mass_matrix.shape[0]
+    out[:, :nv] = mass_matrix
+    np.negative(jc_t, out=out[:, nv:])
+
+
 class FloatingBaseDynamics:
     """Equality rows of the 6 unactuated dynamics equations."""
 
@@ -25,5 +33,10 @@ class FloatingBaseDynamics:
         nv = self.layout.nv
         self._a[:, :nv] = mass_matrix[:6]
         self._a[:, nv:] = -jc_t[:6]
-        np.negative(bias[:6], out=self._b)
+        self.write_rhs(bias, self._b)
         return self._a, self._b
+
+    @staticmethod
+    def write_rhs(bias: np.ndarray, out: np.ndarray) -> None:
+        """Write b = -h_u (6,) into ``out`` (the rows are the first 6 of :func:`write_equations_of_motion`)."""
+        np.negative(bias[:6], out=out)

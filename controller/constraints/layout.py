@@ -77,38 +77,76 @@ class ContactLayout:
 
     def foot_wrenches(self, f_hat: np.ndarray) -> np.ndarray:
         """(2, 4) per foot [f_x, f_y, f_z, tau_z] [N, N m] from the normalised variables."""
-        x = f_hat.reshape(2, self.forces_per_foot) * self.force_scale
-        out = np.zeros((2, 4))
-        if self.point_feet:
-            out[:, :3] = x
-        else:
-            npf = self.points_per_foot
-            out[:, 0:2] = x[:, npf : npf + 2]
-            out[:, 2] = x[:, :npf].sum(axis=1)
-            out[:, 3] = x[:, npf + 2]
-        return out
+        return (_wrench_matrix(self) @ f_hat).reshape(2, 4)
 
 
-def contact_wrench_jacobian_transpose(robot: RobotModel, layout: ContactLayout, cop_margin: float = 0.0) -> np.ndarray:
+_WRENCH_MATRICES: dict[ContactLayout, np.ndarray] = {}
+
+
+def _wrench_matrix(layout: ContactLayout) -> np.ndarray:
+    """(8, n_f) map from f_hat to the two feet's [f_x, f_y, f_z, tau_z] [N, N m] (cached)."""
+    matrix = _WRENCH_MATRICES.get(layout)
+    if matrix is None:
+        matrix = np.zeros((8, layout.n_forces))
+        fpf, npf = layout.forces_per_foot, layout.points_per_foot
+        for k in range(2):
+            rows, col = slice(4 * k, 4 * k + 4), k * fpf
+            if layout.point_feet:
+                matrix[rows][:3, col : col + 3] = np.eye(3)
+            else:
+                matrix[rows][0, col + npf] = 1.0
+                matrix[rows][1, col + npf + 1] = 1.0
+                matrix[rows][2, col : col + npf] = 1.0
+                matrix[rows][3, col + npf + 2] = 1.0
+        matrix *= layout.force_scale
+        _WRENCH_MATRICES[layout] = matrix
+    return matrix
+
+
+class ContactWrenchMap:
     """J_c^T (nv, n_f): generalized force of the normalised contact variables (scaled by m g).
 
     Per foot J_c^T = J_sole^T G with J_sole the 6-D sole Jacobian (LOCAL_WORLD_ALIGNED) and G the
     (6, n) map from the foot's variables to its wrench at the sole: a corner normal force f_z e_z at
     world offset r gives (0, 0, f_z, r_y f_z, -r_x f_z, 0); (f_x, f_y) act at the sole origin and
     tau_z about the vertical. The corners are moved ``cop_margin`` [m] inwards, which keeps the CoP
-    that far from the sole edges.
+    that far from the sole edges. The per-foot maps G and the scaled corners are kept between ticks,
+    so a tick only rotates the corners and does one product per foot.
+
+    Args:
+        robot: robot model (its sole corners); layout: QP variable layout; cop_margin: [m].
     """
-    out = np.empty((layout.nv, layout.n_forces))
-    npf, fpf = layout.points_per_foot, layout.forces_per_foot
-    grasp = _grasp_template(layout)
-    for k in range(2):
-        jac = robot.sole_jacobian(k)
-        if not layout.point_feet:
-            r = robot.corner_offsets_world(k, cop_margin)  # (npf, 3)
-            grasp[3, :npf] = r[:, 1] * layout.force_scale
-            grasp[4, :npf] = r[:, 0] * -layout.force_scale
-        np.matmul(jac.T, grasp, out=out[:, k * fpf : (k + 1) * fpf])
-    return out
+
+    def __init__(self, robot: RobotModel, layout: ContactLayout, cop_margin: float = 0.0) -> None:
+        self.layout = layout
+        self._grasp = [_grasp_template(layout).copy() for _ in range(2)]
+        # (3, npf) sole-frame corners times m g: rows 3 and 4 of G are m g (R c)_y and -m g (R c)_x
+        self._corners_scaled = [
+            (robot.sole_corners_local[k] - cop_margin * np.sign(robot.sole_corners_local[k])).T * layout.force_scale
+            for k in range(2)
+        ]
+        fpf = layout.forces_per_foot
+        self._columns = [slice(k * fpf, (k + 1) * fpf) for k in range(2)]
+
+    def compute(self, robot: RobotModel, out: np.ndarray | None = None) -> np.ndarray:
+        """J_c^T at the robot's current state, written into ``out`` (nv, n_f) when given."""
+        if out is None:
+            out = np.empty((self.layout.nv, self.layout.n_forces))
+        npf = self.layout.points_per_foot
+        for k in range(2):
+            grasp = self._grasp[k]
+            if not self.layout.point_feet:
+                rotation = robot.sole_rotation(k)
+                # rows [R_1 . c; R_0 . c] m g, then the moment row about y changes sign
+                np.matmul(rotation[1::-1], self._corners_scaled[k], out=grasp[3:5, :npf])
+                np.negative(grasp[4, :npf], out=grasp[4, :npf])
+            np.matmul(robot.sole_jacobian(k).T, grasp, out=out[:, self._columns[k]])
+        return out
+
+
+def contact_wrench_jacobian_transpose(robot: RobotModel, layout: ContactLayout, cop_margin: float = 0.0) -> np.ndarray:
+    """J_c^T (nv, n_f) of the normalised contact variables (see :class:`ContactWrenchMap`)."""
+    return ContactWrenchMap(robot, layout, cop_margin).compute(robot)
 
 
 _GRASP_TEMPLATES: dict[ContactLayout, np.ndarray] = {}

@@ -21,6 +21,7 @@ class TorqueLimits:
     def __init__(self, layout: ContactLayout, torque_limits: np.ndarray) -> None:
         self.layout = layout
         self.torque_limits = np.asarray(torque_limits, float).copy()
+        self._negative_limits = -self.torque_limits
         self.n_rows = layout.nv - 6
         self._c = np.zeros((self.n_rows, layout.n))
         self._l = np.zeros(self.n_rows)
@@ -33,9 +34,14 @@ class TorqueLimits:
         nv = self.layout.nv
         self._c[:, :nv] = mass_matrix[6:]
         self._c[:, nv:] = -jc_t[6:]
-        np.subtract(-self.torque_limits, bias[6:], out=self._l)
-        np.subtract(self.torque_limits, bias[6:], out=self._u)
+        self.write_bounds(bias, self._l, self._u)
         return self._c, self._l, self._u
+
+    def write_bounds(self, bias: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+        """Write l = -tau_max - h_a and u = tau_max - h_a (the rows are the actuated rows of
+        :func:`~controller.constraints.dynamics.write_equations_of_motion`)."""
+        np.subtract(self._negative_limits, bias[6:], out=lower)
+        np.subtract(self.torque_limits, bias[6:], out=upper)
 
     @staticmethod
     def torques(

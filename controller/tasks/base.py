@@ -11,6 +11,7 @@ where ``A`` is the task Jacobian and ``b`` the desired task acceleration minus t
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -50,6 +51,38 @@ class Task(ABC):
     @abstractmethod
     def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
         """Right-hand side b: desired task acceleration (feed-forward + PD) minus drift J_dot v."""
+
+    constant_jacobian: bool = False
+    """True when the Jacobian never changes: the assembly writes its weighted rows only when the
+    row weights change (per tick only the target is written)."""
+
+    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
+        """Write the weighted Jacobian sqrt(W) A into the preallocated block ``out`` (dim, nv)."""
+        np.multiply(self.compute_jacobian(robot), self.row_scales()[:, None], out=out)
+
+    def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-row (kp, kd) of the PD form of the target (see :meth:`write_pd_terms`); zeros for a task
+        that writes its whole target as feed-forward (the default)."""
+        return np.zeros(self.dim), np.zeros(self.dim)
+
+    def write_pd_terms(
+        self,
+        robot: RobotModel,
+        feedforward: np.ndarray,
+        error: np.ndarray,
+        velocity_reference: np.ndarray,
+        drift: np.ndarray,
+    ) -> None:
+        """Write the terms of b = ff + kp e + kd (v_ref - A v) - J_dot v into preallocated (dim,) blocks.
+
+        The assembly stacks these terms of all tasks and evaluates b for every row at once (with A v
+        from one product of the stacked Jacobian). Blocks a task does not write stay zero. The
+        default writes the whole target as feed-forward (:meth:`row_gains` zero)."""
+        feedforward[:] = self.compute_target_acceleration(robot)
+
+    def uniform_scale(self) -> float:
+        """sqrt(weight), the row scale of a task whose rows share one weight."""
+        return math.sqrt(self.weight)
 
     def residual(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         """(A, b) of the residual A v_dot - b (unweighted)."""

@@ -85,17 +85,30 @@ class BodyOrientationTask(Task):
 
     def set_rpy_target(self, rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray) -> None:
         """Desired (roll, pitch, yaw) [rad] with rates [rad/s] and accelerations [rad/s^2]."""
-        key = (*rpy, *rpy_rate, *rpy_acc)
+        key = (*np.asarray(rpy, float).tolist(), *np.asarray(rpy_rate, float).tolist(),
+               *np.asarray(rpy_acc, float).tolist())  # Python floats: a cheap comparison
         if key != self._rpy_key:
             self._rpy_key = key
             self.set_target(*rpy_reference(rpy, rpy_rate, rpy_acc))
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
-        current = robot.frame_placement(self.frame_id).rotation
-        return pin.log3(self.rotation @ current.T)
+        return pin.log3(self.rotation @ robot.frame_rotation(self.frame_id).T)
 
     def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
         return robot.frame_angular_jacobian(self.frame_id)
+
+    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
+        np.multiply(robot.frame_angular_jacobian(self.frame_id), self.uniform_scale(), out=out)
+
+    def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.full(3, self.gains.kp), np.full(3, self.gains.kd)
+
+    def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
+                       velocity_reference: np.ndarray, drift: np.ndarray) -> None:
+        feedforward[:] = self.angular_acceleration
+        error[:] = self.compute_error(robot)
+        velocity_reference[:] = self.angular_velocity
+        drift[:] = robot.frame_angular_drift(self.frame_id)
 
     def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
         g = self.gains

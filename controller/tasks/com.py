@@ -43,6 +43,19 @@ class CoMTask(Task):
     def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
         return robot.com_jacobian
 
+    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
+        np.multiply(robot.com_jacobian, self.uniform_scale(), out=out)
+
+    def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.full(3, self.gains.kp), np.full(3, self.gains.kd)
+
+    def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
+                       velocity_reference: np.ndarray, drift: np.ndarray) -> None:
+        feedforward[:] = self.acceleration
+        np.subtract(self.position, robot.com_pos, out=error)
+        velocity_reference[:] = self.velocity
+        drift[:] = robot.com_drift
+
     def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
         g = self.gains
         return (

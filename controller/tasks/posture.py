@@ -27,6 +27,8 @@ class PostureTask(Task):
         self._jacobian = np.zeros((nv - 6, nv))
         self._jacobian[:, 6:] = np.eye(nv - 6)
 
+    constant_jacobian = True
+
     @property
     def dim(self) -> int:
         return self._jacobian.shape[0]
@@ -40,6 +42,13 @@ class PostureTask(Task):
 
     def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
         return self._jacobian
+
+    def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.full(self.dim, self.gains.kp), np.full(self.dim, self.gains.kd)
+
+    def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
+                       velocity_reference: np.ndarray, drift: np.ndarray) -> None:
+        np.subtract(self.q_reference[7:], robot.q[7:], out=error)
 
     def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
         return self.gains.kp * self.compute_error(robot) - self.gains.kd * robot.v[6:]

@@ -18,6 +18,8 @@ class AccelerationRegularisation(Task):
         self._jacobian = np.eye(nv)
         self._zero = np.zeros(nv)
 
+    constant_jacobian = True
+
     @property
     def dim(self) -> int:
         return self._nv
@@ -61,6 +63,15 @@ class AngularMomentumDamping(Task):
     def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
         return self.rate_reference - self.damping * robot.centroidal_momentum[3:]
 
+    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
+        np.multiply(robot.centroidal_map[3:], self.uniform_scale(), out=out)
+
+    def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros(3), np.full(3, self.damping)  # b = L_dot_ref + K (0 - A_g,ang v)
+
+    def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
+                       velocity_reference: np.ndarray, drift: np.ndarray) -> None:
+        feedforward[:] = self.rate_reference
 
 class ForceRegularisation:
     """Diagonal cost on the (normalised) contact-force variables.

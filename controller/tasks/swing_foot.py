@@ -85,6 +85,24 @@ class SolePoseTask(Task):
     def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
         return robot.sole_jacobian(self.sole_index)
 
+    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
+        jac = robot.sole_jacobian(self.sole_index)
+        np.multiply(jac, self.row_scales()[:, None], out=out)
+
+    def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        gp, gr = self.position_gains, self.orientation_gains
+        return np.repeat([gp.kp, gr.kp], 3), np.repeat([gp.kd, gr.kd], 3)
+
+    def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
+                       velocity_reference: np.ndarray, drift: np.ndarray) -> None:
+        # angular feed-forward and velocity reference are zero
+        k = self.sole_index
+        feedforward[:3] = self.acceleration
+        np.subtract(self.position, robot.sole_translation(k), out=error[:3])
+        error[3:] = pin.log3(self.rotation @ robot.sole_rotation(k).T)
+        velocity_reference[:3] = self.velocity
+        drift[:] = robot.sole_drift(k)
+
     def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
         error = self.compute_error(robot)
         vel = robot.sole_velocity(self.sole_index)
