@@ -5,10 +5,10 @@ Scenarios (the CLI's names): ``step-in-place``, ``push``, ``walk``, ``stairs``, 
 ``planner="nmpc"`` drives the controller with :class:`sim.nmpc_reference.NmpcReference`; ``planner="lip"`` with
 the controller's built-in DCM/LIP stepping reference, the baseline (flat ground only).
 
-Known issue: two NMPC closed-loop runs in the same Python process can differ from the same runs in fresh processes
-(at the 1e-4 m level after a step), so some state outlives a run and has not been found yet. A run in a fresh process
-is reproducible bit for bit (with OPENBLAS_NUM_THREADS=1, which ``sim`` and ``run_sim.py`` set), so the max-push
-search runs every verdict in a fresh worker process.
+Runs are reproducible bit for bit, in one process and across processes, with OPENBLAS_NUM_THREADS=1 (``sim`` and
+``run_sim.py`` set it before numpy loads; with several BLAS threads the summation order varies). An earlier version
+of the controller carried state from one run to the next inside a process; the max-push search still runs every
+verdict in a fresh worker process, so no verdict can depend on what a worker ran before.
 """
 
 from __future__ import annotations

@@ -194,8 +194,8 @@ def sweep_max_push(
     """
     if processes < 1:
         raise ValueError(f"processes must be >= 1, got {processes!r}")
-    # A fresh process per run: a verdict must not depend on which runs a worker did before (see the note in
-    # sim/closed_loop.py), and the search stays reproducible.
+    # A fresh process per run: a verdict must never depend on which runs a worker did before (see the note in
+    # sim/closed_loop.py), so the search stays reproducible.
     with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1) as pool:
         if processes == 1:
             return [
