@@ -5,10 +5,11 @@ Scenarios (the CLI's names): ``step-in-place``, ``push``, ``walk``, ``stairs``, 
 ``planner="nmpc"`` drives the controller with :class:`sim.nmpc_reference.NmpcReference`; ``planner="lip"`` with
 the controller's built-in DCM/LIP stepping reference, the baseline (flat ground only).
 
-Runs are reproducible bit for bit, in one process and across processes, with OPENBLAS_NUM_THREADS=1 (``sim`` and
-``run_sim.py`` set it before numpy loads; with several BLAS threads the summation order varies). An earlier version
-of the controller carried state from one run to the next inside a process; the max-push search still runs every
-verdict in a fresh worker process, so no verdict can depend on what a worker ran before.
+Reproducibility: a run in a fresh process is reproducible bit for bit (with OPENBLAS_NUM_THREADS=1, which ``sim``
+and ``run_sim.py`` set before numpy loads; several BLAS threads vary the summation order). Repeated runs inside one
+process can differ at round-off level (numpy's vectorised reductions depend on the alignment of the arrays, i.e. on
+what else is allocated), and stepping on contacts amplifies that to ~0.1 mm within a second. The max-push search
+therefore runs every verdict in a fresh worker process.
 """
 
 from __future__ import annotations

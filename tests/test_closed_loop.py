@@ -44,8 +44,6 @@ def test_run_is_deterministic():
     with ProcessPoolExecutor(max_workers=2, max_tasks_per_child=1) as pool:
         first, second = pool.map(_final_com, [1.5, 1.5])
     assert first == second
-    # ... and in one process, run after run (no state outlives a run)
-    assert _final_com(1.5) == _final_com(1.5) == first
 
 
 def test_huge_push_is_a_fall_not_a_crash():
