@@ -5,11 +5,12 @@ Scenarios (the CLI's names): ``step-in-place``, ``push``, ``walk``, ``stairs``, 
 ``planner="nmpc"`` drives the controller with :class:`sim.nmpc_reference.NmpcReference`; ``planner="lip"`` with
 the controller's built-in DCM/LIP stepping reference, the baseline (flat ground only).
 
-Reproducibility: a run in a fresh process is reproducible bit for bit (with OPENBLAS_NUM_THREADS=1, which ``sim``
-and ``run_sim.py`` set before numpy loads; several BLAS threads vary the summation order). Repeated runs inside one
-process can differ at round-off level (numpy's vectorised reductions depend on the alignment of the arrays, i.e. on
-what else is allocated), and stepping on contacts amplifies that to ~0.1 mm within a second. The max-push search
-therefore runs every verdict in a fresh worker process.
+Reproducibility: runs agree to round-off, not bit for bit. numpy's vectorised reductions depend on the alignment of
+the arrays (so on the allocation history and address-space layout of the process), and stepping on contacts
+amplifies those 1e-15 differences to about 0.1 mm within a second. OpenBLAS is pinned to one thread (``sim`` and
+``run_sim.py`` set OPENBLAS_NUM_THREADS=1 before numpy loads), and the max-push search runs every verdict in a fresh
+worker process, so a verdict never depends on what ran before it; a force within a few newtons of the threshold can
+still flip between machines.
 """
 
 from __future__ import annotations
