@@ -79,6 +79,9 @@ def _run_closed_loop(scenario: str) -> Callable[[argparse.Namespace], dict[str, 
             push=_push_options(args),
             seed=args.seed,
             progress=args.progress,
+            step_period=args.step_period,
+            step_length=args.step_length,
+            weights_preset=args.weights_preset,
         )
 
     return run
@@ -101,7 +104,7 @@ def _run_max_push(args: argparse.Namespace) -> dict[str, Any]:
         )
         for direction in directions
     ]
-    results = sweep_max_push(queries, push_verdict, processes=args.processes)
+    results = sweep_max_push(queries, push_verdict, processes=args.processes, progress=args.progress)
     return {"scenario": "max-push", "results": [result.to_json() for result in results]}
 
 
@@ -251,12 +254,17 @@ def _apply_config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     from sim.cli_support import load_scenario_config
 
     config = load_scenario_config(args.config)
-    unsupported = sorted(set(config) & {"gait", "terrain", "weights"})
-    if unsupported:
+    gait = config.get("gait", {})
+    unsupported = sorted(set(gait) - {"step_period_s", "step_length_m"})
+    if "terrain" in config or unsupported:
+        what = ", ".join(["[terrain]"] * ("terrain" in config) + [f"[gait] {key}" for key in unsupported])
         raise ValueError(
-            f"{args.config}: section(s) {', '.join(unsupported)} are parsed but not yet applied to the closed loop; "
-            "remove them (scenario, duration_s, seed, feet, planner, [push] and [strategies] are applied)"
+            f"{args.config}: {what} not applied yet (terrain comes with the scenario, the step width from the "
+            "robot's stance, the double support is 20 %); remove them"
         )
+    args.step_period = gait.get("step_period_s", args.step_period)
+    args.step_length = gait.get("step_length_m", args.step_length)
+    args.weights_preset = config.get("weights", {}).get("preset", args.weights_preset)
     if "scenario" in config:
         if config["scenario"] not in SCENARIOS:
             raise ValueError(f"{args.config}: unknown scenario {config['scenario']!r}")
@@ -338,14 +346,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     default_run = not (sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    args.step_period = args.step_length = args.weights_preset = None
     if args.config is not None:
         try:
             _apply_config(args, parser)
         except (ValueError, FileNotFoundError) as error:
             print(f"run_sim.py: error: {error}", file=sys.stderr)
             return 2
-        if isinstance(args.push_direction, (int, float)):
-            args.push_direction = [float(args.push_direction)]
+    if isinstance(args.push_direction, (int, float)):  # set by a config file
+        args.push_direction = [float(args.push_direction)]
+    args.push_direction_list = args.push_direction
+    args.push_direction = args.push_direction[0]
     if args.viewer:
         from sim.cli_support import viewer_available
 
@@ -357,8 +368,6 @@ def main(argv: list[str] | None = None) -> int:
         stamp = time.strftime("%Y%m%d-%H%M%S")
         args.rrd = RUNS_DIR / f"{args.scenario}-{stamp}.rrd"
         args.plot = RUNS_DIR / f"{args.scenario}-{stamp}.png"
-    args.push_direction_list = args.push_direction
-    args.push_direction = args.push_direction[0]
     if args.processes < 1:
         parser.error(f"--processes must be >= 1, got {args.processes}")
     if args.scenario != "max-push" and len(args.push_direction_list) > 1:

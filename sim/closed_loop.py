@@ -22,12 +22,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from controller.config import GaitConfig
-from planner import GaitSchedule, NmpcConfig, Strategies
+from planner import TABLE_II_FINITE_FEET, TABLE_II_POINT_FEET, GaitSchedule, NmpcConfig, Strategies
 from sim.max_push import MaxPushQuery
 from sim.nmpc_reference import NmpcReference
 from sim.scene import Terrain, TerrainBox, ceiling_terrain, stairs_terrain
 
 STRATEGY_ALIASES = {"step": "stepping"}
+WEIGHT_PRESETS = {"finite-feet": TABLE_II_FINITE_FEET, "point-feet": TABLE_II_POINT_FEET}
+"""The paper's Table II weight columns by CLI name."""
 """CLI spellings of the planner's strategy names."""
 RECOVERY_TIME_AFTER_PUSH = 4.0
 """A push counts as recovered only if the run continues this long (s) after it without a fall."""
@@ -149,6 +151,7 @@ class _NmpcFactory:
     strategies: Strategies
     mass: float
     num_steps: int
+    weights_preset: str | None = None
     source: NmpcReference | None = field(default=None, init=False)
 
     def __call__(self, initial_com: np.ndarray, initial_soles: np.ndarray) -> NmpcReference:
@@ -169,6 +172,8 @@ class _NmpcFactory:
         preset = NmpcConfig.point_feet if spec.feet == "point" else NmpcConfig.finite_feet
         base = preset(com_height=com_height, mass=self.mass, strategies=self.strategies)
         base = base.with_(limits=replace(base.limits, com_height_band=COM_HEIGHT_BAND))
+        if self.weights_preset is not None:
+            base = base.with_(weights=WEIGHT_PRESETS[self.weights_preset])
         # Every step inside the horizon gets its own footstep (the paper's N_f = 2 covers T = 0.8 s).
         num_future = max(base.num_future_steps, math.ceil(base.horizon_steps * base.dt / spec.step_period - 1e-9))
         config = base.with_(num_future_steps=num_future)
@@ -187,6 +192,9 @@ def run_closed_loop(
     seed: int = 0,
     record_series: bool = True,
     progress: Callable[[float], None] | None = None,
+    step_period: float | None = None,
+    step_length: float | None = None,
+    weights_preset: str | None = None,
 ) -> dict:
     """Run a closed-loop scenario and return its JSON-ready figures with the push-recovery verdict.
 
@@ -200,6 +208,9 @@ def run_closed_loop(
         seed: seed of the small initial perturbation (0 = none); runs are deterministic for a seed.
         record_series: include the time series (off for max-push searches).
         progress: called with the completed fraction.
+        step_period: override of the scenario's step period T (s).
+        step_length: override of the scenario's forward step length (m).
+        weights_preset: ``finite-feet`` or ``point-feet`` (Table II column); default follows the feet.
     """
     from sim.loop import run_wbc_scenario
 
@@ -209,8 +220,13 @@ def run_closed_loop(
         raise ValueError(f"unknown planner {planner!r}; choose nmpc or lip")
     spec = SCENARIOS[scenario]
     feet = feet or spec.feet
-    if feet != spec.feet:
-        spec = ScenarioSpec(**{**spec.__dict__, "feet": feet})
+    overrides = {"feet": feet, "step_period": step_period, "step_length": step_length}
+    overrides = {key: value for key, value in overrides.items() if value is not None}
+    if overrides.get("step_period", 1.0) <= 0.0:
+        raise ValueError(f"step period must be positive, got {step_period!r} s")
+    if weights_preset is not None and weights_preset not in WEIGHT_PRESETS:
+        raise ValueError(f"unknown weights preset {weights_preset!r}; choose one of {', '.join(WEIGHT_PRESETS)}")
+    spec = replace(spec, **overrides)
     strategy_set = parse_strategies(strategies)
     if push is None and spec.push is not None:
         force, direction, start, length = spec.push
@@ -235,7 +251,7 @@ def run_closed_loop(
         from sim.scene import load_model
 
         mass = float(load_model(feet=feet).body_subtreemass[1])
-        factory = _NmpcFactory(spec, strategy_set, mass, num_steps)
+        factory = _NmpcFactory(spec, strategy_set, mass, num_steps, weights_preset)
         result = run_wbc_scenario(scenario, planner="nmpc", feet=feet, duration_s=duration_s, push=push, seed=seed,
                                   reference_source=factory, record_series=True, terrain=spec.terrain,
                                   progress=progress)

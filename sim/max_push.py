@@ -104,6 +104,7 @@ def find_max_push(
     resolution: float = DEFAULT_RESOLUTION,
     parallel_candidates: int = 1,
     executor: Executor | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> MaxPushResult:
     """Search the largest recovered push force of ``query`` in ``[0, max_force]`` to ``resolution``.
 
@@ -114,6 +115,7 @@ def find_max_push(
         resolution: final bracket width (N).
         parallel_candidates: forces evaluated per round (use the number of cores).
         executor: where the runs execute; default in this process.
+        progress: called with the estimated completed fraction after every round.
     """
     if not (math.isfinite(max_force) and max_force > 0.0):
         raise ValueError(f"max_force must be a positive force, got {max_force!r} N")
@@ -122,6 +124,8 @@ def find_max_push(
     if parallel_candidates < 1:
         raise ValueError(f"parallel_candidates must be >= 1, got {parallel_candidates!r}")
     executor = executor if executor is not None else _InlineExecutor()
+    expected = _expected_runs(max_force, resolution, parallel_candidates)
+    report = progress or (lambda fraction: None)
     tried: list[tuple[float, bool]] = []
     ends = [0.0, max_force]
     for force, recovered in zip(ends, _evaluate(executor, verdict, query, ends)):
@@ -140,6 +144,7 @@ def find_max_push(
             break
         verdicts = _evaluate(executor, verdict, query, candidates)
         tried.extend(zip(candidates, verdicts))
+        report(min(1.0, len(tried) / expected))
         for force, recovered in zip(candidates, verdicts):
             if recovered:
                 low = max(low, force)
@@ -147,8 +152,15 @@ def find_max_push(
     return MaxPushResult(query, low, tried, fallen_above_N=high)
 
 
+def _expected_runs(max_force: float, resolution: float, candidates: int) -> int:
+    """Runs a search needs: the two bracket ends, then rounds shrinking the bracket (candidates + 1)-fold."""
+    rounds = math.ceil(math.log(max_force / resolution) / math.log(candidates + 1))
+    return 2 + rounds * candidates
+
+
 def _parallel_searches(
-    queries: Sequence[MaxPushQuery], verdict: Verdict, pool: Executor, max_force: float, resolution: float
+    queries: Sequence[MaxPushQuery], verdict: Verdict, pool: Executor, max_force: float, resolution: float,
+    progress: Callable[[float], None],
 ) -> list[MaxPushResult]:
     """Bisection of several queries at once: every round evaluates the current midpoint of each open search."""
     tried: list[list[tuple[float, bool]]] = [[] for _ in queries]
@@ -176,6 +188,8 @@ def _parallel_searches(
             else:
                 high[index] = forces[index]
         open_searches = [i for i in open_searches if high[i] - low[i] > resolution]  # type: ignore[operator]
+        done = sum(len(runs) for runs in tried)
+        progress(min(1.0, done / (len(queries) * _expected_runs(max_force, resolution, 1))))
     return [MaxPushResult(query, low[i], tried[i], fallen_above_N=high[i]) for i, query in enumerate(queries)]
 
 
@@ -186,6 +200,7 @@ def sweep_max_push(
     processes: int = 2,
     max_force: float = DEFAULT_MAX_FORCE,
     resolution: float = DEFAULT_RESOLUTION,
+    progress: Callable[[float], None] | None = None,
 ) -> list[MaxPushResult]:
     """Max push of several queries, all runs spread over ``processes`` worker processes.
 
@@ -199,15 +214,17 @@ def sweep_max_push(
     with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1) as pool:
         if processes == 1:
             return [
-                find_max_push(query, verdict, max_force=max_force, resolution=resolution, executor=pool)
-                for query in queries
+                find_max_push(query, verdict, max_force=max_force, resolution=resolution, executor=pool,
+                              progress=None if progress is None else
+                              (lambda f, i=index: progress((i + f) / len(queries))))
+                for index, query in enumerate(queries)
             ]
         if len(queries) == 1:
             return [
                 find_max_push(
                     queries[0], verdict, max_force=max_force, resolution=resolution,
-                    parallel_candidates=processes, executor=pool,
+                    parallel_candidates=processes, executor=pool, progress=progress,
                 )
             ]
         # Several searches side by side, round by round: each round submits the candidates of every search.
-        return _parallel_searches(queries, verdict, pool, max_force, resolution)
+        return _parallel_searches(queries, verdict, pool, max_force, resolution, progress or (lambda fraction: None))

@@ -60,3 +60,22 @@ def test_short_stand_run_writes_json(tmp_path):
                 "real_time_factor", "wbc_step_ms", "max_foot_slip_m"):
         assert key in result
     assert result["fell"] is False and result["sim_time_s"] == pytest.approx(0.3, abs=2e-3)
+
+
+def test_config_file_sets_the_run_and_rejects_what_it_cannot_apply(tmp_path):
+    config = tmp_path / "run.toml"
+    config.write_text('scenario = "stand"\nduration_s = 0.2\n[push]\nforce_N = 10.0\ntime_s = 0.05\n')
+    path = tmp_path / "out.json"
+    out = run_cli("--config", str(config), "--json", str(path), "--quiet")
+    assert out.returncode == 0, out.stderr
+    result = json.loads(path.read_text())
+    assert result["scenario"] == "stand" and result["sim_time_s"] == pytest.approx(0.2, abs=2e-3)
+    assert result["push"]["force_N"] == pytest.approx(10.0)
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[terrain]\nkind = "stairs"\n')
+    out = run_cli("--config", str(bad), "--quiet")
+    assert out.returncode == 2 and "[terrain]" in out.stderr
+    typo = tmp_path / "typo.toml"
+    typo.write_text('[push]\nforse_N = 10.0\n')
+    out = run_cli("--config", str(typo), "--quiet")
+    assert out.returncode == 2 and "forse_N" in out.stderr

@@ -22,6 +22,12 @@ def test_search_brackets_the_threshold_to_the_resolution(candidates):
     assert result.tried[:2] == [(0.0, True), (400.0, False)]
 
 
+def test_search_reports_progress():
+    fractions: list[float] = []
+    find_max_push(MaxPushQuery(direction_deg=0.0), threshold_verdict, parallel_candidates=2, progress=fractions.append)
+    assert fractions and fractions == sorted(fractions) and 0.0 < fractions[-1] <= 1.0
+
+
 def test_search_edges():
     always = find_max_push(MaxPushQuery(direction_deg=45.0), threshold_verdict)
     assert always.max_push_N == 400.0 and always.fallen_above_N is None
