@@ -212,12 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _summary(result: dict[str, Any]) -> str:
-    keys = (
-        "scenario", "planner", "recovered", "fell", "fall_time_s", "fall_reason", "diverged",
-        "dcm_offset_within_bounds", "max_cop_slack_m", "sim_time_s", "wall_time_s", "real_time_factor",
-        "nmpc_solve_ms", "wbc_step_ms", "max_foot_slip_m", "strategies", "final_com_speed_mps",
-    )
+def _max_push_lines(result: dict[str, Any]) -> str:
     lines = []
     for row in result.get("results", []):
         tried = ", ".join(f"{force:g} {'ok' if ok else 'fell'}" for force, ok in row["tried"])
@@ -225,14 +220,6 @@ def _summary(result: dict[str, Any]) -> str:
             f"  direction {row['direction_deg']:g} deg, {row['strategies']} ({row['planner']}, {row['feet']} feet): "
             f"max push {row['max_push_N']:g} N   [{tried}]"
         )
-    for key in keys:
-        if key in result:
-            value = result[key]
-            if isinstance(value, float):
-                value = f"{value:.4g}"
-            elif isinstance(value, dict):
-                value = ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in value.items())
-            lines.append(f"  {key:<26} {value}")
     return "\n".join(lines)
 
 
@@ -387,14 +374,17 @@ def main(argv: list[str] | None = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(result, indent=1, default=_jsonable))
     if not args.quiet:
-        print(f"{args.scenario}:")
-        print(_summary(result))
+        if args.scenario == "max-push":
+            print(f"{args.scenario}:")
+            print(_max_push_lines(result))
+            if plot is not None:
+                print(f"  plot written to {plot}")
+        else:
+            from sim.cli_support import format_summary
+
+            print(format_summary(result, recording=recording, plot=plot))
         if args.json is not None:
             print(f"  figures written to {args.json}")
-        if plot is not None:
-            print(f"  plot written to {plot}")
-        if recording is not None:
-            print(f"  recording written to {recording}; open it with: rerun {recording}")
     return 0
 
 

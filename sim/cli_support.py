@@ -439,7 +439,9 @@ def summary_rows(result: Mapping[str, Any]) -> list[tuple[str, str]]:
     """
     rows: list[tuple[str, str]] = [("scenario", str(result.get("scenario", "?")))]
     if "fell" in result:
-        verdict = "fell" if result["fell"] else "recovered"
+        verdict = "fell" if result["fell"] else "no fall"
+        if "recovered" in result:
+            verdict = "recovered" if result["recovered"] else f"not recovered ({verdict})"
         if result.get("fell") and result.get("fall_reason"):
             verdict += f" ({result['fall_reason']})"
         rows.append(("verdict", verdict))
@@ -450,7 +452,7 @@ def summary_rows(result: Mapping[str, Any]) -> list[tuple[str, str]]:
     if "max_cop_slack_m" in result:
         rows.append(("max CoP slack", _stat_text(float(result["max_cop_slack_m"]), "m")))
     nmpc = result.get("nmpc") if isinstance(result.get("nmpc"), Mapping) else None
-    if nmpc and nmpc.get("slacks"):
+    if nmpc and nmpc.get("slacks") and "max_cop_slack_m" not in result:
         rows.append(("max CoP slack", _stat_text(float(np.abs(np.asarray(nmpc["slacks"], dtype=float)).max()), "m")))
     if nmpc and nmpc.get("final_dcm_offset"):
         offset = np.abs(np.asarray(nmpc["final_dcm_offset"], dtype=float)).max(axis=0)

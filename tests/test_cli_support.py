@@ -174,13 +174,15 @@ def test_render_frames_offscreen(mj_model):
 def test_summary_table_names_verdict_timings_and_rerun_command():
     from sim.cli_support import format_summary
 
-    result = {"scenario": "step-in-place", "fell": False, "sim_time_s": 10.0, "wall_time_s": 8.0,
+    result = {"scenario": "step-in-place", "fell": False, "recovered": True, "sim_time_s": 10.0, "wall_time_s": 8.0,
               "real_time_factor": 1.25, "wbc_step_ms": {"median": 0.46, "p99": 0.84}, "qp_failures": 0,
               "nmpc": {"slacks": [[0.0, 0.01, 0.0, -0.02]], "final_dcm_offset": [[0.01, -0.003]], "solve_ms": [3.0, 5.0]}}
     text = format_summary(result, recording="runs/demo.rrd")
     assert "recovered" in text and "real-time factor" in text and "1.25" in text
     assert "max CoP slack" in text and "0.02 m" in text
     assert "rerun runs/demo.rrd" in text
+    fallen = format_summary({**result, "fell": True, "recovered": False, "fall_reason": "torso_tilt: 50 deg"})
+    assert "not recovered (fell) (torso_tilt: 50 deg)" in fallen
     ipf = {"scenario": "ipf-stairs-push", "diverged": False, "dcm_offset_within_bounds": True, "max_cop_slack_m": 0.07,
            "nmpc_solve_ms": {"median": 1.5, "p99": 4.4, "max": 4.7}}
     text = format_summary(ipf)
