@@ -43,7 +43,7 @@ from .qp_solvers import QpProblem, QpResult, QpSolver, make_qp_solver
 
 __all__ = ["NmpcState", "Nmpc"]
 
-_RELAXABLE = (DcmOffsetConstraint, BodyAngleConstraint, ComHeightBandConstraint)
+_RELAXABLE = (DcmOffsetConstraint, ComHeightBandConstraint)
 """State-bound families dropped for one retry when a QP is infeasible (status suffix ``_relaxed``)."""
 _RELAXED_BOUND = 1e20
 """Bound written into the DCM-offset rows when they are relaxed after an infeasible QP (ProxQP reads it as inf)."""

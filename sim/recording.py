@@ -747,6 +747,17 @@ def _balance_views() -> list[rrb.View]:
     ]
 
 
+def _nmpc_tab() -> rrb.Grid:
+    """The NMPC tab of both blueprints: final DCM offset vs (10), footstep adjustment, solver figures, status."""
+    return rrb.Grid(
+        _time_series_view("final DCM offset [m] vs bounds (10)", "plots/final_dcm_offset"),
+        _time_series_view("footstep adjustment [m]", "plots/footstep_adjustment"),
+        _time_series_view("NMPC", "plots/nmpc"),
+        rrb.TextLogView(name="status", origin="logs"),
+        name="NMPC",
+    )
+
+
 def ipf_blueprint() -> rrb.Blueprint:
     """Default layout of an IPF recording: 3-D view, the Fig. 3 plots, and a tab of NMPC figures."""
     return rrb.Blueprint(
@@ -754,13 +765,7 @@ def ipf_blueprint() -> rrb.Blueprint:
             rrb.Spatial3DView(name="3-D", origin="world"),
             rrb.Tabs(
                 rrb.Grid(*_balance_views(), name="balance"),
-                rrb.Grid(
-                    _time_series_view("final DCM offset [m] vs bounds (10)", "plots/final_dcm_offset"),
-                    _time_series_view("footstep adjustment [m]", "plots/footstep_adjustment"),
-                    _time_series_view("NMPC", "plots/nmpc"),
-                    rrb.TextLogView(name="status", origin="logs"),
-                    name="NMPC",
-                ),
+                _nmpc_tab(),
             ),
             column_shares=[2, 3],
         ),
@@ -775,13 +780,7 @@ def closed_loop_blueprint() -> rrb.Blueprint:
             rrb.Spatial3DView(name="robot", origin="world"),
             rrb.Tabs(
                 rrb.Grid(*_balance_views(), name="balance"),
-                rrb.Grid(
-                    _time_series_view("final DCM offset [m] vs bounds (10)", "plots/final_dcm_offset"),
-                    _time_series_view("footstep adjustment [m]", "plots/footstep_adjustment"),
-                    _time_series_view("NMPC", "plots/nmpc"),
-                    rrb.TextLogView(name="status", origin="logs"),
-                    name="NMPC",
-                ),
+                _nmpc_tab(),
                 rrb.Grid(
                     _time_series_view("torque / limit", "plots/torque_ratio"),
                     _time_series_view("joint torques [N m]", "plots/torque"),
