@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 GRAVITY: float = 9.81
+BODY_ROTATION_MODES = ("pelvis", "torso")
+"""Ways the whole-body QP realises the planner's body angles (see :class:`WbcConfig`)."""
 """Gravitational acceleration [m/s^2]."""
 
 
@@ -143,6 +145,9 @@ class WbcConfig:
         torque_limit_margin: fraction of the model torque limit the QP may use [-].
         pelvis_frame: body frame name of the pelvis / floating base.
         torso_frame: body frame name of the chest (None: no torso task).
+        body_rotation: which bodies realise the planner's body roll/pitch: ``pelvis`` (pelvis and torso rotate
+            together about the hips) or ``torso`` (the torso rotates through the waist joints, the pelvis stays
+            level).
     """
 
     dt: float = 0.001
@@ -153,6 +158,11 @@ class WbcConfig:
     torque_limit_margin: float = 0.95
     pelvis_frame: str = "Waist"
     torso_frame: str | None = "DWYTorso"
+    body_rotation: str = "pelvis"
+
+    def __post_init__(self) -> None:
+        if self.body_rotation not in BODY_ROTATION_MODES:
+            raise ValueError(f"body_rotation must be one of {BODY_ROTATION_MODES}, got {self.body_rotation!r}")
 
 
 @dataclass(frozen=True)

@@ -239,10 +239,17 @@ class WholeBodyController:
     # ------------------------------------------------------------------ assembly
     def _set_targets(self, cmd: WbcCommand) -> None:
         self.com_task.set_target(cmd.com_position, cmd.com_velocity, cmd.com_acceleration)
-        self.pelvis_task.set_rpy_target(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration)
-        if self.torso_task is not None:
-            self.torso_task.set_target(self.pelvis_task.rotation, self.pelvis_task.angular_velocity,
-                                       self.pelvis_task.angular_acceleration)
+        if self.config.body_rotation == "torso" and self.torso_task is not None:
+            # The upper body (torso, through the waist) realises the body angles; the pelvis stays level.
+            self.torso_task.set_rpy_target(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration)
+            level = np.array([0.0, 0.0, cmd.body_rpy[2]])
+            self.pelvis_task.set_rpy_target(level, np.array([0.0, 0.0, cmd.body_rpy_rate[2]]),
+                                            np.array([0.0, 0.0, cmd.body_rpy_acceleration[2]]))
+        else:
+            self.pelvis_task.set_rpy_target(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration)
+            if self.torso_task is not None:
+                self.torso_task.set_target(self.pelvis_task.rotation, self.pelvis_task.angular_velocity,
+                                           self.pelvis_task.angular_acceleration)
         w = self.config.weights
         for k, task in enumerate(self.sole_tasks):
             task.set_target(cmd.sole_positions[k], cmd.sole_velocities[k], cmd.sole_accelerations[k],

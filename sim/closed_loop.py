@@ -21,7 +21,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from controller.config import GaitConfig
+from controller.config import GaitConfig, WbcConfig
 from planner import TABLE_II_FINITE_FEET, TABLE_II_POINT_FEET, GaitSchedule, NmpcConfig, Strategies
 from sim.max_push import MaxPushQuery
 from sim.nmpc_reference import NmpcReference
@@ -48,6 +48,9 @@ STEPPING_START_TIME = 0.6
 NOMINAL_CROUCH_DEPTH = 0.0
 """The NMPC's nominal height h_c is this much (m) below the 'stand' keyframe's CoM height: the authors squat the
 robot before walking, which leaves the knees room for the height strategy and for long recovery steps."""
+HIP_STRATEGY_BODY = "torso"
+"""The NMPC's body angles (the IPF flywheel) are realised by the torso through the waist joints, the pelvis level:
+with pelvis and torso rotated together about the hips, the hip strategy cost 44 N of max forward push."""
 COM_HEIGHT_BAND = 0.05
 """Half width (m) of the CoM height band about h_c: straight legs put the CoM only ~4 cm above the keyframe."""
 
@@ -254,7 +257,7 @@ def run_closed_loop(
         factory = _NmpcFactory(spec, strategy_set, mass, num_steps, weights_preset)
         result = run_wbc_scenario(scenario, planner="nmpc", feet=feet, duration_s=duration_s, push=push, seed=seed,
                                   reference_source=factory, record_series=True, terrain=spec.terrain,
-                                  progress=progress)
+                                  progress=progress, config=WbcConfig(body_rotation=HIP_STRATEGY_BODY))
     result["scenario"] = scenario
     result["planner"] = planner
     result["strategies"] = strategy_label(strategy_set) if planner == "nmpc" else None
