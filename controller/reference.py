@@ -72,6 +72,8 @@ class MeasuredState:
         base_rpy: measured pelvis roll, pitch, yaw [rad].
         base_angular_velocity: pelvis angular velocity, world axes [rad/s].
         angular_momentum: centroidal angular momentum, world axes [N m s].
+        body_rpy: roll, pitch, yaw of the body that realises the body-angle reference (the torso when the
+            controller rotates the upper body through the waist) [rad]; None = the pelvis (``base_rpy``).
     """
 
     time: float
@@ -82,6 +84,7 @@ class MeasuredState:
     base_rpy: np.ndarray
     base_angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_momentum: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    body_rpy: np.ndarray | None = None
 
 
 class ReferenceSource(Protocol):

@@ -24,7 +24,7 @@ import numpy as np
 from controller.config import GaitConfig, WbcConfig
 from planner import TABLE_II_FINITE_FEET, TABLE_II_POINT_FEET, GaitSchedule, NmpcConfig, Strategies
 from sim.max_push import MaxPushQuery
-from sim.nmpc_reference import NmpcReference
+from sim.nmpc_reference import NmpcLoopConfig, NmpcReference
 from sim.scene import Terrain, TerrainBox, ceiling_terrain, stairs_terrain
 
 STRATEGY_ALIASES = {"step": "stepping"}
@@ -51,6 +51,12 @@ robot before walking, which leaves the knees room for the height strategy and fo
 HIP_STRATEGY_BODY = "torso"
 """The NMPC's body angles (the IPF flywheel) are realised by the torso through the waist joints, the pelvis level:
 with pelvis and torso rotated together about the hips, the hip strategy cost 44 N of max forward push."""
+BODY_ANGLE_FEEDBACK = False
+"""The flywheel angle of each NMPC update is the current reference's own, not a measurement. The torso's measured
+pitch swings by ~15 deg when the pelvis is pushed (an inertial reaction the IPF model does not have); feeding it back
+made the NMPC spend its hip strategy correcting it (max forward push below 165 N). Feeding back the pelvis attitude,
+which the controller keeps level, measured 171.9 N but hands the NMPC an angle that is not the flywheel's; the
+reference's own angle measured 162.5 N."""
 COM_HEIGHT_BAND = 0.05
 """Half width (m) of the CoM height band about h_c: straight legs put the CoM only ~4 cm above the keyframe."""
 
@@ -180,7 +186,8 @@ class _NmpcFactory:
         # Every step inside the horizon gets its own footstep (the paper's N_f = 2 covers T = 0.8 s).
         num_future = max(base.num_future_steps, math.ceil(base.horizon_steps * base.dt / spec.step_period - 1e-9))
         config = base.with_(num_future_steps=num_future)
-        self.source = NmpcReference(config, gait, initial_soles, self.num_steps)
+        self.source = NmpcReference(config, gait, initial_soles, self.num_steps,
+                                    loop=NmpcLoopConfig(body_angle_feedback=BODY_ANGLE_FEEDBACK))
         return self.source
 
 

@@ -202,6 +202,8 @@ def _run(
     limits = robot.torque_limits
     falls = FallDetector(model)
     sensor = ContactSensor(model)
+    body_frame = controller.wbc.torso_id if config.body_rotation == "torso" and controller.wbc.torso_id is not None \
+        else controller.wbc.pelvis_id
     pushes: list[Push] = []
     if push is not None:
         if isinstance(push, PushSpec):
@@ -233,7 +235,7 @@ def _run(
     part_times: list[tuple[float, float, float]] = []
     series: dict[str, list] = {k: [] for k in (
         "t", "com", "com_ref", "base_rpy", "body_rpy_ref", "in_contact", "load", "measured_normal_force",
-        "sole_pos", "sole_tilt", "cop", "dcm", "qpos", "tau", "push_force")}
+        "sole_pos", "sole_tilt", "cop", "dcm", "qpos", "tau", "push_force", "body_rpy")}
     fell, fall_time, fall_reason = False, None, None
     qp_failures, status_first_failure = 0, None
     failure_times: list[float] = []
@@ -261,8 +263,9 @@ def _run(
         normal_forces, cops = sensor.sole_cops(data)
         soles = np.stack([robot.sole_placement(k).translation for k in range(2)])
         base_rot = robot.frame_placement(controller.wbc.pelvis_id).rotation
+        body_rpy = _rpy(robot.frame_placement(body_frame).rotation)
         measured = MeasuredState(t, robot.com_pos.copy(), robot.com_vel.copy(), soles, normal_forces,
-                                 _rpy(base_rot), base_rot @ v[3:6], robot.centroidal_momentum[3:].copy())
+                                 _rpy(base_rot), base_rot @ v[3:6], robot.centroidal_momentum[3:].copy(), body_rpy)
         ref: ControllerReference = source.reference(t, measured)
         failing = force_qp_failure_at is not None and force_qp_failure_at[0] <= t < force_qp_failure_at[1]
         t1 = time.perf_counter()
@@ -319,6 +322,8 @@ def _run(
             series["com"].append(measured.com_position.tolist())
             series["com_ref"].append(np.asarray(ref.com_position).tolist())
             series["base_rpy"].append(measured.base_rpy.tolist())
+            # the measured body angles: of the body that realises the reference (torso or pelvis)
+            series["body_rpy"].append(body_rpy.tolist())
             series["body_rpy_ref"].append(np.asarray(ref.body_rpy).tolist())
             series["in_contact"].append(in_contact)
             series["load"].append([f.load for f in ref.feet])

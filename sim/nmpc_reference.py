@@ -159,8 +159,14 @@ class NmpcReference:
         self._last_time: float | None = None
 
     # -- measured state -----------------------------------------------------------------------------------------
+    @staticmethod
+    def _body_angles(measured: MeasuredState) -> np.ndarray:
+        """Measured roll/pitch of the body that realises the planner's body angles (torso or pelvis)."""
+        rpy = measured.body_rpy if measured.body_rpy is not None else measured.base_rpy
+        return np.asarray(rpy[:2], dtype=float)
+
     def _body_rates(self, t: float, measured: MeasuredState) -> np.ndarray:
-        rpy = np.asarray(measured.base_rpy[:2], dtype=float)
+        rpy = self._body_angles(measured)
         if self._last_rpy is not None and self._last_time is not None and t > self._last_time:
             step = t - self._last_time
             raw = (rpy - self._last_rpy) / step
@@ -180,7 +186,7 @@ class NmpcReference:
             time=t,
             com_pos=measured.com_position,
             com_vel=measured.com_velocity,
-            theta=np.asarray(measured.base_rpy[:2], dtype=float),
+            theta=self._body_angles(measured),
             theta_rate=theta_rate,
             support_foot_pos=measured.sole_positions[SIDE_INDEX[side]],
             support_side=side,
@@ -206,9 +212,10 @@ class NmpcReference:
     def _update(self, t: float, measured: MeasuredState, theta_rate: np.ndarray) -> None:
         previous = self._channels(t) if self.plan is not None else None
         state = self.nmpc_state(t, measured, theta_rate)
-        if not self.loop.body_angle_feedback and previous is not None:
-            state.theta = previous[0][3:5].copy()
-            state.theta_rate = previous[1][3:5].copy()
+        if not self.loop.body_angle_feedback:
+            # The flywheel state is the reference's own (upright and at rest before the first plan).
+            state.theta = previous[0][3:5].copy() if previous is not None else np.zeros(2)
+            state.theta_rate = previous[1][3:5].copy() if previous is not None else np.zeros(2)
         plan = self.nmpc.update(state)
         self.plan = plan
         if previous is not None:

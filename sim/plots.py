@@ -324,7 +324,8 @@ def plot_closed_loop_result(result: Mapping[str, Any], path: Path | str, *,
     nmpc = result.get("nmpc") if isinstance(result.get("nmpc"), Mapping) and result["nmpc"].get("t") else None
     t = np.asarray(series["t"], dtype=float)
     com, com_ref = _arr(series, "com"), _arr(series, "com_ref")
-    rpy, rpy_ref = _arr(series, "base_rpy"), _arr(series, "body_rpy_ref")
+    rpy = _arr(series, "body_rpy") if series.get("body_rpy") else _arr(series, "base_rpy")
+    rpy_ref = _arr(series, "body_rpy_ref")
     sole_pos, contact = _arr(series, "sole_pos"), _arr(series, "in_contact")
     cop, cop_planned, dcm = _arr(series, "cop"), _arr(series, "cop_planned"), _arr(series, "dcm")
     tau, push_force = _arr(series, "tau"), _arr(series, "push_force")

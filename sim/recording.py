@@ -987,7 +987,8 @@ def record_closed_loop_result(result: Mapping[str, Any], path: Path | str, model
     n = t.size
     com = _check_length("com", _array(series, "com", 2), n)
     com_ref = _check_length("com_ref", _array(series, "com_ref", 2), n)
-    rpy = _check_length("base_rpy", _array(series, "base_rpy", 2), n)
+    rpy_key = "body_rpy" if series.get("body_rpy") else "base_rpy"
+    rpy = _check_length(rpy_key, _array(series, rpy_key, 2), n)
     rpy_ref = _check_length("body_rpy_ref", _array(series, "body_rpy_ref", 2), n)
     sole_pos = _check_length("sole_pos", _array(series, "sole_pos", 3), n)
     in_contact = _check_length("in_contact", _array(series, "in_contact", 2), n)

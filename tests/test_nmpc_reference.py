@@ -87,3 +87,22 @@ def test_bad_loop_configuration_is_rejected():
     gait = GaitSchedule(step_period=0.8)
     with pytest.raises(ValueError, match="0.05"):
         NmpcReference(NmpcConfig.finite_feet(dt=0.05), gait, SOLES, num_steps=2)
+
+
+@pytest.mark.parametrize("feedback", [True, False])
+def test_body_angle_feedback_switch(feedback):
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2,
+                           loop=NmpcLoopConfig(body_angle_feedback=feedback))
+    tilted = np.array([0.0, 0.1, 0.0])  # a measured pitch the plan never asked for
+    for tick in range(250):
+        t = tick * 0.001
+        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), np.zeros(3), SOLES, np.array([150.0, 150.0]),
+                                 np.zeros(3), body_rpy=tilted)
+        source.reference(t, measured)
+    start_pitch = source.plan.theta0[1]
+    if feedback:
+        assert start_pitch == pytest.approx(0.1)
+    else:
+        assert abs(start_pitch) < 0.01
