@@ -36,6 +36,9 @@ class GaitSchedule:
         double_support_fraction: share of T spent in double support at the start of each step [-]
             (swing timing and force distribution only; the CoP constraint uses the single assigned foot).
         step_length: forward distance between consecutive footsteps [m].
+        step_length_pattern: optional forward advances [m] repeated over the steps instead of ``step_length``:
+            step j >= 1 lands ``pattern[(j - 1) % len(pattern)]`` ahead of step j - 1 (e.g. (0.3, 0.0) is a
+            step-to gait, both feet on each stair tread).
         step_width: lateral distance between the feet [m].
         first_support_foot: 'left' or 'right', the stance foot of step 0.
         terrain_heights: absolute height z of the foothold of step j [m], as a sequence (the last value
@@ -48,6 +51,7 @@ class GaitSchedule:
     step_period: float = 0.8
     double_support_fraction: float = 0.2
     step_length: float = 0.15
+    step_length_pattern: tuple[float, ...] | None = None
     step_width: float = 0.145
     first_support_foot: str = "left"
     terrain_heights: Sequence[float] | Callable[[int], float] = (0.0,)
@@ -63,6 +67,12 @@ class GaitSchedule:
             )
         if not math.isfinite(self.step_length):
             raise ValueError(f"GaitSchedule.step_length must be finite, got {self.step_length!r}")
+        if self.step_length_pattern is not None:
+            pattern = np.asarray(self.step_length_pattern, dtype=float)
+            if pattern.ndim != 1 or pattern.size == 0 or not np.all(np.isfinite(pattern)):
+                raise ValueError(
+                    f"GaitSchedule.step_length_pattern must be a non-empty finite sequence, got {self.step_length_pattern!r}"
+                )
         if not (math.isfinite(self.step_width) and self.step_width >= 0.0):
             raise ValueError(f"GaitSchedule.step_width must be >= 0, got {self.step_width!r}")
         if self.first_support_foot not in SIDES:
@@ -138,10 +148,18 @@ class GaitSchedule:
         """Lateral displacement from a foot of side ``support_side`` to the next foot [m]."""
         return -self.step_width if support_side == "left" else self.step_width
 
+    def step_advance(self, step_index: int | np.ndarray) -> np.ndarray:
+        """Forward advance [m] of step j over step j - 1 (vectorised over j >= 1)."""
+        j = np.asarray(step_index)
+        if self.step_length_pattern is None:
+            return np.full(j.shape, float(self.step_length))
+        pattern = np.asarray(self.step_length_pattern, dtype=float)
+        return pattern[(j - 1) % pattern.size]
+
     def reference_step_locations(self, step_index: int, support_side: str, support_pos: np.ndarray, num: int) -> np.ndarray:
         """Reference locations (num, 3) of the next ``num`` footsteps given the ACTUAL current support location.
 
-        x advances by step_length per step, y alternates by step_width, z is the terrain height of each step.
+        x advances by :meth:`step_advance` per step, y alternates by step_width, z is the terrain height of each step.
         """
         support_pos = np.asarray(support_pos, dtype=float)
         m = np.arange(1, num + 1)
@@ -149,7 +167,7 @@ class GaitSchedule:
         # y offsets alternate: -w, 0, -w, 0 ... (left start) relative to the current foot
         y_off = np.where(m % 2 == 1, sign0 * self.step_width, 0.0)
         out = np.empty((num, 3))
-        out[:, 0] = support_pos[0] + m * self.step_length
+        out[:, 0] = support_pos[0] + np.cumsum(self.step_advance(step_index + m))
         out[:, 1] = support_pos[1] + y_off
         out[:, 2] = self.terrain_height(step_index + m)
         return out

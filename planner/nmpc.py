@@ -251,7 +251,7 @@ class Nmpc:
             prev = np.arange(nf, footholds.shape[0] - 1)  # step preceding each extra foothold
             prev_left = (prev % 2 == 0) == (state.support_side == "left")
             deltas = np.column_stack(
-                [np.full(prev.size, gait.step_length), np.where(prev_left, -gait.step_width, gait.step_width)]
+                [gait.step_advance(state.step_index + prev + 1), np.where(prev_left, -gait.step_width, gait.step_width)]
             )
             footholds[nf + 1 :] = footholds[nf] + np.cumsum(deltas, axis=0)
         refs = np.zeros((5, lay.horizon_steps))

@@ -77,6 +77,7 @@ class ScenarioSpec:
         com_height_offsets: (t s, offset m) knots added to the nominal CoM height (low passages).
         push: default push (force N, direction deg, start s, duration s) or None.
         lip_supported: whether the LIP baseline can run it (flat ground).
+        step_length_pattern: forward advances (m) repeated over the steps instead of ``step_length``.
     """
 
     name: str
@@ -90,10 +91,20 @@ class ScenarioSpec:
     com_height_offsets: tuple[tuple[float, float], ...] = ()
     push: tuple[float, float, float, float] | None = None
     lip_supported: bool = True
+    step_length_pattern: tuple[float, ...] | None = None
+
+    @property
+    def mean_step_length(self) -> float:
+        """Average forward advance per step (m)."""
+        pattern = self.step_length_pattern
+        return float(np.mean(pattern)) if pattern else self.step_length
 
 
-STAIRS_FIRST_EDGE = 0.41
-"""x (m) of the first riser: footholds every 0.15 m put two feet on each 0.30 m tread (heels overhanging 6 cm)."""
+STAIRS_FIRST_EDGE = 0.45
+"""x (m) of the first riser. With the step-to gait (advances 0.30, 0.0) both feet land side by side at the centre of
+each 0.30 m tread (x = 0.6, 0.9, 1.2 m), after two flat steps to x = 0.3 m."""
+STAIRS_STEP_PATTERN = (0.30, 0.0)
+"""Forward advances (m) of the stairs' step-to gait: the leading foot climbs a tread, the trailing foot joins it."""
 PASSAGE = {"ceiling_start": 0.55, "ceiling_end": 1.25, "clearance": 0.91, "step_edge": 1.55, "step_height": 0.02}
 """Passage geometry (m): a ceiling 0.91 m above the floor, then a 2 cm step up (paper IV-B2)."""
 
@@ -119,8 +130,9 @@ def _scenarios() -> dict[str, ScenarioSpec]:
             ),
             ScenarioSpec("walk", "forward walking, 0.15 m steps, 12 steps", step_length=walk_length, duration_s=10.4),
             ScenarioSpec(
-                "stairs", "walking up three 5 cm steps (0.30 m treads) and on", step_length=walk_length,
-                duration_s=10.4, terrain=stairs_terrain(STAIRS_FIRST_EDGE, 0.30, 0.05, 3),
+                "stairs", "walking up three 5 cm steps (0.30 m treads, step-to gait) and on",
+                step_length_pattern=STAIRS_STEP_PATTERN, duration_s=10.4,
+                terrain=stairs_terrain(STAIRS_FIRST_EDGE, 0.30, 0.05, 3),
                 terrain_heights=(0.0, 0.0, 0.0, 0.05, 0.05, 0.10, 0.10, 0.15), lip_supported=False,
             ),
             ScenarioSpec(
@@ -172,6 +184,7 @@ class _NmpcFactory:
             step_period=spec.step_period,
             double_support_fraction=DOUBLE_SUPPORT_FRACTION,
             step_length=spec.step_length,
+            step_length_pattern=spec.step_length_pattern,
             step_width=float(initial_soles[0, 1] - initial_soles[1, 1]),
             first_support_foot="left",
             terrain_heights=tuple(ground + height for height in spec.terrain_heights),
@@ -288,7 +301,7 @@ def _verdict(result: dict, spec: ScenarioSpec, push: dict[str, float] | None) ->
         if np.count_nonzero(window) >= 2:
             travelled = com[window][-1, :2] - com[window][0, :2]
             elapsed = times[window][-1] - times[window][0]
-            nominal = spec.step_length / spec.step_period
+            nominal = spec.mean_step_length / spec.step_period
             # Walking moves on purpose: the speed that counts is the deviation from the nominal walking speed.
             speed = float(np.linalg.norm(travelled / elapsed - np.array([nominal, 0.0])))
     long_enough = push is None or result["sim_time_s"] >= push["time_s"] + push["duration_s"] + RECOVERY_TIME_AFTER_PUSH - 1e-6

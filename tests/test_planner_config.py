@@ -79,3 +79,16 @@ def test_bad_state_names_the_field() -> None:
         NmpcState(**{**ok, "time": float("inf")})
     with pytest.raises(ValueError, match="step_index"):
         NmpcState(**ok, step_index=-1)
+
+
+def test_step_length_pattern_gives_a_step_to_gait():
+    import numpy as np
+
+    from planner import GaitSchedule
+
+    gait = GaitSchedule(step_length=0.15, step_length_pattern=(0.30, 0.0), step_width=0.145)
+    steps = gait.reference_step_locations(0, "left", np.array([0.0, 0.0725, 0.0]), 4)
+    np.testing.assert_allclose(steps[:, 0], [0.30, 0.30, 0.60, 0.60])
+    np.testing.assert_allclose(gait.reference_step_locations(1, "right", np.zeros(3), 2)[:, 0], [0.0, 0.30])
+    with pytest.raises(ValueError, match="step_length_pattern"):
+        GaitSchedule(step_length_pattern=())
