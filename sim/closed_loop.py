@@ -235,7 +235,7 @@ def run_closed_loop(
         step_length: override of the scenario's forward step length (m).
         weights_preset: ``finite-feet`` or ``point-feet`` (Table II column); default follows the feet.
     """
-    from sim.loop import run_wbc_scenario
+    from sim.loop import POINT_FEET_GAIT, run_wbc_scenario
 
     if scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; choose one of {', '.join(SCENARIOS)}")
@@ -265,8 +265,11 @@ def run_closed_loop(
         if not spec.lip_supported:
             raise ValueError(f"the LIP baseline has no terrain model; scenario {scenario!r} needs --planner nmpc")
         lip_scenario = "walk" if spec.step_length > 0.0 else "step-in-place"
-        gait = GaitConfig(step_period=spec.step_period, step_length=spec.step_length, n_steps=num_steps) \
-            if feet == "finite" else None
+        if feet == "finite":
+            gait = GaitConfig(step_period=spec.step_period, step_length=spec.step_length, n_steps=num_steps)
+        else:  # the LIP baseline's point-foot gait, stepping until the end of the run (point feet cannot stand)
+            gait = replace(POINT_FEET_GAIT, step_length=spec.step_length,
+                           n_steps=math.ceil(duration_s / POINT_FEET_GAIT.step_period) + 1)
         result = run_wbc_scenario(lip_scenario, planner="lip", feet=feet, duration_s=duration_s, push=push,
                                   seed=seed, gait=gait, record_series=True, terrain=spec.terrain,
                                   progress=progress)
