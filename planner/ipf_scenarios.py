@@ -289,8 +289,14 @@ def _simulate(sc: IpfScenario, duration_s: float, solver: str, seed: int) -> dic
         "qp_failures": len(failures),
         "statuses": statuses,
         "qp_solver_inits": getattr(nmpc.solver, "num_inits", None),
+        # what the plots and recordings need to draw the run without knowing the scenario
+        "push": None if sc.push is None else {
+            "start_s": sc.push.start, "duration_s": sc.push.duration, "force_N": list(sc.push.force),
+        },
+        "cop_bounds": [list(bounds) for bounds in cfg.effective_cop_bounds],
         "series": {
             **rec,
+            "com_height_ref": np.asarray(hc_rec, dtype=float).reshape(-1).tolist(),
             "update_t": upd["t"],
             "slacks": upd["slacks"],
             "step_locations": upd["step_locations"],

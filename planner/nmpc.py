@@ -25,7 +25,6 @@ import numpy as np
 
 from .config import NmpcConfig
 from .constraints import (
-    BodyAngleConstraint,
     ComHeightBandConstraint,
     ConstraintFamily,
     DcmOffsetConstraint,

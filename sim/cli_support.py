@@ -517,7 +517,7 @@ def viewer_available(environ: Mapping[str, str] | None = None, platform: str | N
     else:
         where = plat
     try:
-        import mujoco.viewer  # noqa: F401
+        import mujoco.viewer  # noqa: F401  (the import is the check)
     except Exception as error:  # noqa: BLE001 - any import failure means no viewer
         return False, f"mujoco.viewer cannot be imported: {error}"
     return True, f"display available ({where})"

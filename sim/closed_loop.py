@@ -73,7 +73,6 @@ class ScenarioSpec:
         step_length: forward step (m).
         duration_s: default simulated time (s).
         terrain: static boxes added to the floor (stairs, ceiling).
-        terrain_heights: foothold height (m) of step j, the last value holding afterwards (planner references).
         com_height_offsets: (t s, offset m) knots added to the nominal CoM height (low passages).
         push: default push (force N, direction deg, start s, duration s) or None.
         lip_supported: whether the LIP baseline can run it (flat ground).
@@ -87,11 +86,25 @@ class ScenarioSpec:
     step_length: float = 0.0
     duration_s: float = 10.0
     terrain: Terrain | None = None
-    terrain_heights: tuple[float, ...] = (0.0,)
     com_height_offsets: tuple[tuple[float, float], ...] = ()
     push: tuple[float, float, float, float] | None = None
     lip_supported: bool = True
     step_length_pattern: tuple[float, ...] | None = None
+
+    def step_advance(self, step_index: int) -> float:
+        """Forward advance (m) of step j >= 1 over step j - 1 (the planner's GaitSchedule rule)."""
+        pattern = self.step_length_pattern
+        return pattern[(step_index - 1) % len(pattern)] if pattern else self.step_length
+
+    def foothold_heights(self, start_x: float, num_steps: int) -> tuple[float, ...]:
+        """Ground height (m) under the nominal foothold of steps 0..num_steps, step 0 standing at ``start_x``:
+        the terrain heights the planner is given, read off the same terrain MuJoCo simulates."""
+        terrain = self.terrain or Terrain()
+        x, heights = start_x, [terrain.ground_height(start_x)]
+        for index in range(1, num_steps + 1):
+            x += self.step_advance(index)
+            heights.append(terrain.ground_height(x))
+        return tuple(heights)
 
     @property
     def mean_step_length(self) -> float:
@@ -119,7 +132,6 @@ def _passage_terrain() -> Terrain:
 def _scenarios() -> dict[str, ScenarioSpec]:
     walk_length = 0.15
     passage_length, passage_period = 0.10, 0.4
-    first_high = math.ceil((PASSAGE["step_edge"] + 0.05) / passage_length)
     return {
         spec.name: spec
         for spec in (
@@ -132,13 +144,12 @@ def _scenarios() -> dict[str, ScenarioSpec]:
             ScenarioSpec(
                 "stairs", "walking up three 5 cm steps (0.30 m treads, step-to gait) and on",
                 step_length_pattern=STAIRS_STEP_PATTERN, duration_s=10.4,
-                terrain=stairs_terrain(STAIRS_FIRST_EDGE, 0.30, 0.05, 3),
-                terrain_heights=(0.0, 0.0, 0.0, 0.05, 0.05, 0.10, 0.10, 0.15), lip_supported=False,
+                terrain=stairs_terrain(STAIRS_FIRST_EDGE, 0.30, 0.05, 3), lip_supported=False,
             ),
             ScenarioSpec(
                 "passage", "point feet: a 0.91 m ceiling with h_c lowered by 4 cm, then a 2 cm step up",
                 feet="point", step_period=passage_period, step_length=passage_length, duration_s=9.0,
-                terrain=_passage_terrain(), terrain_heights=(0.0,) * first_high + (PASSAGE["step_height"],),
+                terrain=_passage_terrain(),
                 com_height_offsets=((0.0, 0.0), (1.0, 0.0), (1.6, -0.04), (5.6, -0.04), (6.2, 0.0)),
                 lip_supported=False,
             ),
@@ -187,7 +198,10 @@ class _NmpcFactory:
             step_length_pattern=spec.step_length_pattern,
             step_width=float(initial_soles[0, 1] - initial_soles[1, 1]),
             first_support_foot="left",
-            terrain_heights=tuple(ground + height for height in spec.terrain_heights),
+            terrain_heights=tuple(
+                ground + height
+                for height in spec.foothold_heights(float(np.mean(initial_soles[:, 0])), self.num_steps)
+            ),
             com_height_schedule=knots,
             start_time=STEPPING_START_TIME,
         )

@@ -159,10 +159,8 @@ class ContactSensor:
         robot_geom = np.where(env[:, 0], geoms[:, 1], geoms[:, 0])[env[:, 0] != env[:, 1]]
         return self._names(robot_geom[self._geom_side[robot_geom] < 0])
 
-    def sole_cops(self, data: mujoco.MjData) -> tuple[np.ndarray, list[np.ndarray | None]]:
-        """Per-foot vertical force (2,) and CoP (world, on the sole plane; None without contact): the cheap
-        per-tick subset of :meth:`measure`."""
-        forces, moments, _, _ = self.sole_wrenches(data)
+    def _cops(self, data: mujoco.MjData, forces: np.ndarray, moments: np.ndarray) -> list[np.ndarray | None]:
+        """CoP of each foot on its sole plane (see the module docstring), None below the contact threshold."""
         cops: list[np.ndarray | None] = []
         for index in range(2):
             normal = forces[index, 2]
@@ -171,20 +169,23 @@ class ContactSensor:
                 cops.append(origin + np.array([-moments[index, 1] / normal, moments[index, 0] / normal, 0.0]))
             else:
                 cops.append(None)
-        return forces[:, 2].copy(), cops
+        return cops
+
+    def sole_cops(self, data: mujoco.MjData) -> tuple[np.ndarray, list[np.ndarray | None]]:
+        """Per-foot vertical force (2,) and CoP (world, on the sole plane; None without contact): the cheap
+        per-tick subset of :meth:`measure`."""
+        forces, moments, _, _ = self.sole_wrenches(data)
+        return forces[:, 2].copy(), self._cops(data, forces, moments)
 
     def measure(self, data: mujoco.MjData) -> ContactMeasurement:
         """Measure the contact state of ``data`` (after ``mj_forward`` or ``mj_step``)."""
         forces, moments, counts, others = self.sole_wrenches(data)
-        feet = {}
-        for index, side in enumerate(SIDES):
-            origin = data.site_xpos[self._sole_site[index]]
-            normal = float(forces[index, 2])
-            in_contact = normal > self.min_normal_force
-            cop = None
-            if in_contact:
-                cop = origin + np.array([-moments[index, 1] / normal, moments[index, 0] / normal, 0.0])
-            feet[side] = FootContact(side, in_contact, normal, forces[index].copy(), cop, int(counts[index]))
+        cops = self._cops(data, forces, moments)
+        feet = {
+            side: FootContact(side, cops[index] is not None, float(forces[index, 2]), forces[index].copy(),
+                              cops[index], int(counts[index]))
+            for index, side in enumerate(SIDES)
+        }
         return ContactMeasurement(
             left=feet["left"],
             right=feet["right"],

@@ -611,31 +611,18 @@ class IpfContext:
 def ipf_context(result: Mapping[str, Any]) -> IpfContext:
     """Push, CoP region and CoM height schedule of an IPF result.
 
-    Uses ``result["push"]`` ({"start_s" or "time_s", "duration_s", "force_N": [fx, fy, fz]}) and ``result["cop_bounds"]``
-    ([[x_min, x_max], [y_min, y_max]]) when present; otherwise looks the scenario up by ``result["scenario"]``
-    in :mod:`planner.ipf_scenarios`. Unknown scenarios get no push, the COMAN sole and no height reference.
+    Uses ``result["push"]`` ({"start_s" or "time_s", "duration_s", "force_N": [fx, fy, fz]}), ``result["cop_bounds"]``
+    ([[x_min, x_max], [y_min, y_max]]) and the series ``com_height_ref``, which ``run_ipf_scenario`` writes; a result
+    without them gets no push, the COMAN sole and no height reference.
     """
     push_start, push_duration, force = None, 0.0, (0.0, 0.0, 0.0)
     cop_x, cop_y = IpfContext.cop_x_bounds, IpfContext.cop_y_bounds
-    com_height = None
-    scenario = None
-    try:
-        from planner import ipf_scenarios
-
-        factories = getattr(ipf_scenarios, "_FACTORIES", {})
-        if result.get("scenario") in factories:
-            scenario = factories[result["scenario"]]()
-    except ImportError:  # the recording must not depend on the planner being importable
-        scenario = None
-    if scenario is not None:
-        cfg, gait = scenario.config, scenario.gait
-        cop_x, cop_y = cfg.effective_cop_bounds
-        if scenario.push is not None:
-            push_start, push_duration = float(scenario.push.start), float(scenario.push.duration)
-            force = tuple(float(f) for f in scenario.push.force)
-
-        def com_height(t: np.ndarray, _gait=gait, _h=cfg.com_height) -> np.ndarray:
-            return np.asarray(_gait.com_height(np.asarray(t, dtype=float), _h), dtype=float)
+    com_height: Callable[[np.ndarray], np.ndarray] | None = None
+    series = result.get("series") or {}
+    if series.get("com_height_ref") and series.get("t"):
+        t_ref = np.asarray(series["t"], dtype=float)
+        h_ref = np.asarray(series["com_height_ref"], dtype=float)
+        com_height = lambda t: np.interp(np.asarray(t, dtype=float), t_ref, h_ref)  # noqa: E731
 
     push = result.get("push")
     start = push.get("start_s", push.get("time_s")) if isinstance(push, Mapping) else None

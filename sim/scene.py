@@ -31,6 +31,10 @@ POINT_FOOT_RADIUS = 0.01
 """Radius (m) of the point-foot contact sphere."""
 
 
+_FLOOR_TOLERANCE = 1e-9
+"""A box whose bottom is this close (m) to z = 0 rests on the floor."""
+
+
 @dataclass(frozen=True)
 class TerrainBox:
     """A static box added to the world, used for stairs and ceilings.
@@ -53,6 +57,17 @@ class Terrain:
     """Terrain added to the flat scene: a list of boxes. The planner receives the matching heights separately."""
 
     boxes: tuple[TerrainBox, ...] = field(default_factory=tuple)
+
+    def ground_height(self, x: float, y: float = 0.0) -> float:
+        """Height (m) of the ground at (x, y): the highest top of the boxes resting on the floor there (a ceiling,
+        whose underside is above the floor, is not ground); 0 on the bare floor."""
+        height = 0.0
+        for box in self.boxes:
+            (cx, cy, cz), (hx, hy, hz) = box.center, box.half_size
+            resting = cz - hz <= _FLOOR_TOLERANCE
+            if resting and abs(x - cx) <= hx and abs(y - cy) <= hy:
+                height = max(height, cz + hz)
+        return height
 
 
 def stairs_terrain(

@@ -31,3 +31,12 @@ def pin_model():
     from sim.scene import ROBOT_XML
 
     return pin.buildModelFromMJCF(str(ROBOT_XML))
+
+
+@pytest.fixture(scope="module")
+def robot():
+    """The controller's Pinocchio model of the COMAN-like robot (built from the same MJCF)."""
+    from controller.robot_model import RobotModel
+    from sim.scene import ROBOT_XML
+
+    return RobotModel.from_mjcf(ROBOT_XML)

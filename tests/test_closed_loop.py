@@ -67,3 +67,10 @@ def test_strategy_names_and_scenarios():
     with pytest.raises(ValueError, match="moonwalk"):
         run_closed_loop("moonwalk")
     assert {"step-in-place", "push", "walk", "stairs", "passage", "point-feet"} <= set(SCENARIOS)
+
+
+def test_planner_terrain_heights_come_from_the_simulated_terrain():
+    stairs = SCENARIOS["stairs"].foothold_heights(0.0, 8)
+    assert stairs == pytest.approx((0.0, 0.0, 0.0, 0.05, 0.05, 0.10, 0.10, 0.15, 0.15))
+    passage = SCENARIOS["passage"].foothold_heights(0.0, 17)
+    assert passage[15] == 0.0 and passage[16] == pytest.approx(0.02)

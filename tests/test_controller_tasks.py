@@ -17,14 +17,10 @@ from controller.tasks import (
     SolePoseTask,
     rpy_reference,
 )
-from sim.scene import ROBOT_XML
 
 GAINS = PdGains(kp=10.0, kd=2.0)
 
 
-@pytest.fixture(scope="module")
-def robot() -> RobotModel:
-    return RobotModel.from_mjcf(ROBOT_XML)
 
 
 def _state(robot: RobotModel, seed: int) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import mujoco
-import numpy as np
 import pytest
 
 from controller.config import WbcConfig

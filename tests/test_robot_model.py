@@ -9,14 +9,11 @@ import pytest
 
 from controller.g1 import g1_robot
 from controller.robot_model import RobotModel
-from sim.scene import ROBOT_XML, load_model
+from sim.scene import load_model
 from sim.state import mujoco_to_pinocchio
 
 
 
-@pytest.fixture(scope="module")
-def robot() -> RobotModel:
-    return RobotModel.from_mjcf(ROBOT_XML)
 
 
 def _random_state(robot: RobotModel, seed: int) -> tuple[np.ndarray, np.ndarray]:

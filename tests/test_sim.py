@@ -177,3 +177,13 @@ def test_bad_input_gives_clear_error(call, message):
 def test_push_on_unknown_body_is_rejected(mj_model):
     with pytest.raises(ValueError, match="Pelvis2"):
         PushSchedule(mj_model, [Push((1.0, 0.0, 0.0), 0.0, 0.1, body="Pelvis2")])
+
+
+def test_terrain_ground_height_ignores_ceilings():
+    from sim.scene import Terrain, ceiling_terrain, stairs_terrain
+
+    stairs = stairs_terrain(first_edge_x=0.45, step_depth=0.30, step_height=0.05, num_steps=3)
+    assert [stairs.ground_height(x) for x in (0.3, 0.6, 0.9, 1.2)] == pytest.approx([0.0, 0.05, 0.10, 0.15])
+    ceiling = ceiling_terrain(0.5, 1.0, clearance=0.91)
+    assert Terrain(boxes=stairs.boxes + ceiling.boxes).ground_height(0.6) == pytest.approx(0.05)
+    assert ceiling.ground_height(0.7) == 0.0
