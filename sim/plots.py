@@ -118,6 +118,22 @@ def _rect(ax: Axes, center: Sequence[float], half: Sequence[float], color: str, 
                            alpha=alpha, label=label))
 
 
+def _push_arrow(ax: Axes, tip_xy: np.ndarray, force: np.ndarray, style: PlotStyle) -> None:
+    """The push as an arrow ending at the CoM where it acts, labelled with its magnitude."""
+    tail = tip_xy - np.asarray(force[:2]) * style.arrow_m_per_N
+    ax.annotate("", xy=tip_xy, xytext=tail, arrowprops={"arrowstyle": "->", "color": style.push, "lw": 2})
+    ax.plot([], [], color=style.push, lw=2, label=f"push {np.linalg.norm(force):.0f} N")
+
+
+def _finish_plane_axis(ax: Axes) -> None:
+    """Equal scaling, labels, grid and legend of the x-y plane panel."""
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="x-small", loc="upper left", ncols=3)
+
+
 def _finish_time_axis(ax: Axes, ylabel: str, title: str) -> None:
     ax.set_xlabel("t [s]")
     ax.set_ylabel(ylabel)
@@ -199,15 +215,8 @@ def plot_ipf_result(result: Mapping[str, Any], path: Path | str, *, style: PlotS
                                    label="bound region (10)" if i == 0 else None))
     if push is not None and com is not None:
         k = int(np.clip(np.searchsorted(t, push[0]), 0, t.size - 1))
-        f = np.asarray(ctx.push_force_N[:2]) * style.arrow_m_per_N
-        ax.annotate("", xy=com[k, :2], xytext=com[k, :2] - f,
-                    arrowprops={"arrowstyle": "->", "color": style.push, "lw": 2})
-        ax.plot([], [], color=style.push, lw=2, label=f"push {np.linalg.norm(ctx.push_force_N):.0f} N")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="x-small", loc="upper left", ncols=3)
+        _push_arrow(ax, com[k, :2], np.asarray(ctx.push_force_N), style)
+    _finish_plane_axis(ax)
 
     for col, (axis, bounds) in enumerate((("x", ctx.cop_x_bounds), ("y", ctx.cop_y_bounds))):
         a = fig.add_subplot(grid[1, col])
@@ -364,15 +373,8 @@ def plot_closed_loop_result(result: Mapping[str, Any], path: Path | str, *,
             ax.plot(arr[:, 0], arr[:, 1], color=color, lw=style.line_width, alpha=alpha, label=label)
     if push is not None and push_force is not None and com is not None:
         k = int(np.argmax(np.linalg.norm(push_force, axis=1)))
-        f = push_force[k, :2] * style.arrow_m_per_N
-        ax.annotate("", xy=com[k, :2], xytext=com[k, :2] - f,
-                    arrowprops={"arrowstyle": "->", "color": style.push, "lw": 2})
-        ax.plot([], [], color=style.push, lw=2, label=f"push {np.linalg.norm(push_force[k]):.0f} N")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="x-small", loc="upper left", ncols=3)
+        _push_arrow(ax, com[k, :2], push_force[k], style)
+    _finish_plane_axis(ax)
 
     bounds = support_bounds(sole_pos, contact.astype(bool), half) if sole_pos is not None and contact is not None else None
     for col, axis in enumerate("xy"):
