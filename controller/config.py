@@ -45,6 +45,9 @@ class TaskWeights:
         swing_foot_position: swing-sole linear acceleration task [1/(m/s^2)^2].
         swing_foot_orientation: swing-sole angular acceleration task [1/(rad/s^2)^2].
         posture: joint-space posture task [1/(rad/s^2)^2].
+        leg_posture: posture weight of the leg joints (hip, knee, ankle) [1/(rad/s^2)^2]; None: ``posture``.
+            The leg posture pulls towards the stand keyframe against the CoM height task: with 0.05 a 4 cm
+            crouch is tracked with a 2.0 cm steady error, with 0.005 with 3 mm.
         angular_momentum: centroidal angular momentum damping [1/(N m)^2].
         acceleration_regularisation: generalized acceleration regularisation [1/(rad/s^2)^2].
         force_regularisation: contact force regularisation at full load [1/(m g)^2] per component.
@@ -58,6 +61,7 @@ class TaskWeights:
     swing_foot_position: float = 10.0
     swing_foot_orientation: float = 3.0
     posture: float = 0.05
+    leg_posture: float | None = None
     angular_momentum: float = 0.01
     acceleration_regularisation: float = 1.0e-4
     force_regularisation: float = 1.0e-3
@@ -148,6 +152,7 @@ class WbcConfig:
         body_rotation: which bodies realise the planner's body roll/pitch: ``pelvis`` (pelvis and torso rotate
             together about the hips) or ``torso`` (the torso rotates through the waist joints, the pelvis stays
             level).
+        leg_joint_keywords: a joint whose name contains one of these is a leg joint (``weights.leg_posture``).
     """
 
     dt: float = 0.001
@@ -159,6 +164,7 @@ class WbcConfig:
     pelvis_frame: str = "Waist"
     torso_frame: str | None = "DWYTorso"
     body_rotation: str = "pelvis"
+    leg_joint_keywords: tuple[str, ...] = ("Hip", "Knee", "Ank")
 
     def __post_init__(self) -> None:
         if self.body_rotation not in BODY_ROTATION_MODES:

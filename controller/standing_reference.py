@@ -1,4 +1,4 @@
-"""Double-support reference sources: standing still, lateral CoM sway, body-pitch step.
+"""Double-support reference sources: standing still, lateral CoM sway, body-pitch step, crouch.
 
 Used for the standing, push-recovery (ankle strategy), sway and body-orientation behaviours.
 """
@@ -43,6 +43,20 @@ class BodyPitchConfig:
     ramp_duration: float = 1.0
 
 
+@dataclass(frozen=True)
+class CrouchConfig:
+    """Lowering of the CoM height (the passage's height variation, tracked in double support).
+
+    Attributes:
+        depth: final CoM lowering [m] (positive = down).
+        start_time: [s]; ramp_duration: smoothstep ramp time [s].
+    """
+
+    depth: float = 0.04
+    start_time: float = 0.5
+    ramp_duration: float = 1.0
+
+
 def _smoothstep_derivatives(x: float, duration: float) -> tuple[float, float, float]:
     """smoothstep value and its first and second time derivatives for x = (t - t0) / duration."""
     if x <= 0.0 or x >= 1.0:
@@ -55,7 +69,8 @@ class StandingReference:
 
     Args:
         initial_com: CoM at t = 0 (3,) [m]; initial_soles: (2, 3) sole positions [m].
-        sway: lateral sway (None: none); body_pitch: pitch reference (None: upright).
+        sway: lateral sway (None: none); body_pitch: pitch reference (None: upright);
+        crouch: CoM lowering (None: none).
     """
 
     def __init__(
@@ -64,11 +79,13 @@ class StandingReference:
         initial_soles: np.ndarray,
         sway: SwayConfig | None = None,
         body_pitch: BodyPitchConfig | None = None,
+        crouch: CrouchConfig | None = None,
     ) -> None:
         self.com0 = np.asarray(initial_com, float).copy()
         self.soles = np.asarray(initial_soles, float).copy()
         self.sway = sway
         self.body_pitch = body_pitch
+        self.crouch = crouch
         self._feet = tuple(FootReference(True, 1.0, self.soles[k].copy()) for k in range(2))
 
     def com_reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -82,6 +99,11 @@ class StandingReference:
             p[1] += s.amplitude * e * sn
             v[1] = s.amplitude * (de * sn + e * w * cs)
             a[1] = s.amplitude * (dde * sn + 2 * de * w * cs - e * w * w * sn)
+        if self.crouch is not None:
+            c = self.crouch
+            e, de, dde = _smoothstep_derivatives((t - c.start_time) / c.ramp_duration, c.ramp_duration)
+            p[2] -= c.depth * e
+            v[2], a[2] = -c.depth * de, -c.depth * dde
         return p, v, a
 
     def rpy_reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -145,7 +145,11 @@ class WholeBodyController:
                          gains.swing_foot_orientation)
             for k in range(2)
         ]
-        self.posture_task = PostureTask(robot.nv, robot.q_reference, w.posture, gains.posture)
+        joint_weights = None
+        if w.leg_posture is not None:
+            is_leg = [any(key in name for key in config.leg_joint_keywords) for name in robot.actuated_joint_names]
+            joint_weights = np.where(is_leg, w.leg_posture, w.posture)
+        self.posture_task = PostureTask(robot.nv, robot.q_reference, w.posture, gains.posture, joint_weights)
         self.momentum_task = AngularMomentumDamping(w.angular_momentum, gains.angular_momentum_damping)
         self.acc_reg = AccelerationRegularisation(robot.nv, w.acceleration_regularisation)
         self.force_reg = ForceRegularisation(w.force_regularisation, w.leaving_foot_force)

@@ -21,16 +21,30 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from controller.config import GaitConfig, WbcConfig
-from planner import TABLE_II_FINITE_FEET, TABLE_II_POINT_FEET, GaitSchedule, NmpcConfig, Strategies
+from controller.config import GaitConfig, TaskWeights, WbcConfig
+from planner import (
+    DYNAMIC_POINT_FEET,
+    TABLE_II_FINITE_FEET,
+    TABLE_II_POINT_FEET,
+    GaitSchedule,
+    NmpcConfig,
+    Strategies,
+)
 from sim.max_push import MaxPushQuery
 from sim.nmpc_reference import NmpcLoopConfig, NmpcReference
 from sim.scene import Terrain, TerrainBox, ceiling_terrain, stairs_terrain
 
 STRATEGY_ALIASES = {"step": "stepping"}
-WEIGHT_PRESETS = {"finite-feet": TABLE_II_FINITE_FEET, "point-feet": TABLE_II_POINT_FEET}
-"""The paper's Table II weight columns by CLI name."""
 """CLI spellings of the planner's strategy names."""
+WEIGHT_PRESETS = {
+    "finite-feet": TABLE_II_FINITE_FEET,
+    "point-feet": TABLE_II_POINT_FEET,
+    "point-feet-dynamic": DYNAMIC_POINT_FEET,
+}
+"""NMPC weights by CLI name: the paper's Table II columns, and the point-feet column re-weighted for the
+whole-body simulation (see ``planner.config.DYNAMIC_POINT_FEET``)."""
+DEFAULT_WEIGHTS = {"finite": "finite-feet", "point": "point-feet-dynamic"}
+"""Weights preset of the closed loop by foot type."""
 RECOVERY_TIME_AFTER_PUSH = 4.0
 """A push counts as recovered only if the run continues this long (s) after it without a fall."""
 RECOVERY_MAX_COM_SPEED = 0.15
@@ -57,6 +71,12 @@ pitch swings by ~15 deg when the pelvis is pushed (an inertial reaction the IPF 
 made the NMPC spend its hip strategy correcting it (max forward push below 165 N). Feeding back the pelvis attitude,
 which the controller keeps level, measured 171.9 N but hands the NMPC an angle that is not the flywheel's; the
 reference's own angle measured 162.5 N."""
+HEIGHT_TRACKING_LEG_POSTURE = 0.005
+"""Leg posture weight of the whole-body QP on the stairs. With the default 0.05 the legs are held near the stand
+keyframe and the CoM height lags its reference (2.0 cm steady error in a 4 cm crouch, 7.6 cm behind while
+stepping up a stair): the stairs fell at 4.0 s. With 0.005 the crouch error is 3 mm and the stairs are climbed;
+0.01 and 0.02 fell at 5.0 and 4.7 s. The other scenarios keep 0.05: with 0.005 or 0.01 a 150-160 N push that 0.05
+recovers fell, and the passage walked 0.3-0.6 m less far with a lateral drift of 0.1-0.3 m."""
 COM_HEIGHT_BAND = 0.05
 """Half width (m) of the CoM height band about h_c: straight legs put the CoM only ~4 cm above the keyframe."""
 
@@ -77,6 +97,8 @@ class ScenarioSpec:
         push: default push (force N, direction deg, start s, duration s) or None.
         lip_supported: whether the LIP baseline can run it (flat ground).
         step_length_pattern: forward advances (m) repeated over the steps instead of ``step_length``.
+        double_support_fraction: share of each step spent in double support [-].
+        leg_posture_weight: the whole-body QP's leg posture weight (None: the controller default).
     """
 
     name: str
@@ -90,6 +112,8 @@ class ScenarioSpec:
     push: tuple[float, float, float, float] | None = None
     lip_supported: bool = True
     step_length_pattern: tuple[float, ...] | None = None
+    double_support_fraction: float = DOUBLE_SUPPORT_FRACTION
+    leg_posture_weight: float | None = None
 
     def step_advance(self, step_index: int) -> float:
         """Forward advance (m) of step j >= 1 over step j - 1 (the planner's GaitSchedule rule)."""
@@ -131,7 +155,7 @@ def _passage_terrain() -> Terrain:
 
 def _scenarios() -> dict[str, ScenarioSpec]:
     walk_length = 0.15
-    passage_length, passage_period = 0.10, 0.4
+    passage_length, passage_period = 0.10, 0.3
     return {
         spec.name: spec
         for spec in (
@@ -145,12 +169,13 @@ def _scenarios() -> dict[str, ScenarioSpec]:
                 "stairs", "walking up three 5 cm steps (0.30 m treads, step-to gait) and on",
                 step_length_pattern=STAIRS_STEP_PATTERN, duration_s=10.4,
                 terrain=stairs_terrain(STAIRS_FIRST_EDGE, 0.30, 0.05, 3), lip_supported=False,
+                leg_posture_weight=HEIGHT_TRACKING_LEG_POSTURE,
             ),
             ScenarioSpec(
                 "passage", "point feet: a 0.91 m ceiling with h_c lowered by 4 cm, then a 2 cm step up",
                 feet="point", step_period=passage_period, step_length=passage_length, duration_s=9.0,
                 terrain=_passage_terrain(),
-                com_height_offsets=((0.0, 0.0), (1.0, 0.0), (1.6, -0.04), (5.6, -0.04), (6.2, 0.0)),
+                com_height_offsets=((0.0, 0.0), (1.0, 0.0), (1.6, -0.04), (7.0, -0.04), (7.6, 0.0)),
                 lip_supported=False,
             ),
             ScenarioSpec("point-feet", "point-foot model stepping in place, 0.3 s steps", feet="point",
@@ -193,7 +218,7 @@ class _NmpcFactory:
         knots = tuple((t, com_height + offset) for t, offset in spec.com_height_offsets) or None
         gait = GaitSchedule(
             step_period=spec.step_period,
-            double_support_fraction=DOUBLE_SUPPORT_FRACTION,
+            double_support_fraction=spec.double_support_fraction,
             step_length=spec.step_length,
             step_length_pattern=spec.step_length_pattern,
             step_width=float(initial_soles[0, 1] - initial_soles[1, 1]),
@@ -207,9 +232,8 @@ class _NmpcFactory:
         )
         preset = NmpcConfig.point_feet if spec.feet == "point" else NmpcConfig.finite_feet
         base = preset(com_height=com_height, mass=self.mass, strategies=self.strategies)
-        base = base.with_(limits=replace(base.limits, com_height_band=COM_HEIGHT_BAND))
-        if self.weights_preset is not None:
-            base = base.with_(weights=WEIGHT_PRESETS[self.weights_preset])
+        weights = WEIGHT_PRESETS[self.weights_preset or DEFAULT_WEIGHTS[spec.feet]]
+        base = base.with_(weights=weights, limits=replace(base.limits, com_height_band=COM_HEIGHT_BAND))
         # Every step inside the horizon gets its own footstep (the paper's N_f = 2 covers T = 0.8 s).
         num_future = max(base.num_future_steps, math.ceil(base.horizon_steps * base.dt / spec.step_period - 1e-9))
         config = base.with_(num_future_steps=num_future)
@@ -247,7 +271,7 @@ def run_closed_loop(
         progress: called with the completed fraction.
         step_period: override of the scenario's step period T (s).
         step_length: override of the scenario's forward step length (m).
-        weights_preset: ``finite-feet`` or ``point-feet`` (Table II column); default follows the feet.
+        weights_preset: a :data:`WEIGHT_PRESETS` name; default :data:`DEFAULT_WEIGHTS` of the feet.
     """
     from sim.loop import POINT_FEET_GAIT, run_wbc_scenario
 
@@ -294,7 +318,9 @@ def run_closed_loop(
         factory = _NmpcFactory(spec, strategy_set, mass, num_steps, weights_preset)
         result = run_wbc_scenario(scenario, planner="nmpc", feet=feet, duration_s=duration_s, push=push, seed=seed,
                                   reference_source=factory, record_series=True, terrain=spec.terrain,
-                                  progress=progress, config=WbcConfig(body_rotation=HIP_STRATEGY_BODY))
+                                  progress=progress,
+                                  config=WbcConfig(body_rotation=HIP_STRATEGY_BODY,
+                                                   weights=TaskWeights(leg_posture=spec.leg_posture_weight)))
     result["scenario"] = scenario
     result["planner"] = planner
     result["strategies"] = strategy_label(strategy_set) if planner == "nmpc" else None

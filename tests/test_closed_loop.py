@@ -74,3 +74,49 @@ def test_planner_terrain_heights_come_from_the_simulated_terrain():
     assert stairs == pytest.approx((0.0, 0.0, 0.0, 0.05, 0.05, 0.10, 0.10, 0.15, 0.15))
     passage = SCENARIOS["passage"].foothold_heights(0.0, 17)
     assert passage[15] == 0.0 and passage[16] == pytest.approx(0.02)
+
+
+def test_point_feet_step_in_place_for_ten_seconds():
+    """Point feet cannot stand: the NMPC keeps them stepping (0.3 s steps) with the CoP on the foot."""
+    result = run_closed_loop("point-feet", record_series=False)
+    assert not result["fell"], result["fall_reason"]
+    assert result["sim_time_s"] == pytest.approx(10.0)
+    assert result["recovered"]
+    assert result["max_cop_slack_m"] < 0.01  # a point foot realises no CoP away from it
+    assert result["nmpc_statuses"].get("qp_failed_fallback", 0) == 0
+
+
+def test_passage_is_walked_under_the_ceiling_and_up_the_step():
+    """Point feet: through the 0.91 m passage (h_c lowered by 4 cm) without touching it, then up the 2 cm step."""
+    from sim.closed_loop import PASSAGE
+
+    result = run_closed_loop("passage")
+    assert not result["fell"], result["fall_reason"]
+    assert result["non_foot_contact_geoms"] == []
+    series = result["series"]
+    com_x = [com[0] for com in series["com"]]
+    assert com_x[-1] > PASSAGE["step_edge"] + 0.3
+    soles = series["sole_pos"][-1]
+    assert min(sole[2] for sole in soles) == pytest.approx(PASSAGE["step_height"], abs=0.005)
+    # Under the ceiling the planner lowers h_c by 4 cm (a touch of the ceiling would have been a fall, above).
+    under = [ref[2] for ref, com in zip(series["com_ref"], series["com"])
+             if PASSAGE["ceiling_start"] <= com[0] <= PASSAGE["ceiling_end"]]
+    assert under and min(under) < series["com_ref"][0][2] - 0.03
+
+
+def test_weight_presets_match_the_cli_choices():
+    from sim.cli_support import WEIGHT_PRESETS as CLI_PRESETS
+    from sim.closed_loop import DEFAULT_WEIGHTS, WEIGHT_PRESETS
+
+    assert tuple(WEIGHT_PRESETS) == CLI_PRESETS
+    assert set(DEFAULT_WEIGHTS.values()) <= set(WEIGHT_PRESETS)
+
+
+def test_stairs_are_climbed():
+    """Three 5 cm steps with the step-to gait: both feet end on the top level, nothing but the soles touched."""
+    result = run_closed_loop("stairs")
+    assert not result["fell"], result["fall_reason"]
+    assert result["non_foot_contact_geoms"] == []
+    soles = result["series"]["sole_pos"][-1]
+    assert all(sole[2] == pytest.approx(0.15, abs=0.005) for sole in soles)
+    assert result["max_cop_slack_m"] < 0.001

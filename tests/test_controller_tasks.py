@@ -90,6 +90,27 @@ def test_posture_and_momentum_tasks(robot: RobotModel) -> None:
     np.testing.assert_allclose(b, -5.0 * robot.centroidal_momentum[3:])
 
 
+def test_posture_joint_weights_replace_the_uniform_weight(robot: RobotModel) -> None:
+    weights = np.linspace(0.0, 2.0, robot.na)
+    posture = PostureTask(robot.nv, robot.q_reference, 1.0, GAINS, joint_weights=weights)
+    np.testing.assert_allclose(posture.row_scales() ** 2, weights)
+    assert PostureTask(robot.nv, robot.q_reference, 0.3, GAINS).row_scales() == pytest.approx(np.sqrt(0.3))
+    with pytest.raises(ValueError, match="shape"):
+        PostureTask(robot.nv, robot.q_reference, 1.0, GAINS, joint_weights=np.ones(3))
+    with pytest.raises(ValueError, match="-1.0"):
+        PostureTask(robot.nv, robot.q_reference, 1.0, GAINS, joint_weights=-np.ones(robot.na))
+
+
+def test_leg_posture_weight_applies_to_the_leg_joints_only(robot: RobotModel) -> None:
+    from controller.config import TaskWeights, WbcConfig
+    from controller.wbc import WholeBodyController
+
+    wbc = WholeBodyController(robot, WbcConfig(weights=TaskWeights(posture=0.05, leg_posture=0.005)))
+    weights = dict(zip(robot.actuated_joint_names, wbc.posture_task.row_scales() ** 2))
+    assert weights["LKneeSag"] == pytest.approx(0.005) and weights["RHipLat"] == pytest.approx(0.005)
+    assert weights["WaistSag"] == pytest.approx(0.05) and weights["LElbj"] == pytest.approx(0.05)
+
+
 def test_rpy_reference_rates_match_finite_differences() -> None:
     rng = np.random.default_rng(5)
     rpy, rate, acc = rng.normal(0, 0.3, 3), rng.normal(0, 1.0, 3), rng.normal(0, 2.0, 3)

@@ -196,3 +196,20 @@ def test_pluggable_reference_source_and_mid_swing_retargeting() -> None:
     assert r["max_torque_step_Nm"] < MAX_TORQUE_STEP
     soles = np.array(r["series"]["sole_pos"])
     assert soles[-1, :, 0].max() - soles[0, :, 0].max() > 0.02  # the moved landing points were reached
+
+
+def test_crouch_is_tracked_with_soft_leg_posture() -> None:
+    """A 4 cm crouch (the passage's height change) is tracked within 5 mm with the stairs' leg posture weight."""
+    from controller.config import TaskWeights, WbcConfig
+    from controller.standing_reference import CrouchConfig, StandingReference
+    from sim.closed_loop import HEIGHT_TRACKING_LEG_POSTURE
+
+    crouch = CrouchConfig(depth=0.04, start_time=0.2, ramp_duration=1.0)
+    result = run_wbc_scenario(
+        "stand", duration_s=2.5, config=WbcConfig(weights=TaskWeights(leg_posture=HEIGHT_TRACKING_LEG_POSTURE)),
+        reference_source=lambda com, soles: StandingReference(com, soles, crouch=crouch),
+    )
+    assert not result["fell"]
+    com, ref = np.array(result["series"]["com"]), np.array(result["series"]["com_ref"])
+    assert ref[-1, 2] == pytest.approx(ref[0, 2] - 0.04, abs=1e-6)
+    assert abs(com[-1, 2] - ref[-1, 2]) < 0.005

@@ -18,14 +18,30 @@ class PostureTask(Task):
     Args:
         nv: velocity dimension; q_reference: reference configuration (nq,) [rad for joints].
         weight: [1/(rad/s^2)^2]; gains: kp [1/s^2], kd [1/s].
+        joint_weights: (nv - 6,) per-joint weights [1/(rad/s^2)^2] replacing ``weight`` row by row (None: all
+            rows ``weight``).
     """
 
-    def __init__(self, nv: int, q_reference: np.ndarray, weight: float, gains: PdGains) -> None:
+    def __init__(self, nv: int, q_reference: np.ndarray, weight: float, gains: PdGains,
+                 joint_weights: np.ndarray | None = None) -> None:
         super().__init__(weight)
         self.gains = gains
         self.q_reference = np.asarray(q_reference, float).copy()
         self._jacobian = np.zeros((nv - 6, nv))
         self._jacobian[:, 6:] = np.eye(nv - 6)
+        self._joint_scales: np.ndarray | None = None
+        if joint_weights is not None:
+            joint_weights = np.asarray(joint_weights, dtype=float)
+            if joint_weights.shape != (nv - 6,):
+                raise ValueError(f"joint_weights needs shape ({nv - 6},), got {joint_weights.shape}")
+            if not np.all(np.isfinite(joint_weights)) or np.any(joint_weights < 0.0):
+                raise ValueError(f"joint_weights must be finite and >= 0, got {joint_weights.tolist()}")
+            self._joint_scales = np.sqrt(joint_weights)
+
+    def row_scales(self) -> np.ndarray:
+        if self._joint_scales is None:
+            return super().row_scales()
+        return self._joint_scales
 
     constant_jacobian = True
 
