@@ -1,8 +1,8 @@
 """Configuration of the NMPC planner (frozen dataclasses, SI units).
 
 The weight presets reproduce Table II of the paper (left column: IPF with finite-sized feet,
-right column: IPF with point feet); ``DYNAMIC_POINT_FEET`` is the point-feet column re-weighted for the
-whole-body simulation, where a point foot cannot realise a CoP away from it. Physical limits follow the authors' implementation notes
+right column: IPF with point feet); ``DYNAMIC_FINITE_FEET`` and ``DYNAMIC_POINT_FEET`` are the columns
+re-weighted for the whole-body simulation, where the CoP cannot leave the sole (or the point foot). Physical limits follow the authors' implementation notes
 (``author_implementation_notes.md``) where the paper is silent.
 """
 
@@ -22,6 +22,7 @@ __all__ = [
     "NmpcConfig",
     "TABLE_II_FINITE_FEET",
     "TABLE_II_POINT_FEET",
+    "DYNAMIC_FINITE_FEET",
     "DYNAMIC_POINT_FEET",
     "COMAN_MASS_KG",
     "COMAN_COM_HEIGHT_M",
@@ -132,8 +133,16 @@ TABLE_II_POINT_FEET = NmpcWeights(
     slack=1e7,
 )
 
+#: Finite feet in the dynamic (whole-body, MuJoCo) simulation: Table II's left column with the CoP slack weight
+#: raised 10x and the footstep weights lowered 10x / 2x, so that a push is answered by a step before the plan puts
+#: the CoP off the sole (which the robot cannot realise). Forward pushes while stepping in place (0.1 s at 2.4 s,
+#: all strategies), recovered / fell per 10 N from 150 N: Table II up to 160 N, falls from 170 N; this preset up to
+#: 200 N, falls from 210 N (the recovery step then reaches the 0.30 m step limit and the stance knee collapses).
+#: lambda_xi 5e9 with delta 5e6 / 1e6, 1e6 / 1e6 or 2e6 / 5e6 recovered up to 190, 180 and 190 N.
+DYNAMIC_FINITE_FEET = replace(TABLE_II_FINITE_FEET, delta=(5e6, 5e6, 1e7), slack=5e9)
+
 #: Point feet in the dynamic (whole-body, MuJoCo) simulation: Table II's right column with the CoP slack made
-#: much dearer than a footstep adjustment. Table II's column was tuned for the IPF model simulation, where the
+#: much dearer than a footstep adjustment (the same reasoning as DYNAMIC_FINITE_FEET). Table II's column was tuned for the IPF model simulation, where the
 #: model realises whatever CoP the plan needs, so it pays slack (a CoP up to 0.4 m off the foot) rather than
 #: move a footstep (delta 5e8 / 1e9); on the simulated robot the CoP stays at the foot, the CoM runs away from
 #: the plan and the robot falls within 2 s of stepping in place. Measured with ``python run_sim.py point-feet``

@@ -204,8 +204,8 @@ class StrategiesSection:
 
 TERRAIN_KINDS = ("flat", "stairs")
 """Terrain kinds of the [terrain] section."""
-WEIGHT_PRESETS = ("finite-feet", "point-feet", "point-feet-dynamic")
-"""Weight presets (the two columns of the paper's Table II; point feet re-weighted for the dynamic simulation)."""
+WEIGHT_PRESETS = ("finite-feet", "point-feet", "finite-feet-dynamic", "point-feet-dynamic")
+"""Weight presets (the two columns of the paper's Table II, and both re-weighted for the dynamic simulation)."""
 FEET_TYPES = ("finite", "point")
 """Foot types."""
 
@@ -246,8 +246,8 @@ class WeightsSection:
     """[weights]: cost-weight preset.
 
     Attributes:
-        preset: "finite-feet" or "point-feet" (Table II), or "point-feet-dynamic" (the closed loop's point-feet
-            default).
+        preset: "finite-feet" or "point-feet" (Table II), or "finite-feet-dynamic" / "point-feet-dynamic" (the
+            closed loop's defaults).
     """
 
     preset: str | None = _spec(str, choices=WEIGHT_PRESETS)

@@ -23,6 +23,7 @@ import numpy as np
 
 from controller.config import GaitConfig, TaskWeights, WbcConfig
 from planner import (
+    DYNAMIC_FINITE_FEET,
     DYNAMIC_POINT_FEET,
     TABLE_II_FINITE_FEET,
     TABLE_II_POINT_FEET,
@@ -39,11 +40,12 @@ STRATEGY_ALIASES = {"step": "stepping"}
 WEIGHT_PRESETS = {
     "finite-feet": TABLE_II_FINITE_FEET,
     "point-feet": TABLE_II_POINT_FEET,
+    "finite-feet-dynamic": DYNAMIC_FINITE_FEET,
     "point-feet-dynamic": DYNAMIC_POINT_FEET,
 }
-"""NMPC weights by CLI name: the paper's Table II columns, and the point-feet column re-weighted for the
-whole-body simulation (see ``planner.config.DYNAMIC_POINT_FEET``)."""
-DEFAULT_WEIGHTS = {"finite": "finite-feet", "point": "point-feet-dynamic"}
+"""NMPC weights by CLI name: the paper's Table II columns, and both re-weighted for the whole-body simulation
+(see ``planner.config.DYNAMIC_FINITE_FEET`` and ``DYNAMIC_POINT_FEET``)."""
+DEFAULT_WEIGHTS = {"finite": "finite-feet-dynamic", "point": "point-feet-dynamic"}
 """Weights preset of the closed loop by foot type."""
 RECOVERY_TIME_AFTER_PUSH = 4.0
 """A push counts as recovered only if the run continues this long (s) after it without a fall."""
@@ -64,19 +66,21 @@ NOMINAL_CROUCH_DEPTH = 0.0
 robot before walking, which leaves the knees room for the height strategy and for long recovery steps."""
 HIP_STRATEGY_BODY = "torso"
 """The NMPC's body angles (the IPF flywheel) are realised by the torso through the waist joints, the pelvis level:
-with pelvis and torso rotated together about the hips, the hip strategy cost 44 N of max forward push."""
+with pelvis and torso rotated together about the hips, the hip strategy cost 44 N of max forward push (measured with
+Table II's finite-feet weights)."""
 BODY_ANGLE_FEEDBACK = False
 """The flywheel angle of each NMPC update is the current reference's own, not a measurement. The torso's measured
 pitch swings by ~15 deg when the pelvis is pushed (an inertial reaction the IPF model does not have); feeding it back
 made the NMPC spend its hip strategy correcting it (max forward push below 165 N). Feeding back the pelvis attitude,
 which the controller keeps level, measured 171.9 N but hands the NMPC an angle that is not the flywheel's; the
-reference's own angle measured 162.5 N."""
+reference's own angle measured 162.5 N (all with Table II's finite-feet weights, before DYNAMIC_FINITE_FEET)."""
 HEIGHT_TRACKING_LEG_POSTURE = 0.005
 """Leg posture weight of the whole-body QP on the stairs. With the default 0.05 the legs are held near the stand
 keyframe and the CoM height lags its reference (2.0 cm steady error in a 4 cm crouch, 7.6 cm behind while
 stepping up a stair): the stairs fell at 4.0 s. With 0.005 the crouch error is 3 mm and the stairs are climbed;
-0.01 and 0.02 fell at 5.0 and 4.7 s. The other scenarios keep 0.05: with 0.005 or 0.01 a 150-160 N push that 0.05
-recovers fell, and the passage walked 0.3-0.6 m less far with a lateral drift of 0.1-0.3 m."""
+0.01 and 0.02 fell at 5.7 and 6.0 s. The other scenarios keep 0.05: with 0.005 forward pushes of 190 and 200 N that
+0.05 recovers fell (150 and 180 N were recovered with both), and the passage walked 0.2-0.7 m less far with a
+lateral drift of 0.1-0.3 m."""
 COM_HEIGHT_BAND = 0.05
 """Half width (m) of the CoM height band about h_c: straight legs put the CoM only ~4 cm above the keyframe."""
 

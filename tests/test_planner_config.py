@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from planner import (
+    DYNAMIC_FINITE_FEET,
+    DYNAMIC_POINT_FEET,
     TABLE_II_FINITE_FEET,
     TABLE_II_POINT_FEET,
     GaitSchedule,
@@ -26,6 +28,16 @@ def test_presets_follow_table_ii() -> None:
     assert pf.effective_cop_bounds == ((0.0, 0.0), (0.0, 0.0))
     assert ff.effective_cop_bounds == ((-0.1, 0.1), (-0.05, 0.05))
     np.testing.assert_allclose(NmpcConfig(cop_margin=0.01).effective_cop_bounds, ((-0.09, 0.09), (-0.04, 0.04)))
+
+
+@pytest.mark.parametrize("dynamic, table", [(DYNAMIC_FINITE_FEET, TABLE_II_FINITE_FEET),
+                                            (DYNAMIC_POINT_FEET, TABLE_II_POINT_FEET)])
+def test_dynamic_presets_make_the_slack_dearer_than_a_step(dynamic: NmpcWeights, table: NmpcWeights) -> None:
+    """The whole-body presets keep Table II's motion weights and only trade CoP slack against footsteps."""
+    assert (dynamic.alpha, dynamic.beta, dynamic.gamma) == (table.alpha, table.beta, table.gamma)
+    assert dynamic.slack > table.slack
+    assert all(d < t for d, t in zip(dynamic.delta[:2], table.delta[:2]))
+    assert all(dynamic.slack > d for d in dynamic.delta[:2])
 
 
 @pytest.mark.parametrize("period", [-0.8, 0.0, float("nan")])
