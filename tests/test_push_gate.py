@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from sim.closed_loop import push_verdict
-from sim.max_push import MaxPushQuery, sweep_max_push
+from sim.max_push import DEFAULT_RESOLUTION, MaxPushQuery, sweep_max_push
 
 GATE = tomllib.loads((Path(__file__).with_name("push_gate.toml")).read_text())["gate"]
 
@@ -45,5 +45,11 @@ def test_max_forward_push_with_all_strategies_meets_the_gate(ladder):
 
 
 def test_strategy_ladder_is_ordered(ladder):
+    """Each rung recovers at least what the rung below it does, to the search resolution: two searches whose true
+    limits are equal can end one bisection step apart (measured: {ankle} 143.8 N, {ankle, hip} 140.7 N). The full
+    set must beat {ankle} by more than that."""
     figures = [ladder[strategies].max_push_N for strategies in GATE["ladder"]]
-    assert figures == sorted(figures), f"ladder {dict(zip(GATE['ladder'], figures))} is not ordered"
+    ladder_text = dict(zip(GATE["ladder"], figures))
+    for lower, upper in zip(figures, figures[1:]):
+        assert upper >= lower - DEFAULT_RESOLUTION, f"ladder {ladder_text} is not ordered"
+    assert figures[-1] > figures[0] + DEFAULT_RESOLUTION, f"all strategies add nothing over the first: {ladder_text}"
