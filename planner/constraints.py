@@ -244,7 +244,11 @@ class CopConstraint(ConstraintFamily):
 # DCM offset (10)-(11)
 # --------------------------------------------------------------------------------------------
 class DcmOffsetConstraint(ConstraintFamily):
-    """b^min <= (c(k_i) + c_dot(k_i) / w0) - d_1 <= b^max, x and y, when the step end k_i is in the horizon."""
+    """b^min <= (c(t_e) + c_dot(t_e) / w0) - d_1 <= b^max, x and y, when the step end t_e is in the horizon.
+
+    The final DCM is taken at the step's end time itself, k_i when the end is on a sample, between two samples
+    otherwise (a step period that is not a multiple of dt): rounding the end to a sample would drop the
+    constraint whenever the step ends within the first interval."""
 
     constant_matrix = False
 
@@ -257,15 +261,14 @@ class DcmOffsetConstraint(ConstraintFamily):
         c = self._zeros()
         lower = np.full(2, -np.inf)
         upper = np.full(2, np.inf)
-        k = data.schedule.samples_in_current_step
         if data.schedule.step_end_in_horizon:
-            p = self.prediction
+            pps, ppu, pvs, pvu = self.prediction.rows_at(data.schedule.time_remaining)
             w = data.omega0
-            row = p.ppu[k - 1] + p.pvu[k - 1] / w
+            row = ppu + pvu / w
             for axis in (0, 1):  # x, y
                 c[axis, lay.acc(axis)] = row
                 c[axis, lay.step(axis).start] = -1.0
-                offset = p.pps[k - 1] @ data.x_hat[axis] + p.pvs[k - 1] @ data.x_hat[axis] / w
+                offset = pps @ data.x_hat[axis] + pvs @ data.x_hat[axis] / w
                 lower[axis] = data.dcm_bounds[2 * axis] - offset
                 upper[axis] = data.dcm_bounds[2 * axis + 1] - offset
         return c, lower, upper

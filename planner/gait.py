@@ -193,8 +193,8 @@ class HorizonSchedule:
         future_terrain: (N_f,) absolute terrain height of the future footsteps [m].
         sample_terrain: (N_h,) absolute terrain height of each sample's support foot [m].
         com_height: (N_h,) h_c of each sample [m].
-        step_end_in_horizon: the current step ends at sample k_i inside the horizon (1 <= k_i <= N_h), so the
-            final DCM of the step (10) is predicted.
+        step_end_in_horizon: the current step ends inside the horizon (0 < time_remaining <= N_h dt), so the
+            final DCM of the step (10) is predicted (at time_remaining, on or between samples).
     """
 
     sample_times: np.ndarray
@@ -259,7 +259,7 @@ def horizon_schedule(
         future_terrain=future_terrain,
         sample_terrain=step_terrain[foot],
         com_height=np.asarray(gait.com_height(sample_times, default_com_height), dtype=float).reshape(horizon_steps),
-        step_end_in_horizon=bool(k_i >= 1 and time_remaining <= horizon_steps * dt + _TIME_TOLERANCE),
+        step_end_in_horizon=bool(_TIME_TOLERANCE < time_remaining <= horizon_steps * dt + _TIME_TOLERANCE),
     )
 
 

@@ -506,10 +506,12 @@ class Nmpc:
             com_pos, com_acc, theta_acc, support[:, 2],
             mass=cfg.mass, inertia_x=cfg.inertia_x, inertia_y=cfg.inertia_y, gravity=cfg.gravity,
         )
-        k = sched.samples_in_current_step
         in_horizon = sched.step_end_in_horizon
         if in_horizon:
-            final_dcm = pos[k - 1, :2] + vel[k - 1, :2] / data.omega0 - steps_rel[0, :2]
+            pps, ppu, pvs, pvu = p.rows_at(sched.time_remaining)
+            end_pos = pps @ data.x_hat[:2].T + ppu @ acc[:2].T
+            end_vel = pvs @ data.x_hat[:2].T + pvu @ acc[:2].T
+            final_dcm = end_pos + end_vel / data.omega0 - steps_rel[0, :2]
         else:
             final_dcm = np.zeros(2)
         com_ref = data.refs[:3].T + origin

@@ -15,6 +15,7 @@ applied during the i-th interval (ending at sample k+i).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +43,25 @@ class PredictionMatrices:
     @property
     def horizon_steps(self) -> int:
         return self.ppu.shape[0]
+
+    def rows_at(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Rows (pps, ppu, pvs, pvu) giving position and velocity at time ``tau`` (s) after the update, for any
+        tau in (0, N_h dt], also between samples: the state of the previous sample advanced with the acceleration
+        of the interval that contains tau. At tau = i dt they are row i - 1 of the matrices."""
+        n, dt = self.horizon_steps, self.dt
+        if not 0.0 < tau <= n * dt * (1.0 + 1e-12):
+            raise ValueError(f"tau must be in (0, {n * dt!r}] s, got {tau!r} s")
+        j = min(max(math.ceil(tau / dt - 1e-9) - 1, 0), n - 1)  # interval containing tau
+        s = tau - j * dt
+        if j == 0:
+            pps_prev, pvs_prev = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+            ppu_prev, pvu_prev = np.zeros(n), np.zeros(n)
+        else:
+            pps_prev, pvs_prev, ppu_prev, pvu_prev = self.pps[j - 1], self.pvs[j - 1], self.ppu[j - 1], self.pvu[j - 1]
+        unit = np.zeros(n)
+        unit[j] = 1.0
+        return (pps_prev + s * pvs_prev, ppu_prev + s * pvu_prev + 0.5 * s * s * unit,
+                pvs_prev.copy(), pvu_prev + s * unit)
 
 
 def prediction_matrices(dt: float, horizon_steps: int) -> PredictionMatrices:

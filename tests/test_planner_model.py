@@ -78,3 +78,28 @@ def test_dcm_bounds_contain_the_periodic_gait_offset() -> None:
     b = dcm_offset_bounds(NmpcLimits(), t, omega, support_left=True)
     assert b[0] < 0.15 / (e - 1.0) < b[1]
     assert b[2] < 0.145 / (1.0 + e) < b[3]
+
+
+def test_rows_between_samples_integrate_the_piecewise_constant_accelerations() -> None:
+    """rows_at(tau) equals the sample rows at tau = i dt and an exact integration of the inputs in between."""
+    from planner.prediction import prediction_matrices
+
+    dt, n = 0.1, 10
+    p = prediction_matrices(dt, n)
+    rng = np.random.default_rng(3)
+    x0, u = rng.normal(size=2), rng.normal(size=n)
+    for i in (1, 4, 10):
+        pps, ppu, pvs, pvu = p.rows_at(i * dt)
+        np.testing.assert_allclose([pps @ x0 + ppu @ u, pvs @ x0 + pvu @ u],
+                                   [p.pps[i - 1] @ x0 + p.ppu[i - 1] @ u, p.pvs[i - 1] @ x0 + p.pvu[i - 1] @ u])
+    for tau in (0.05, 0.25, 0.9999):
+        pos, vel = x0.copy()
+        steps = int(round(tau / 1e-5))
+        for k in range(steps):  # explicit integration with the input of the current interval
+            a = u[min(int((k * 1e-5) / dt + 1e-9), n - 1)]
+            pos += vel * 1e-5 + 0.5 * a * 1e-10
+            vel += a * 1e-5
+        pps, ppu, pvs, pvu = p.rows_at(tau)
+        np.testing.assert_allclose([pps @ x0 + ppu @ u, pvs @ x0 + pvu @ u], [pos, vel], atol=1e-6)
+    with pytest.raises(ValueError, match="tau"):
+        p.rows_at(0.0)
