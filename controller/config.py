@@ -127,6 +127,10 @@ class SolverConfig:
         warm_start: use the previous solution as initial guess [-].
         fallback_torque_decay: factor applied to the previous torques on a QP failure (damped hold) [-].
         fallback_joint_damping: joint damping added to the held torques on a QP failure [N m s/rad].
+        relax_friction_on_infeasibility: when the QP is primal infeasible, solve it once more without the
+            friction rows before falling back [-]. On the stairs (touch-downs with a straight trailing leg) it
+            turned 19 failed ticks into 0; on the forward-push search it lowered the max push from 200.0 to
+            187.7 N, so it is off by default.
     """
 
     eps_abs: float = 1.0e-5
@@ -134,6 +138,7 @@ class SolverConfig:
     warm_start: bool = True
     fallback_torque_decay: float = 0.98
     fallback_joint_damping: float = 1.0
+    relax_friction_on_infeasibility: bool = False
 
 
 @dataclass(frozen=True)

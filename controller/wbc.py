@@ -49,7 +49,12 @@ from controller.tasks import (
 
 STATUS_SOLVED = "solved"
 """Status of a tick whose QP was solved."""
+STATUS_SOLVED_WITHOUT_FRICTION = "solved_without_friction"
+"""Status of a tick solved by the retry without friction rows (``SolverConfig.relax_friction_on_infeasibility``)."""
 _PROXQP_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+_PROXQP_PRIMAL_INFEASIBLE = proxsuite.proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
+_INF = 1.0e20
+"""ProxQP's representation of an absent bound."""
 
 
 @dataclass(frozen=True)
@@ -111,7 +116,8 @@ class WbcOutput:
 
     @property
     def ok(self) -> bool:
-        return self.status == STATUS_SOLVED
+        """The torques come from a solved QP (possibly the retry without friction rows)."""
+        return self.status in (STATUS_SOLVED, STATUS_SOLVED_WITHOUT_FRICTION)
 
 
 class WholeBodyController:
@@ -370,6 +376,21 @@ class WholeBodyController:
             res = self.qp.results
             status = res.info.status
             iterations += int(res.info.iter)
+        relaxed = False
+        if status == _PROXQP_PRIMAL_INFEASIBLE and self.config.solver.relax_friction_on_infeasibility:
+            # Kinematically forced contact accelerations (a straight trailing leg at touch-down) can ask for
+            # forces outside the friction pyramids: solve once more without them, then clip to the torque limits.
+            saved_l, saved_u = self._l[self._rows_fric].copy(), self._u[self._rows_fric].copy()
+            self._l[self._rows_fric], self._u[self._rows_fric] = -_INF, _INF
+            self.qp.settings.initial_guess = self._cold_guess
+            self.qp.update(l=self._l, u=self._u)
+            self.qp.solve()
+            self.qp.settings.initial_guess = self._warm_guess if self._warm else self._cold_guess
+            self._l[self._rows_fric], self._u[self._rows_fric] = saved_l, saved_u
+            res = self.qp.results
+            status = res.info.status
+            iterations += int(res.info.iter)
+            relaxed = True
         solve_time = time.perf_counter() - t0
         x = res.x
         if force_failure:
@@ -385,7 +406,8 @@ class WholeBodyController:
         np.maximum(tau, -limit, out=tau)
         self.previous_tau = tau
         wrenches = lp.foot_wrenches(f_hat)
-        return WbcOutput(tau.copy(), STATUS_SOLVED, v_dot, wrenches[:, :3].copy(), wrenches, f_hat.copy(),
+        status_text = STATUS_SOLVED_WITHOUT_FRICTION if relaxed else STATUS_SOLVED
+        return WbcOutput(tau.copy(), status_text, v_dot, wrenches[:, :3].copy(), wrenches, f_hat.copy(),
                          iterations, solve_time, build_time)
 
     def _fallback(self, v: np.ndarray, reason: str, iterations: int = 0, solve_time: float = 0.0) -> WbcOutput:

@@ -471,6 +471,8 @@ def summary_rows(result: Mapping[str, Any]) -> list[tuple[str, str]]:
         rows.append(("whole-body QP step", _stat_text(result["wbc_step_ms"], "ms")))
     if result.get("qp_failures") is not None:
         rows.append(("QP failures", str(result["qp_failures"])))
+        if result.get("qp_solved_without_friction"):
+            rows.append(("QP ticks solved without friction", str(result["qp_solved_without_friction"])))
     if result.get("max_foot_slip_m") is not None:
         rows.append(("max foot slip", _stat_text(float(result["max_foot_slip_m"]), "m")))
     return rows

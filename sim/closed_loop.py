@@ -21,7 +21,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from controller.config import GaitConfig, TaskWeights, WbcConfig
+from controller.config import GaitConfig, SolverConfig, TaskWeights, WbcConfig
 from planner import (
     DYNAMIC_FINITE_FEET,
     DYNAMIC_POINT_FEET,
@@ -103,6 +103,8 @@ class ScenarioSpec:
         step_length_pattern: forward advances (m) repeated over the steps instead of ``step_length``.
         double_support_fraction: share of each step spent in double support [-].
         leg_posture_weight: the whole-body QP's leg posture weight (None: the controller default).
+        relax_friction: the whole-body QP retries an infeasible tick without its friction rows
+            (``SolverConfig.relax_friction_on_infeasibility``).
     """
 
     name: str
@@ -118,6 +120,7 @@ class ScenarioSpec:
     step_length_pattern: tuple[float, ...] | None = None
     double_support_fraction: float = DOUBLE_SUPPORT_FRACTION
     leg_posture_weight: float | None = None
+    relax_friction: bool = False
 
     def step_advance(self, step_index: int) -> float:
         """Forward advance (m) of step j >= 1 over step j - 1 (the planner's GaitSchedule rule)."""
@@ -173,7 +176,7 @@ def _scenarios() -> dict[str, ScenarioSpec]:
                 "stairs", "walking up three 5 cm steps (0.30 m treads, step-to gait) and on",
                 step_length_pattern=STAIRS_STEP_PATTERN, duration_s=10.4,
                 terrain=stairs_terrain(STAIRS_FIRST_EDGE, 0.30, 0.05, 3), lip_supported=False,
-                leg_posture_weight=HEIGHT_TRACKING_LEG_POSTURE,
+                leg_posture_weight=HEIGHT_TRACKING_LEG_POSTURE, relax_friction=True,
             ),
             ScenarioSpec(
                 "passage", "point feet: a 0.91 m ceiling with h_c lowered by 4 cm, then a 2 cm step up",
@@ -320,11 +323,12 @@ def run_closed_loop(
 
         mass = float(load_model(feet=feet).body_subtreemass[1])
         factory = _NmpcFactory(spec, strategy_set, mass, num_steps, weights_preset)
+        wbc_config = WbcConfig(body_rotation=HIP_STRATEGY_BODY,
+                               weights=TaskWeights(leg_posture=spec.leg_posture_weight),
+                               solver=SolverConfig(relax_friction_on_infeasibility=spec.relax_friction))
         result = run_wbc_scenario(scenario, planner="nmpc", feet=feet, duration_s=duration_s, push=push, seed=seed,
                                   reference_source=factory, record_series=True, terrain=spec.terrain,
-                                  progress=progress,
-                                  config=WbcConfig(body_rotation=HIP_STRATEGY_BODY,
-                                                   weights=TaskWeights(leg_posture=spec.leg_posture_weight)))
+                                  progress=progress, config=wbc_config)
     result["scenario"] = scenario
     result["planner"] = planner
     result["strategies"] = strategy_label(strategy_set) if planner == "nmpc" else None

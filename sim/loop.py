@@ -27,6 +27,7 @@ from controller.locomotion import LocomotionController
 from controller.reference import ControllerReference, MeasuredState, ReferenceSource
 from controller.robot_model import RobotModel
 from controller.standing_reference import BodyPitchConfig, StandingReference, SwayConfig
+from controller.wbc import STATUS_SOLVED_WITHOUT_FRICTION
 from sim.contacts import ContactSensor, combine_cops
 from sim.falls import Fall, FallDetector
 from sim.push import Push, PushSchedule
@@ -237,7 +238,7 @@ def _run(
         "t", "com", "com_ref", "base_rpy", "body_rpy_ref", "in_contact", "load", "measured_normal_force",
         "sole_pos", "sole_tilt", "cop", "dcm", "qpos", "tau", "push_force", "body_rpy")}
     fell, fall_time, fall_reason = False, None, None
-    qp_failures, status_first_failure = 0, None
+    qp_failures, status_first_failure, qp_without_friction = 0, None, 0
     failure_times: list[float] = []
     max_ratio = 0.0
     previous_tau: np.ndarray | None = None
@@ -273,6 +274,8 @@ def _run(
         t_step = time.perf_counter() - t1
         step_times.append(t_model + t_step)
         part_times.append((t_model, t_step - out.solve_time_s, out.solve_time_s))
+        if out.status == STATUS_SOLVED_WITHOUT_FRICTION:
+            qp_without_friction += 1
         if not out.ok:
             qp_failures += 1
             status_first_failure = status_first_failure or out.status
@@ -379,6 +382,7 @@ def _run(
         "max_foot_slip_m": max_slip,
         "max_foot_slip_per_step_m": slip_per_step,
         "qp_failures": qp_failures,
+        "qp_solved_without_friction": qp_without_friction,
         "push": None if not pushes else {"force_N": float(np.linalg.norm(pushes[0].force)),
                                          "start_s": pushes[0].start_time, "duration_s": pushes[0].duration},
         "first_failure_status": status_first_failure,

@@ -120,3 +120,5 @@ def test_stairs_are_climbed():
     soles = result["series"]["sole_pos"][-1]
     assert all(sole[2] == pytest.approx(0.15, abs=0.005) for sole in soles)
     assert result["max_cop_slack_m"] < 0.001
+    # The touch-downs with a straight trailing leg are solved without the friction rows instead of falling back.
+    assert result["qp_failures"] == 0 and result["qp_solved_without_friction"] > 0

@@ -8,14 +8,15 @@ import numpy as np
 import pytest
 
 from controller.robot_model import RobotModel
-from controller.wbc import STATUS_SOLVED, WbcCommand, WholeBodyController
+from controller.config import ContactConfig, SolverConfig, WbcConfig
+from controller.wbc import STATUS_SOLVED, STATUS_SOLVED_WITHOUT_FRICTION, WbcCommand, WholeBodyController
 from sim.scene import ROBOT_XML
 
 
-def _setup(torque_scale: float = 1.0):
+def _setup(torque_scale: float = 1.0, config: WbcConfig = WbcConfig()):
     robot = RobotModel.from_mjcf(ROBOT_XML)
     robot.torque_limits = robot.torque_limits * torque_scale
-    wbc = WholeBodyController(robot)
+    wbc = WholeBodyController(robot, config)
     q, v = robot.q_reference.copy(), np.zeros(robot.nv)
     robot.update(q, v)
     soles = np.stack([robot.sole_placement(k).translation for k in range(2)])
@@ -47,6 +48,24 @@ def test_infeasible_qp_is_reported_not_raised() -> None:
     out = wbc.step(q, v, cmd)
     assert out.status.startswith("fallback")
     assert np.all(np.isfinite(out.tau))
+
+
+@pytest.mark.parametrize("relax", [False, True])
+def test_friction_infeasible_tick_is_solved_without_friction_when_allowed(relax: bool) -> None:
+    """Almost no joint torque and almost no friction: the collapsing legs need tangential forces the pyramids
+    forbid. The retry without friction rows solves it; the rows are back for the next tick."""
+    config = WbcConfig(contact=ContactConfig(friction_coefficient=1e-3),
+                       solver=SolverConfig(relax_friction_on_infeasibility=relax))
+    robot, wbc, q, v, cmd = _setup(torque_scale=1e-3, config=config)
+    rows = wbc._rows_fric
+    lower, upper = wbc._l[rows].copy(), wbc._u[rows].copy()
+    out = wbc.step(q, v, cmd)
+    if relax:
+        assert out.status == STATUS_SOLVED_WITHOUT_FRICTION and out.ok
+    else:
+        assert out.status.startswith("fallback") and not out.ok
+    np.testing.assert_array_equal(wbc._l[rows], lower)
+    np.testing.assert_array_equal(wbc._u[rows], upper)
 
 
 @pytest.mark.parametrize("where", ["state", "reference"])
