@@ -101,7 +101,6 @@ class ScenarioSpec:
         push: default push (force N, direction deg, start s, duration s) or None.
         lip_supported: whether the LIP baseline can run it (flat ground).
         step_length_pattern: forward advances (m) repeated over the steps instead of ``step_length``.
-        double_support_fraction: share of each step spent in double support [-].
         leg_posture_weight: the whole-body QP's leg posture weight (None: the controller default).
         relax_friction: the whole-body QP retries an infeasible tick without its friction rows
             (``SolverConfig.relax_friction_on_infeasibility``).
@@ -118,7 +117,6 @@ class ScenarioSpec:
     push: tuple[float, float, float, float] | None = None
     lip_supported: bool = True
     step_length_pattern: tuple[float, ...] | None = None
-    double_support_fraction: float = DOUBLE_SUPPORT_FRACTION
     leg_posture_weight: float | None = None
     relax_friction: bool = False
 
@@ -225,7 +223,7 @@ class _NmpcFactory:
         knots = tuple((t, com_height + offset) for t, offset in spec.com_height_offsets) or None
         gait = GaitSchedule(
             step_period=spec.step_period,
-            double_support_fraction=spec.double_support_fraction,
+            double_support_fraction=DOUBLE_SUPPORT_FRACTION,
             step_length=spec.step_length,
             step_length_pattern=spec.step_length_pattern,
             step_width=float(initial_soles[0, 1] - initial_soles[1, 1]),
