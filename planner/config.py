@@ -2,8 +2,9 @@
 
 The weight presets reproduce Table II of the paper (left column: IPF with finite-sized feet,
 right column: IPF with point feet); ``DYNAMIC_FINITE_FEET`` and ``DYNAMIC_POINT_FEET`` are the columns
-re-weighted for the whole-body simulation, where the CoP cannot leave the sole (or the point foot). Physical limits follow the authors' implementation notes
-(``author_implementation_notes.md``) where the paper is silent.
+re-weighted for the whole-body simulation, where the CoP cannot leave the sole (or the point foot).
+Physical limits follow the authors' implementation notes (``author_implementation_notes.md``) where the
+paper is silent.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ __all__ = [
     "TABLE_II_POINT_FEET",
     "DYNAMIC_FINITE_FEET",
     "DYNAMIC_POINT_FEET",
+    "WEIGHT_PRESETS",
     "COMAN_MASS_KG",
     "COMAN_COM_HEIGHT_M",
     "COMAN_FLYWHEEL_RADIUS_M",
@@ -142,14 +144,22 @@ TABLE_II_POINT_FEET = NmpcWeights(
 DYNAMIC_FINITE_FEET = replace(TABLE_II_FINITE_FEET, delta=(5e6, 5e6, 1e7), slack=5e9)
 
 #: Point feet in the dynamic (whole-body, MuJoCo) simulation: Table II's right column with the CoP slack made
-#: much dearer than a footstep adjustment (the same reasoning as DYNAMIC_FINITE_FEET). Table II's column was tuned for the IPF model simulation, where the
-#: model realises whatever CoP the plan needs, so it pays slack (a CoP up to 0.4 m off the foot) rather than
+#: much dearer than a footstep adjustment (the same reasoning as DYNAMIC_FINITE_FEET). Table II's column was
+#: tuned for the IPF model simulation, where the model realises whatever CoP the plan needs, so it pays slack (a CoP up to 0.4 m off the foot) rather than
 #: move a footstep (delta 5e8 / 1e9); on the simulated robot the CoP stays at the foot, the CoM runs away from
 #: the plan and the robot falls within 2 s of stepping in place. Measured with ``python run_sim.py point-feet``
 #: (0.3 s steps, 10 s) and lambda_xi = 1e10: delta 3e6 steps in place (CoM 4 cm from its start after 10 s,
 #: slack 1 mm), also with 0.2 s steps; delta_x 1e5-3e5 keeps stepping but walks away forward at 0.2-0.3 m/s;
 #: delta 1e6 fell at 9.1 s; Table II's 5e8 / 1e9 fell at 2.4 s.
 DYNAMIC_POINT_FEET = replace(TABLE_II_POINT_FEET, delta=(3e6, 3e6, 1e9), slack=1e10)
+
+#: The weight presets by name (the CLI's ``[weights] preset``): Table II's columns and their dynamic versions.
+WEIGHT_PRESETS: dict[str, NmpcWeights] = {
+    "finite-feet": TABLE_II_FINITE_FEET,
+    "point-feet": TABLE_II_POINT_FEET,
+    "finite-feet-dynamic": DYNAMIC_FINITE_FEET,
+    "point-feet-dynamic": DYNAMIC_POINT_FEET,
+}
 
 
 @dataclass(frozen=True)

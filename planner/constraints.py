@@ -262,13 +262,11 @@ class DcmOffsetConstraint(ConstraintFamily):
         lower = np.full(2, -np.inf)
         upper = np.full(2, np.inf)
         if data.schedule.step_end_in_horizon:
-            pps, ppu, pvs, pvu = self.prediction.rows_at(data.schedule.time_remaining)
-            w = data.omega0
-            row = ppu + pvu / w
+            state_row, input_row = self.prediction.dcm_rows_at(data.schedule.time_remaining, data.omega0)
             for axis in (0, 1):  # x, y
-                c[axis, lay.acc(axis)] = row
+                c[axis, lay.acc(axis)] = input_row
                 c[axis, lay.step(axis).start] = -1.0
-                offset = pps @ data.x_hat[axis] + pvs @ data.x_hat[axis] / w
+                offset = state_row @ data.x_hat[axis]
                 lower[axis] = data.dcm_bounds[2 * axis] - offset
                 upper[axis] = data.dcm_bounds[2 * axis + 1] - offset
         return c, lower, upper

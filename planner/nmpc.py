@@ -508,10 +508,8 @@ class Nmpc:
         )
         in_horizon = sched.step_end_in_horizon
         if in_horizon:
-            pps, ppu, pvs, pvu = p.rows_at(sched.time_remaining)
-            end_pos = pps @ data.x_hat[:2].T + ppu @ acc[:2].T
-            end_vel = pvs @ data.x_hat[:2].T + pvu @ acc[:2].T
-            final_dcm = end_pos + end_vel / data.omega0 - steps_rel[0, :2]
+            state_row, input_row = p.dcm_rows_at(sched.time_remaining, data.omega0)
+            final_dcm = data.x_hat[:2] @ state_row + acc[:2] @ input_row - steps_rel[0, :2]
         else:
             final_dcm = np.zeros(2)
         com_ref = data.refs[:3].T + origin

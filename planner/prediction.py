@@ -63,6 +63,12 @@ class PredictionMatrices:
         return (pps_prev + s * pvs_prev, ppu_prev + s * pvu_prev + 0.5 * s * s * unit,
                 pvs_prev.copy(), pvu_prev + s * unit)
 
+    def dcm_rows_at(self, tau: float, omega0: float) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (state (2,), input (N_h,)) of the DCM x + x_dot / omega0 at time ``tau`` (see :meth:`rows_at`):
+        dcm = state @ x_hat + input @ x_dd for one channel."""
+        pps, ppu, pvs, pvu = self.rows_at(tau)
+        return pps + pvs / omega0, ppu + pvu / omega0
+
 
 def prediction_matrices(dt: float, horizon_steps: int) -> PredictionMatrices:
     """Prediction matrices obtained by applying (2) recursively.

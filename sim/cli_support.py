@@ -66,6 +66,8 @@ if "mujoco" not in sys.modules:
 import mujoco  # noqa: E402  (after MUJOCO_GL is set)
 import numpy as np  # noqa: E402
 
+from planner.config import WEIGHT_PRESETS as PLANNER_WEIGHT_PRESETS  # noqa: E402
+
 __all__ = [
     "GaitSection",
     "ProgressBar",
@@ -204,7 +206,7 @@ class StrategiesSection:
 
 TERRAIN_KINDS = ("flat", "stairs")
 """Terrain kinds of the [terrain] section."""
-WEIGHT_PRESETS = ("finite-feet", "point-feet", "finite-feet-dynamic", "point-feet-dynamic")
+WEIGHT_PRESETS = tuple(PLANNER_WEIGHT_PRESETS)
 """Weight presets (the two columns of the paper's Table II, and both re-weighted for the dynamic simulation)."""
 FEET_TYPES = ("finite", "point")
 """Foot types."""

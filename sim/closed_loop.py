@@ -22,31 +22,15 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from controller.config import GaitConfig, SolverConfig, TaskWeights, WbcConfig
-from planner import (
-    DYNAMIC_FINITE_FEET,
-    DYNAMIC_POINT_FEET,
-    TABLE_II_FINITE_FEET,
-    TABLE_II_POINT_FEET,
-    GaitSchedule,
-    NmpcConfig,
-    Strategies,
-)
+from planner import WEIGHT_PRESETS, GaitSchedule, NmpcConfig, Strategies
 from sim.max_push import MaxPushQuery
 from sim.nmpc_reference import NmpcLoopConfig, NmpcReference
 from sim.scene import Terrain, TerrainBox, ceiling_terrain, stairs_terrain
 
 STRATEGY_ALIASES = {"step": "stepping"}
 """CLI spellings of the planner's strategy names."""
-WEIGHT_PRESETS = {
-    "finite-feet": TABLE_II_FINITE_FEET,
-    "point-feet": TABLE_II_POINT_FEET,
-    "finite-feet-dynamic": DYNAMIC_FINITE_FEET,
-    "point-feet-dynamic": DYNAMIC_POINT_FEET,
-}
-"""NMPC weights by CLI name: the paper's Table II columns, and both re-weighted for the whole-body simulation
-(see ``planner.config.DYNAMIC_FINITE_FEET`` and ``DYNAMIC_POINT_FEET``)."""
 DEFAULT_WEIGHTS = {"finite": "finite-feet-dynamic", "point": "point-feet-dynamic"}
-"""Weights preset of the closed loop by foot type."""
+"""Weights preset of the closed loop by foot type (names of ``planner.WEIGHT_PRESETS``)."""
 RECOVERY_TIME_AFTER_PUSH = 4.0
 """A push counts as recovered only if the run continues this long (s) after it without a fall."""
 RECOVERY_MAX_COM_SPEED = 0.15
@@ -276,7 +260,7 @@ def run_closed_loop(
         progress: called with the completed fraction.
         step_period: override of the scenario's step period T (s).
         step_length: override of the scenario's forward step length (m).
-        weights_preset: a :data:`WEIGHT_PRESETS` name; default :data:`DEFAULT_WEIGHTS` of the feet.
+        weights_preset: a ``planner.WEIGHT_PRESETS`` name; default :data:`DEFAULT_WEIGHTS` of the feet.
     """
     from sim.loop import POINT_FEET_GAIT, run_wbc_scenario
 
