@@ -21,11 +21,11 @@ from .config import (
 from .constraints import dcm_offset_bounds
 from .gait import GaitSchedule, HorizonSchedule, horizon_schedule, lip_reference, periodic_lip_state
 from .ipf_model import cop, dcm, natural_frequency
-from .ipf_scenarios import IPF_SCENARIOS, run_ipf_scenario
 from .nmpc import Nmpc, NmpcState
 from .plan import Plan, PlanSample, PlanStats
 from .prediction import PredictionMatrices, prediction_matrices
-from .qp_solvers import ProxQpSolver, QpProblem, QpResult, QuadprogSolver, make_qp_solver
+from .qp_solvers import ProxQpSolver, QpProblem, QpResult, QpSolver, QuadprogSolver, make_qp_solver
+from .status import NmpcStatus
 
 __all__ = [
     "CHANNELS",
@@ -49,18 +49,18 @@ __all__ = [
     "cop",
     "dcm",
     "natural_frequency",
-    "IPF_SCENARIOS",
-    "run_ipf_scenario",
     "Nmpc",
     "NmpcState",
     "Plan",
     "PlanSample",
     "PlanStats",
+    "NmpcStatus",
     "PredictionMatrices",
     "prediction_matrices",
     "ProxQpSolver",
     "QuadprogSolver",
     "QpProblem",
     "QpResult",
+    "QpSolver",
     "make_qp_solver",
 ]

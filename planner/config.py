@@ -3,8 +3,8 @@
 The weight presets reproduce Table II of the paper (left column: IPF with finite-sized feet,
 right column: IPF with point feet); ``DYNAMIC_FINITE_FEET`` and ``DYNAMIC_POINT_FEET`` are the columns
 re-weighted for the whole-body simulation, where the CoP cannot leave the sole (or the point foot).
-Physical limits follow the authors' implementation notes (``author_implementation_notes.md``) where the
-paper is silent.
+Physical limits follow the authors' implementation notes (not part of this repository) where the paper is
+silent. The measurements behind the dynamic presets are in docs/tuning.md.
 """
 
 from __future__ import annotations
@@ -37,15 +37,15 @@ CHANNELS: tuple[str, ...] = ("cx", "cy", "cz", "theta_roll", "theta_pitch")
 #: Termination rules of the SQP loop (see NmpcConfig.sqp_termination).
 SQP_TERMINATIONS: tuple[str, ...] = ("min_block", "max_block")
 #: Names accepted by :meth:`Strategies.from_names`.
-STRATEGY_NAMES: tuple[str, ...] = ("ankle", "hip", "stepping", "height")
+STRATEGY_NAMES: tuple[str, ...] = ("ankle", "hip", "step", "height")
 
 #: Standard gravity [m/s^2].
 STANDARD_GRAVITY = 9.81
 #: COMAN total mass [kg] (paper: 31 kg; COMAN parameter table: 30.86 kg for the walking model).
 COMAN_MASS_KG = 30.86
-#: COMAN nominal CoM height above the sole h_c [m] (author notes: z_c about 0.46-0.47 m).
+#: COMAN nominal CoM height above the sole h_c [m] (authors' implementation notes: z_c about 0.46-0.47 m).
 COMAN_COM_HEIGHT_M = 0.47
-#: Flywheel radius of gyration r [m]; the flywheel inertia is I = m r^2 (author notes).
+#: Flywheel radius of gyration r [m]; the flywheel inertia is I = m r^2 (authors' implementation notes).
 COMAN_FLYWHEEL_RADIUS_M = 0.1
 
 
@@ -135,22 +135,12 @@ TABLE_II_POINT_FEET = NmpcWeights(
     slack=1e7,
 )
 
-#: Finite feet in the dynamic (whole-body, MuJoCo) simulation: Table II's left column with the CoP slack weight
-#: raised 10x and the footstep weights lowered 10x / 2x, so that a push is answered by a step before the plan puts
-#: the CoP off the sole (which the robot cannot realise). Forward pushes while stepping in place (0.1 s at 2.4 s,
-#: all strategies), recovered / fell per 10 N from 150 N: Table II up to 160 N, falls from 170 N; this preset up to
-#: 200 N, falls from 210 N (the recovery step then reaches the 0.30 m step limit and the stance knee collapses).
-#: lambda_xi 5e9 with delta 5e6 / 1e6, 1e6 / 1e6 or 2e6 / 5e6 recovered up to 190, 180 and 190 N.
+#: Finite feet in the whole-body (MuJoCo) simulation: Table II's left column with the CoP slack 10x dearer and the
+#: footsteps cheaper, so a push is answered by a step before the plan puts the CoP off the sole (docs/tuning.md).
 DYNAMIC_FINITE_FEET = replace(TABLE_II_FINITE_FEET, delta=(5e6, 5e6, 1e7), slack=5e9)
 
-#: Point feet in the dynamic (whole-body, MuJoCo) simulation: Table II's right column with the CoP slack made
-#: much dearer than a footstep adjustment (the same reasoning as DYNAMIC_FINITE_FEET). Table II's column was
-#: tuned for the IPF model simulation, where the model realises whatever CoP the plan needs, so it pays slack (a CoP up to 0.4 m off the foot) rather than
-#: move a footstep (delta 5e8 / 1e9); on the simulated robot the CoP stays at the foot, the CoM runs away from
-#: the plan and the robot falls within 2 s of stepping in place. Measured with ``python run_sim.py point-feet``
-#: (0.3 s steps, 10 s) and lambda_xi = 1e10: delta 3e6 steps in place (CoM 4 cm from its start after 10 s,
-#: slack 1 mm), also with 0.2 s steps; delta_x 1e5-3e5 keeps stepping but walks away forward at 0.2-0.3 m/s;
-#: delta 1e6 fell at 9.1 s; Table II's 5e8 / 1e9 fell at 2.4 s.
+#: Point feet in the whole-body (MuJoCo) simulation: Table II's right column with the CoP slack much dearer than a
+#: footstep adjustment, because the robot cannot realise a CoP off the point foot (docs/tuning.md).
 DYNAMIC_POINT_FEET = replace(TABLE_II_POINT_FEET, delta=(3e6, 3e6, 1e9), slack=1e10)
 
 #: The weight presets by name (the CLI's ``[weights] preset``): Table II's columns and their dynamic versions.
@@ -164,7 +154,9 @@ WEIGHT_PRESETS: dict[str, NmpcWeights] = {
 
 @dataclass(frozen=True)
 class NmpcLimits:
-    """Physical limits ("other physical limitations", Section III-D-3; numbers from the author notes).
+    """Physical limits ("other physical limitations", Section III-D-3).
+
+    The numbers come from the authors' implementation notes where the paper gives none.
 
     Attributes:
         step_x_range: forward distance of a footstep from the previous foot (next step minus current support,
@@ -181,7 +173,7 @@ class NmpcLimits:
             Enforced as angular-acceleration bounds torque / I_x.
         pitch_torque_range: flywheel pitch torque bounds [N m], enforced as torque / I_y.
         min_vertical_acc_margin: c_z_dd >= -g + margin [m/s^2] keeps g + c_z_dd (the normal force / m)
-            strictly positive so the CoP (1) stays defined (the author code used margin 0).
+            strictly positive so the CoP (1) stays defined (the authors' code used margin 0).
     """
 
     step_x_range: tuple[float, float] = (-0.2, 0.3)
@@ -215,26 +207,33 @@ class NmpcLimits:
 
 @dataclass(frozen=True)
 class Strategies:
-    """The four balance strategies that can be switched off one by one.
+    """The four balance strategies that can be switched off one by one (at least one stays on).
 
     Attributes:
         ankle: CoP modulation inside the foot (off: point foot, zero CoP region).
         hip: upper-body rotation (off: body angles held at zero).
-        stepping: footstep adjustment (off: footsteps equal to the reference).
+        step: footstep adjustment (off: footsteps equal to the reference).
         height: CoM height variation within its band (off: CoM height held at the reference (6)).
+
+    Raises:
+        ValueError: every strategy off (the NMPC would have nothing to balance with).
     """
 
     ankle: bool = True
     hip: bool = True
-    stepping: bool = True
+    step: bool = True
     height: bool = True
+
+    def __post_init__(self) -> None:
+        if not any(getattr(self, name) for name in STRATEGY_NAMES):
+            raise ValueError(f"no balance strategy enabled: switch on at least one of {', '.join(STRATEGY_NAMES)}")
 
     @classmethod
     def from_names(cls, names: str | Sequence[str]) -> "Strategies":
-        """Strategies enabled by a comma list, e.g. ``"ankle,hip"``; the others are off.
+        """Strategies enabled by a comma list, e.g. ``"ankle,step"``; the others are off.
 
         Raises:
-            ValueError: an unknown strategy name (named in the message).
+            ValueError: an unknown strategy name (named in the message), or an empty list.
         """
         if isinstance(names, str):
             items = [s.strip() for s in names.split(",") if s.strip()]
@@ -243,11 +242,18 @@ class Strategies:
         unknown = [s for s in items if s not in STRATEGY_NAMES]
         if unknown:
             raise ValueError(f"unknown strategy name(s) {unknown!r}; known: {', '.join(STRATEGY_NAMES)}")
+        if not items:
+            raise ValueError(f"empty strategy list {names!r}: name at least one of {', '.join(STRATEGY_NAMES)}")
         return cls(**{name: name in items for name in STRATEGY_NAMES})
 
     def names(self) -> tuple[str, ...]:
         """Names of the enabled strategies."""
         return tuple(n for n in STRATEGY_NAMES if getattr(self, n))
+
+    @property
+    def label(self) -> str:
+        """The enabled strategies as a comma list, e.g. ``"ankle,hip,step,height"``."""
+        return ",".join(self.names())
 
 
 @dataclass(frozen=True)
@@ -258,18 +264,16 @@ class QpSettings:
         eps_abs: ProxQP absolute accuracy on the scaled problem (cost divided by its largest Hessian diagonal,
             inequality rows by their infinity norms) [-].
         max_iter: ProxQP iteration cap [-].
-        compute_preconditioner: ProxQP equilibration at init (stack notes: off made init+solve 3x faster).
+        compute_preconditioner: ProxQP equilibration at init (off: init + solve faster, docs/tuning.md).
         feasibility_tolerance: a returned QP solution is accepted only if it violates no (scaled) constraint
             row by more than this [-]; otherwise the QP counts as failed.
         proxqp_mu_in: initial inequality penalty mu_in of ProxQP (None: ProxQP's default 1e-1).
         proxqp_dual_warm_start: start each ProxQP solve from Delta X = 0 and the multipliers of the previous
-            solve (the active set changes little between SQP iterations and 10 Hz updates). On the recorded
-            stairs-push QPs, with mu_in = 1e-3: median 8 -> 4 iterations, 250 -> 155 us per QP, same accuracy.
+            solve (the active set changes little between SQP iterations and 10 Hz updates; docs/tuning.md).
         proxqp_eps_infeasibility: ProxQP eps_primal_inf / eps_dual_inf. The default 1e-4 declared feasible
             pushed QPs (solved by quadprog) primal infeasible.
         backup_solver: QP back-end ('quadprog', 'proxqp' or None) tried once when the primary one fails,
-            before the planner falls back to the shifted previous plan. ProxQP 0.8 still reports some
-            feasible pushed QPs as primal infeasible (1 of 64 updates of ipf-stairs-push).
+            before the planner falls back to the shifted previous plan (ProxQP calls a few feasible QPs infeasible).
     """
 
     eps_abs: float = 1e-9

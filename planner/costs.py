@@ -1,6 +1,6 @@
 """Cost terms of eq. (4), one small object per term family.
 
-Each term returns its quadratic model (H, g) over the whole decision vector X (5) so that the term
+Each term gives its quadratic model (H, g) over the whole decision vector X (5) so that the term
 equals 1/2 X^T H X + g^T X + const. The Hessians are constant (they depend on the weights, dt and the
 horizon only) and are computed once at construction; only the gradients change with the state and
 the references.
@@ -48,10 +48,6 @@ class CostTerm(ABC):
     @abstractmethod
     def gradient(self, data: UpdateData) -> np.ndarray:
         """Linear term g (Nt,) for this update."""
-
-    def matrices(self, data: UpdateData) -> tuple[np.ndarray, np.ndarray]:
-        """(H, g) of the term."""
-        return self._hessian, self.gradient(data)
 
     def value(self, data: UpdateData, x: np.ndarray) -> float:
         """Cost value (up to the constant) at X, for tests and diagnostics."""

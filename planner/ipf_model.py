@@ -1,15 +1,13 @@
-"""Nonlinear inverted pendulum plus flywheel (IPF) model: CoP (1), DCM and a plant integrator.
+"""Nonlinear inverted pendulum plus flywheel (IPF) model: CoP (1), DCM (10) and a plant integrator.
 
 Conventions: world frame x forward, y left, z up; theta = (theta_roll, theta_pitch) about x and y.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-__all__ = ["natural_frequency", "cop", "dcm", "IpfPlantState", "integrate_constant_acceleration"]
+__all__ = ["natural_frequency", "cop", "dcm", "integrate_constant_acceleration"]
 
 
 def natural_frequency(gravity: float, com_height: float | np.ndarray) -> float | np.ndarray:
@@ -57,16 +55,6 @@ def dcm(com_pos: np.ndarray, com_vel: np.ndarray, omega0: float | np.ndarray) ->
     com_vel = np.asarray(com_vel, dtype=float)
     w = np.asarray(omega0, dtype=float)[..., None] if np.ndim(omega0) else omega0
     return com_pos[..., :2] + com_vel[..., :2] / w
-
-
-@dataclass
-class IpfPlantState:
-    """State of the IPF plant: CoM (3,) and flywheel angles (2,) with their rates."""
-
-    com_pos: np.ndarray
-    com_vel: np.ndarray
-    theta: np.ndarray
-    theta_rate: np.ndarray
 
 
 def integrate_constant_acceleration(

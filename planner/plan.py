@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .status import RELAXED_SUFFIX, NmpcStatus
+
 __all__ = ["Plan", "PlanStats", "PlanSample"]
 
 #: Tolerance [s] when a query time falls on the horizon limits.
@@ -22,8 +24,9 @@ class PlanStats:
         solve_time_s: wall time of the whole update [s].
         epsilon: termination value of (12) of the last SQP iteration (min over the free channel blocks of
             max |Delta X|); ``inf`` when no QP succeeded.
-        status: 'solved' (epsilon reached), 'max_iterations' (N_s reached), 'qp_failed_fallback' (the first
-            QP failed: shifted previous plan), 'qp_failed_partial' (a later QP failed: last good iterate kept).
+        status: how the SQP loop ended (:class:`~planner.status.NmpcStatus`; a string is converted).
+        relaxed: True when at least one accepted QP of the update was the retry without the state-bound rows
+            (DCM offset (10), CoM height band) after the full QP had failed.
         qp_statuses: status string of every QP solved in this update.
         qp_iterations: solver iterations of every accepted QP.
         max_violation: largest (scaled) constraint violation of the accepted QP solutions.
@@ -35,12 +38,32 @@ class PlanStats:
     iterations: int
     solve_time_s: float
     epsilon: float
-    status: str
+    status: NmpcStatus
+    relaxed: bool = False
     qp_statuses: list[str] = field(default_factory=list)
     qp_iterations: list[int] = field(default_factory=list)
     max_violation: float = 0.0
     epsilon_history: list[float] = field(default_factory=list)
     delta_max: float = float("inf")
+
+    def __post_init__(self) -> None:
+        self.status = NmpcStatus(self.status)
+
+    @property
+    def label(self) -> str:
+        """The status as written to JSON: 'solved', 'max_iterations_relaxed', 'qp_failed_partial', ..."""
+        return self.status.value + RELAXED_SUFFIX if self.relaxed else self.status.value
+
+    @property
+    def converged(self) -> bool:
+        """True when the termination value (12) reached epsilon."""
+        return self.status is NmpcStatus.SOLVED
+
+    def to_dict(self) -> dict:
+        """JSON-ready dictionary; ``status`` is the :attr:`label` string."""
+        out = dict(self.__dict__)
+        out["status"] = self.label
+        return out
 
 
 @dataclass
@@ -166,7 +189,7 @@ class Plan:
             if isinstance(value, np.ndarray):
                 out[key] = value.tolist()
             elif isinstance(value, PlanStats):
-                out[key] = dict(value.__dict__)
+                out[key] = value.to_dict()
             else:
                 out[key] = value
         return out

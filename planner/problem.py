@@ -53,9 +53,6 @@ class DecisionLayout:
         base = 5 * self.horizon_steps + 3 * self.num_future_steps
         return slice(base, base + 4)
 
-    def slack(self, name: str) -> int:
-        return self.slacks.start + SLACK_NAMES.index(name)
-
     def blocks(self) -> tuple[slice, ...]:
         """The 8 blocks of (12)."""
         return tuple(self.acc(c) for c in range(5)) + tuple(self.step(a) for a in range(3))

@@ -1,11 +1,12 @@
-"""Double-support CoP region: with the trailing foot still down, the current step's double-support samples may
-put the CoP anywhere between both feet; that lets the NMPC start stepping from standing without slack."""
+"""Problem data of an update (planner/update_data.py): the double-support CoP region (with the trailing foot still
+down, the current step's double-support samples may put the CoP anywhere between both feet, which lets the NMPC
+start stepping from standing without slack) and the references (6)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState
+from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, NmpcStatus
 
 COM_HEIGHT = 0.508
 HALF_WIDTH = 0.0726
@@ -30,9 +31,11 @@ def test_bounds_span_both_feet_only_before_liftoff():
     liftoff = 0.6 + 0.2 * 0.8
     before = data.schedule.sample_times < liftoff
     assert before.any() and (~before).any()
-    np.testing.assert_allclose(data.cop_bounds[3, before], -2 * HALF_WIDTH + py_min)  # reaches the right foot
-    np.testing.assert_allclose(data.cop_bounds[2, before], py_max)
-    np.testing.assert_allclose(data.cop_bounds[:, ~before].T, np.tile([px_max, px_min, py_max, py_min], ((~before).sum(), 1)))
+    # reaches the right foot (sums of the configured bounds: measured error 0)
+    np.testing.assert_allclose(data.cop_bounds[3, before], -2 * HALF_WIDTH + py_min, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(data.cop_bounds[2, before], py_max, rtol=0, atol=1e-16)
+    single_support = np.tile([[px_max], [px_min], [py_max], [py_min]], (1, int((~before).sum())))
+    np.testing.assert_array_equal(data.cop_bounds[:, ~before], single_support)
     _, single = standing_start(trailing=False)
     assert nmpc.build_data(single).cop_bounds is None
 
@@ -40,18 +43,13 @@ def test_bounds_span_both_feet_only_before_liftoff():
 def test_standing_start_needs_no_slack_with_the_double_support_region():
     nmpc, state = standing_start(trailing=True)
     plan = nmpc.update(state)
-    assert plan.stats.status in {"solved", "max_iterations"}
-    assert np.max(np.abs(plan.slacks)) < 1e-4
-    # The CoP goes towards the trailing (right) foot to push the CoM over the new support (left) foot.
-    assert plan.cop[0, 1] < -0.01
+    assert plan.stats.status in (NmpcStatus.SOLVED, NmpcStatus.MAX_ITERATIONS)
+    # no slack: measured 1.6e-28 m (the bound is ProxQP's accuracy); without the region 2.8e-3 m
+    assert np.max(np.abs(plan.slacks)) < 1e-9
+    # The CoP goes towards the trailing (right) foot to push the CoM over the new support (left) foot:
+    # measured CoP -0.039 m, CoM 0.066 m at the horizon end
+    assert plan.cop[0, 1] < -0.02
     assert plan.com_pos[-1, 1] > 0.04
     single_nmpc, single_state = standing_start(trailing=False)
     single_plan = single_nmpc.update(single_state)
     assert single_plan.com_pos[-1, 1] < 0.0, "without the region the CoM cannot reach the support foot"
-
-
-def test_bad_trailing_foot_is_rejected():
-    import pytest
-
-    with pytest.raises(ValueError, match="trailing_foot_pos"):
-        NmpcState(time=0.0, com_pos=[0, 0, 0.5], com_vel=[0, 0, 0], trailing_foot_pos=[0.0, np.nan, 0.0])

@@ -1,4 +1,4 @@
-"""Bad configuration gives a clear ValueError naming the bad value."""
+"""Configuration (planner/config.py): presets follow Table II, bad values give a ValueError naming them, strategies."""
 
 from __future__ import annotations
 
@@ -14,8 +14,9 @@ from planner import (
     Nmpc,
     NmpcConfig,
     NmpcLimits,
-    NmpcState,
     NmpcWeights,
+    STRATEGY_NAMES,
+    Strategies,
 )
 
 
@@ -78,29 +79,26 @@ def test_other_bad_values() -> None:
         Nmpc(NmpcConfig(), GaitSchedule(step_period=0.05))
 
 
-def test_bad_state_names_the_field() -> None:
-    ok = dict(time=0.0, com_pos=np.zeros(3), com_vel=np.zeros(3))
-    NmpcState(**ok)
-    with pytest.raises(ValueError, match="com_pos"):
-        NmpcState(**{**ok, "com_pos": np.zeros(2)})
-    with pytest.raises(ValueError, match="com_vel"):
-        NmpcState(**{**ok, "com_vel": np.array([0.0, np.nan, 0.0])})
-    with pytest.raises(ValueError, match="support_side"):
-        NmpcState(**ok, support_side="up")
-    with pytest.raises(ValueError, match="time"):
-        NmpcState(**{**ok, "time": float("inf")})
-    with pytest.raises(ValueError, match="step_index"):
-        NmpcState(**ok, step_index=-1)
+def test_strategies_from_names() -> None:
+    assert STRATEGY_NAMES == ("ankle", "hip", "step", "height")
+    s = Strategies.from_names("ankle, step")
+    assert s == Strategies(ankle=True, hip=False, step=True, height=False)
+    assert s.names() == ("ankle", "step") and s.label == "ankle,step"
+    assert Strategies().label == "ankle,hip,step,height"
+    assert Strategies.from_names(["step"]).names() == ("step",)
+    assert Strategies.from_names(Strategies(hip=False).label) == Strategies(hip=False)
+    with pytest.raises(ValueError, match="knee"):
+        Strategies.from_names("ankle,knee")
+    with pytest.raises(ValueError, match="'stepping'"):  # one spelling: "step"
+        Strategies.from_names("stepping")
 
 
-def test_step_length_pattern_gives_a_step_to_gait():
-    import numpy as np
+@pytest.mark.parametrize("names", ["", " , ", []])
+def test_an_empty_strategy_list_is_refused(names) -> None:
+    with pytest.raises(ValueError, match="empty strategy list"):
+        Strategies.from_names(names)
 
-    from planner import GaitSchedule
 
-    gait = GaitSchedule(step_length=0.15, step_length_pattern=(0.30, 0.0), step_width=0.145)
-    steps = gait.reference_step_locations(0, "left", np.array([0.0, 0.0725, 0.0]), 4)
-    np.testing.assert_allclose(steps[:, 0], [0.30, 0.30, 0.60, 0.60])
-    np.testing.assert_allclose(gait.reference_step_locations(1, "right", np.zeros(3), 2)[:, 0], [0.0, 0.30])
-    with pytest.raises(ValueError, match="step_length_pattern"):
-        GaitSchedule(step_length_pattern=())
+def test_every_strategy_off_is_refused() -> None:
+    with pytest.raises(ValueError, match="no balance strategy enabled"):
+        Strategies(ankle=False, hip=False, step=False, height=False)

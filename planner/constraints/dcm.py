@@ -1,0 +1,62 @@
+"""Hard DCM-offset constraints (10) with the bounds (11)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import NmpcLimits
+from ..problem import UpdateData
+from .base import ConstraintFamily, Rows
+
+__all__ = ["DcmOffsetConstraint", "dcm_offset_bounds"]
+
+
+def dcm_offset_bounds(limits: NmpcLimits, step_period: float, omega0: float, support_left: bool) -> np.ndarray:
+    """Bounds (b_x^min, b_x^max, b_y^min, b_y^max) of the DCM offset (10) [m].
+
+    Sagittal, eq. (11): b_x = s_x / (e^{w T} - 1) with s_x the min / max step length.
+    Lateral: the paper writes (11) for the forward motion only; with alternating feet the infinity-step
+    viable set of the LIP (Khadiv et al., ref. [21]) is b_y = +-w_y / (1 + e^{w T}) for step widths w_y in
+    [w_min, w_max], the sign given by the support side: on the left foot the next (right) foot lies to the
+    right of the final DCM (b_y > 0), on the right foot to its left (b_y < 0).
+    """
+    e = math.exp(omega0 * step_period)
+    bx_min = limits.step_x_range[0] / (e - 1.0)
+    bx_max = limits.step_x_range[1] / (e - 1.0)
+    w_min, w_max = limits.step_width_range
+    if support_left:
+        by_min, by_max = w_min / (1.0 + e), w_max / (1.0 + e)
+    else:
+        by_min, by_max = -w_max / (1.0 + e), -w_min / (1.0 + e)
+    return np.array([bx_min, bx_max, by_min, by_max])
+
+
+class DcmOffsetConstraint(ConstraintFamily):
+    """b^min <= (c(t_e) + c_dot(t_e) / w0) - d_1 <= b^max, x and y, when the step end t_e is in the horizon.
+
+    The final DCM is taken at the step's end time itself, k_i when the end is on a sample, between two samples
+    otherwise (a step period that is not a multiple of dt): rounding the end to a sample would drop the
+    constraint whenever the step ends within the first interval."""
+
+    constant_matrix = False
+
+    @property
+    def num_rows(self) -> int:
+        return 2
+
+    def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        lay = self.layout
+        c = self._zeros()
+        lower = np.full(2, -np.inf)
+        upper = np.full(2, np.inf)
+        if data.schedule.step_end_in_horizon:
+            state_row, input_row = self.prediction.dcm_rows_at(data.schedule.time_remaining, data.omega0)
+            for axis in (0, 1):  # x, y
+                c[axis, lay.acc(axis)] = input_row
+                c[axis, lay.step(axis).start] = -1.0
+                offset = state_row @ data.x_hat[axis]
+                lower[axis] = data.dcm_bounds[2 * axis] - offset
+                upper[axis] = data.dcm_bounds[2 * axis + 1] - offset
+        return c, lower, upper

@@ -1,0 +1,203 @@
+"""Physical limits ("other physical limitations", Section III-D-3): footstep range and rate, CoM height band,
+vertical acceleration, body angles, flywheel torques, and the slack signs of (9)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import NmpcConfig
+from ..prediction import PredictionMatrices
+from ..problem import DecisionLayout, UpdateData
+from .base import ConstraintFamily, Rows
+
+__all__ = [
+    "FootstepRangeConstraint",
+    "FootstepRateConstraint",
+    "ComHeightBandConstraint",
+    "VerticalAccelerationConstraint",
+    "BodyAngleConstraint",
+    "FlywheelTorqueConstraint",
+    "SlackSignConstraint",
+    "side_bounds",
+]
+
+
+class FootstepRangeConstraint(ConstraintFamily):
+    """Each future footstep relative to the previous foot: x in step_x_range, y in the side-dependent width range."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
+        super().__init__(layout, prediction, config)
+        nf = layout.num_future_steps
+        diff = np.eye(nf) - np.eye(nf, k=-1)
+        self._c = self._zeros()
+        self._c[:nf, layout.step(0)] = diff
+        self._c[nf:, layout.step(1)] = diff
+        self._c.setflags(write=False)
+
+    @property
+    def num_rows(self) -> int:
+        return 2 * self.layout.num_future_steps
+
+    def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        nf = self.layout.num_future_steps
+        lim = self.config.limits
+        prev_left = data.schedule.step_sides_left[:nf]
+        w_min, w_max = lim.step_width_range
+        lower = np.concatenate([np.full(nf, lim.step_x_range[0]), np.where(prev_left, -w_max, w_min)])
+        upper = np.concatenate([np.full(nf, lim.step_x_range[1]), np.where(prev_left, -w_min, w_max)])
+        return self._c, lower, upper
+
+
+class FootstepRateConstraint(ConstraintFamily):
+    """Change of the next footstep between consecutive updates, rate x dt (inactive at a support switch)."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
+        super().__init__(layout, prediction, config)
+        self._c = self._zeros()
+        self._c[0, layout.step(0).start] = 1.0
+        self._c[1, layout.step(1).start] = 1.0
+        self._c.setflags(write=False)
+
+    @property
+    def num_rows(self) -> int:
+        return 2
+
+    def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        if data.prev_next_step is None or not self.config.strategies.step:
+            return self._c, np.full(2, -np.inf), np.full(2, np.inf)
+        lim = self.config.limits
+        dt = self.prediction.dt
+        lower = data.prev_next_step + dt * np.array([lim.step_rate_x[0], lim.step_rate_y[0]])
+        upper = data.prev_next_step + dt * np.array([lim.step_rate_x[1], lim.step_rate_y[1]])
+        return self._c, lower, upper
+
+
+class ComHeightBandConstraint(ConstraintFamily):
+    """c_z within terrain + h_c +- band at every sample."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
+        super().__init__(layout, prediction, config)
+        self._c = self._zeros()
+        self._c[:, layout.acc(2)] = prediction.ppu
+        self._c.setflags(write=False)
+
+    @property
+    def num_rows(self) -> int:
+        return self.layout.horizon_steps
+
+    def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        sch = data.schedule
+        centre = sch.sample_terrain + sch.com_height - self.prediction.pps @ data.x_hat[2]
+        band = self.config.limits.com_height_band
+        return self._c, centre - band, centre + band
+
+
+class VerticalAccelerationConstraint(ConstraintFamily):
+    """c_z_dd >= -g (+ margin): the pendulum never loses contact, g + c_z_dd > 0 in (1)."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
+        super().__init__(layout, prediction, config)
+        n = layout.horizon_steps
+        self._c = self._zeros()
+        self._c[:, layout.acc(2)] = np.eye(n)
+        self._c.setflags(write=False)
+        self._lower = np.full(n, -config.gravity + config.limits.min_vertical_acc_margin)
+        self._upper = np.full(n, np.inf)
+
+    @property
+    def num_rows(self) -> int:
+        return self.layout.horizon_steps
+
+    def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        return self._c, self._lower, self._upper
+
+
+def side_bounds(bounds: tuple[float, float], left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds given for the left support foot, mirrored (-max, -min) on the right foot."""
+    lo, hi = bounds
+    return np.where(left, lo, -hi), np.where(left, hi, -lo)
+
+
+class BodyAngleConstraint(ConstraintFamily):
+    """Body roll (side dependent) and pitch bounds at every sample and at every interval midpoint.
+
+    With piecewise-constant angular accelerations of up to torque / I (hundreds of rad/s^2) the angle can
+    peak between two samples; the midpoint rows (state of the previous sample advanced by dt / 2) bound it
+    there too. Row order: roll at samples, roll at midpoints, pitch at samples, pitch at midpoints.
+    """
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
+        super().__init__(layout, prediction, config)
+        n = layout.horizon_steps
+        p = prediction
+        half = 0.5 * p.dt
+        ppu_prev = np.vstack([np.zeros((1, n)), p.ppu[:-1]])
+        pvu_prev = np.vstack([np.zeros((1, n)), p.pvu[:-1]])
+        ppu_mid = ppu_prev + half * pvu_prev + 0.5 * half * half * np.eye(n)
+        pps_prev = np.vstack([[1.0, 0.0], p.pps[:-1]])
+        pvs_prev = np.vstack([[0.0, 1.0], p.pvs[:-1]])
+        self._pps_all = np.vstack([p.pps, pps_prev + half * pvs_prev])  # (2N, 2)
+        rows = np.vstack([p.ppu, ppu_mid])
+        self._c = self._zeros()
+        self._c[: 2 * n, layout.acc(3)] = rows
+        self._c[2 * n :, layout.acc(4)] = rows
+        self._c.setflags(write=False)
+
+    @property
+    def num_rows(self) -> int:
+        return 4 * self.layout.horizon_steps
+
+    def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        lim = self.config.limits
+        left = data.schedule.sample_left
+        left2 = np.concatenate([left, left])  # a midpoint belongs to the interval of its sample
+        roll_lo, roll_hi = side_bounds(lim.roll_range, left2)
+        free_r = self._pps_all @ data.x_hat[3]
+        free_p = self._pps_all @ data.x_hat[4]
+        lower = np.concatenate([roll_lo - free_r, lim.pitch_range[0] - free_p])
+        upper = np.concatenate([roll_hi - free_r, lim.pitch_range[1] - free_p])
+        return self._c, lower, upper
+
+
+class FlywheelTorqueConstraint(ConstraintFamily):
+    """Flywheel torque limits as angular-acceleration bounds torque / I (roll side dependent)."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
+        super().__init__(layout, prediction, config)
+        n = layout.horizon_steps
+        self._c = self._zeros()
+        self._c[:n, layout.acc(3)] = np.eye(n)
+        self._c[n:, layout.acc(4)] = np.eye(n)
+        self._c.setflags(write=False)
+
+    @property
+    def num_rows(self) -> int:
+        return 2 * self.layout.horizon_steps
+
+    def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        lim = self.config.limits
+        n = self.layout.horizon_steps
+        roll_lo, roll_hi = side_bounds(lim.roll_torque_range, data.schedule.sample_left)
+        ix, iy = self.config.inertia_x, self.config.inertia_y
+        lower = np.concatenate([roll_lo / ix, np.full(n, lim.pitch_torque_range[0] / iy)])
+        upper = np.concatenate([roll_hi / ix, np.full(n, lim.pitch_torque_range[1] / iy)])
+        return self._c, lower, upper
+
+
+class SlackSignConstraint(ConstraintFamily):
+    """Slacks only enlarge the CoP region (9): xi_xl, xi_yl <= 0 <= xi_xu, xi_yu."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
+        super().__init__(layout, prediction, config)
+        self._c = self._zeros()
+        self._c[np.arange(4), np.arange(layout.slacks.start, layout.slacks.stop)] = 1.0
+        self._c.setflags(write=False)
+        self._lower = np.array([-np.inf, 0.0, -np.inf, 0.0])
+        self._upper = np.array([0.0, np.inf, 0.0, np.inf])
+
+    @property
+    def num_rows(self) -> int:
+        return 4
+
+    def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        return self._c, self._lower, self._upper

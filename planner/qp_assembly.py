@@ -1,0 +1,149 @@
+"""The scaled QP of one SQP step (the QCQP (13) of the Appendix with the CoP rows (17) linearised).
+
+The rows are written into buffers allocated once: the rows that stay fixed during an update once per update
+(their matrices once for good when constant), the iterate-dependent (linearised) rows at every SQP iteration.
+
+Scaling: Jacobi scaling X = D Y with D = diag(H)^(-1/2) gives the scaled Hessian a unit diagonal, which removes
+the 1e1..1e9 spread of the weights (without it ProxQP stalls or is inaccurate); every constraint row is then
+divided by its infinity norm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .constraints import ConstraintFamily
+from .problem import UpdateData
+from .qp_solvers import QpProblem
+
+__all__ = ["QpAssembler", "RELAXED_BOUND"]
+
+RELAXED_BOUND = 1e20
+"""Bound written into the relaxed state rows of a retried QP (ProxQP reads it as inf)."""
+
+
+def _row_slices(families: list[ConstraintFamily]) -> list[slice]:
+    out, start = [], 0
+    for fam in families:
+        out.append(slice(start, start + fam.num_rows))
+        start += fam.num_rows
+    return out
+
+
+class QpAssembler:
+    """Assembles the scaled QP in Y (Delta X = D Y) of an SQP step at the iterate X0.
+
+    Args:
+        families: the constraint families (equalities and inequalities, any order).
+        hessian: (Nt, Nt) constant Hessian of the cost (4).
+        relaxable: inequality families whose rows :meth:`relaxed` drops for a retry of an infeasible QP.
+    """
+
+    def __init__(
+        self, families: list[ConstraintFamily], hessian: np.ndarray, relaxable: tuple[type, ...] = ()
+    ) -> None:
+        self.equalities: list[ConstraintFamily] = [f for f in families if f.kind == "equality"]
+        ineq = [f for f in families if f.kind != "equality"]
+        # iterate-dependent (linearised) rows first, so the constant block below them is written once per update
+        self.inequalities: list[ConstraintFamily] = sorted(ineq, key=lambda f: not f.depends_on_iterate)
+        nt = hessian.shape[0]
+        self.hessian = hessian
+        self._var_scale = 1.0 / np.sqrt(np.diag(hessian))
+        self._hessian_scaled = hessian * np.outer(self._var_scale, self._var_scale)
+        self._hessian_scaled.setflags(write=False)
+        self._hessian_token = id(self._hessian_scaled)
+        self._eq_slices = _row_slices(self.equalities)
+        self._in_slices = _row_slices(self.inequalities)
+        relax = [sl for fam, sl in zip(self.inequalities, self._in_slices) if isinstance(fam, relaxable)]
+        self._relaxable_rows = np.concatenate([np.arange(sl.start, sl.stop) for sl in relax]) if relax else None
+        self._n_eq = sum(f.num_rows for f in self.equalities)
+        self._n_in = sum(f.num_rows for f in self.inequalities)
+        self._a = np.zeros((self._n_eq, nt))
+        self._b = np.zeros(self._n_eq)
+        self._c = np.zeros((self._n_in, nt))
+        self._l = np.zeros(self._n_in)
+        self._u = np.zeros(self._n_in)
+        self._c_scaled = np.zeros((self._n_in, nt))
+        self._c_inv_norm = np.ones(self._n_in)
+        self._a_scaled = np.zeros((self._n_eq, nt))
+        self._a_inv_norm = np.ones(self._n_eq)
+        self._constant_rows_ready = False
+
+    @property
+    def can_relax(self) -> bool:
+        """True when some rows can be dropped for a retry (:meth:`relaxed`)."""
+        return self._relaxable_rows is not None
+
+    def assemble_constant_rows(self, data: UpdateData, x0: np.ndarray) -> None:
+        """Rows that stay fixed during the SQP loop of this update (matrices copied once if constant)."""
+        for fam, sl in zip(self.equalities, self._eq_slices):
+            c, lo, _ = fam.rows(data, x0)
+            if not (fam.constant_matrix and self._constant_rows_ready):
+                self._a[sl] = c
+            self._b[sl] = lo
+        for fam, sl in zip(self.inequalities, self._in_slices):
+            if fam.depends_on_iterate:
+                continue
+            c, lo, hi = fam.rows(data, x0)
+            if not (fam.constant_matrix and self._constant_rows_ready):
+                self._c[sl] = c
+                self._scale_rows(sl)
+            self._l[sl] = lo
+            self._u[sl] = hi
+        if not self._constant_rows_ready:
+            a_d = self._a * self._var_scale
+            norm = np.max(np.abs(a_d), axis=1) if self._n_eq else np.ones(0)
+            norm[norm == 0.0] = 1.0
+            self._a_inv_norm = 1.0 / norm
+            self._a_scaled = a_d * self._a_inv_norm[:, None]
+            self._constant_rows_ready = True
+
+    def assemble_iterate_rows(self, data: UpdateData, x0: np.ndarray) -> None:
+        """Rows linearised at the iterate x0 (the CoP rows (17))."""
+        for fam, sl in zip(self.inequalities, self._in_slices):
+            if not fam.depends_on_iterate:
+                continue
+            c, lo, hi = fam.rows(data, x0)
+            self._c[sl] = c
+            self._l[sl] = lo
+            self._u[sl] = hi
+            self._scale_rows(sl)
+
+    def _scale_rows(self, sl: slice) -> None:
+        """Scaled copy (C D, rows divided by their infinity norm) of the inequality rows ``sl``."""
+        c_d = self._c[sl] * self._var_scale
+        norm = np.max(np.abs(c_d), axis=1)
+        norm[norm == 0.0] = 1.0
+        self._c_inv_norm[sl] = 1.0 / norm
+        self._c_scaled[sl] = c_d * self._c_inv_norm[sl, None]
+
+    def step_problem(self, x0: np.ndarray, gradient: np.ndarray) -> QpProblem:
+        """Scaled QP for the SQP step at iterate x0 (``gradient`` = H x0 + h of the cost), after the row assembly.
+
+        The unknown is Y with Delta X = D Y; :meth:`unscale` maps the QP solution back to Delta X.
+        """
+        cx0 = self._c @ x0
+        inv_c = self._c_inv_norm
+        if self._n_eq:
+            b_s = (self._b - self._a @ x0) * self._a_inv_norm
+        else:
+            b_s = self._b
+        return QpProblem(
+            H=self._hessian_scaled, g=gradient * self._var_scale, A=self._a_scaled, b=b_s, C=self._c_scaled,
+            l=(self._l - cx0) * inv_c, u=(self._u - cx0) * inv_c, hessian_id=self._hessian_token,
+        )
+
+    def relaxed(self, problem: QpProblem) -> QpProblem:
+        """A copy of ``problem`` without the rows of the relaxable families (their bounds set to +-inf)."""
+        if self._relaxable_rows is None:
+            raise ValueError("no relaxable constraint family in this QP")
+        out = replace(problem, l=problem.l.copy(), u=problem.u.copy())
+        out.l[self._relaxable_rows] = -RELAXED_BOUND
+        out.u[self._relaxable_rows] = RELAXED_BOUND
+        return out
+
+    def unscale(self, y: np.ndarray) -> np.ndarray:
+        """Delta X from the solution Y of :meth:`step_problem`."""
+        return self._var_scale * y

@@ -1,0 +1,66 @@
+"""Gait schedule (planner/gait.py): step timing, footstep mapping (15)-(16), reference steps, h_c schedule."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner import GaitSchedule, Nmpc, NmpcConfig, horizon_schedule, lip_reference
+
+from planner_testing import walking_state
+
+
+def test_footstep_mapping_and_reference_steps() -> None:
+    gait = GaitSchedule(step_period=0.3, step_length=0.1, step_width=0.2, first_support_foot="right",
+                        terrain_heights=lambda j: 0.01 * j, start_time=0.05)
+    assert gait.step_index(0.0) == 0 and gait.step_index(0.35) == 1 and gait.step_index(0.349) == 0
+    assert gait.support_side(0) == "right" and gait.support_side(1) == "left"
+    sched = horizon_schedule(gait, 0.15, 0, "right", 0.0, 0.1, 6, 2, 0.47)
+    # step 0 ends at 0.35: samples ending at 0.25, 0.35 are on foot 0; 0.45..0.65 on step 1; 0.75 on step 2
+    np.testing.assert_array_equal(sched.step_offset, [0, 0, 1, 1, 1, 2])
+    np.testing.assert_array_equal(sched.e_c, [1, 1, 0, 0, 0, 0])
+    np.testing.assert_array_equal(sched.E_c[:, 0], [0, 0, 1, 1, 1, 0])
+    np.testing.assert_array_equal(sched.E_c[:, 1], [0, 0, 0, 0, 0, 1])
+    assert sched.samples_in_current_step == 2
+    np.testing.assert_array_equal(sched.sample_left, [False, False, True, True, True, False])
+    np.testing.assert_allclose(sched.future_terrain, [0.01, 0.02])
+    ref = gait.reference_step_locations(0, "right", np.array([1.0, -0.1, 0.0]), 3)
+    np.testing.assert_allclose(ref, [[1.1, 0.1, 0.01], [1.2, -0.1, 0.02], [1.3, 0.1, 0.03]])
+
+
+def test_com_height_schedule_for_low_passages() -> None:
+    gait = GaitSchedule(com_height_schedule=[(1.0, 0.47), (2.0, 0.43)])
+    assert gait.com_height(0.5, 0.5) == pytest.approx(0.47)
+    assert gait.com_height(1.5, 0.5) == pytest.approx(0.45)
+    assert gait.com_height(3.0, 0.5) == pytest.approx(0.43)
+    assert GaitSchedule().com_height(3.0, 0.5) == pytest.approx(0.5)
+    cfg = NmpcConfig.finite_feet()
+    nmpc = Nmpc(cfg, GaitSchedule(com_height_schedule=lambda t: 0.43))
+    plan = nmpc.update(walking_state(cfg, GaitSchedule()))
+    np.testing.assert_allclose(plan.com_ref[:, 2], 0.43)
+
+
+def test_step_length_pattern_gives_a_step_to_gait():
+    gait = GaitSchedule(step_length=0.15, step_length_pattern=(0.30, 0.0), step_width=0.145)
+    steps = gait.reference_step_locations(0, "left", np.array([0.0, 0.0725, 0.0]), 4)
+    np.testing.assert_allclose(steps[:, 0], [0.30, 0.30, 0.60, 0.60])
+    np.testing.assert_allclose(gait.reference_step_locations(1, "right", np.zeros(3), 2)[:, 0], [0.0, 0.30])
+    with pytest.raises(ValueError, match="step_length_pattern"):
+        GaitSchedule(step_length_pattern=())
+
+
+def test_lip_reference_solves_the_two_point_boundary_problems() -> None:
+    """(7)-(8): each step's segment is a LIP about its foothold, c(t + dt) + c(t - dt) - 2 F = 2 cosh(w dt) (c(t) - F),
+    starting at the actual CoM and passing through the footholds' midpoint at the step end."""
+    gait = GaitSchedule(step_period=0.8)
+    dt, omega = 0.1, 4.5
+    sched = horizon_schedule(gait, 0.3, 0, "left", 0.0, dt, 10, 2, 0.47)
+    footholds = np.array([[0.0, 0.0], [0.15, -0.145], [0.30, 0.0]])
+    com = np.array([-0.02, -0.06])
+    ref = lip_reference(sched, gait.step_period, dt, omega, com, footholds)
+    samples = np.vstack([com, ref])  # sample 0 is the current CoM; the step ends at sample 5 (t = 0.8 s)
+    np.testing.assert_allclose(samples[5], 0.5 * (footholds[0] + footholds[1]), rtol=0, atol=1e-16)  # 1.4e-17 m
+    ch = np.cosh(omega * dt)
+    for j, foot in ((1, 0), (2, 0), (3, 0), (4, 0), (6, 1), (7, 1), (8, 1), (9, 1)):
+        lhs = samples[j + 1] + samples[j - 1] - 2.0 * footholds[foot]
+        np.testing.assert_allclose(lhs, 2.0 * ch * (samples[j] - footholds[foot]), rtol=0, atol=3e-16)  # 8.3e-17 m
