@@ -11,7 +11,7 @@ Layers (each in its own module):
   protocol a planner implements (built in: :class:`LipSteppingReference`, :class:`StandingReference`).
 * :mod:`controller.locomotion` - :class:`LocomotionController`, reference -> swing trajectories -> QP.
 
-Controller rate: 1 kHz (one tick per 0.001 s MuJoCo step, see :mod:`sim.loop`).
+Controller rate: 1 kHz (one tick per 0.001 s MuJoCo step, see :mod:`sim.closed_loop`).
 """
 
 from controller.config import (
@@ -36,15 +36,17 @@ from controller.reference import (
     MeasuredState,
     ReferenceSource,
 )
-from controller.robot_model import RobotModel, SoleSpec, coman_soles
+from controller.robot_description import COMAN, RobotDescription
+from controller.robot_model import RobotModel, SoleSpec, soles_from_mjcf
 from controller.standing_reference import BodyPitchConfig, StandingReference, SwayConfig
 from controller.swing_trajectory import QuinticSegment, SwingTrajectory
-from controller.wbc import STATUS_SOLVED, WbcCommand, WbcOutput, WholeBodyController
+from controller.wbc import STATUS_SOLVED, WbcCommand, WbcOutput, WbcStatus, WholeBodyController
 
 __all__ = [
     "LEFT",
     "RIGHT",
     "STATUS_SOLVED",
+    "COMAN",
     "BodyPitchConfig",
     "ContactConfig",
     "ContactSchedule",
@@ -58,6 +60,7 @@ __all__ = [
     "PdGains",
     "QuinticSegment",
     "ReferenceSource",
+    "RobotDescription",
     "RobotModel",
     "SoleSpec",
     "SolverConfig",
@@ -72,8 +75,9 @@ __all__ = [
     "WbcCommand",
     "WbcConfig",
     "WbcOutput",
+    "WbcStatus",
     "WholeBodyController",
-    "coman_soles",
+    "soles_from_mjcf",
     "com_over_soles_configuration",
     "dcm_from_vrp",
 ]

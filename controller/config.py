@@ -8,10 +8,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from controller.robot_description import COMAN
+
 GRAVITY: float = 9.81
+"""Standard gravitational acceleration [m/s^2] (the controller itself uses the robot model's gravity)."""
 BODY_ROTATION_MODES = ("pelvis", "torso")
 """Ways the whole-body QP realises the planner's body angles (see :class:`WbcConfig`)."""
-"""Gravitational acceleration [m/s^2]."""
 
 
 @dataclass(frozen=True)
@@ -46,8 +48,7 @@ class TaskWeights:
         swing_foot_orientation: swing-sole angular acceleration task [1/(rad/s^2)^2].
         posture: joint-space posture task [1/(rad/s^2)^2].
         leg_posture: posture weight of the leg joints (hip, knee, ankle) [1/(rad/s^2)^2]; None: ``posture``.
-            The leg posture pulls towards the stand keyframe against the CoM height task: with 0.05 a 4 cm
-            crouch is tracked with a 2.0 cm steady error, with 0.005 with 3 mm.
+            Lower it where the CoM height must follow a reference (see docs/tuning.md).
         angular_momentum: centroidal angular momentum damping [1/(N m)^2].
         acceleration_regularisation: generalized acceleration regularisation [1/(rad/s^2)^2].
         force_regularisation: contact force regularisation at full load [1/(m g)^2] per component.
@@ -128,9 +129,7 @@ class SolverConfig:
         fallback_torque_decay: factor applied to the previous torques on a QP failure (damped hold) [-].
         fallback_joint_damping: joint damping added to the held torques on a QP failure [N m s/rad].
         relax_friction_on_infeasibility: when the QP is primal infeasible, solve it once more without the
-            friction rows before falling back [-]. On the stairs (touch-downs with a straight trailing leg) it
-            turned 19 failed ticks into 0; on the forward-push search it lowered the max push from 200.0 to
-            187.7 N, so it is off by default.
+            friction rows before falling back [-]. Off by default: it costs push recovery (docs/tuning.md).
     """
 
     eps_abs: float = 1.0e-5
@@ -154,9 +153,9 @@ class WbcConfig:
         torque_limit_margin: fraction of the model torque limit the QP may use [-].
         pelvis_frame: body frame name of the pelvis / floating base.
         torso_frame: body frame name of the chest (None: no torso task).
-        body_rotation: which bodies realise the planner's body roll/pitch: ``pelvis`` (pelvis and torso rotate
-            together about the hips) or ``torso`` (the torso rotates through the waist joints, the pelvis stays
-            level).
+        body_rotation: which bodies realise the planner's body roll/pitch: ``torso`` (the torso rotates through
+            the waist joints, the pelvis stays level; what the closed loop runs, see docs/tuning.md) or ``pelvis``
+            (pelvis and torso rotate together about the hips).
         leg_joint_keywords: a joint whose name contains one of these is a leg joint (``weights.leg_posture``).
     """
 
@@ -166,9 +165,9 @@ class WbcConfig:
     contact: ContactConfig = field(default_factory=ContactConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     torque_limit_margin: float = 0.95
-    pelvis_frame: str = "Waist"
-    torso_frame: str | None = "DWYTorso"
-    body_rotation: str = "pelvis"
+    pelvis_frame: str = COMAN.pelvis
+    torso_frame: str | None = COMAN.torso
+    body_rotation: str = "torso"
     leg_joint_keywords: tuple[str, ...] = ("Hip", "Knee", "Ank")
 
     def __post_init__(self) -> None:

@@ -24,7 +24,14 @@ import numpy as np
 
 from controller.config import GRAVITY, ContactConfig, GaitConfig
 from controller.contact_schedule import ContactSchedule, StepTiming
-from controller.reference import LEFT, RIGHT, ControllerReference, FootReference, MeasuredState
+from controller.reference import (
+    LEFT,
+    RIGHT,
+    ControllerReference,
+    FootReference,
+    MeasuredState,
+    scheduled_touchdowns,
+)
 
 _ADJUSTMENT_TOLERANCE = 1.0e-6
 """Footstep adjustment change below which the VRP plan is not rebuilt [m]."""
@@ -125,6 +132,7 @@ class LipSteppingReference:
         dt: tick period [s].
         first_swing: foot that lifts first.
         point_feet: the VRP stays at the sole points (no lateral VRP offset).
+        gravity: gravitational acceleration [m/s^2] (the robot model's).
     """
 
     def __init__(
@@ -136,6 +144,7 @@ class LipSteppingReference:
         dt: float = 0.001,
         first_swing: int = RIGHT,
         point_feet: bool = False,
+        gravity: float = GRAVITY,
     ) -> None:
         self.gait = gait
         self.dt = dt
@@ -143,7 +152,7 @@ class LipSteppingReference:
         soles = np.asarray(initial_soles, float)
         self.ground_height = float(np.mean(soles[:, 2]))
         self.com_height = float(initial_com[2] - self.ground_height)
-        self.omega = math.sqrt(GRAVITY / self.com_height)
+        self.omega = math.sqrt(gravity / self.com_height)
         t_ds = gait.step_period * gait.double_support_fraction
         self.t_ds = t_ds
         t_ss = gait.step_period - t_ds
@@ -191,6 +200,10 @@ class LipSteppingReference:
         self.com_vel = np.zeros(3)
         self._last_t: float | None = None
         self.end_time = self.schedule.end_time + gait.final_standing
+
+    def steps_completed(self, t: float) -> int:
+        """Steps whose scheduled touch-down is at or before ``t`` [s]."""
+        return scheduled_touchdowns([step.touchdown_time for step in self.schedule.steps], t)
 
     # ------------------------------------------------------------------ plan
     def _footsteps(self, adjustments: np.ndarray) -> list[np.ndarray]:

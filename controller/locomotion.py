@@ -13,6 +13,7 @@ import pinocchio as pin
 
 from controller.config import SwingConfig, WbcConfig
 from controller.contact_schedule import smoothstep
+from controller.qp_workspace import QpWorkspace
 from controller.reference import ControllerReference
 from controller.robot_model import RobotModel
 from controller.swing_trajectory import SwingTrajectory
@@ -25,6 +26,7 @@ class LocomotionController:
     Args:
         robot: robot model.
         config: QP configuration; swing: swing-foot parameters; point_feet: point-foot contact model.
+        qp: the whole-body QP's workspace (None: ProxQP with ``config.solver``), see :class:`WholeBodyController`.
     """
 
     def __init__(
@@ -33,9 +35,10 @@ class LocomotionController:
         config: WbcConfig = WbcConfig(),
         swing: SwingConfig = SwingConfig(),
         point_feet: bool = False,
+        qp: QpWorkspace | None = None,
     ) -> None:
         self.robot = robot
-        self.wbc = WholeBodyController(robot, config, point_feet)
+        self.wbc = WholeBodyController(robot, config, point_feet, qp=qp)
         self.swing_config = swing
         self.swing: list[SwingTrajectory | None] = [None, None]
         self._liftoff_rotation = [np.eye(3), np.eye(3)]
@@ -94,6 +97,6 @@ class LocomotionController:
             ref.angular_momentum_rate, (scales[0], scales[1]),
         )
 
-    def step(self, q: np.ndarray, v: np.ndarray, ref: ControllerReference, force_failure: bool = False) -> WbcOutput:
+    def step(self, q: np.ndarray, v: np.ndarray, ref: ControllerReference) -> WbcOutput:
         """Build the command and solve the QP (the model must be updated with (q, v) already)."""
-        return self.wbc.step(q, v, self.command(ref), force_failure=force_failure, update_model=False)
+        return self.wbc.step(q, v, self.command(ref), update_model=False)

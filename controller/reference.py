@@ -88,8 +88,24 @@ class MeasuredState:
 
 
 class ReferenceSource(Protocol):
-    """Anything that produces a :class:`ControllerReference` per tick (LIP stepping, NMPC...)."""
+    """Anything that produces a :class:`ControllerReference` per tick (LIP stepping, NMPC, standing...).
+
+    Attributes:
+        end_time: scheduled end of the reference [s] (the last step's double support done; ``inf`` when the
+            reference is open-ended, like standing).
+    """
+
+    end_time: float
 
     def reference(self, t: float, measured: MeasuredState) -> ControllerReference:
-        """Reference at time t [s]."""
+        """Reference at time t [s] (called once per tick, in increasing time)."""
         ...
+
+    def steps_completed(self, t: float) -> int:
+        """Number of steps whose scheduled touch-down is at or before ``t`` [s]."""
+        ...
+
+
+def scheduled_touchdowns(touchdown_times: "list[float] | tuple[float, ...]", t: float) -> int:
+    """Steps of a schedule whose scheduled touch-down time is at or before ``t`` [s]."""
+    return sum(1 for touchdown in touchdown_times if touchdown <= t)

@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from controller.robot_description import COMAN, RobotDescription
+
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -45,18 +47,18 @@ class SoleSpec:
         return np.array([[hl, hw, 0.0], [hl, -hw, 0.0], [-hl, hw, 0.0], [-hl, -hw, 0.0]])
 
 
-COMAN_SOLE_HALF_LENGTH = 0.10
-"""Half length of the COMAN-like sole box (0.20 m) [m]."""
-COMAN_SOLE_HALF_WIDTH = 0.05
-"""Half width of the COMAN-like sole box (0.10 m) [m]."""
-
-
-def coman_soles() -> tuple[SoleSpec, SoleSpec]:
-    """Left and right sole specs of the COMAN-like MJCF (sites ``l_sole``, ``r_sole``)."""
-    return (
-        SoleSpec("l_sole", COMAN_SOLE_HALF_LENGTH, COMAN_SOLE_HALF_WIDTH),
-        SoleSpec("r_sole", COMAN_SOLE_HALF_LENGTH, COMAN_SOLE_HALF_WIDTH),
-    )
+def soles_from_mjcf(path: str | Path, description: RobotDescription = COMAN) -> tuple[SoleSpec, SoleSpec]:
+    """Left and right sole specs read from an MJCF: the sole sites of ``description`` and the half length and
+    width of their collision boxes (Pinocchio's collision model of the same file)."""
+    _, _, collision, _ = pin.buildModelsFromMJCF(str(path))
+    boxes = {geometry.name: geometry.geometry for geometry in collision.geometryObjects}
+    soles = []
+    for site, geom in zip(description.sole_sites, description.sole_geoms):
+        box = boxes.get(geom)
+        if box is None or not hasattr(box, "halfSide"):
+            raise ValueError(f"{path}: no sole box geom {geom!r} (the sole of site {site!r})")
+        soles.append(SoleSpec(site, float(box.halfSide[0]), float(box.halfSide[1])))
+    return soles[0], soles[1]
 
 
 class RobotModel:
@@ -91,6 +93,7 @@ class RobotModel:
         if self.torque_limits.shape != (self.na,):
             raise ValueError(f"torque_limits must have shape ({self.na},)")
         self.mass = float(sum(inertia.mass for inertia in model.inertias))
+        self.gravity = float(-model.gravity.linear[2])
         self.q_reference = (
             pin.neutral(model) if reference_configuration is None else np.asarray(reference_configuration, float).copy()
         )
@@ -137,7 +140,7 @@ class RobotModel:
         q_ref = None
         if keyframe is not None and keyframe in model.referenceConfigurations:
             q_ref = np.asarray(model.referenceConfigurations[keyframe], dtype=float).copy()
-        return cls(model, soles if soles is not None else coman_soles(), limits, q_ref)
+        return cls(model, soles if soles is not None else soles_from_mjcf(path), limits, q_ref)
 
     @classmethod
     def from_urdf(

@@ -88,6 +88,13 @@ class StandingReference:
         self.crouch = crouch
         self._feet = tuple(FootReference(True, 1.0, self.soles[k].copy()) for k in range(2))
 
+    end_time = math.inf
+    """Standing is open-ended [s]."""
+
+    def steps_completed(self, t: float) -> int:
+        """Standing takes no steps."""
+        return 0
+
     def com_reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Desired CoM (position, velocity, acceleration) at t."""
         p, v, a = self.com0.copy(), np.zeros(3), np.zeros(3)

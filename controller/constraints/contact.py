@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from controller.constraints.base import ConstraintState, EqualityConstraint
 from controller.constraints.layout import ContactLayout
-from controller.robot_model import RobotModel
 
 
-class ContactAcceleration:
-    """Equality rows of both feet's contact constraints.
+class ContactAcceleration(EqualityConstraint):
+    """Equality rows of both feet's contact constraints (zero force columns).
 
     Args:
         layout: QP variable layout.
@@ -24,31 +24,28 @@ class ContactAcceleration:
     def __init__(self, layout: ContactLayout, damping: float) -> None:
         if damping < 0.0:
             raise ValueError("damping must be >= 0")
-        self.layout = layout
+        super().__init__(layout)
         self.damping = damping
-        self.rows_per_foot = 3 if layout.point_feet else 6
-        self.n_rows = 2 * self.rows_per_foot
-        self._a = np.zeros((self.n_rows, layout.n))
-        self._b = np.zeros(self.n_rows)
+        self.rows_per_foot = r = 3 if layout.point_feet else 6
+        self.n_rows = 2 * r
+        self._sole_rows = slice(0, r)  # of the 6-D sole Jacobian: all, or the linear rows of a point foot
+        self._foot_rows = (slice(0, r), slice(r, 2 * r))
 
-    def rows(self, robot: RobotModel, in_contact: tuple[bool, bool]) -> tuple[np.ndarray, np.ndarray]:
-        """(A, b) with A x = b."""
-        self.write_rows(robot, in_contact, self._a[:, : self.layout.nv], self._b)
-        return self._a, self._b
+    def write_constant(self, a_out: np.ndarray, b_out: np.ndarray) -> None:
+        a_out[:, self.layout.nv :] = 0.0
 
-    def write_rows(self, robot: RobotModel, in_contact: tuple[bool, bool], a_out: np.ndarray, b_out: np.ndarray) -> None:
-        """Write the v_dot columns of A (n_rows, nv) and b (n_rows,) into ``a_out``, ``b_out``
-        (the force columns of these rows are zero)."""
-        r = self.rows_per_foot
-        for k in range(2):
-            a_k, b_k = a_out[k * r : (k + 1) * r], b_out[k * r : (k + 1) * r]
-            if in_contact[k]:
-                jac = robot.sole_jacobian(k)[:r]
+    def write(self, state: ConstraintState, a_out: np.ndarray, b_out: np.ndarray) -> None:
+        robot, sole_rows = state.robot, self._sole_rows
+        a_v = a_out[:, : self.layout.nv]
+        for k, rows in enumerate(self._foot_rows):
+            a_k, b_k = a_v[rows], b_out[rows]
+            if state.in_contact[k]:
+                jac = robot.sole_jacobian(k)[sole_rows]
                 a_k[:] = jac
                 # b = -J_dot v - K_d J v
                 np.matmul(jac, robot.v, out=b_k)
                 b_k *= -self.damping
-                b_k -= robot.sole_drift(k)[:r]
+                b_k -= robot.sole_drift(k)[sole_rows]
             else:
                 a_k[:] = 0.0
                 b_k[:] = 0.0

@@ -3,7 +3,7 @@
 With a 3-D force at each of the 4 sole corners, every corner normal force f_z,i >= 0 is exactly
 equivalent to the foot's CoP lying inside the sole rectangle (the CoP is the normal-force-weighted
 mean of the corners). Rows per point: f_min * load <= f_z,i <= load * F_max; per foot:
-sum_i f_z,i <= load * F_max (F_max = max_normal_force_factor * m g). ``load`` in [0, 1] comes from
+0 <= sum_i f_z,i <= load * F_max (F_max = max_normal_force_factor * m g). ``load`` in [0, 1] comes from
 the contact schedule and ramps over double support for a smooth force hand-over; a swing foot has
 load 0, so its forces (and, through the friction rows, its tangential forces) are zero.
 """
@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from controller.constraints.base import ConstraintState, InequalityConstraint
 from controller.constraints.layout import ContactLayout
 
 
-class CopSupportConstraint:
-    """Normal-force bounds (unilaterality, CoP in the sole, force hand-over).
+class CopSupportConstraint(InequalityConstraint):
+    """Normal-force bounds (unilaterality, CoP in the sole, force hand-over) from ``state.loads``.
 
     Args:
         layout: QP variable layout.
@@ -25,7 +26,7 @@ class CopSupportConstraint:
     """
 
     def __init__(self, layout: ContactLayout, max_normal_force_factor: float, min_normal_force: float) -> None:
-        self.layout = layout
+        super().__init__(layout)
         self.max_normal = max_normal_force_factor  # already in units of m g
         self.min_normal = min_normal_force / layout.force_scale
         npf = layout.points_per_foot
@@ -36,31 +37,22 @@ class CopSupportConstraint:
         for k in range(2):
             c[2 * npf + k, normals[k * npf : (k + 1) * npf]] = 1.0
         self._c = c
-        self._l = np.zeros(self.n_rows)
-        self._u = np.zeros(self.n_rows)
         self._key: tuple[float, float] | None = None
-        self._written: np.ndarray | None = None  # the ``upper`` buffer the key refers to
+        self._written: np.ndarray | None = None  # the ``u_out`` buffer the key refers to
 
-    @property
-    def matrix(self) -> np.ndarray:
-        """The constant rows C (n_rows, n)."""
-        return self._c
+    def write_constant(self, c_out: np.ndarray, l_out: np.ndarray, u_out: np.ndarray) -> None:
+        c_out[:] = self._c
 
-    def rows(self, loads: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(C, l, u) for the per-foot loads (2,) in [0, 1]."""
-        self.write_bounds(loads, self._l, self._u)
-        return self._c, self._l, self._u
-
-    def write_bounds(self, loads: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
-        """Write l and u into ``lower``, ``upper``; nothing is done when the loads are those of the
-        previous call (the caller keeps the buffers between calls)."""
+    def write(self, state: ConstraintState, c_out: np.ndarray, l_out: np.ndarray, u_out: np.ndarray) -> None:
+        """Write l and u; nothing is done when the loads are those of the previous call into the same buffers."""
+        loads = state.loads
         key = (float(loads[0]), float(loads[1]))
-        if key == self._key and upper is self._written:
+        if key == self._key and u_out is self._written:
             return
-        self._key, self._written = key, upper
+        self._key, self._written = key, u_out
         npf = self.layout.points_per_foot
         loads = np.clip(loads, 0.0, 1.0)
-        upper[: 2 * npf] = np.repeat(loads * self.max_normal, npf)
-        lower[: 2 * npf] = np.repeat(loads * self.min_normal, npf)
-        upper[2 * npf :] = loads * self.max_normal
-        lower[2 * npf :] = 0.0
+        u_out[: 2 * npf] = np.repeat(loads * self.max_normal, npf)
+        l_out[: 2 * npf] = np.repeat(loads * self.min_normal, npf)
+        u_out[2 * npf :] = loads * self.max_normal
+        l_out[2 * npf :] = 0.0

@@ -7,36 +7,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from controller.constraints.layout import ContactLayout
+from controller.constraints.base import ConstraintState, EqualityConstraint
 
 
-def write_equations_of_motion(mass_matrix: np.ndarray, jc_t: np.ndarray, out: np.ndarray) -> None:
-    """Write [M, -J_c^T] (nv, nv + n_f) into ``out``: its first 6 rows are the floating-base equality
-    rows, the others the torque rows of :class:`~controller.constraints.torque_limits.TorqueLimits`."""
-    nv = mass_matrix.shape[0]
-    out[:, :nv] = mass_matrix
-    np.negative(jc_t, out=out[:, nv:])
+def write_dynamics_rows(state: ConstraintState, rows: slice, out: np.ndarray) -> None:
+    """Write the ``rows`` of [M, -J_c^T] into ``out``: rows of the equations of motion M v_dot + h - J_c^T f
+    over x (shared by the floating-base and the torque-limit rows)."""
+    nv = state.mass_matrix.shape[0]
+    out[:, :nv] = state.mass_matrix[rows]
+    np.negative(state.jc_t[rows], out=out[:, nv:])
 
 
-class FloatingBaseDynamics:
-    """Equality rows of the 6 unactuated dynamics equations."""
+class FloatingBaseDynamics(EqualityConstraint):
+    """Equality rows of the 6 unactuated dynamics equations: [M_u, -J_c,u^T] x = -h_u."""
 
     n_rows = 6
+    _ROWS = slice(0, 6)
 
-    def __init__(self, layout: ContactLayout) -> None:
-        self.layout = layout
-        self._a = np.zeros((6, layout.n))
-        self._b = np.zeros(6)
-
-    def rows(self, mass_matrix: np.ndarray, bias: np.ndarray, jc_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(A, b) with A x = b; jc_t is J_c^T (nv, n_f) of the normalised forces."""
-        nv = self.layout.nv
-        self._a[:, :nv] = mass_matrix[:6]
-        self._a[:, nv:] = -jc_t[:6]
-        self.write_rhs(bias, self._b)
-        return self._a, self._b
-
-    @staticmethod
-    def write_rhs(bias: np.ndarray, out: np.ndarray) -> None:
-        """Write b = -h_u (6,) into ``out`` (the rows are the first 6 of :func:`write_equations_of_motion`)."""
-        np.negative(bias[:6], out=out)
+    def write(self, state: ConstraintState, a_out: np.ndarray, b_out: np.ndarray) -> None:
+        write_dynamics_rows(state, self._ROWS, a_out)
+        np.negative(state.bias_forces[self._ROWS], out=b_out)

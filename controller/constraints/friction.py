@@ -4,20 +4,18 @@
     |tau_z| <= mu_l r_t F_z                  (finite feet; r_t: torsional friction radius)
 
 with F_z the foot's total normal force (sum of the corner normals for finite feet), as rows
-f_x - mu_l F_z <= 0, f_x + mu_l F_z >= 0, ... The rows are constant and built once.
+f_x - mu_l F_z <= 0, f_x + mu_l F_z >= 0, ... The rows are constant: written once.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from controller.constraints.base import INF, ConstraintState, InequalityConstraint
 from controller.constraints.layout import ContactLayout
 
-INF = 1.0e20
-"""ProxQP's representation of an absent bound."""
 
-
-class FrictionPyramid:
+class FrictionPyramid(InequalityConstraint):
     """Constant inequality rows l <= C x <= u of the friction pyramids.
 
     Args:
@@ -29,28 +27,28 @@ class FrictionPyramid:
     def __init__(self, layout: ContactLayout, friction_coefficient: float, torsional_radius: float = 0.0) -> None:
         if friction_coefficient <= 0.0:
             raise ValueError("friction coefficient must be > 0")
+        super().__init__(layout)
         self.mu = friction_coefficient
-        mu_l = friction_coefficient / np.sqrt(2.0)
-        rows_per_foot = 4 if layout.point_feet else 6
-        self.n_rows = 2 * rows_per_foot
-        c = np.zeros((self.n_rows, layout.n))
-        lower = np.zeros(self.n_rows)
-        upper = np.zeros(self.n_rows)
+        self.torsional_radius = torsional_radius
+        self.rows_per_foot = 4 if layout.point_feet else 6
+        self.n_rows = 2 * self.rows_per_foot
+
+    def write_constant(self, c_out: np.ndarray, l_out: np.ndarray, u_out: np.ndarray) -> None:
+        layout = self.layout
+        mu_l = self.mu / np.sqrt(2.0)
+        c_out[:] = 0.0
         for k in range(2):
             normals = layout.normal_indices(k)
-            tangential = list(layout.tangential_indices(k))
+            limited = [(i, mu_l) for i in layout.tangential_indices(k)]
             torsion = layout.torsion_index(k)
-            limited = [(i, mu_l) for i in tangential]
             if torsion is not None:
-                limited.append((torsion, mu_l * torsional_radius))
+                limited.append((torsion, mu_l * self.torsional_radius))
             for j, (index, coefficient) in enumerate(limited):
-                r = k * rows_per_foot + 2 * j
-                c[r, index], c[r, normals] = 1.0, -coefficient
-                lower[r], upper[r] = -INF, 0.0
-                c[r + 1, index], c[r + 1, normals] = 1.0, coefficient
-                lower[r + 1], upper[r + 1] = 0.0, INF
-        self._c, self._l, self._u = c, lower, upper
+                r = k * self.rows_per_foot + 2 * j
+                c_out[r, index], c_out[r, normals] = 1.0, -coefficient
+                l_out[r], u_out[r] = -INF, 0.0
+                c_out[r + 1, index], c_out[r + 1, normals] = 1.0, coefficient
+                l_out[r + 1], u_out[r + 1] = 0.0, INF
 
-    def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(C, l, u)."""
-        return self._c, self._l, self._u
+    def write(self, state: ConstraintState, c_out: np.ndarray, l_out: np.ndarray, u_out: np.ndarray) -> None:
+        """Nothing changes per tick."""

@@ -125,22 +125,25 @@ class ContactWrenchMap:
             (robot.sole_corners_local[k] - cop_margin * np.sign(robot.sole_corners_local[k])).T * layout.force_scale
             for k in range(2)
         ]
-        fpf = layout.forces_per_foot
+        fpf, npf = layout.forces_per_foot, layout.points_per_foot
         self._columns = [slice(k * fpf, (k + 1) * fpf) for k in range(2)]
+        # per foot the rows of G rewritten per tick: [R_1 . c; R_0 . c] m g, then row 4 changes sign
+        self._moment_rows = None if layout.point_feet else [(g[3:5, :npf], g[4, :npf]) for g in self._grasp]
+        self._out: np.ndarray | None = None
+        self._out_columns: list[np.ndarray] = []
 
     def compute(self, robot: RobotModel, out: np.ndarray | None = None) -> np.ndarray:
         """J_c^T at the robot's current state, written into ``out`` (nv, n_f) when given."""
         if out is None:
             out = np.empty((self.layout.nv, self.layout.n_forces))
-        npf = self.layout.points_per_foot
+        if out is not self._out:
+            self._out, self._out_columns = out, [out[:, columns] for columns in self._columns]
         for k in range(2):
-            grasp = self._grasp[k]
-            if not self.layout.point_feet:
-                rotation = robot.sole_rotation(k)
-                # rows [R_1 . c; R_0 . c] m g, then the moment row about y changes sign
-                np.matmul(rotation[1::-1], self._corners_scaled[k], out=grasp[3:5, :npf])
-                np.negative(grasp[4, :npf], out=grasp[4, :npf])
-            np.matmul(robot.sole_jacobian(k).T, grasp, out=out[:, self._columns[k]])
+            if self._moment_rows is not None:
+                moments, moment_y = self._moment_rows[k]
+                np.matmul(robot.sole_rotation(k)[1::-1], self._corners_scaled[k], out=moments)
+                np.negative(moment_y, out=moment_y)
+            np.matmul(robot.sole_jacobian(k).T, self._grasp[k], out=self._out_columns[k])
         return out
 
 

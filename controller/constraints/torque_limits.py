@@ -7,11 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from controller.constraints.base import ConstraintState, InequalityConstraint
+from controller.constraints.dynamics import write_dynamics_rows
 from controller.constraints.layout import ContactLayout
 
 
-class TorqueLimits:
-    """Inequality rows of the actuated torques.
+class TorqueLimits(InequalityConstraint):
+    """Inequality rows -tau_max - h_a <= [M_a, -J_c,a^T] x <= tau_max - h_a. The torques of a solution x are
+    C x + h_a.
 
     Args:
         layout: QP variable layout.
@@ -19,33 +22,14 @@ class TorqueLimits:
     """
 
     def __init__(self, layout: ContactLayout, torque_limits: np.ndarray) -> None:
-        self.layout = layout
+        super().__init__(layout)
         self.torque_limits = np.asarray(torque_limits, float).copy()
         self._negative_limits = -self.torque_limits
         self.n_rows = layout.nv - 6
-        self._c = np.zeros((self.n_rows, layout.n))
-        self._l = np.zeros(self.n_rows)
-        self._u = np.zeros(self.n_rows)
+        self._rows = slice(6, layout.nv)
 
-    def rows(
-        self, mass_matrix: np.ndarray, bias: np.ndarray, jc_t: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(C, l, u) with l <= C x <= u."""
-        nv = self.layout.nv
-        self._c[:, :nv] = mass_matrix[6:]
-        self._c[:, nv:] = -jc_t[6:]
-        self.write_bounds(bias, self._l, self._u)
-        return self._c, self._l, self._u
-
-    def write_bounds(self, bias: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
-        """Write l = -tau_max - h_a and u = tau_max - h_a (the rows are the actuated rows of
-        :func:`~controller.constraints.dynamics.write_equations_of_motion`)."""
-        np.subtract(self._negative_limits, bias[6:], out=lower)
-        np.subtract(self.torque_limits, bias[6:], out=upper)
-
-    @staticmethod
-    def torques(
-        mass_matrix: np.ndarray, bias: np.ndarray, jc_t: np.ndarray, v_dot: np.ndarray, forces: np.ndarray
-    ) -> np.ndarray:
-        """tau = M_a v_dot + h_a - J_c,a^T f_hat."""
-        return mass_matrix[6:] @ v_dot + bias[6:] - jc_t[6:] @ forces
+    def write(self, state: ConstraintState, c_out: np.ndarray, l_out: np.ndarray, u_out: np.ndarray) -> None:
+        write_dynamics_rows(state, self._rows, c_out)
+        bias = state.bias_forces[self._rows]
+        np.subtract(self._negative_limits, bias, out=l_out)
+        np.subtract(self.torque_limits, bias, out=u_out)

@@ -8,12 +8,17 @@ rates/accelerations) enters through (R_ref, w_ref, w_dot_ref), see :func:`rpy_re
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
 from controller.config import PdGains
 from controller.robot_model import RobotModel
 from controller.tasks.base import Task
+
+if TYPE_CHECKING:
+    from controller.wbc import WbcCommand
 
 _EX = np.array([1.0, 0.0, 0.0])
 _EY = np.array([0.0, 1.0, 0.0])
@@ -55,6 +60,27 @@ def rpy_reference(
     return rotation, omega, omega_dot
 
 
+_RPY_MEMO: dict[tuple[float, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+"""Last results of :func:`rpy_reference` by their inputs: the pelvis and torso tasks that track the same
+body angles compute them once per tick (~20 us each)."""
+_RPY_MEMO_SIZE = 4
+
+
+def _memoised_rpy_reference(
+    key: tuple[float, ...], rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`rpy_reference` of (rpy, rpy_rate, rpy_acc), whose floats are ``key`` (read-only arrays: shared)."""
+    result = _RPY_MEMO.get(key)
+    if result is None:
+        if len(_RPY_MEMO) >= _RPY_MEMO_SIZE:
+            _RPY_MEMO.clear()
+        result = rpy_reference(rpy, rpy_rate, rpy_acc)
+        for array in result:
+            array.flags.writeable = False
+        _RPY_MEMO[key] = result
+    return result
+
+
 class BodyOrientationTask(Task):
     """Orientation of a body frame (3 rows, world axes).
 
@@ -62,12 +88,16 @@ class BodyOrientationTask(Task):
         frame_id: Pinocchio frame index (pass it to ``RobotModel.update(extra_frames=...)``).
         weight: [1/(rad/s^2)^2].
         gains: kp [1/s^2], kd [1/s].
+        level: track only the yaw of the commanded body angles (roll and pitch 0), e.g. the pelvis while
+            the torso realises the body angles through the waist.
     """
 
-    def __init__(self, frame_id: int, weight: float, gains: PdGains) -> None:
+    def __init__(self, frame_id: int, weight: float, gains: PdGains, level: bool = False) -> None:
         super().__init__(weight)
         self.frame_id = frame_id
+        self.frames = (frame_id,)
         self.gains = gains
+        self.level = level
         self.rotation = np.eye(3)
         self.angular_velocity = np.zeros(3)
         self.angular_acceleration = np.zeros(3)
@@ -89,13 +119,14 @@ class BodyOrientationTask(Task):
                *np.asarray(rpy_acc, float).tolist())  # Python floats: a cheap comparison
         if key != self._rpy_key:
             self._rpy_key = key
-            self.set_target(*rpy_reference(rpy, rpy_rate, rpy_acc))
+            self.set_target(*_memoised_rpy_reference(key, rpy, rpy_rate, rpy_acc))
 
-    def compute_error(self, robot: RobotModel) -> np.ndarray:
-        return pin.log3(self.rotation @ robot.frame_rotation(self.frame_id).T)
-
-    def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
-        return robot.frame_angular_jacobian(self.frame_id)
+    def apply_command(self, cmd: WbcCommand) -> None:
+        if self.level:
+            self.set_rpy_target(np.array([0.0, 0.0, cmd.body_rpy[2]]), np.array([0.0, 0.0, cmd.body_rpy_rate[2]]),
+                                np.array([0.0, 0.0, cmd.body_rpy_acceleration[2]]))
+        else:
+            self.set_rpy_target(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration)
 
     def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
         np.multiply(robot.frame_angular_jacobian(self.frame_id), self.uniform_scale(), out=out)
@@ -106,16 +137,6 @@ class BodyOrientationTask(Task):
     def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
         feedforward[:] = self.angular_acceleration
-        error[:] = self.compute_error(robot)
+        error[:] = pin.log3(self.rotation @ robot.frame_rotation(self.frame_id).T)
         velocity_reference[:] = self.angular_velocity
         drift[:] = robot.frame_angular_drift(self.frame_id)
-
-    def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
-        g = self.gains
-        omega = self.compute_jacobian(robot) @ robot.v
-        return (
-            self.angular_acceleration
-            + g.kp * self.compute_error(robot)
-            + g.kd * (self.angular_velocity - omega)
-            - robot.frame_angular_drift(self.frame_id)
-        )

@@ -5,15 +5,20 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from controller.config import PdGains
 from controller.robot_model import RobotModel
 from controller.tasks.base import Task
 
+if TYPE_CHECKING:
+    from controller.wbc import WbcCommand
+
 
 class CoMTask(Task):
-    """CoM position task.
+    """CoM position task (3 rows, world axes).
 
     Args:
         weight: [1/(m/s^2)^2].
@@ -37,11 +42,8 @@ class CoMTask(Task):
         self.velocity = np.asarray(velocity, float)
         self.acceleration = np.asarray(acceleration, float)
 
-    def compute_error(self, robot: RobotModel) -> np.ndarray:
-        return self.position - robot.com_pos
-
-    def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
-        return robot.com_jacobian
+    def apply_command(self, cmd: WbcCommand) -> None:
+        self.set_target(cmd.com_position, cmd.com_velocity, cmd.com_acceleration)
 
     def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
         np.multiply(robot.com_jacobian, self.uniform_scale(), out=out)
@@ -55,12 +57,3 @@ class CoMTask(Task):
         np.subtract(self.position, robot.com_pos, out=error)
         velocity_reference[:] = self.velocity
         drift[:] = robot.com_drift
-
-    def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
-        g = self.gains
-        return (
-            self.acceleration
-            + g.kp * (self.position - robot.com_pos)
-            + g.kd * (self.velocity - robot.com_vel)
-            - robot.com_drift
-        )

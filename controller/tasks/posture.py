@@ -13,7 +13,7 @@ from controller.tasks.base import Task
 
 
 class PostureTask(Task):
-    """Posture task on the actuated joints.
+    """Posture task on the actuated joints (constant Jacobian [0, I]).
 
     Args:
         nv: velocity dimension; q_reference: reference configuration (nq,) [rad for joints].
@@ -21,6 +21,8 @@ class PostureTask(Task):
         joint_weights: (nv - 6,) per-joint weights [1/(rad/s^2)^2] replacing ``weight`` row by row (None: all
             rows ``weight``).
     """
+
+    constant_jacobian = True
 
     def __init__(self, nv: int, q_reference: np.ndarray, weight: float, gains: PdGains,
                  joint_weights: np.ndarray | None = None) -> None:
@@ -43,8 +45,6 @@ class PostureTask(Task):
             return super().row_scales()
         return self._joint_scales
 
-    constant_jacobian = True
-
     @property
     def dim(self) -> int:
         return self._jacobian.shape[0]
@@ -53,11 +53,8 @@ class PostureTask(Task):
         """Reference configuration (only its joint part q[7:] is used)."""
         self.q_reference = np.asarray(q_reference, float).copy()
 
-    def compute_error(self, robot: RobotModel) -> np.ndarray:
-        return self.q_reference[7:] - robot.q[7:]
-
-    def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
-        return self._jacobian
+    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
+        np.multiply(self._jacobian, self.row_scales()[:, None], out=out)
 
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         return np.full(self.dim, self.gains.kp), np.full(self.dim, self.gains.kd)
@@ -65,6 +62,3 @@ class PostureTask(Task):
     def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
         np.subtract(self.q_reference[7:], robot.q[7:], out=error)
-
-    def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
-        return self.gains.kp * self.compute_error(robot) - self.gains.kd * robot.v[6:]

@@ -1,37 +1,17 @@
-"""Regularisation terms: generalized acceleration, centroidal angular momentum damping,
-and contact-force regularisation (the latter acts on the force variables)."""
+"""Regularisation terms: centroidal angular momentum damping (a task on v_dot), and the diagonal
+costs on the generalized acceleration and on the contact-force variables."""
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from controller.robot_model import RobotModel
 from controller.tasks.base import Task
 
-
-class AccelerationRegularisation(Task):
-    """Small cost weight * ||v_dot||^2 [1/(rad/s^2)^2] that keeps the QP strictly convex."""
-
-    def __init__(self, nv: int, weight: float) -> None:
-        super().__init__(weight)
-        self._nv = nv
-        self._jacobian = np.eye(nv)
-        self._zero = np.zeros(nv)
-
-    constant_jacobian = True
-
-    @property
-    def dim(self) -> int:
-        return self._nv
-
-    def compute_error(self, robot: RobotModel) -> np.ndarray:
-        return self._zero
-
-    def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
-        return self._jacobian
-
-    def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
-        return self._zero
+if TYPE_CHECKING:
+    from controller.wbc import WbcCommand
 
 
 class AngularMomentumDamping(Task):
@@ -54,14 +34,8 @@ class AngularMomentumDamping(Task):
         """Feed-forward rate of change of the centroidal angular momentum [N m]."""
         self.rate_reference = np.asarray(rate_reference, float)
 
-    def compute_error(self, robot: RobotModel) -> np.ndarray:
-        return -robot.centroidal_momentum[3:]
-
-    def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
-        return robot.centroidal_map[3:]
-
-    def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
-        return self.rate_reference - self.damping * robot.centroidal_momentum[3:]
+    def apply_command(self, cmd: WbcCommand) -> None:
+        self.set_target(cmd.angular_momentum_rate)
 
     def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
         np.multiply(robot.centroidal_map[3:], self.uniform_scale(), out=out)
@@ -73,6 +47,31 @@ class AngularMomentumDamping(Task):
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
         feedforward[:] = self.rate_reference
 
+
+class AccelerationRegularisation:
+    """Small cost weight * ||v_dot||^2 [1/(rad/s^2)^2] that keeps the QP strictly convex.
+
+    Args:
+        nv: generalized velocity dimension; weight: >= 0.
+    """
+
+    def __init__(self, nv: int, weight: float) -> None:
+        if weight < 0.0:
+            raise ValueError(f"weight must be >= 0, got {weight}")
+        self.weight = float(weight)
+        self._diagonal = np.full(nv, self.weight)
+
+    def add_to_hessian_diagonal(self, diagonal: np.ndarray) -> None:
+        """Add the weight to the (nv,) v_dot part of diag(H) (after the tasks' H_vv is written)."""
+        diagonal += self._diagonal
+
+    def compute_qp_objective(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        """(H, g) on v_dot through :meth:`add_to_hessian_diagonal` (allocates: not for the tick)."""
+        h = np.zeros((robot.nv, robot.nv))
+        self.add_to_hessian_diagonal(h.reshape(-1)[:: robot.nv + 1])
+        return h, np.zeros(robot.nv)
+
+
 class ForceRegularisation:
     """Diagonal cost on the (normalised) contact-force variables.
 
@@ -83,23 +82,38 @@ class ForceRegularisation:
     Args:
         base_weight: weight at full load [-] on forces normalised by the robot weight.
         leaving_weight: extra weight reached as the load goes to zero [-].
+        forces_per_foot: force variables per foot (:attr:`ContactLayout.forces_per_foot`).
     """
 
-    def __init__(self, base_weight: float, leaving_weight: float) -> None:
+    def __init__(self, base_weight: float, leaving_weight: float, forces_per_foot: int) -> None:
         if base_weight <= 0.0 or leaving_weight < 0.0:
             raise ValueError("force regularisation weights must be > 0 (base) and >= 0 (leaving)")
         self.base_weight = base_weight
         self.leaving_weight = leaving_weight
-        self._key: tuple[float, float, int] | None = None
-        self._diag = np.zeros(0)
+        self.forces_per_foot = forces_per_foot
+        self._loads = np.ones(2)
+        self._key: tuple[float, float] | None = None
+        self._written: np.ndarray | None = None  # the ``diagonal`` buffer the key refers to
 
-    def diagonal(self, loads: np.ndarray, n_forces_per_foot: int) -> np.ndarray:
-        """Diagonal of the Hessian block of the normalised forces (2 * n_forces_per_foot,)."""
-        key = (float(loads[0]), float(loads[1]), n_forces_per_foot)
-        if key != self._key:
-            self._key = key
-            cap = self.base_weight + self.leaving_weight
-            safe = np.maximum(np.clip(loads, 0.0, 1.0), self.base_weight / cap)
-            per_foot = np.minimum(self.base_weight / safe, cap)
-            self._diag = np.repeat(per_foot, n_forces_per_foot)
-        return self._diag
+    def set_loads(self, loads: np.ndarray) -> None:
+        """Per-foot load shares in [0, 1] of this tick (from the contact schedule)."""
+        self._loads = loads
+
+    def write_hessian_diagonal(self, diagonal: np.ndarray) -> None:
+        """Write the (2 * forces_per_foot,) force part of diag(H); nothing is done when the loads are those
+        of the previous call into the same buffer."""
+        loads = self._loads
+        key = (float(loads[0]), float(loads[1]))
+        if key == self._key and diagonal is self._written:
+            return
+        self._key, self._written = key, diagonal
+        cap = self.base_weight + self.leaving_weight
+        safe = np.maximum(np.clip(loads, 0.0, 1.0), self.base_weight / cap)
+        diagonal[:] = np.repeat(np.minimum(self.base_weight / safe, cap), self.forces_per_foot)
+
+    def compute_qp_objective(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        """(H, g) on the force variables f_hat through :meth:`write_hessian_diagonal` (allocates)."""
+        n = 2 * self.forces_per_foot
+        h = np.zeros((n, n))
+        self.write_hessian_diagonal(h.reshape(-1)[:: n + 1])
+        return h, np.zeros(n)

@@ -6,6 +6,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
@@ -13,17 +15,21 @@ from controller.config import PdGains
 from controller.robot_model import RobotModel
 from controller.tasks.base import Task
 
+if TYPE_CHECKING:
+    from controller.wbc import WbcCommand
 
 _ZERO6 = np.zeros(6)
 
 
 class SolePoseTask(Task):
-    """6-D sole task in LOCAL_WORLD_ALIGNED.
+    """6-D sole task in LOCAL_WORLD_ALIGNED, active while the foot swings.
 
     Args:
         sole_index: 0 left, 1 right.
-        position_weight: [1/(m/s^2)^2]; orientation_weight: [1/(rad/s^2)^2].
+        position_weight: [1/(m/s^2)^2]; orientation_weight: [1/(rad/s^2)^2] (the swing weights).
         position_gains, orientation_gains: PD gains.
+        stance_orientation: keep the sole's orientation task (position weight 0) while the foot is in
+            contact: a point foot can rotate about its contact.
     """
 
     def __init__(
@@ -33,15 +39,17 @@ class SolePoseTask(Task):
         orientation_weight: float,
         position_gains: PdGains,
         orientation_gains: PdGains,
+        stance_orientation: bool = False,
     ) -> None:
         super().__init__(max(position_weight, orientation_weight))
         if orientation_weight < 0.0:
             raise ValueError("orientation_weight must be >= 0")
         self.sole_index = sole_index
-        self.position_weight = float(position_weight)
-        self.orientation_weight = float(orientation_weight)
+        self.swing_weights = (float(position_weight), float(orientation_weight))
+        self.position_weight, self.orientation_weight = self.swing_weights
         self.position_gains = position_gains
         self.orientation_gains = orientation_gains
+        self.stance_orientation = stance_orientation
         self.position = np.zeros(3)
         self.velocity = np.zeros(3)
         self.acceleration = np.zeros(3)
@@ -64,6 +72,24 @@ class SolePoseTask(Task):
         """Change the row weights (e.g. swing vs point-foot stance use)."""
         self.position_weight, self.orientation_weight = position_weight, orientation_weight
 
+    def apply_command(self, cmd: WbcCommand) -> None:
+        """Swing foot: active with the swing weights times the lift-off blend ``swing_weight_scale``; stance foot:
+        inactive, or orientation only (``stance_orientation``)."""
+        k = self.sole_index
+        self.position, self.velocity = cmd.sole_positions[k], cmd.sole_velocities[k]
+        self.acceleration, self.rotation = cmd.sole_accelerations[k], cmd.sole_rotations[k]
+        position_weight, orientation_weight = self.swing_weights
+        if not cmd.in_contact[k]:
+            self.active = True
+            scale = cmd.swing_weight_scale[k]
+            self.position_weight, self.orientation_weight = position_weight * scale, orientation_weight * scale
+        elif self.stance_orientation:
+            self.active = True
+            self.position_weight = 0.0
+            self.orientation_weight = orientation_weight
+        else:
+            self.active = False
+
     def is_active(self) -> bool:
         return self.active and (self.position_weight > 0.0 or self.orientation_weight > 0.0)
 
@@ -76,18 +102,8 @@ class SolePoseTask(Task):
             self._scales = np.repeat(np.sqrt([self.position_weight, self.orientation_weight]), 3)
         return self._scales
 
-    def compute_error(self, robot: RobotModel) -> np.ndarray:
-        placement = robot.sole_placement(self.sole_index)
-        return np.concatenate(
-            (self.position - placement.translation, pin.log3(self.rotation @ placement.rotation.T))
-        )
-
-    def compute_jacobian(self, robot: RobotModel) -> np.ndarray:
-        return robot.sole_jacobian(self.sole_index)
-
     def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
-        jac = robot.sole_jacobian(self.sole_index)
-        np.multiply(jac, self.row_scales()[:, None], out=out)
+        np.multiply(robot.sole_jacobian(self.sole_index), self.row_scales()[:, None], out=out)
 
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         gp, gr = self.position_gains, self.orientation_gains
@@ -102,11 +118,3 @@ class SolePoseTask(Task):
         error[3:] = pin.log3(self.rotation @ robot.sole_rotation(k).T)
         velocity_reference[:3] = self.velocity
         drift[:] = robot.sole_drift(k)
-
-    def compute_target_acceleration(self, robot: RobotModel) -> np.ndarray:
-        error = self.compute_error(robot)
-        vel = robot.sole_velocity(self.sole_index)
-        gp, gr = self.position_gains, self.orientation_gains
-        lin = self.acceleration + gp.kp * error[:3] + gp.kd * (self.velocity - vel[:3])
-        ang = gr.kp * error[3:] - gr.kd * vel[3:]
-        return np.concatenate((lin, ang)) - robot.sole_drift(self.sole_index)

@@ -36,7 +36,7 @@ def test_g1_qp_solves(solved) -> None:
 def test_g1_floating_base_dynamics_and_contacts_hold(solved) -> None:
     robot, wbc, out, q, v = solved
     m, h = robot.mass_matrix, robot.bias_forces
-    jc_t = wbc._jc_t
+    jc_t = wbc.wrench_map.compute(robot)
     f_hat = out.force_variables
     residual = m @ out.v_dot + h - jc_t @ f_hat
     np.testing.assert_allclose(residual[:6], 0.0, atol=1e-3)

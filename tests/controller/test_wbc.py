@@ -1,4 +1,5 @@
-"""QP failures give a safe fallback (previous torques, damped) and a status; torques never NaN."""
+"""WholeBodyController: the assembled QP is the sum of its terms, the single-support loads follow the stance side,
+and the solve policy (cold-start retry, friction-relaxed retry, fallback) with injected workspaces."""
 
 from __future__ import annotations
 
@@ -7,70 +8,204 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from controller.robot_model import RobotModel
 from controller.config import ContactConfig, SolverConfig, WbcConfig
-from controller.wbc import STATUS_SOLVED, STATUS_SOLVED_WITHOUT_FRICTION, WbcCommand, WholeBodyController
+from controller.constraints import INF, ConstraintState
+from controller.qp_workspace import FaultInjectingQp, ProxQpWorkspace, QpResult, QpStatus
+from controller.robot_model import RobotModel
+from controller.wbc import STATUS_SOLVED, STATUS_SOLVED_WITHOUT_FRICTION, WbcStatus, WholeBodyController
 from sim.scene import ROBOT_XML
 
 
-def _setup(torque_scale: float = 1.0, config: WbcConfig = WbcConfig()):
+class RecordingQp:
+    """A ProxQP workspace that keeps copies of what it was asked to solve and which calls were made."""
+
+    def __init__(self, settings: SolverConfig = SolverConfig()) -> None:
+        self.inner = ProxQpWorkspace(settings)
+        self.calls: list[str] = []
+        self.data: list[tuple[np.ndarray, ...]] = []
+        self.bounds: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def solve(self, *data: np.ndarray) -> QpResult:
+        self.calls.append("solve")
+        self.data.append(tuple(array.copy() for array in data))
+        return self.inner.solve(*data)
+
+    def solve_cold(self) -> QpResult:
+        self.calls.append("solve_cold")
+        return self.inner.solve_cold()
+
+    def solve_cold_with_bounds(self, l: np.ndarray, u: np.ndarray) -> QpResult:
+        self.calls.append("solve_cold_with_bounds")
+        self.bounds.append((l.copy(), u.copy()))
+        return self.inner.solve_cold_with_bounds(l, u)
+
+
+class WarmStartFails(RecordingQp):
+    """Every warm-started solve reports the iteration limit (after solving, so the cold re-solve has the data)."""
+
+    def solve(self, *data: np.ndarray) -> QpResult:
+        result = super().solve(*data)
+        return result._replace(status=QpStatus.PROXQP_MAX_ITER_REACHED)
+
+
+def _robot(torque_scale: float = 1.0) -> RobotModel:
     robot = RobotModel.from_mjcf(ROBOT_XML)
     robot.torque_limits = robot.torque_limits * torque_scale
-    wbc = WholeBodyController(robot, config)
-    q, v = robot.q_reference.copy(), np.zeros(robot.nv)
+    robot.update(robot.q_reference.copy(), np.zeros(robot.nv))
+    return robot
+
+
+def _state(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+    return robot.q_reference.copy(), np.zeros(robot.nv)
+
+
+# ---------------------------------------------------------------------------------------------------- assembly
+def test_assembled_qp_is_the_sum_of_the_terms(robot, random_state, stand_command) -> None:
+    """H, g are the tasks' and regularisers' objectives summed; A, b and C, l, u the constraints' rows stacked
+    in the documented order ([floating base; contacts], [torques; CoP; friction])."""
+    qp = RecordingQp()
+    wbc = WholeBodyController(robot, WbcConfig(), qp=qp)
+    q, v = random_state(20, velocity_std=0.2)
+    robot.update(q, v, wbc.extra_frames)
+    cmd = replace(stand_command(in_contact=(True, False), loads=(1.0, 0.0)), swing_weight_scale=(1.0, 3.0))
+    wbc.step(q, v, cmd, update_model=False)
+    h, g, a, b, c, lower, upper = qp.data[-1]
+    nv = robot.nv
+    expected_h, expected_g = wbc.acc_reg.compute_qp_objective(robot)
+    for task in wbc.tasks:
+        task_h, task_g = task.compute_qp_objective(robot)
+        expected_h, expected_g = expected_h + task_h, expected_g + task_g
+    np.testing.assert_allclose(h[:nv, :nv], expected_h, atol=1e-15 * np.abs(expected_h).max())  # measured 2e-16 of it
+    np.testing.assert_allclose(g[:nv], expected_g, atol=1e-15 * np.abs(expected_g).max())  # measured 2e-16 of it
+    np.testing.assert_array_equal(h[nv:, nv:], wbc.force_reg.compute_qp_objective(robot)[0])
+    assert not h[:nv, nv:].any() and not h[nv:, :nv].any() and not g[nv:].any()
+    state = ConstraintState.at(robot, wbc.wrench_map, cmd.in_contact, (1.0, 0.0))
+    rows = [con.compute_qp_constraints(state) for con in (wbc.dynamics, wbc.contacts)]
+    np.testing.assert_array_equal(a, np.vstack([r[0] for r in rows]))
+    np.testing.assert_array_equal(b, np.concatenate([r[1] for r in rows]))
+    rows = [con.compute_qp_constraints(state) for con in (wbc.torque_limits, wbc.cop, wbc.friction)]
+    for actual, i in ((c, 0), (lower, 1), (upper, 2)):
+        np.testing.assert_array_equal(actual, np.concatenate([r[i] for r in rows]))
+
+
+@pytest.mark.parametrize("stance", [0, 1])
+@pytest.mark.parametrize("loads", [(1.0, 1.0), "stance only"])
+def test_single_support_loads_follow_the_stance_side(robot, stand_command, stance: int, loads) -> None:
+    """Only the stance foot may push, whatever the loads say about the swing foot: the swing foot's forces are
+    zero and the stance foot carries the weight."""
+    q, v = _state(robot)
     robot.update(q, v)
-    soles = np.stack([robot.sole_placement(k).translation for k in range(2)])
-    rotations = np.stack([robot.sole_placement(k).rotation for k in range(2)])
-    z3, z23 = np.zeros(3), np.zeros((2, 3))
-    cmd = WbcCommand(robot.com_pos.copy(), z3, z3, z3, z3, z3, (True, True), np.ones(2), soles, z23, z23,
-                     rotations, z3)
-    return robot, wbc, q, v, cmd
+    in_contact = (stance == 0, stance == 1)
+    loads = tuple(float(contact) for contact in in_contact) if loads == "stance only" else loads
+    out = WholeBodyController(robot, WbcConfig()).step(q, v, stand_command(in_contact, loads, robot))
+    assert out.status is WbcStatus.SOLVED
+    swing = 1 - stance
+    np.testing.assert_allclose(out.foot_wrenches[swing], 0.0, atol=5e-4)  # measured 7e-5 N (solver tolerance)
+    weight = robot.mass * 9.81
+    # the CoM between the feet falls towards the swing side: measured 0.16 % less than m g at the stance foot
+    assert out.foot_forces[stance, 2] == pytest.approx(weight, rel=0.01)
 
 
-def test_forced_failure_holds_previous_torques_damped() -> None:
-    robot, wbc, q, v, cmd = _setup()
-    good = wbc.step(q, v, cmd)
-    assert good.status == STATUS_SOLVED
-    v_moving = v.copy()
-    v_moving[6:] = 0.5
-    bad = wbc.step(q, v_moving, cmd, force_failure=True)
-    assert bad.status.startswith("fallback")
+# ---------------------------------------------------------------------------------------------------- statuses
+def test_status_values_aliases_and_texts() -> None:
+    assert [s.value for s in WbcStatus] == ["solved", "solved_without_friction", "fallback"]
+    assert STATUS_SOLVED is WbcStatus.SOLVED and STATUS_SOLVED == "solved"
+    assert STATUS_SOLVED_WITHOUT_FRICTION is WbcStatus.SOLVED_WITHOUT_FRICTION
+
+
+# ---------------------------------------------------------------------------------------------------- solve policy
+def test_failed_warm_start_is_retried_cold(stand_command) -> None:
+    robot = _robot()
+    q, v = _state(robot)
+    cmd = stand_command(model=robot)
+    reference = WholeBodyController(robot, WbcConfig()).step(q, v, cmd)
+    qp = WarmStartFails()
+    out = WholeBodyController(robot, WbcConfig(), qp=qp).step(q, v, cmd)
+    assert qp.calls == ["solve", "solve_cold"]
+    assert out.status is WbcStatus.SOLVED and out.ok and out.failure_reason == ""
+    assert out.iterations > reference.iterations  # both solves counted
+    np.testing.assert_allclose(out.tau, reference.tau, atol=1e-7)  # measured 3e-8 N m
+
+
+def test_without_warm_start_a_failed_solve_is_not_retried(stand_command) -> None:
+    robot = _robot()
+    q, v = _state(robot)
+    config = WbcConfig(solver=SolverConfig(warm_start=False))
+    qp = WarmStartFails(config.solver)
+    out = WholeBodyController(robot, config, qp=qp).step(q, v, stand_command(model=robot))
+    assert qp.calls == ["solve"]
+    assert out.status is WbcStatus.FALLBACK and out.failure_reason == "solver status PROXQP_MAX_ITER_REACHED"
+
+
+def test_failing_solver_holds_the_previous_torques_damped(stand_command) -> None:
+    robot = _robot()
+    q, v = _state(robot)
+    qp = FaultInjectingQp(ProxQpWorkspace())
+    wbc = WholeBodyController(robot, WbcConfig(), qp=qp)
+    good = wbc.step(q, v, stand_command(model=robot))
+    assert good.status is WbcStatus.SOLVED and np.abs(good.tau).max() > 1.0
+    qp.failing = True
+    moving = v.copy()
+    moving[6:] = 0.5
     s = wbc.config.solver
-    np.testing.assert_allclose(bad.tau, s.fallback_torque_decay * good.tau - s.fallback_joint_damping * 0.5)
-    assert wbc.failures == 1
+    expected = good.tau
+    for _ in range(2):
+        bad = wbc.step(q, moving, stand_command(model=robot))
+        expected = s.fallback_torque_decay * expected - s.fallback_joint_damping * 0.5
+        assert bad.status is WbcStatus.FALLBACK and not bad.ok
+        assert bad.failure_reason == "solver status PROXQP_NOT_RUN"
+        assert bad.status_text == "fallback: solver status PROXQP_NOT_RUN"
+        np.testing.assert_allclose(bad.tau, expected, rtol=1e-15)
+        assert not bad.v_dot.any() and not bad.foot_forces.any()
+    assert wbc.failures == 2
+    qp.failing = False
+    assert wbc.step(q, v, stand_command(model=robot)).ok
 
 
-def test_infeasible_qp_is_reported_not_raised() -> None:
+def test_infeasible_qp_is_reported_not_raised(stand_command) -> None:
     # stance feet that may not push (zero load) and almost no joint torque: the stance feet cannot
     # stay still while the robot falls, so the QP is infeasible
-    robot, wbc, q, v, cmd = _setup(torque_scale=1e-3)
-    cmd = replace(cmd, loads=np.zeros(2))
-    out = wbc.step(q, v, cmd)
-    assert out.status.startswith("fallback")
+    robot = _robot(torque_scale=1e-3)
+    q, v = _state(robot)
+    out = WholeBodyController(robot, WbcConfig()).step(q, v, stand_command(loads=(0.0, 0.0), model=robot))
+    assert out.status is WbcStatus.FALLBACK and out.failure_reason.startswith("solver status PROXQP_")
     assert np.all(np.isfinite(out.tau))
 
 
 @pytest.mark.parametrize("relax", [False, True])
-def test_friction_infeasible_tick_is_solved_without_friction_when_allowed(relax: bool) -> None:
+def test_friction_infeasible_tick_is_solved_without_friction_when_allowed(stand_command, relax: bool) -> None:
     """Almost no joint torque and almost no friction: the collapsing legs need tangential forces the pyramids
     forbid. The retry without friction rows solves it; the rows are back for the next tick."""
     config = WbcConfig(contact=ContactConfig(friction_coefficient=1e-3),
                        solver=SolverConfig(relax_friction_on_infeasibility=relax))
-    robot, wbc, q, v, cmd = _setup(torque_scale=1e-3, config=config)
-    rows = wbc._rows_fric
-    lower, upper = wbc._l[rows].copy(), wbc._u[rows].copy()
-    out = wbc.step(q, v, cmd)
+    robot = _robot(torque_scale=1e-3)
+    q, v = _state(robot)
+    qp = RecordingQp(config.solver)
+    wbc = WholeBodyController(robot, config, qp=qp)
+    out = wbc.step(q, v, stand_command(model=robot))
+    friction = slice(wbc.torque_limits.n_rows + wbc.cop.n_rows, None)  # the last inequality rows
     if relax:
-        assert out.status == STATUS_SOLVED_WITHOUT_FRICTION and out.ok
+        assert out.status is WbcStatus.SOLVED_WITHOUT_FRICTION and out.ok and out.solved_without_friction
+        assert qp.calls == ["solve", "solve_cold", "solve_cold_with_bounds"]
+        lower, upper = qp.bounds[0]
+        assert np.all(lower[friction] == -INF) and np.all(upper[friction] == INF)
+        np.testing.assert_array_equal(lower[: friction.start], qp.data[0][5][: friction.start])
     else:
-        assert out.status.startswith("fallback") and not out.ok
-    np.testing.assert_array_equal(wbc._l[rows], lower)
-    np.testing.assert_array_equal(wbc._u[rows], upper)
+        assert out.status is WbcStatus.FALLBACK and not out.ok
+        assert qp.calls == ["solve", "solve_cold"]
+    wbc.step(q, v, stand_command(model=robot))
+    _, _, _, _, c, lower, upper = qp.data[-1]
+    _, friction_lower, friction_upper = wbc.friction.compute_qp_constraints(ConstraintState.at(robot, wbc.wrench_map))
+    np.testing.assert_array_equal(lower[friction], friction_lower)
+    np.testing.assert_array_equal(upper[friction], friction_upper)
 
 
 @pytest.mark.parametrize("where", ["state", "reference"])
-def test_nan_inputs_give_finite_torques(where: str) -> None:
-    robot, wbc, q, v, cmd = _setup()
+def test_nan_inputs_give_finite_torques(stand_command, where: str) -> None:
+    robot = _robot()
+    q, v = _state(robot)
+    wbc = WholeBodyController(robot, WbcConfig())
+    cmd = stand_command(model=robot)
     wbc.step(q, v, cmd)
     if where == "state":
         v = v.copy()
@@ -78,5 +213,6 @@ def test_nan_inputs_give_finite_torques(where: str) -> None:
     else:
         cmd = replace(cmd, com_position=np.full(3, np.nan))
     out = wbc.step(q, v, cmd)
-    assert out.status.startswith("fallback")
+    assert out.status is WbcStatus.FALLBACK
+    assert out.failure_reason == {"state": "non-finite state", "reference": "non-finite QP data"}[where]
     assert np.all(np.isfinite(out.tau))

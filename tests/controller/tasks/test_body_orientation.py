@@ -1,114 +1,69 @@
-"""QP tasks: Jacobians against finite differences, objectives, parameter checks."""
+"""BodyOrientationTask: the objective the controller assembles, against pinocchio and finite differences;
+the body-angle references (rpy_reference) and the level mode."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
-import pytest
 
 from controller.config import PdGains
-from controller.robot_model import RobotModel
-from controller.tasks import (
-    AngularMomentumDamping,
-    BodyOrientationTask,
-    CoMTask,
-    InvalidTaskParameter,
-    PostureTask,
-    SolePoseTask,
-    rpy_reference,
-)
+from controller.robot_model import LWA, RobotModel
+from controller.tasks import BodyOrientationTask, rpy_reference
 
 GAINS = PdGains(kp=10.0, kd=2.0)
+WEIGHT = 3.0
 
 
+def _frame_terms(robot: RobotModel, q: np.ndarray, v: np.ndarray, fid: int) -> tuple[np.ndarray, ...]:
+    """World rotation, angular velocity and angular Jacobian of a frame from a separate pinocchio computation."""
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q, v)
+    pin.updateFramePlacements(robot.model, data)
+    jacobian = pin.computeFrameJacobian(robot.model, data, q, fid, LWA)[3:]
+    omega = pin.getFrameVelocity(robot.model, data, fid, LWA).angular
+    return data.oMf[fid].rotation.copy(), omega.copy(), jacobian
 
 
-def _state(robot: RobotModel, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    q = robot.q_reference.copy()
-    q[7:] += rng.normal(0.0, 0.1, robot.na)
-    return q, rng.normal(0.0, 0.3, robot.nv)
-
-
-@pytest.mark.parametrize("seed", [0, 1])
-def test_orientation_error_is_consistent_with_its_jacobian(robot: RobotModel, seed: int) -> None:
-    """d/dt of log3(R_ref R^T) is -J_w v at zero error (target = current rotation)."""
-    q, v = _state(robot, seed)
+def test_objective_is_the_weighted_gram_matrix_of_the_angular_jacobian(robot, random_state) -> None:
     fid = robot.frame_id("Waist")
-    task = BodyOrientationTask(fid, 1.0, GAINS)
+    q, v = random_state(0)
     robot.update(q, v, (fid,))
-    task.set_target(robot.frame_placement(fid).rotation.copy(), np.zeros(3), np.zeros(3))
-    e0 = task.compute_error(robot)
-    jac = task.compute_jacobian(robot)
-    h = 1e-6
-    robot.update(pin.integrate(robot.model, q, v * h), v, (fid,))
-    np.testing.assert_allclose((task.compute_error(robot) - e0) / h, -jac @ v, atol=1e-5)
+    h, _ = BodyOrientationTask(fid, WEIGHT, GAINS).compute_qp_objective(robot)
+    _, _, jacobian = _frame_terms(robot, q, v, fid)
+    np.testing.assert_allclose(h, WEIGHT * jacobian.T @ jacobian, atol=3e-15)  # measured 9e-16
 
 
-def test_com_task_target_is_pd_plus_feedforward(robot: RobotModel) -> None:
-    q, v = _state(robot, 2)
-    robot.update(q, v)
-    task = CoMTask(2.0, GAINS)
-    target = robot.com_pos + np.array([0.01, 0.0, 0.0])
-    task.set_target(target, np.zeros(3), np.array([0.0, 0.1, 0.0]))
-    a, b = task.residual(robot)
-    expected = np.array([0.0, 0.1, 0.0]) + GAINS.kp * (target - robot.com_pos) - GAINS.kd * robot.com_vel - robot.com_drift
-    np.testing.assert_allclose(b, expected)
-    np.testing.assert_array_equal(a, robot.com_jacobian)
-    h, g = task.compute_qp_objective(robot)
-    np.testing.assert_allclose(h, 2.0 * a.T @ a)
-    np.testing.assert_allclose(g, -2.0 * a.T @ b)
-
-
-def test_sole_pose_task_drives_error_to_zero_in_one_step(robot: RobotModel) -> None:
-    """With v = 0, the least-squares v_dot of the task alone realises the commanded sole acceleration."""
-    q, _ = _state(robot, 3)
+def test_rotation_error_is_log3_of_target_times_current_transposed(robot, random_state, target_of) -> None:
+    """At rest, a target rotated by exp3(delta) (world axes) from the current rotation asks for kp delta."""
+    fid = robot.frame_id("DWYTorso")
+    q, _ = random_state(1)
     v = np.zeros(robot.nv)
-    robot.update(q, v)
-    task = SolePoseTask(0, 1.0, 1.0, GAINS, GAINS)
-    task.active = True
-    placement = robot.sole_placement(0)
-    task.set_target(placement.translation + np.array([0.0, 0.0, 0.01]), np.zeros(3), np.zeros(3), placement.rotation)
-    a, b = task.residual(robot)
-    v_dot = np.linalg.lstsq(a, b, rcond=None)[0]
-    np.testing.assert_allclose(a @ v_dot, b, atol=1e-9)
-    np.testing.assert_allclose(b[:3], [0.0, 0.0, GAINS.kp * 0.01], atol=1e-12)
-    task.active = False
-    assert not task.row_scales().any()
+    robot.update(q, v, (fid,))
+    delta, feedforward = np.array([0.05, -0.03, 0.02]), np.array([0.5, 0.0, -0.2])
+    task = BodyOrientationTask(fid, WEIGHT, GAINS)
+    task.set_target(pin.exp3(delta) @ robot.frame_rotation(fid), np.zeros(3), feedforward)
+    _, g = task.compute_qp_objective(robot)
+    b = target_of(robot.frame_angular_jacobian(fid), WEIGHT, g)
+    np.testing.assert_allclose(b, feedforward + GAINS.kp * delta, atol=2e-15)  # measured 4e-16
 
 
-def test_posture_and_momentum_tasks(robot: RobotModel) -> None:
-    q, v = _state(robot, 4)
-    robot.update(q, v)
-    posture = PostureTask(robot.nv, robot.q_reference, 1.0, GAINS)
-    a, b = posture.residual(robot)
-    assert a.shape == (robot.na, robot.nv)
-    np.testing.assert_allclose(b, GAINS.kp * (robot.q_reference[7:] - q[7:]) - GAINS.kd * v[6:])
-    momentum = AngularMomentumDamping(1.0, 5.0)
-    a, b = momentum.residual(robot)
-    np.testing.assert_allclose(a @ v, robot.centroidal_momentum[3:], atol=1e-9)
-    np.testing.assert_allclose(b, -5.0 * robot.centroidal_momentum[3:])
-
-
-def test_posture_joint_weights_replace_the_uniform_weight(robot: RobotModel) -> None:
-    weights = np.linspace(0.0, 2.0, robot.na)
-    posture = PostureTask(robot.nv, robot.q_reference, 1.0, GAINS, joint_weights=weights)
-    np.testing.assert_allclose(posture.row_scales() ** 2, weights)
-    assert PostureTask(robot.nv, robot.q_reference, 0.3, GAINS).row_scales() == pytest.approx(np.sqrt(0.3))
-    with pytest.raises(ValueError, match="shape"):
-        PostureTask(robot.nv, robot.q_reference, 1.0, GAINS, joint_weights=np.ones(3))
-    with pytest.raises(ValueError, match="-1.0"):
-        PostureTask(robot.nv, robot.q_reference, 1.0, GAINS, joint_weights=-np.ones(robot.na))
-
-
-def test_leg_posture_weight_applies_to_the_leg_joints_only(robot: RobotModel) -> None:
-    from controller.config import TaskWeights, WbcConfig
-    from controller.wbc import WholeBodyController
-
-    wbc = WholeBodyController(robot, WbcConfig(weights=TaskWeights(posture=0.05, leg_posture=0.005)))
-    weights = dict(zip(robot.actuated_joint_names, wbc.posture_task.row_scales() ** 2))
-    assert weights["LKneeSag"] == pytest.approx(0.005) and weights["RHipLat"] == pytest.approx(0.005)
-    assert weights["WaistSag"] == pytest.approx(0.05) and weights["LElbj"] == pytest.approx(0.05)
+def test_target_has_damping_and_minus_the_drift(robot, random_state, time_derivative, target_of) -> None:
+    """b = w_dot_ref + kp log3(R_ref R^T) + kd (w_ref - w) - J_w_dot v, J_w_dot v by finite differences of w
+    (of the torso: the pelvis, the floating base, has no angular drift)."""
+    fid = robot.frame_id("DWYTorso")
+    q, v = random_state(2)
+    robot.update(q, v, (fid,))
+    rotation, omega, jacobian = _frame_terms(robot, q, v, fid)
+    r_ref, w_ref, wd_ref = pin.exp3(np.array([0.1, 0.0, -0.05])) @ rotation, np.array([0.2, -0.1, 0.0]), np.ones(3)
+    task = BodyOrientationTask(fid, WEIGHT, GAINS)
+    task.set_target(r_ref, w_ref, wd_ref)
+    _, g = task.compute_qp_objective(robot)
+    drift = time_derivative(lambda r: r.frame_angular_jacobian(fid) @ r.v, q, v, frames=(fid,))
+    assert np.linalg.norm(drift) > 0.1  # measured 0.45 rad/s^2, far above the tolerance
+    expected = wd_ref + GAINS.kp * pin.log3(r_ref @ rotation.T) + GAINS.kd * (w_ref - omega) - drift
+    np.testing.assert_allclose(target_of(jacobian, WEIGHT, g), expected, atol=5e-11)  # measured 1e-11
 
 
 def test_rpy_reference_rates_match_finite_differences() -> None:
@@ -121,8 +76,21 @@ def test_rpy_reference_rates_match_finite_differences() -> None:
     np.testing.assert_allclose((w1 - w0) / h, wd0, atol=1e-4)
 
 
-def test_invalid_parameters_raise() -> None:
-    with pytest.raises(InvalidTaskParameter):
-        CoMTask(-1.0, GAINS)
-    with pytest.raises(ValueError):
-        PdGains(kp=-1.0, kd=0.0)
+def test_command_sets_the_body_angles_or_only_their_yaw_when_level(robot, stand_command) -> None:
+    robot.update(robot.q_reference, np.zeros(robot.nv))
+    fid = robot.frame_id("Waist")
+    body, level = BodyOrientationTask(fid, WEIGHT, GAINS), BodyOrientationTask(fid, WEIGHT, GAINS, level=True)
+    rpy, rate, acc = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.4, -0.3]), np.array([1.0, -2.0, 3.0])
+    cmd = replace(stand_command(), body_rpy=rpy, body_rpy_rate=rate, body_rpy_acceleration=acc)
+    for _ in range(2):  # the second command of the same angles is served from the memo of rpy_reference
+        body.apply_command(cmd)
+        level.apply_command(cmd)
+        for actual, expected in zip((body.rotation, body.angular_velocity, body.angular_acceleration),
+                                    rpy_reference(rpy, rate, acc)):
+            np.testing.assert_allclose(actual, expected, atol=1e-15)
+        np.testing.assert_allclose(level.rotation, pin.rpy.rpyToMatrix(0.0, 0.0, 0.3), atol=1e-15)
+        np.testing.assert_allclose(level.angular_velocity, [0.0, 0.0, -0.3], atol=1e-15)
+        np.testing.assert_allclose(level.angular_acceleration, [0.0, 0.0, 3.0], atol=1e-15)
+        body.apply_command(replace(cmd, body_rpy=-rpy))  # a different command changes the target
+        np.testing.assert_allclose(body.rotation, rpy_reference(-rpy, rate, acc)[0], atol=1e-15)
+    assert body.frames == (fid,)

@@ -1,0 +1,52 @@
+"""The whole-body controller's task list, built from the configuration."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.config import WbcConfig
+from controller.robot_model import RobotModel
+from controller.tasks.base import Task
+from controller.tasks.body_orientation import BodyOrientationTask
+from controller.tasks.com import CoMTask
+from controller.tasks.posture import PostureTask
+from controller.tasks.regularisation import AngularMomentumDamping
+from controller.tasks.swing_foot import SolePoseTask
+
+
+def posture_joint_weights(config: WbcConfig, robot: RobotModel) -> np.ndarray | None:
+    """Per-joint posture weights: ``weights.leg_posture`` on the leg joints (``leg_joint_keywords``),
+    ``weights.posture`` on the others; None when there is no separate leg weight."""
+    w = config.weights
+    if w.leg_posture is None:
+        return None
+    is_leg = [any(key in name for key in config.leg_joint_keywords) for name in robot.actuated_joint_names]
+    return np.where(is_leg, w.leg_posture, w.posture)
+
+
+def build_tasks(config: WbcConfig, robot: RobotModel, point_feet: bool = False) -> list[Task]:
+    """The least-squares tasks of the QP, in row order: CoM, pelvis and torso orientation, both soles,
+    posture, angular momentum.
+
+    With ``body_rotation == "torso"`` (and a torso frame) the torso tracks the body angles and the pelvis only
+    their yaw; otherwise both track them. Point feet keep the stance sole's orientation task.
+    """
+    w, gains = config.weights, config.gains
+    torso_rotates = config.body_rotation == "torso" and bool(config.torso_frame)
+    tasks: list[Task] = [
+        CoMTask(w.com, gains.com),
+        BodyOrientationTask(robot.frame_id(config.pelvis_frame), w.pelvis_orientation, gains.pelvis_orientation,
+                            level=torso_rotates),
+    ]
+    if config.torso_frame:
+        tasks.append(BodyOrientationTask(robot.frame_id(config.torso_frame), w.torso_orientation,
+                                         gains.torso_orientation))
+    tasks += [
+        SolePoseTask(k, w.swing_foot_position, w.swing_foot_orientation, gains.swing_foot_position,
+                     gains.swing_foot_orientation, stance_orientation=point_feet)
+        for k in range(2)
+    ]
+    tasks.append(PostureTask(robot.nv, robot.q_reference, w.posture, gains.posture,
+                             posture_joint_weights(config, robot)))
+    tasks.append(AngularMomentumDamping(w.angular_momentum, gains.angular_momentum_damping))
+    return tasks

@@ -1,0 +1,41 @@
+"""ContactAcceleration: the equality rows the controller writes, against finite differences of the sole velocity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controller.constraints import ConstraintState, ContactAcceleration, ContactLayout, ContactWrenchMap
+
+DAMPING = 20.0
+
+
+@pytest.mark.parametrize("points_per_foot", [4, 1])
+@pytest.mark.parametrize("in_contact", [(True, True), (True, False), (False, True)])
+def test_residual_is_the_damped_stance_sole_acceleration(robot, random_state, time_derivative, points_per_foot: int,
+                                                         in_contact: tuple[bool, bool]) -> None:
+    """A x - b = a_sole + K_d v_sole (d/dt of the sole velocity along v_dot, by finite differences) for a stance
+    foot, 0 = 0 for a swing foot; the force variables do not enter. Point feet: the linear rows only."""
+    q, v = random_state(14)
+    robot.update(q, v)
+    layout = ContactLayout(robot.nv, points_per_foot, robot.mass * 9.81)
+    constraint = ContactAcceleration(layout, DAMPING)
+    a, b = constraint.compute_qp_constraints(ConstraintState.at(robot, ContactWrenchMap(robot, layout), in_contact))
+    rng = np.random.default_rng(15)
+    v_dot = rng.normal(0.0, 3.0, robot.nv)
+    x = np.concatenate((v_dot, rng.normal(size=layout.n_forces)))
+    rows = constraint.rows_per_foot
+    for k in range(2):
+        residual = (a @ x - b)[k * rows : (k + 1) * rows]
+        if not in_contact[k]:
+            assert not a[k * rows : (k + 1) * rows].any() and not b[k * rows : (k + 1) * rows].any()
+            continue
+        acceleration = time_derivative(lambda r: r.sole_velocity(k), q, v, a=v_dot)[:rows]
+        velocity = robot.sole_velocity(k)[:rows]
+        np.testing.assert_allclose(residual, acceleration + DAMPING * velocity, atol=5e-9)  # measured 2e-9
+    assert not a[:, robot.nv :].any()
+
+
+def test_negative_damping_raises(robot) -> None:
+    with pytest.raises(ValueError):
+        ContactAcceleration(ContactLayout(robot.nv, 4, 1.0), -1.0)
