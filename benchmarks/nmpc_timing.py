@@ -25,7 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from planner.ipf_scenarios import run_ipf_scenario  # noqa: E402
+from scenarios.ipf import run_ipf_scenario  # noqa: E402
 
 SOLVERS = ("proxqp", "quadprog")
 PAPER_TABLE_I = {  # N_s: (epsilon, t [ms]) on a 3.3 GHz CPU in C++ (QuadProg++)
@@ -67,13 +67,13 @@ def measure(ns: int, solver: str, repeats: int, duration_s: float | None, sqp_ep
         r = run_ipf_scenario(
             "ipf-stairs-push", solver=solver, sqp_max_iterations=ns, duration_s=duration_s, sqp_epsilon=sqp_epsilon
         )
-        s = r["series"]
-        times += s["solve_ms"][1:]  # the first update includes the one-off solver set-up
-        eps += [e for e in s["epsilon"] if e is not None]
-        dmax += [e for e in s["delta_max"] if e is not None]
-        iters += s["sqp_iterations"]
-        failures += r["qp_failures"]
-        diverged |= r["diverged"]
+        updates = r.updates
+        times += updates.solve_ms[1:].tolist()  # the first update includes the one-off solver set-up
+        eps += updates.epsilon[np.isfinite(updates.epsilon)].tolist()
+        dmax += updates.delta_max[np.isfinite(updates.delta_max)].tolist()
+        iters += updates.iterations.tolist()
+        failures += updates.qp_failures
+        diverged |= r.diverged
     return {
         "t_ms_median": float(np.median(times)),
         "t_ms_p99": float(np.percentile(times, 99)),

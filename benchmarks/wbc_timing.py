@@ -2,9 +2,9 @@
 
 Per tick (1 kHz): kinematics + dynamics (Pinocchio ``computeAllTerms`` + drift pass), QP build
 (reference -> command, tasks, constraints) and QP solve (ProxQP update + solve), measured inside
-the closed loop of ``sim.loop.run_wbc_scenario`` (MuJoCo, built-in LIP stepping reference). The
+the closed loop of ``scenarios.run.run_loop`` (MuJoCo, the LIP/DCM stepping baseline). The
 real-time factor is simulated time / wall time of the whole loop, MuJoCo included, on one core
-(BLAS threads are pinned to 1 before numpy is imported).
+.
 
 Usage: ``python benchmarks/wbc_timing.py [--duration 10] [--feet finite] [--repeat 1] [--json out.json]``.
 With ``--repeat N`` the run is repeated N times and the median over the runs of each figure is
@@ -14,11 +14,6 @@ Targets (issue 4): median tick <= 250 us, real-time factor >= 3.
 
 from __future__ import annotations
 
-import os
-
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
 import argparse  # noqa: E402
 import json  # noqa: E402
 import statistics  # noqa: E402
@@ -27,7 +22,10 @@ from pathlib import Path  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from sim.loop import run_wbc_scenario  # noqa: E402
+from controller.config import GaitConfig, WbcConfig  # noqa: E402
+from controller.lip_reference import LipSteppingReference  # noqa: E402
+from scenarios.run import build_loop, run_loop  # noqa: E402
+from scenarios.sources import LIP_POINT_FEET_GAIT  # noqa: E402
 
 TARGET_MEDIAN_TICK_US = 250.0
 """Issue-4 target for the median controller tick [us]."""
@@ -39,6 +37,25 @@ def _median_of(values: list[float]) -> float:
     return float(statistics.median(values))
 
 
+def _stepping_run(feet: str, duration_s: float) -> dict:
+    """One LIP stepping run; its timing figures under the run JSON's names."""
+    setup = build_loop(feet)
+    initial = setup.initial
+    gait = LIP_POINT_FEET_GAIT if feet == "point" else GaitConfig()
+    source = LipSteppingReference(gait, initial.com, initial.soles, WbcConfig().contact, initial.dt,
+                                  point_feet=(feet == "point"), gravity=initial.gravity)
+    run, _ = run_loop(setup, source, duration_s, record_series=False)
+    timing = run.timing
+    parts = {"kinematics_dynamics": timing.kinematics_dynamics_us, "qp_build": timing.qp_build_us,
+             "qp_solve": timing.qp_solve_us}
+    return {
+        "controller_rate_hz": run.controller_rate_hz, "sim_time_s": run.outcome.sim_time_s, "fell": run.fell,
+        "real_time_factor": run.outcome.real_time_factor,
+        "wbc_step_ms": {"median": timing.wbc_step_ms.median, "p99": timing.wbc_step_ms.p99},
+        "wbc_step_parts_us": {name: {"median": value.median, "p99": value.p99} for name, value in parts.items()},
+    }
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0, help="simulated stepping time [s]")
@@ -46,8 +63,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--repeat", type=int, default=1, help="number of runs; medians over the runs are reported")
     parser.add_argument("--json", type=Path, default=None, help="write the results to this file")
     args = parser.parse_args(argv)
-    runs = [run_wbc_scenario("step-in-place", planner="lip", feet=args.feet, duration_s=args.duration,
-                             record_series=False) for _ in range(max(args.repeat, 1))]
+    runs = [_stepping_run(args.feet, args.duration) for _ in range(max(args.repeat, 1))]
     run = runs[0]
     part_names = list(run["wbc_step_parts_us"])
     parts = {name: {stat: _median_of([r["wbc_step_parts_us"][name][stat] for r in runs]) for stat in ("median", "p99")}

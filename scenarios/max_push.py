@@ -12,8 +12,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
+
+from planner import Strategies
+from scenarios.errors import ConfigError
+from scenarios.experiment import Experiment
+from scenarios.registry import PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S
+from scenarios.result import Verdict
+from sim.push import Push
 
 DEFAULT_MAX_FORCE = 400.0
 """Upper end (N) of the searched force range."""
@@ -26,55 +33,116 @@ class MaxPushQuery:
     """What is pushed and how: one max-push search.
 
     Attributes:
-        direction_deg: push direction (deg, 0 = +x forward, 90 = +y left).
-        strategies: comma-separated balance strategies (ankle, hip, step, height).
+        direction_deg: push direction [deg], 0 = +x forward, 90 = +y left.
+        strategies: the NMPC's balance strategies (None: all); ignored by the LIP baseline.
         feet: ``finite`` or ``point``.
         planner: ``nmpc`` or ``lip``.
-        push_time_s: push start (s).
-        push_duration_s: push length (s).
-        options: further scenario options passed to the run (JSON-like values).
+        push_time_s: push start [s].
+        push_duration_s: push length [s].
+        scenario: the stepping scenario pushed.
+        seed: seed of the initial perturbation.
     """
 
     direction_deg: float = 0.0
-    strategies: str = "ankle,hip,step,height"
+    strategies: Strategies | None = None
     feet: str = "finite"
     planner: str = "nmpc"
-    push_time_s: float = 2.4
-    push_duration_s: float = 0.1
-    options: tuple[tuple[str, Any], ...] = ()
+    push_time_s: float = PUSH_TEST_TIME_S
+    push_duration_s: float = PUSH_TEST_DURATION_S
+    scenario: str = "push"
+    seed: int = 0
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.direction_deg):
-            raise ValueError(f"push direction must be finite, got {self.direction_deg!r} deg")
+            raise ConfigError(f"push direction must be finite, got {self.direction_deg!r} deg")
         if not (math.isfinite(self.push_time_s) and self.push_time_s >= 0.0):
-            raise ValueError(f"push time must be >= 0, got {self.push_time_s!r} s")
+            raise ConfigError(f"push time must be >= 0, got {self.push_time_s!r} s")
         if not (math.isfinite(self.push_duration_s) and self.push_duration_s > 0.0):
-            raise ValueError(f"push duration must be > 0, got {self.push_duration_s!r} s")
+            raise ConfigError(f"push duration must be > 0, got {self.push_duration_s!r} s")
+
+    def push(self, force_N: float) -> Push:
+        """The push of ``force_N`` [N] this search tries."""
+        return Push(force_N, self.direction_deg, self.push_time_s, self.push_duration_s)
+
+    def experiment(self, force_N: float) -> Experiment:
+        """The run that tries ``force_N`` [N] (no series kept)."""
+        strategies = None if self.planner == "lip" else self.strategies
+        return Experiment(self.scenario, planner=self.planner, feet=self.feet, strategies=strategies,
+                          push=self.push(force_N), seed=self.seed, record_series=False)
+
+    @property
+    def strategies_label(self) -> str | None:
+        """The strategies as a comma list (None for the LIP baseline)."""
+        if self.planner == "lip":
+            return None
+        return (self.strategies or Strategies()).label
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One force tried: its verdict and why.
+
+    Attributes:
+        force_N: the push force [N].
+        verdict: recovered, fell, diverged or not_recovered.
+        reason: the verdict in words.
+    """
+
+    force_N: float
+    verdict: Verdict
+    reason: str = ""
+
+    @property
+    def recovered(self) -> bool:
+        return self.verdict is Verdict.RECOVERED
 
 
 @dataclass
 class MaxPushResult:
-    """Outcome of one search: the largest force recovered and every (force N, recovered) tried, in order."""
+    """Outcome of one search: the largest force recovered and every force tried, in order.
+
+    Attributes:
+        query: what was searched.
+        max_push_N: largest force recovered [N].
+        trials: every force tried with its verdict.
+        fallen_above_N: smallest force not recovered above ``max_push_N`` [N] (None: the upper end recovered).
+        mass_kg: the robot's mass, for the velocity change [kg].
+    """
 
     query: MaxPushQuery
     max_push_N: float
-    tried: list[tuple[float, bool]] = field(default_factory=list)
+    trials: list[Trial] = field(default_factory=list)
     fallen_above_N: float | None = None
+    mass_kg: float | None = None
+
+    @property
+    def tried(self) -> list[tuple[float, bool]]:
+        """(force, recovered) of every trial."""
+        return [(trial.force_N, trial.recovered) for trial in self.trials]
+
+    @property
+    def max_delta_v_mps(self) -> float | None:
+        """The largest recovered push as a velocity change [m/s]."""
+        if self.mass_kg is None:
+            return None
+        return self.query.push(self.max_push_N).delta_v(self.mass_kg)
 
     def to_json(self) -> dict[str, Any]:
-        query = asdict(self.query)
-        options = dict(query.pop("options"))
+        q = self.query
         return {
-            **query,
-            "options": options,
-            "max_push_N": self.max_push_N,
+            "direction_deg": q.direction_deg, "strategies": q.strategies_label, "feet": q.feet, "planner": q.planner,
+            "push_time_s": q.push_time_s, "push_duration_s": q.push_duration_s,
+            "options": {"scenario": q.scenario, "seed": q.seed},
+            "max_push_N": self.max_push_N, "max_delta_v_mps": self.max_delta_v_mps,
             "fallen_above_N": self.fallen_above_N,
             "tried": [[force, recovered] for force, recovered in self.tried],
+            "trials": [{"force_N": t.force_N, "verdict": t.verdict.value, "reason": t.reason} for t in self.trials],
         }
 
 
-Verdict = Callable[[MaxPushQuery, float], bool]
-"""A function running the scenario of a query with a push of the given force (N) and returning whether it recovered."""
+TrialRunner = Callable[[MaxPushQuery, float], Trial]
+"""Runs the scenario of a query with a push of the given force [N] and returns the trial (module-level for
+process pools)."""
 
 
 class _InlineExecutor(Executor):
@@ -91,65 +159,67 @@ class _InlineExecutor(Executor):
         return future
 
 
-def _evaluate(executor: Executor, verdict: Verdict, query: MaxPushQuery, forces: Sequence[float]) -> list[bool]:
-    futures = [executor.submit(verdict, query, force) for force in forces]
-    return [bool(future.result()) for future in futures]
+def _evaluate(executor: Executor, run: TrialRunner, query: MaxPushQuery, forces: Sequence[float]) -> list[Trial]:
+    futures = [executor.submit(run, query, force) for force in forces]
+    return [future.result() for future in futures]
 
 
 def find_max_push(
     query: MaxPushQuery,
-    verdict: Verdict,
+    run: TrialRunner,
     *,
     max_force: float = DEFAULT_MAX_FORCE,
     resolution: float = DEFAULT_RESOLUTION,
     parallel_candidates: int = 1,
     executor: Executor | None = None,
     progress: Callable[[float], None] | None = None,
+    stop_requested: Callable[[], bool] | None = None,
 ) -> MaxPushResult:
     """Search the largest recovered push force of ``query`` in ``[0, max_force]`` to ``resolution``.
 
     Args:
         query: the scenario and push being searched.
-        verdict: runs one push and returns whether the robot recovered (module-level for process pools).
-        max_force: upper end of the searched range (N).
-        resolution: final bracket width (N).
+        run: runs one push and returns its trial (module-level for process pools).
+        max_force: upper end of the searched range [N].
+        resolution: final bracket width [N].
         parallel_candidates: forces evaluated per round (use the number of cores).
         executor: where the runs execute; default in this process.
         progress: called with the estimated completed fraction after every round.
+        stop_requested: checked before every round; when it returns True the search ends with the bracket so far.
     """
-    if not (math.isfinite(max_force) and max_force > 0.0):
-        raise ValueError(f"max_force must be a positive force, got {max_force!r} N")
-    if not (math.isfinite(resolution) and 0.0 < resolution < max_force):
-        raise ValueError(f"resolution must be in (0, max_force), got {resolution!r} N")
-    if parallel_candidates < 1:
-        raise ValueError(f"parallel_candidates must be >= 1, got {parallel_candidates!r}")
+    _check_search(max_force, resolution, parallel_candidates)
     executor = executor if executor is not None else _InlineExecutor()
     expected = _expected_runs(max_force, resolution, parallel_candidates)
     report = progress or (lambda fraction: None)
-    tried: list[tuple[float, bool]] = []
-    ends = [0.0, max_force]
-    for force, recovered in zip(ends, _evaluate(executor, verdict, query, ends)):
-        tried.append((force, recovered))
-    if not tried[0][1]:
-        return MaxPushResult(query, 0.0, tried, fallen_above_N=0.0)
-    if tried[1][1]:
-        return MaxPushResult(query, max_force, tried, fallen_above_N=None)
+    trials = _evaluate(executor, run, query, [0.0, max_force])
+    if not trials[0].recovered:
+        return MaxPushResult(query, 0.0, trials, fallen_above_N=0.0)
+    if trials[1].recovered:
+        return MaxPushResult(query, max_force, trials, fallen_above_N=None)
     low, high = 0.0, max_force
-    while high - low > resolution:
+    stop = stop_requested or (lambda: False)
+    while high - low > resolution and not stop():
         count = parallel_candidates
         # Round the candidates to 0.1 N so the forces tried read well in reports.
         candidates = [round(low + (high - low) * (index + 1) / (count + 1), 1) for index in range(count)]
         candidates = [force for force in dict.fromkeys(candidates) if low < force < high]
         if not candidates:
             break
-        verdicts = _evaluate(executor, verdict, query, candidates)
-        tried.extend(zip(candidates, verdicts))
-        report(min(1.0, len(tried) / expected))
-        for force, recovered in zip(candidates, verdicts):
-            if recovered:
-                low = max(low, force)
-        high = min([force for force, recovered in zip(candidates, verdicts) if not recovered and force > low] + [high])
-    return MaxPushResult(query, low, tried, fallen_above_N=high)
+        new = _evaluate(executor, run, query, candidates)
+        trials.extend(new)
+        report(min(1.0, len(trials) / expected))
+        low = max([low] + [trial.force_N for trial in new if trial.recovered])
+        high = min([high] + [trial.force_N for trial in new if not trial.recovered and trial.force_N > low])
+    return MaxPushResult(query, low, trials, fallen_above_N=high)
+
+
+def _check_search(max_force: float, resolution: float, parallel_candidates: int) -> None:
+    if not (math.isfinite(max_force) and max_force > 0.0):
+        raise ConfigError(f"max_force must be a positive force, got {max_force!r} N")
+    if not (math.isfinite(resolution) and 0.0 < resolution < max_force):
+        raise ConfigError(f"resolution must be in (0, max_force), got {resolution!r} N")
+    if parallel_candidates < 1:
+        raise ConfigError(f"parallel_candidates must be >= 1, got {parallel_candidates!r}")
 
 
 def _expected_runs(max_force: float, resolution: float, candidates: int) -> int:
@@ -159,72 +229,97 @@ def _expected_runs(max_force: float, resolution: float, candidates: int) -> int:
 
 
 def _parallel_searches(
-    queries: Sequence[MaxPushQuery], verdict: Verdict, pool: Executor, max_force: float, resolution: float,
-    progress: Callable[[float], None],
+    queries: Sequence[MaxPushQuery], run: TrialRunner, pool: Executor, max_force: float, resolution: float,
+    progress: Callable[[float], None], stop: Callable[[], bool],
 ) -> list[MaxPushResult]:
     """Bisection of several queries at once: every round evaluates the current midpoint of each open search."""
-    tried: list[list[tuple[float, bool]]] = [[] for _ in queries]
-    ends = [pool.submit(verdict, query, force) for query in queries for force in (0.0, max_force)]
+    trials: list[list[Trial]] = [[] for _ in queries]
+    ends = [pool.submit(run, query, force) for query in queries for force in (0.0, max_force)]
     low = [0.0] * len(queries)
     high: list[float | None] = [max_force] * len(queries)
     open_searches = []
-    for index, query in enumerate(queries):
-        at_zero, at_max = bool(ends[2 * index].result()), bool(ends[2 * index + 1].result())
-        tried[index] += [(0.0, at_zero), (max_force, at_max)]
-        if not at_zero:
+    for index in range(len(queries)):
+        at_zero, at_max = ends[2 * index].result(), ends[2 * index + 1].result()
+        trials[index] += [at_zero, at_max]
+        if not at_zero.recovered:
             high[index] = 0.0
-        elif at_max:
+        elif at_max.recovered:
             low[index], high[index] = max_force, None
         else:
             open_searches.append(index)
-    while open_searches:
+    while open_searches and not stop():
         forces = {index: round((low[index] + high[index]) / 2.0, 1) for index in open_searches}  # type: ignore[operator]
-        futures = {index: pool.submit(verdict, queries[index], force) for index, force in forces.items()}
+        futures = {index: pool.submit(run, queries[index], force) for index, force in forces.items()}
         for index, future in futures.items():
-            recovered = bool(future.result())
-            tried[index].append((forces[index], recovered))
-            if recovered:
+            trial = future.result()
+            trials[index].append(trial)
+            if trial.recovered:
                 low[index] = forces[index]
             else:
                 high[index] = forces[index]
         open_searches = [i for i in open_searches if high[i] - low[i] > resolution]  # type: ignore[operator]
-        done = sum(len(runs) for runs in tried)
+        done = sum(len(runs) for runs in trials)
         progress(min(1.0, done / (len(queries) * _expected_runs(max_force, resolution, 1))))
-    return [MaxPushResult(query, low[i], tried[i], fallen_above_N=high[i]) for i, query in enumerate(queries)]
+    return [MaxPushResult(query, low[i], trials[i], fallen_above_N=high[i]) for i, query in enumerate(queries)]
 
 
 def sweep_max_push(
     queries: Sequence[MaxPushQuery],
-    verdict: Verdict,
+    run: TrialRunner,
     *,
     processes: int = 2,
     max_force: float = DEFAULT_MAX_FORCE,
     resolution: float = DEFAULT_RESOLUTION,
     progress: Callable[[float], None] | None = None,
+    stop_requested: Callable[[], bool] | None = None,
 ) -> list[MaxPushResult]:
     """Max push of several queries, all runs spread over ``processes`` worker processes.
 
     With one query the workers evaluate ``processes`` candidate forces per round; with several, the queries'
-    searches share the pool round by round.
+    searches share the pool round by round. ``stop_requested`` ends every search after its current round (the
+    workers ignore Ctrl-C: the caller decides).
     """
     if processes < 1:
-        raise ValueError(f"processes must be >= 1, got {processes!r}")
+        raise ConfigError(f"processes must be >= 1, got {processes!r}")
+    _check_search(max_force, resolution, 1)
     # A fresh process per run: a verdict must never depend on which runs a worker did before (see the note in
     # sim/closed_loop.py), so the search stays reproducible.
-    with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1) as pool:
+    stop = stop_requested or (lambda: False)
+    with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1, initializer=_ignore_interrupts) as pool:
         if processes == 1:
-            return [
-                find_max_push(query, verdict, max_force=max_force, resolution=resolution, executor=pool,
+            results = [
+                find_max_push(query, run, max_force=max_force, resolution=resolution, executor=pool,
                               progress=None if progress is None else
-                              (lambda f, i=index: progress((i + f) / len(queries))))
+                              (lambda f, i=index: progress((i + f) / len(queries))), stop_requested=stop)
                 for index, query in enumerate(queries)
             ]
-        if len(queries) == 1:
-            return [
-                find_max_push(
-                    queries[0], verdict, max_force=max_force, resolution=resolution,
-                    parallel_candidates=processes, executor=pool, progress=progress,
-                )
-            ]
-        # Several searches side by side, round by round: each round submits the candidates of every search.
-        return _parallel_searches(queries, verdict, pool, max_force, resolution, progress or (lambda fraction: None))
+        elif len(queries) == 1:
+            results = [find_max_push(queries[0], run, max_force=max_force, resolution=resolution,
+                                     parallel_candidates=processes, executor=pool, progress=progress,
+                                     stop_requested=stop)]
+        else:  # several searches side by side, round by round
+            results = _parallel_searches(queries, run, pool, max_force, resolution, progress or (lambda f: None),
+                                         stop)
+    return results
+
+
+def _ignore_interrupts() -> None:
+    """Worker initialiser: Ctrl-C goes to the parent, which ends the search between rounds."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def push_trial(query: MaxPushQuery, force_N: float) -> Trial:
+    """Run the query's scenario with a push of ``force_N`` [N] (in this process) and return its trial."""
+    from scenarios.run import run_experiment
+
+    result = run_experiment(query.experiment(force_N))
+    return Trial(force_N, result.verdict, result.verdict_reason)
+
+
+def with_mass(results: list[MaxPushResult], mass_kg: float) -> list[MaxPushResult]:
+    """The results with the robot's mass set (for their velocity changes)."""
+    for result in results:
+        result.mass_kg = mass_kg
+    return results

@@ -19,7 +19,14 @@ import numpy as np
 
 from controller.config import ContactConfig
 from controller.contact_schedule import ContactSchedule, StepTiming
-from controller.reference import LEFT, RIGHT, ControllerReference, FootReference, MeasuredState
+from controller.reference import (
+    LEFT,
+    RIGHT,
+    ControllerReference,
+    FootReference,
+    MeasuredState,
+    scheduled_touchdowns,
+)
 from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan
 
 SIDE_INDEX = {"left": LEFT, "right": RIGHT}
@@ -36,16 +43,16 @@ class NmpcLoopConfig:
         blend_time: duration (s) over which the jump between the previous reference and a new plan is faded out.
         rate_filter_time_constant: first-order filter (s) on the finite-difference rates of the measured body angles.
         solver: QP solver of the SQP (``proxqp`` or ``quadprog``).
-        body_angle_feedback: feed the measured pelvis roll/pitch (and rates) to the NMPC (True), or the body
-            angles of the current reference (False: the flywheel state is the planner's own, the controller
-            tracks it).
+        body_angle_feedback: feed the measured roll/pitch of the body that realises the body angles (and their
+            rates) to the NMPC (True), or the body angles of the current reference (False, what the closed loop
+            runs: the flywheel state is the planner's own and the controller tracks it; docs/tuning.md).
     """
 
     update_period: float = 0.1
     blend_time: float = 0.3
     rate_filter_time_constant: float = 0.01
     solver: str = "proxqp"
-    body_angle_feedback: bool = True
+    body_angle_feedback: bool = False
 
     def __post_init__(self) -> None:
         for name in ("update_period", "blend_time", "rate_filter_time_constant"):
@@ -226,7 +233,7 @@ class NmpcReference:
                 time=t,
                 solve_time_s=plan.stats.solve_time_s,
                 iterations=plan.stats.iterations,
-                status=plan.stats.status,
+                status=plan.stats.label,
                 epsilon=plan.stats.epsilon,
                 slacks=plan.slacks.copy(),
                 step_location=plan.step_locations[0].copy(),
@@ -276,40 +283,123 @@ class NmpcReference:
             (feet[0], feet[1]), momentum_rate,
         )
 
-    def series(self) -> dict:
-        """The 10 Hz update series (JSON-ready lists) for recordings and plots."""
-        records = self.updates
-        return {
-            "t": [r.time for r in records],
-            "slacks": [r.slacks.tolist() for r in records],
-            "step_location": [r.step_location.tolist() for r in records],
-            "step_location_ref": [r.step_location_ref.tolist() for r in records],
-            "final_dcm_offset": [r.final_dcm_offset.tolist() for r in records],
-            "final_dcm_in_horizon": [r.final_dcm_in_horizon for r in records],
-            "dcm_bounds": [r.dcm_bounds.tolist() for r in records],
-            "planned_cop": [r.planned_cop.tolist() for r in records],
-            "support_location": [r.support_location.tolist() for r in records],
-            "support_side": [r.support_side for r in records],
-            "solve_ms": [r.solve_time_s * 1e3 for r in records],
-            "iterations": [r.iterations for r in records],
-            "status": [r.status for r in records],
-        }
+    def steps_completed(self, t: float) -> int:
+        """Steps whose scheduled touch-down is at or before ``t`` [s]."""
+        return scheduled_touchdowns([step.touchdown_time for step in self.schedule.steps], t)
 
-    # -- figures ------------------------------------------------------------------------------------------------
-    def figures(self) -> dict:
-        """Solve-time statistics, slacks and DCM-offset checks of the updates so far (JSON-ready)."""
+    def report(self) -> "NmpcReport":
+        """The updates so far, as figures and a 10 Hz series."""
+        return NmpcReport.of(self.updates)
+
+
+@dataclass(frozen=True)
+class NmpcSeries:
+    """The NMPC updates of a run (10 Hz), one row per update (world frame, SI units).
+
+    Attributes:
+        t: (n,) update times [s].
+        slacks: (n, 4) CoP slacks (xi_xl, xi_xu, xi_yl, xi_yu) [m].
+        step_location, step_location_ref: (n, 3) the adjusted next footstep and its reference [m].
+        final_dcm_offset: (n, 2) planned final DCM of the step minus the next footstep (10) [m].
+        final_dcm_in_horizon: (n,) whether the current step ends inside the horizon.
+        dcm_bounds: (n, 4) bounds of (11) [m].
+        planned_cop: (n, 2) the plan's CoP at its first sample [m].
+        support_location: (n, 3) the plan's support foot at its first sample [m].
+        support_side: the stance side of each update.
+        solve_ms: (n,) wall time of each update [ms].
+        iterations: (n,) SQP iterations.
+        status: the status label of each update (``solved``, ``max_iterations``, ..., ``_relaxed`` suffix).
+    """
+
+    t: np.ndarray
+    slacks: np.ndarray
+    step_location: np.ndarray
+    step_location_ref: np.ndarray
+    final_dcm_offset: np.ndarray
+    final_dcm_in_horizon: np.ndarray
+    dcm_bounds: np.ndarray
+    planned_cop: np.ndarray
+    support_location: np.ndarray
+    support_side: tuple[str, ...]
+    solve_ms: np.ndarray
+    iterations: np.ndarray
+    status: tuple[str, ...]
+
+    def to_json(self) -> dict[str, list]:
+        """JSON-ready lists."""
+        return {name: (list(value) if isinstance(value, tuple) else value.tolist())
+                for name, value in ((n, getattr(self, n)) for n in self.__dataclass_fields__)}
+
+
+@dataclass(frozen=True)
+class NmpcReport:
+    """What the NMPC did over a run.
+
+    Attributes:
+        updates: number of updates.
+        solve_ms_median, solve_ms_p99: update wall time [ms] (NaN without updates).
+        iterations_median, iterations_max: SQP iterations per update.
+        statuses: count of each status label.
+        not_converged: updates that stopped at the iteration cap or on a failed QP (their labels' counts).
+        max_cop_slack_m: largest CoP slack over the updates [m].
+        series: the updates, row by row.
+    """
+
+    updates: int
+    solve_ms_median: float
+    solve_ms_p99: float
+    iterations_median: float
+    iterations_max: int
+    statuses: dict[str, int]
+    max_cop_slack_m: float
+    series: NmpcSeries
+
+    @classmethod
+    def of(cls, records: list[NmpcUpdateRecord]) -> "NmpcReport":
+        """Figures and series of the update records."""
+        series = NmpcSeries(
+            t=np.array([r.time for r in records]),
+            slacks=np.array([r.slacks for r in records]).reshape(-1, 4),
+            step_location=np.array([r.step_location for r in records]).reshape(-1, 3),
+            step_location_ref=np.array([r.step_location_ref for r in records]).reshape(-1, 3),
+            final_dcm_offset=np.array([r.final_dcm_offset for r in records]).reshape(-1, 2),
+            final_dcm_in_horizon=np.array([r.final_dcm_in_horizon for r in records], dtype=bool),
+            dcm_bounds=np.array([r.dcm_bounds for r in records]).reshape(-1, 4),
+            planned_cop=np.array([r.planned_cop for r in records]).reshape(-1, 2),
+            support_location=np.array([r.support_location for r in records]).reshape(-1, 3),
+            support_side=tuple(r.support_side for r in records),
+            solve_ms=np.array([r.solve_time_s * 1e3 for r in records]),
+            iterations=np.array([r.iterations for r in records], dtype=int),
+            status=tuple(r.status for r in records),
+        )
+        statuses: dict[str, int] = {}
+        for label in series.status:
+            statuses[label] = statuses.get(label, 0) + 1
+        solve = series.solve_ms
+        return cls(
+            updates=len(records),
+            solve_ms_median=float(np.median(solve)) if solve.size else math.nan,
+            solve_ms_p99=float(np.percentile(solve, 99)) if solve.size else math.nan,
+            iterations_median=float(np.median(series.iterations)) if records else math.nan,
+            iterations_max=int(series.iterations.max()) if records else 0,
+            statuses=statuses,
+            max_cop_slack_m=float(np.abs(series.slacks).max()) if records else 0.0,
+            series=series,
+        )
+
+    @property
+    def not_converged(self) -> int:
+        """Updates that did not reach the termination rule (12): iteration cap or a failed QP."""
+        return sum(count for label, count in self.statuses.items() if not label.startswith("solved"))
+
+    def figures_json(self) -> dict:
+        """The figures under the JSON names of the run result."""
         if not self.updates:
             return {"nmpc_updates": 0}
-        solve_ms = np.array([record.solve_time_s for record in self.updates]) * 1e3
-        slacks = np.array([record.slacks for record in self.updates])
-        statuses: dict[str, int] = {}
-        for record in self.updates:
-            statuses[record.status] = statuses.get(record.status, 0) + 1
         return {
-            "nmpc_updates": len(self.updates),
-            "nmpc_solve_ms": {"median": float(np.median(solve_ms)), "p99": float(np.percentile(solve_ms, 99))},
-            "nmpc_iterations": {"median": float(np.median([r.iterations for r in self.updates])),
-                                "max": int(max(r.iterations for r in self.updates))},
-            "nmpc_statuses": statuses,
-            "max_cop_slack_m": float(np.max(np.abs(slacks))),
+            "nmpc_updates": self.updates,
+            "nmpc_solve_ms": {"median": self.solve_ms_median, "p99": self.solve_ms_p99},
+            "nmpc_iterations": {"median": self.iterations_median, "max": self.iterations_max},
+            "nmpc_statuses": dict(self.statuses),
+            "max_cop_slack_m": self.max_cop_slack_m,
         }

@@ -1,42 +1,42 @@
-"""MuJoCo side of the stack: scenes, state conversion, contact/CoP measurement, pushes, fall detection.
+"""MuJoCo side of the stack, and nothing else: scenes and terrain, state conversion, contact forces and the measured
+CoP, pushes, falls, numerical health, and the closed loop that ticks the controller against MuJoCo.
 
-Importing this package first pins OpenBLAS to one thread (unless the environment says otherwise): the QPs are
-small, threads only add overhead, and with several threads the summation order, hence the closed loop, varies
-from run to run. It takes effect only if numpy is not imported yet (run_sim.py and the tests import it first).
+The planner, the scenarios and the outputs live above it (``planner``, ``scenarios``, ``viz``, ``cli``).
 """
 
-import os
-
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
+from sim.closed_loop import ClosedLoop, Ending, LoopOutcome, Termination
 from sim.contacts import ContactMeasurement, ContactSensor, FootContact
 from sim.falls import Fall, FallConfig, FallDetector
+from sim.health import HealthLimits, HealthMonitor
 from sim.push import Push, PushSchedule
-from sim.scene import FEET_TYPES, MODEL_DIR, ROBOT_XML, SCENES, load_model, load_spec
-from sim.state import (
-    base_velocity_map,
-    mujoco_to_pinocchio,
-    pinocchio_to_mujoco,
-    quat_to_rotation,
-)
+from sim.scene import FEET_TYPES, MODEL_DIR, ROBOT_XML, SCENES, RobotFacts, load_model, load_spec, reset_to_keyframe
+from sim.state import base_velocity_map, mujoco_to_pinocchio, pinocchio_to_mujoco, quat_to_rotation
 
 __all__ = [
+    "ClosedLoop",
     "ContactMeasurement",
     "ContactSensor",
+    "Ending",
     "FEET_TYPES",
     "Fall",
     "FallConfig",
     "FallDetector",
     "FootContact",
+    "HealthLimits",
+    "HealthMonitor",
+    "LoopOutcome",
     "MODEL_DIR",
     "Push",
     "PushSchedule",
     "ROBOT_XML",
+    "RobotFacts",
     "SCENES",
+    "Termination",
     "base_velocity_map",
     "load_model",
     "load_spec",
     "mujoco_to_pinocchio",
     "pinocchio_to_mujoco",
     "quat_to_rotation",
+    "reset_to_keyframe",
 ]

@@ -1,4 +1,4 @@
-"""Fall detection: pelvis too low, a non-foot geom touching the environment, or the torso tilted too far."""
+"""Fall detection: the pelvis too low or the torso tilted too far (a non-foot contact is sensed by the contacts)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from sim.contacts import ContactMeasurement
-from sim.scene import SOLE_SITES
+from controller.robot_description import COMAN
 
 
 @dataclass(frozen=True)
@@ -26,8 +25,8 @@ class FallConfig:
 
     min_pelvis_height: float = 0.30
     max_torso_tilt: float = math.radians(45.0)
-    pelvis_body: str = "Waist"
-    torso_body: str = "DWYTorso"
+    pelvis_body: str = COMAN.pelvis
+    torso_body: str = COMAN.torso
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.min_pelvis_height) and self.min_pelvis_height > 0.0):
@@ -54,12 +53,11 @@ class FallDetector:
         self.config = config
         self._pelvis = model.body(config.pelvis_body).id
         self._torso = model.body(config.torso_body).id
-        self._soles = [model.site(name).id for name in SOLE_SITES.values()]
+        self._soles = [model.site(name).id for name in COMAN.sole_sites]
 
-    def check(self, data: mujoco.MjData, contacts: ContactMeasurement | None = None) -> Fall | None:
-        """Return the first fall reason found in ``data``, or None; ``contacts`` adds the non-foot-contact test."""
-        if contacts is not None and contacts.non_foot_floor_contacts:
-            return Fall("non_foot_contact", f"{', '.join(contacts.non_foot_floor_contacts)} touched the environment")
+    def check(self, data: mujoco.MjData) -> Fall | None:
+        """Return the first fall reason found in ``data`` (pelvis too low, torso tilted), or None. Contacts of
+        robot geoms other than the soles are the other kind of fall: see ``ContactSensor.non_foot_contacts``."""
         sole_height = min(float(data.site_xpos[site][2]) for site in self._soles)
         pelvis_height = float(data.xpos[self._pelvis][2]) - sole_height
         if pelvis_height < self.config.min_pelvis_height:

@@ -1,9 +1,10 @@
-"""External pushes applied through ``data.xfrc_applied`` and switched off exactly.
+"""External pushes: the one push type of the stack, and its application through ``data.xfrc_applied``.
 
-A push acts during ``[start_time, start_time + duration)``. MuJoCo keeps ``xfrc_applied`` until it is
-overwritten, so :meth:`PushSchedule.apply` must be called before every ``mj_step``: it writes the sum of the
-active pushes of each managed body and zero otherwise. With a fixed timestep ``dt`` a push of duration ``T``
-is active for exactly ``round(T / dt)`` steps, so the impulse delivered is ``F * T``.
+A :class:`Push` is a constant horizontal force on a body during ``[time_s, time_s + duration_s)``. It is what the
+command line parses, what the scenarios validate and record, and what MuJoCo receives. MuJoCo keeps
+``xfrc_applied`` until it is overwritten, so :meth:`PushSchedule.apply` must be called before every ``mj_step``: it
+writes the sum of the active pushes of each managed body and zero otherwise. With a fixed timestep ``dt`` a push of
+duration ``T`` is active for exactly ``round(T / dt)`` steps, so the impulse delivered is ``F * T``.
 """
 
 from __future__ import annotations
@@ -15,73 +16,78 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-DEFAULT_PUSH_BODY = "Waist"
+from controller.robot_description import COMAN
+
+DEFAULT_PUSH_BODY = COMAN.pelvis
 """Body the paper pushes: the pelvis."""
 
 
 @dataclass(frozen=True)
 class Push:
-    """A constant world-frame force applied at a body's centre of mass for a while.
+    """A constant horizontal world-frame force applied at a body's centre of mass for a while.
 
     Attributes:
-        force: force vector (N, world frame).
-        start_time: simulation time (s) at which the push starts.
-        duration: push length (s), >= 0.
+        force_N: magnitude of the force [N], >= 0.
+        direction_deg: direction of the force in the ground plane [deg], 0 = +x forward, 90 = +y left.
+        time_s: simulation time at which the push starts [s], >= 0.
+        duration_s: how long it acts [s], > 0.
         body: name of the pushed body.
     """
 
-    force: tuple[float, float, float]
-    start_time: float
-    duration: float
+    force_N: float
+    direction_deg: float
+    time_s: float
+    duration_s: float
     body: str = DEFAULT_PUSH_BODY
 
     def __post_init__(self) -> None:
-        force = tuple(float(value) for value in np.asarray(self.force, dtype=float).ravel())
-        if len(force) != 3:
-            raise ValueError(f"push force must have 3 components (N), got {self.force!r}")
-        if not all(math.isfinite(value) for value in force):
-            raise ValueError(f"push force must be finite, got {self.force!r} N")
-        if not math.isfinite(self.start_time) or self.start_time < 0.0:
-            raise ValueError(f"push start_time must be a finite time >= 0, got {self.start_time!r} s")
-        if not math.isfinite(self.duration) or self.duration < 0.0:
-            raise ValueError(f"push duration must be a finite time >= 0, got {self.duration!r} s")
-        object.__setattr__(self, "force", force)
+        for name in ("force_N", "direction_deg", "time_s", "duration_s"):
+            value = float(getattr(self, name))
+            if not math.isfinite(value):
+                raise ValueError(f"push {name} must be finite, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, value)
+        if self.force_N < 0.0:
+            raise ValueError(f"push force_N must be >= 0, got {self.force_N!r} N")
+        if self.time_s < 0.0:
+            raise ValueError(f"push time_s must be >= 0, got {self.time_s!r} s")
+        if self.duration_s <= 0.0:
+            raise ValueError(f"push duration_s must be > 0, got {self.duration_s!r} s")
 
     @classmethod
-    def horizontal(
-        cls,
-        magnitude: float,
-        direction_deg: float,
-        start_time: float,
-        duration: float,
-        body: str = DEFAULT_PUSH_BODY,
-    ) -> "Push":
-        """A horizontal push of ``magnitude`` (N) towards ``direction_deg`` (deg, 0 = +x forward, 90 = +y left)."""
-        if not math.isfinite(magnitude) or magnitude < 0.0:
-            raise ValueError(f"push magnitude must be a finite force >= 0, got {magnitude!r} N")
-        if not math.isfinite(direction_deg):
-            raise ValueError(f"push direction must be finite, got {direction_deg!r} deg")
-        angle = math.radians(direction_deg)
-        return cls((magnitude * math.cos(angle), magnitude * math.sin(angle), 0.0), start_time, duration, body)
+    def from_vector(cls, force_xy: Sequence[float], time_s: float, duration_s: float,
+                    body: str = DEFAULT_PUSH_BODY) -> "Push":
+        """The push of a horizontal force vector (f_x, f_y) [N]."""
+        fx, fy = (float(value) for value in force_xy)
+        return cls(math.hypot(fx, fy), math.degrees(math.atan2(fy, fx)), time_s, duration_s, body)
 
     @property
-    def end_time(self) -> float:
-        """Time (s) at which the push stops."""
-        return self.start_time + self.duration
+    def force(self) -> np.ndarray:
+        """The force vector (3,) in the world frame [N]."""
+        angle = math.radians(self.direction_deg)
+        return np.array([self.force_N * math.cos(angle), self.force_N * math.sin(angle), 0.0])
 
     @property
-    def magnitude(self) -> float:
-        """Norm of the force (N)."""
-        return float(np.linalg.norm(self.force))
+    def end_s(self) -> float:
+        """Time at which the push stops [s]."""
+        return self.time_s + self.duration_s
+
+    @property
+    def impulse_Ns(self) -> float:
+        """Magnitude of the impulse F T [N s]."""
+        return self.force_N * self.duration_s
+
+    def delta_v(self, mass_kg: float) -> float:
+        """Velocity change the push gives a body of ``mass_kg`` [m/s]: impulse over mass."""
+        return self.impulse_Ns / mass_kg
 
     def is_active(self, time: float, timestep: float = 0.0) -> bool:
         """Whether the push acts during the step starting at ``time``; half a step of tolerance absorbs round-off."""
         tolerance = 0.5 * timestep
-        return self.start_time - tolerance <= time < self.end_time - tolerance
+        return self.time_s - tolerance <= time < self.end_s - tolerance
 
 
 class PushSchedule:
-    """Applies a list of pushes to a MuJoCo model step by step."""
+    """Applies a list of pushes to a MuJoCo model step by step, and counts the steps each was applied."""
 
     def __init__(self, model: mujoco.MjModel, pushes: Sequence[Push] = ()) -> None:
         self.model = model
@@ -93,13 +99,16 @@ class PushSchedule:
                 raise ValueError(f"push body {push.body!r} is not a body of the model")
             self._body_ids.append(body_id)
         self._managed = sorted(set(self._body_ids))
+        self._forces = [push.force for push in self.pushes]
+        self.applied_steps = [0] * len(self.pushes)
+        self._zero = np.zeros(3)
 
     def active_force(self, time: float) -> np.ndarray:
         """Sum of the active push forces (N, world) at ``time``."""
         total = np.zeros(3)
-        for push in self.pushes:
+        for push, force in zip(self.pushes, self._forces):
             if push.is_active(time, self.model.opt.timestep):
-                total += push.force
+                total += force
         return total
 
     def apply(self, data: mujoco.MjData) -> bool:
@@ -107,8 +116,9 @@ class PushSchedule:
         for body_id in self._managed:
             data.xfrc_applied[body_id, :] = 0.0
         any_active = False
-        for push, body_id in zip(self.pushes, self._body_ids):
+        for index, (push, body_id) in enumerate(zip(self.pushes, self._body_ids)):
             if push.is_active(data.time, self.model.opt.timestep):
-                data.xfrc_applied[body_id, 0:3] += push.force
+                data.xfrc_applied[body_id, 0:3] += self._forces[index]
+                self.applied_steps[index] += 1
                 any_active = True
         return any_active

@@ -14,6 +14,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from controller.robot_description import COMAN
+
 MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "coman_mjcf"
 """Folder of the MJCF model."""
 ROBOT_XML = MODEL_DIR / "coman.xml"
@@ -23,9 +25,9 @@ SCENE_XML = MODEL_DIR / "scene.xml"
 
 FEET_TYPES = ("finite", "point")
 """Foot variants: ``finite`` = the real 0.20 x 0.10 m sole box, ``point`` = one small sphere per foot."""
-SOLE_GEOMS = {"left": "l_sole_geom", "right": "r_sole_geom"}
+SOLE_GEOMS = dict(zip(("left", "right"), COMAN.sole_geoms))
 """Names of the sole collision geoms in ``coman.xml``."""
-SOLE_SITES = {"left": "l_sole", "right": "r_sole"}
+SOLE_SITES = dict(zip(("left", "right"), COMAN.sole_sites))
 """Names of the sole-centre sites in ``coman.xml``."""
 POINT_FOOT_RADIUS = 0.01
 """Radius (m) of the point-foot contact sphere."""
@@ -177,6 +179,38 @@ def load_spec(
     return spec
 
 
+@dataclass(frozen=True)
+class RobotFacts:
+    """What the simulation layers need to know of the robot, read from a compiled model.
+
+    Attributes:
+        mass_kg: total mass of the robot [kg].
+        gravity: magnitude of the model's gravity [m/s^2].
+        sole_half_sizes: (2, 2) half length and half width of the left and right sole contact [m] (the sphere
+            radius for point feet).
+        point_feet: the soles are small spheres.
+    """
+
+    mass_kg: float
+    gravity: float
+    sole_half_sizes: np.ndarray
+    point_feet: bool
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel) -> "RobotFacts":
+        """The facts of ``model`` (a scene compiled by :func:`load_model`)."""
+        pelvis = model.body(COMAN.pelvis).id
+        halves, point = [], False
+        for name in COMAN.sole_geoms:
+            geom = model.geom(name)
+            if int(geom.type[0]) == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+                point = True
+                halves.append([float(geom.size[0])] * 2)
+            else:
+                halves.append([float(geom.size[0]), float(geom.size[1])])
+        return cls(float(model.body_subtreemass[pelvis]), float(-model.opt.gravity[2]), np.array(halves), point)
+
+
 def load_model(
     scene: str = "flat",
     feet: str = "finite",
@@ -185,3 +219,18 @@ def load_model(
 ) -> mujoco.MjModel:
     """Compile a named scene into a :class:`mujoco.MjModel` (see :func:`load_spec` for the arguments)."""
     return load_spec(scene, feet, terrain, scene_path).compile()
+
+
+SEED_JOINT_VELOCITY_STD = 1e-3
+"""Standard deviation of the initial joint-velocity perturbation drawn for a non-zero seed [rad/s]."""
+
+
+def reset_to_keyframe(model: mujoco.MjModel, data: mujoco.MjData, seed: int = 0,
+                      keyframe: str = COMAN.keyframe) -> None:
+    """Put ``data`` at the keyframe, at rest, with a small random joint velocity when ``seed`` is not 0 (the
+    same seed gives the same perturbation)."""
+    mujoco.mj_resetDataKeyframe(model, data, model.key(keyframe).id)
+    if seed:
+        rng = np.random.default_rng(seed)
+        data.qvel[6:] += rng.normal(0.0, SEED_JOINT_VELOCITY_STD, model.nv - 6)
+    mujoco.mj_forward(model, data)

@@ -1,6 +1,6 @@
 """State conversion between MuJoCo and Pinocchio for a free-floating robot.
 
-Conventions (see ``shared/reference/stack_notes.md``):
+Conventions (MuJoCo 4 and Pinocchio 4; ``tests/model/test_mujoco_pinocchio.py`` checks them):
 
 * base quaternion: MuJoCo ``qpos[3:7]`` is (w, x, y, z); Pinocchio ``q[3:7]`` is (x, y, z, w);
 * base linear velocity: MuJoCo ``qvel[0:3]`` is expressed in the world frame, Pinocchio ``v[0:3]``

@@ -2,11 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
-# Before numpy loads: one OpenBLAS thread keeps the closed loop bit-for-bit deterministic (see sim/__init__.py).
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
 import sys
 from pathlib import Path
 

@@ -2,7 +2,7 @@
   COMAN (IIT COmpliant huMANoid), 23-DoF primitive-geometry MJCF.
 
   Kinematics, limits and inertials: iit-coman-ros-pkg (ADVRHumanoids, BSD-3-Clause),
-  as tabulated in /work/shared/reference/coman_params.md. Every number's provenance
+  from its xacro expanded with xacro 2.1.1 (see README.md). Every number's provenance
   is listed in README.md next to this file. Lengths m, masses kg, inertia kg m^2,
   angles rad, torques N m.
 -->
@@ -21,7 +21,7 @@
       <joint armature="0.01" damping="0.1" frictionloss="0"/>
       <motor gear="1"/>
       <site group="5" size="0.005" rgba="1 0 0 1"/>
-      <!-- Torque-limit classes (engineering estimates, coman_params.md "Torque/velocity
+      <!-- Torque-limit classes (engineering estimates, the parameter tables, "Torque/velocity
            limits"): the same bound clamps the motor input and the joint actuator force. -->
       <default class="tau55">
         <joint actuatorfrcrange="-55 55"/>

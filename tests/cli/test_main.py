@@ -1,81 +1,166 @@
-"""The command line: help lists every scenario with a unit on every option; bad input exits 2 with a clear message;
-a short run writes the JSON fields other scripts rely on."""
+"""The command line never runs another experiment than asked: every option is applied (read back from the JSON)
+or refused with one line and exit status 2 before the run starts; Ctrl-C keeps what was produced."""
 
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
-def run_cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+def run_cli(*args: str, env: dict[str, str] | None = None, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(ROOT / "run_sim.py"), *args], capture_output=True, text=True,
-                          cwd=ROOT, env=env, timeout=300)
+                          cwd=cwd, env=env, timeout=600)
 
 
-def test_help_lists_scenarios_and_units():
+def run_main(capsys, *args: str) -> tuple[int, str, str]:
+    """``run_sim.py ARGS`` in this process: (exit status, stdout, stderr)."""
+    from cli.main import main
+
+    status = main(list(args))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def run_json(tmp_path: Path, *args: str) -> dict:
+    path = tmp_path / "out.json"
+    out = run_cli(*args, "--json", str(path), "--no-output", "--quiet")
+    assert out.returncode == 0, out.stderr
+    return json.loads(path.read_text())
+
+
+def test_help_lists_scenarios_and_a_scenarios_help_its_defaults():
     out = run_cli("--help")
     assert out.returncode == 0
     for name in ("step-in-place", "push", "walk", "stairs", "passage", "point-feet", "max-push", "stand",
                  "ipf-stairs-push", "ipf-point-feet"):
         assert f"  {name} " in out.stdout
-    for unit in ("newtons", "degrees", "seconds"):
-        assert unit in out.stdout
+    push = run_cli("push", "--help")
+    assert push.returncode == 0
+    assert "150 N toward 0 deg at 2.4 s for 0.1 s" in push.stdout and "duration   10 s" in push.stdout
+    assert "0.8 s period" in push.stdout and "feet       finite" in push.stdout
+    passage = run_cli("passage", "--help").stdout
+    assert "0.3 s period" in passage and "feet       point" in passage and "not on this terrain" in passage
 
 
 @pytest.mark.parametrize(
     "args, message",
     [
         (("moonwalk",), "moonwalk"),
-        (("push", "--push-force", "nan"), "nan"),
-        (("push", "--push-duration", "-0.1"), "-0.1"),
+        (("push", "--push-force", "nan"), "--push-force: must be finite"),
+        (("push", "--push-duration", "-0.1"), "--push-duration: must be a positive time"),
+        (("push", "--push-duration", "0"), "--push-duration: must be a positive time"),
         (("push", "--strategies", "ankle,teleport"), "teleport"),
-        (("push", "--push-direction", "0,90"), "max-push"),
+        (("push", "--strategies", ""), "--strategies"),
+        (("push", "--push-direction", "0,90"), "--push-direction: must be a number"),
         (("stairs", "--planner", "lip"), "LIP baseline"),
+        (("push", "--duration", "2"), "does not fall inside the 2 s run"),
+        (("push", "--push-time", "5", "--duration", "3"), "does not fall inside the 3 s run"),
+        (("push", "--push-force", "1e9"), "times the robot's weight"),
+        (("push", "--push-force", "0", "--push-time", "1.0"), "--push-time has no effect"),
+        (("step-in-place", "--push-time", "1.0"), "has no push to change"),
+        (("stand", "--strategies", "ankle"), "unrecognized arguments: --strategies"),
+        (("ipf-stairs-push", "--push-force", "10"), "unrecognized arguments: --push-force"),
+        (("push", "--planner", "lip", "--strategies", "ankle"), "NMPC only"),
+        (("push", "--plot", "out.txt"), "--plot"),
+        (("push", "--rrd", "out.mp4"), "must end in .rrd"),
+        (("push", "--video", "out.avi"), "must end in .mp4"),
     ],
 )
-def test_bad_input_exits_2_naming_the_value(args, message):
-    out = run_cli(*args, "--quiet")
-    assert out.returncode == 2
-    assert message in out.stderr
+def test_bad_input_is_refused_in_one_line_before_the_run(capsys, args, message):
+    start = time.perf_counter()
+    status, out, err = run_main(capsys, *args, "--quiet")
+    assert status == 2, out + err
+    assert message in err
+    assert len(err.strip().splitlines()) == 1, err
+    assert time.perf_counter() - start < 5.0  # refused before the simulation (a run takes 8 s or more)
+
+
+def test_output_paths_are_checked_before_the_run(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    status, _, err = run_main(capsys, "stand", "--json", str(blocker / "out.json"), "--quiet")
+    assert status == 2 and "is not a directory" in err
+    fake = tmp_path / "fake_site"
+    fake.mkdir()
+    (fake / "imageio_ffmpeg.py").write_text("raise ImportError('not installed')\n")
+    env = {**os.environ, "PYTHONPATH": str(fake)}
+    out = run_cli("stand", "--video", str(tmp_path / "v.mp4"), "--quiet", env=env)
+    assert out.returncode == 2 and 'pip install -e ".[video]"' in out.stderr
 
 
 def test_viewer_without_display_says_why():
-    env = {key: value for key, value in __import__("os").environ.items() if key not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env = {key: value for key, value in os.environ.items() if key not in ("DISPLAY", "WAYLAND_DISPLAY")}
     out = run_cli("stand", "--viewer", "--quiet", env=env)
     assert out.returncode == 2 and "DISPLAY" in out.stderr
 
 
-def test_short_stand_run_writes_json(tmp_path):
-    path = tmp_path / "stand.json"
-    out = run_cli("stand", "--duration", "0.3", "--json", str(path), "--quiet")
-    assert out.returncode == 0, out.stderr
-    result = json.loads(path.read_text())
-    for key in ("scenario", "planner", "fell", "fall_time_s", "fall_reason", "sim_time_s", "wall_time_s",
-                "real_time_factor", "wbc_step_ms", "max_foot_slip_m"):
-        assert key in result
-    assert result["fell"] is False and result["sim_time_s"] == pytest.approx(0.3, abs=2e-3)
+def test_push_options_compose_field_by_field(tmp_path):
+    result = run_json(tmp_path, "stand", "--duration", "1.0", "--push-force", "30", "--push-time", "0.2",
+                      "--push-duration", "0.3")
+    assert result["push"]["force_N"] == 30.0 and result["push"]["time_s"] == 0.2
+    assert result["push"]["duration_s"] == 0.3 and result["push"]["direction_deg"] == 0.0
+    assert result["push"]["delta_v_mps"] == pytest.approx(9.0 / 30.854, rel=1e-4)
+    assert result["verdict"] in ("recovered", "not_recovered") and result["verdict_reason"]
+    none = run_json(tmp_path, "stand", "--duration", "0.3", "--push-force", "0")
+    assert none["push"] is None
 
 
-def test_config_file_sets_the_run_and_rejects_what_it_cannot_apply(tmp_path):
+@pytest.mark.slow
+def test_the_push_scenario_takes_each_push_field_alone(tmp_path):
+    result = run_json(tmp_path, "push", "--push-time", "1.0", "--push-duration", "0.3", "--push-direction", "90",
+                      "--duration", "5.3")
+    push = result["push"]
+    assert (push["force_N"], push["direction_deg"], push["time_s"], push["duration_s"]) == (150.0, 90.0, 1.0, 0.3)
+    assert push["side"] in ("inward", "outward")
+    assert result["duration_requested_s"] == 5.3 and result["command_line"].startswith("run_sim.py push")
+    assert result["schema_version"] == 2 and result["version"] and result["git_commit"]
+
+
+def test_config_file_sets_the_run_and_the_command_line_overrides_it(tmp_path):
     config = tmp_path / "run.toml"
-    config.write_text('scenario = "stand"\nduration_s = 0.2\n[push]\nforce_N = 10.0\ntime_s = 0.05\n')
-    path = tmp_path / "out.json"
-    out = run_cli("--config", str(config), "--json", str(path), "--quiet")
+    config.write_text('scenario = "stand"\nduration_s = 0.4\n[push]\nforce_N = 10.0\ntime_s = 0.05\n')
+    result = run_json(tmp_path, "--config", str(config))
+    assert result["scenario"] == "stand" and result["sim_time_s"] == pytest.approx(0.4, abs=2e-3)
+    assert result["push"]["force_N"] == pytest.approx(10.0) and result["push"]["time_s"] == 0.05
+    overridden = run_json(tmp_path, "--config", str(config), "--push-force", "20", "--duration", "0.3")
+    assert overridden["push"]["force_N"] == 20.0 and overridden["duration_requested_s"] == 0.3
+    mismatch = run_cli("push", "--config", str(config), "--quiet")
+    assert mismatch.returncode == 2 and "sets scenario 'stand'" in mismatch.stderr
+    short = tmp_path / "short.toml"
+    short.write_text("[gait]\nstep_period_s = 0.05\n")
+    out = run_cli("step-in-place", "--config", str(short), "--quiet")
+    assert out.returncode == 2 and "shorter than the NMPC interval" in out.stderr
+
+
+def test_a_run_writes_its_recording_and_plot_under_runs_by_default(tmp_path):
+    out = run_cli("stand", "--duration", "0.2", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
+    written = sorted(path.suffix for path in (tmp_path / "runs").iterdir())
+    assert written == [".png", ".rrd"]
+    assert "verdict" in out.stdout and "rerun runs/stand-" in out.stdout
+    assert not list(tmp_path.glob("MUJOCO_LOG.TXT"))
+
+
+def test_ctrl_c_stops_cleanly_and_keeps_a_consistent_json(tmp_path):
+    path = tmp_path / "interrupted.json"
+    process = subprocess.Popen([sys.executable, str(ROOT / "run_sim.py"), "stand", "--duration", "60", "--json",
+                                str(path), "--no-output", "--quiet"], cwd=tmp_path, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    time.sleep(6.0)  # imports (~2 s), then a few seconds of simulation
+    process.send_signal(signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    assert len(stderr.strip().splitlines()) == 1 and "interrupted" in stderr and "Traceback" not in stderr
     result = json.loads(path.read_text())
-    assert result["scenario"] == "stand" and result["sim_time_s"] == pytest.approx(0.2, abs=2e-3)
-    assert result["push"]["force_N"] == pytest.approx(10.0)
-    bad = tmp_path / "bad.toml"
-    bad.write_text('[terrain]\nkind = "stairs"\n')
-    out = run_cli("--config", str(bad), "--quiet")
-    assert out.returncode == 2 and "[terrain]" in out.stderr
-    typo = tmp_path / "typo.toml"
-    typo.write_text('[push]\nforse_N = 10.0\n')
-    out = run_cli("--config", str(typo), "--quiet")
-    assert out.returncode == 2 and "forse_N" in out.stderr
+    assert result["interrupted"] is True and result["verdict"] == "not_recovered"
+    assert 0.0 < result["sim_time_s"] < 60.0
+    assert not list(tmp_path.glob(".*partial*"))

@@ -1,7 +1,7 @@
 """Checks of the COMAN MJCF model (models/coman_mjcf): structure, masses, geometry, the
 `stand` keyframe in simulation, and that Pinocchio reads the same model as MuJoCo.
 
-Reference numbers come from /work/shared/reference/coman_params.md (joint table, link-inertial
+Reference numbers come from the iit-coman-ros-pkg tables quoted in models/coman_mjcf/README.md (joint table, link-inertial
 table); they are repeated here on purpose so that an accidental edit of the XML is caught.
 """
 
@@ -12,12 +12,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-MODEL_DIR = Path(__file__).resolve().parents[1] / "models" / "coman_mjcf"
+MODEL_DIR = Path(__file__).resolve().parents[2] / "models" / "coman_mjcf"
 ROBOT_XML = MODEL_DIR / "coman.xml"
 SCENE_XML = MODEL_DIR / "scene.xml"
 
 # (name, axis, lower, upper) in depth-first tree order: right leg, left leg, waist, right arm, left arm.
-# From the "Actuated joints" table of coman_params.md.
+# From the "Actuated joints" table of iit-coman-ros-pkg (models/coman_mjcf/README.md).
 JOINTS = [
     ("RHipSag", (0, 1, 0), -1.9199, 0.7854),
     ("RHipLat", (1, 0, 0), -1.0472, 0.4363),
@@ -45,7 +45,7 @@ JOINTS = [
 ]
 JOINT_NAMES = [j[0] for j in JOINTS]
 
-# Torque limits (N m): engineering estimates from coman_params.md, "Torque/velocity limits".
+# Torque limits (N m): engineering estimates (models/coman_mjcf/README.md, "Torque/velocity limits").
 TORQUE_LIMIT = {
     "HipSag": 55, "HipLat": 55, "KneeSag": 55, "AnkSag": 55,
     "HipYaw": 35, "AnkLat": 35,

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import pytest
 
-from sim.max_push import MaxPushQuery, find_max_push, sweep_max_push
+from scenarios.errors import ConfigError
+from scenarios.max_push import MaxPushQuery, Trial, find_max_push, sweep_max_push
+from scenarios.result import Verdict
 
 
-def threshold_verdict(query: MaxPushQuery, force: float) -> bool:
+def threshold_verdict(query: MaxPushQuery, force: float) -> Trial:
     """Synthetic robot: survives pushes up to a direction-dependent threshold (N)."""
     threshold = {0.0: 137.0, 90.0: 212.5, 180.0: -1.0}.get(query.direction_deg, 1000.0)
-    return force <= threshold
+    return Trial(force, Verdict.RECOVERED if force <= threshold else Verdict.FELL, "synthetic")
 
 
 @pytest.mark.parametrize("candidates", [1, 2, 3])
@@ -35,6 +37,7 @@ def test_search_edges():
     assert never.max_push_N == 0.0 and len(never.tried) == 2
 
 
+@pytest.mark.slow
 def test_sweep_in_processes_matches_sequential():
     queries = [MaxPushQuery(direction_deg=0.0), MaxPushQuery(direction_deg=90.0)]
     parallel = sweep_max_push(queries, threshold_verdict, processes=2)
@@ -43,10 +46,22 @@ def test_sweep_in_processes_matches_sequential():
     assert parallel[1].max_push_N <= 212.5 < parallel[1].fallen_above_N
     json_row = parallel[0].to_json()
     assert json_row["direction_deg"] == 0.0 and json_row["tried"][0] == [0.0, True]
+    assert json_row["trials"][1] == {"force_N": 400.0, "verdict": "fell", "reason": "synthetic"}
+
+
+def test_a_stop_request_ends_the_search_with_the_bracket_so_far():
+    calls = []
+    result = find_max_push(MaxPushQuery(direction_deg=0.0), threshold_verdict,
+                           stop_requested=lambda: calls.append(1) or len(calls) > 2)
+    assert len(result.trials) == 4  # the two ends and two bisection steps
+    assert result.max_push_N <= 137.0 < result.fallen_above_N
+    assert result.fallen_above_N - result.max_push_N > 5.0
 
 
 def test_bad_query_is_rejected():
-    with pytest.raises(ValueError, match="-0.1"):
+    with pytest.raises(ConfigError, match="-0.1"):
         MaxPushQuery(push_duration_s=-0.1)
-    with pytest.raises(ValueError, match="nan"):
+    with pytest.raises(ConfigError, match="nan"):
         MaxPushQuery(direction_deg=float("nan"))
+    with pytest.raises(ConfigError, match="processes"):
+        sweep_max_push([MaxPushQuery()], threshold_verdict, processes=0)

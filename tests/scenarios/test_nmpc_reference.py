@@ -7,7 +7,7 @@ import pytest
 
 from controller.reference import MeasuredState
 from planner import GaitSchedule, NmpcConfig
-from sim.nmpc_reference import NmpcLoopConfig, NmpcReference, quintic_fade
+from scenarios.nmpc_reference import NmpcLoopConfig, NmpcReference, quintic_fade
 
 COM_HEIGHT = 0.508
 SOLES = np.array([[0.0, 0.0726, 0.0], [0.0, -0.0726, 0.0]])
@@ -35,7 +35,8 @@ def test_quintic_fade_boundary_conditions():
 def make_source() -> NmpcReference:
     gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
                         first_support_foot="left", start_time=0.6)
-    return NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=4)
+    return NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=4,
+                         loop=NmpcLoopConfig(body_angle_feedback=True))
 
 
 def test_reference_is_continuous_across_updates_when_the_robot_lags():
@@ -106,3 +107,38 @@ def test_body_angle_feedback_switch(feedback):
         assert start_pitch == pytest.approx(0.1)
     else:
         assert abs(start_pitch) < 0.01
+
+
+def test_the_bridge_hands_over_the_right_feet_and_sides_over_two_steps():
+    """Scripted stance over two steps (0.6-1.4 s on the left, 1.4-2.2 s on the right): at every NMPC update the
+    planner gets the current stance sole as its support, the other sole as the trailing foot only while it is still
+    down (the double support at the start of the step), and the controller gets the matching contact flags."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=3)
+    soles = SOLES + np.array([[0.01, 0.002, 0.0], [-0.02, -0.003, 0.0]])  # distinct measured soles
+    seen = []
+    for tick in range(2200):
+        t = tick * 0.001
+        stance = 0 if t < 1.4 else 1  # the swing foot carries nothing after the double support
+        swinging = (0.76 <= t < 1.4) or (1.56 <= t < 2.2)
+        forces = np.array([150.0, 150.0]) if not swinging else np.where(np.arange(2) == stance, 300.0, 0.0)
+        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), np.zeros(3), soles, forces, np.zeros(3))
+        ref = source.reference(t, measured)
+        if tick % 100 == 0:
+            seen.append((t, source.nmpc_state(t, measured, np.zeros(2)), ref))
+    for t, state, ref in seen:
+        if t < 0.6:
+            continue
+        support = 0 if state.support_side == "left" else 1
+        assert state.support_side == ("left" if t < 1.4 - 1e-9 else "right"), t
+        np.testing.assert_array_equal(state.support_foot_pos, soles[support])
+        step_start = 0.6 if t < 1.4 - 1e-9 else 1.4
+        in_double_support = t < step_start + 0.16 - 1e-9
+        if in_double_support:
+            assert state.trailing_foot_pos is not None, t
+            np.testing.assert_array_equal(state.trailing_foot_pos, soles[1 - support])
+            assert ref.feet[0].in_contact and ref.feet[1].in_contact
+        else:
+            assert state.trailing_foot_pos is None, t
+            assert ref.feet[support].in_contact and not ref.feet[1 - support].in_contact, t

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from sim.closed_loop import push_verdict
-from sim.max_push import DEFAULT_RESOLUTION, MaxPushQuery, sweep_max_push
+from planner import Strategies
+from scenarios.max_push import DEFAULT_RESOLUTION, MaxPushQuery, push_trial, sweep_max_push
 
 GATE = tomllib.loads((Path(__file__).with_name("push_gate.toml")).read_text())["gate"]
 
@@ -21,7 +21,7 @@ GATE = tomllib.loads((Path(__file__).with_name("push_gate.toml")).read_text())["
 def query(strategies: str) -> MaxPushQuery:
     return MaxPushQuery(
         direction_deg=float(GATE["direction_deg"]),
-        strategies=strategies,
+        strategies=Strategies.from_names(strategies),
         feet=GATE["feet"],
         planner="nmpc",
         push_time_s=float(GATE["push_time_s"]),
@@ -32,8 +32,11 @@ def query(strategies: str) -> MaxPushQuery:
 @pytest.fixture(scope="module")
 def ladder():
     names = GATE["ladder"]
-    results = sweep_max_push([query(strategies) for strategies in names], push_verdict, processes=2)
+    results = sweep_max_push([query(strategies) for strategies in names], push_trial, processes=2)
     return dict(zip(names, results))
+
+
+pytestmark = pytest.mark.gate
 
 
 def test_max_forward_push_with_all_strategies_meets_the_gate(ladder):

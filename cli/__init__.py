@@ -1,0 +1,1 @@
+"""The command line (``run_sim.py``): options, the ``--config`` file, progress, summaries, outputs, viewer, video."""

@@ -1,0 +1,198 @@
+"""The command line's options: one subcommand per scenario, each with only the options that apply to it.
+
+An option a scenario does not take is refused by argparse, by name. Every option defaults to None ("not given"),
+so that the command line, a ``--config`` file and the scenario's defaults compose without guessing; a scenario's
+``--help`` shows its defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import NoReturn
+
+from planner import Strategies
+from scenarios.experiment import PLANNERS
+from scenarios.registry import DEFAULT_SCENARIO, PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S, SCENARIOS, Scenario
+from scenarios.registry import StandingScenario, SteppingScenario
+from sim.scene import FEET_TYPES
+
+PROG = "run_sim.py"
+"""The program name in messages."""
+MAX_PUSH = "max-push"
+"""The max-push search command."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (and exit 2), naming the option."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# value parsers
+# ---------------------------------------------------------------------------------------------------------------
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def positive_time(text: str) -> float:
+    value = _number(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"must be a positive time in seconds, got {text!r}")
+    return value
+
+
+def non_negative(text: str) -> float:
+    value = _number(text)
+    if value < 0.0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def finite(text: str) -> float:
+    return _number(text)
+
+
+def directions(text: str) -> list[float]:
+    items = [item for item in text.split(",") if item.strip()]
+    if not items:
+        raise argparse.ArgumentTypeError(f"must be degrees or a comma list of degrees, got {text!r}")
+    return [_number(item) for item in items]
+
+
+def strategies(text: str) -> Strategies:
+    try:
+        return Strategies.from_names(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return value
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# option groups
+# ---------------------------------------------------------------------------------------------------------------
+def _outputs(parser: argparse.ArgumentParser, recording: bool = True) -> None:
+    group = parser.add_argument_group("outputs (by default a recording and a plot go to runs/)")
+    group.add_argument("--json", type=Path, metavar="PATH", help="write the run's figures to this JSON file")
+    if recording:
+        group.add_argument("--rrd", type=Path, metavar="PATH", help="write the Rerun recording here (open: rerun PATH)")
+    group.add_argument("--plot", type=Path, metavar="PATH", help="write the figure here (.png, .pdf or .svg)")
+    group.add_argument("--no-output", action="store_true", help="write no recording or plot unless asked for")
+    group.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress bar)")
+
+
+def _push(parser: argparse.ArgumentParser, default: str) -> None:
+    group = parser.add_argument_group(f"push (each option changes one field of the scenario's push: {default})")
+    group.add_argument("--push-force", type=non_negative, metavar="N", help="push magnitude [N]; 0 = no push")
+    group.add_argument("--push-direction", type=finite, metavar="DEG",
+                       help="push direction [deg], 0 = +x forward, 90 = +y left")
+    group.add_argument("--push-time", type=non_negative, metavar="S", help="push start [s]")
+    group.add_argument("--push-duration", type=positive_time, metavar="S", help="push length [s], > 0")
+
+
+def _run(parser: argparse.ArgumentParser, duration: float) -> None:
+    parser.add_argument("--duration", type=positive_time, metavar="S",
+                        help=f"simulated time [s] (default {duration:g} s, extended to 4 s after a push)")
+    parser.add_argument("--seed", type=int, metavar="N", help="seed of the initial perturbation (default 0: none)")
+    parser.add_argument("--config", type=Path, metavar="PATH", help="TOML file of options (see docs/config.md)")
+    parser.add_argument("--viewer", action="store_true", help="replay the run in the MuJoCo viewer (needs a display)")
+    parser.add_argument("--video", type=Path, metavar="PATH.mp4",
+                        help='render an MP4 at 30 fps offscreen (needs pip install -e ".[video]")')
+
+
+def _nmpc(parser: argparse.ArgumentParser, feet_default: str) -> None:
+    parser.add_argument("--planner", choices=PLANNERS, default=None,
+                        help="nmpc (the paper's NMPC at 10 Hz, default) or lip (the LIP/DCM stepping baseline)")
+    parser.add_argument("--feet", choices=FEET_TYPES, default=None, help=f"foot type (default {feet_default})")
+    parser.add_argument("--strategies", type=strategies, metavar="LIST",
+                        help="the NMPC's balance strategies, a comma list of ankle, hip, step, height (default all)")
+
+
+def push_text(spec: Scenario) -> str:
+    push = spec.push
+    if push is None:
+        return "none"
+    return f"{push.force_N:g} N toward {push.direction_deg:g} deg at {push.time_s:g} s for {push.duration_s:g} s"
+
+
+def _defaults_text(spec: Scenario) -> str:
+    lines = [f"defaults of {spec.name}:", f"  duration   {spec.duration_s:g} s", f"  push       {push_text(spec)}",
+             f"  feet       {spec.feet}"]
+    if isinstance(spec, SteppingScenario):
+        lines += [f"  step       {spec.step_period:g} s period, {spec.mean_step_length:g} m forward",
+                  "  planner    nmpc (lip: " + ("available" if spec.lip_supported else "not on this terrain") + ")"]
+    return "\n".join(lines)
+
+
+def _scenario_parser(sub, spec: Scenario) -> None:
+    kind = "IPF simulation" if not isinstance(spec, (SteppingScenario, StandingScenario)) else "closed loop"
+    parser = sub.add_parser(spec.name, help=spec.description, description=f"{spec.description} ({kind}).",
+                            epilog=_defaults_text(spec), formatter_class=argparse.RawDescriptionHelpFormatter)
+    if isinstance(spec, (SteppingScenario, StandingScenario)):
+        _run(parser, spec.duration_s)
+        _push(parser, push_text(spec) if spec.push else f"none; given a force: 0 deg at {PUSH_TEST_TIME_S:g} s for "
+                                                        f"{PUSH_TEST_DURATION_S:g} s")
+        if isinstance(spec, SteppingScenario):
+            _nmpc(parser, spec.feet)
+        _outputs(parser)
+    else:
+        parser.add_argument("--duration", type=positive_time, metavar="S",
+                            help=f"simulated time [s] (default {spec.duration_s:g} s)")
+        parser.add_argument("--seed", type=int, metavar="N", help="seed of the initial perturbation (default 0)")
+        _outputs(parser)
+
+
+def _max_push_parser(sub) -> None:
+    parser = sub.add_parser(
+        MAX_PUSH, help="largest recovered push while stepping in place (bisection to 5 N in [0, 400] N)",
+        description="Largest recovered 0.1 s pelvis push of the push scenario, found by bracketing and bisection "
+                    "to 5 N in [0, 400] N; every force tried and its verdict are listed.")
+    parser.add_argument("--push-direction", type=directions, metavar="DEG[,DEG...]",
+                        help="push direction(s) [deg], 0 = +x forward, 90 = +y left (default 0)")
+    parser.add_argument("--push-time", type=non_negative, metavar="S", help=f"push start [s] (default {PUSH_TEST_TIME_S:g})")
+    parser.add_argument("--push-duration", type=positive_time, metavar="S",
+                        help=f"push length [s] (default {PUSH_TEST_DURATION_S:g})")
+    _nmpc(parser, "finite")
+    parser.add_argument("--seed", type=int, metavar="N", help="seed of the initial perturbation (default 0)")
+    parser.add_argument("--processes", type=positive_int, metavar="N", help="worker processes (default 2, the cores)")
+    _outputs(parser, recording=False)
+
+
+def build_parser() -> OneLineParser:
+    """The parser of ``run_sim.py``: ``run_sim.py [SCENARIO] [options]``."""
+    lines = "\n".join(f"  {name:<18} {spec.description}" for name, spec in SCENARIOS.items())
+    parser = OneLineParser(
+        prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Run a versatile-locomotion experiment headless (default: the push demo, 150 N forward).",
+        epilog=f"scenarios:\n{lines}\n  {MAX_PUSH:<18} largest recovered push (bisection)\n\n"
+               f"{PROG} SCENARIO --help shows a scenario's options and defaults.")
+    sub = parser.add_subparsers(dest="command", metavar="SCENARIO", parser_class=OneLineParser)
+    for spec in SCENARIOS.values():
+        _scenario_parser(sub, spec)
+    _max_push_parser(sub)
+    return parser
+
+
+def with_default_scenario(argv: list[str]) -> list[str]:
+    """``argv`` with the default scenario inserted when it starts with an option (or is empty)."""
+    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
+        return [DEFAULT_SCENARIO, *argv]
+    return argv

@@ -1,0 +1,101 @@
+"""One closed-loop configuration: the NMPC, its bridge to the controller, the whole-body QP and the verdict.
+
+The defaults of :class:`ClosedLoopConfig` are what production runs (the ``push`` demo, ``max-push``, the push gate);
+:data:`CLOSED_LOOP_PRESETS` names the variants the scenarios use. Why each value is what it is, with the
+measurements, is in ``docs/tuning.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from controller.config import SolverConfig, TaskWeights, WbcConfig
+from planner import DYNAMIC_FINITE_FEET, DYNAMIC_POINT_FEET, NmpcConfig, NmpcLimits
+from scenarios.errors import ConfigError
+from scenarios.nmpc_reference import NmpcLoopConfig
+
+COM_HEIGHT_BAND_M = 0.05
+"""Half width of the CoM height band about h_c in the closed loop [m] (straight legs: about 4 cm above)."""
+STAIRS_LEG_POSTURE_WEIGHT = 0.005
+"""The whole-body QP's leg posture weight where the CoM height must follow the plan (stairs) [1/(rad/s^2)^2]."""
+
+
+@dataclass(frozen=True)
+class RecoveryCriteria:
+    """When a run counts as recovered.
+
+    Attributes:
+        time_after_push_s: the run must go on this long after the push without a fall [s].
+        max_final_com_speed_mps: the horizontal CoM speed, averaged over the last step period (minus the nominal
+            walking speed), must be below this [m/s].
+    """
+
+    time_after_push_s: float = 4.0
+    max_final_com_speed_mps: float = 0.15
+
+    def __post_init__(self) -> None:
+        for name in ("time_after_push_s", "max_final_com_speed_mps"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"RecoveryCriteria.{name} must be > 0, got {value!r}")
+
+
+def _finite_feet_nmpc() -> NmpcConfig:
+    return NmpcConfig.finite_feet(limits=NmpcLimits(com_height_band=COM_HEIGHT_BAND_M)).with_(weights=DYNAMIC_FINITE_FEET)
+
+
+def _point_feet_nmpc() -> NmpcConfig:
+    return NmpcConfig.point_feet(limits=NmpcLimits(com_height_band=COM_HEIGHT_BAND_M)).with_(weights=DYNAMIC_POINT_FEET)
+
+
+@dataclass(frozen=True)
+class ClosedLoopConfig:
+    """Everything the closed loop runs, in one object.
+
+    Attributes:
+        nmpc: the NMPC (weights re-weighted for the whole-body simulation, the CoM height band); the robot's mass
+            and nominal CoM height, the strategies and the number of footsteps are set per run.
+        bridge: how the NMPC drives the controller (update rate, blending, solver, flywheel state).
+        wbc: the whole-body QP (the torso realises the body angles).
+        double_support_fraction: share of each step in double support, at its start [-].
+        stepping_start_time_s: double support before the first step, while the CoM shifts over the first stance
+            foot [s].
+        recovery: when a run counts as recovered.
+    """
+
+    nmpc: NmpcConfig = field(default_factory=_finite_feet_nmpc)
+    bridge: NmpcLoopConfig = field(default_factory=NmpcLoopConfig)
+    wbc: WbcConfig = field(default_factory=WbcConfig)
+    double_support_fraction: float = 0.2
+    stepping_start_time_s: float = 0.6
+    recovery: RecoveryCriteria = field(default_factory=RecoveryCriteria)
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.double_support_fraction < 1.0:
+            raise ConfigError(f"double_support_fraction must be in (0, 1), got {self.double_support_fraction!r}")
+        if not (math.isfinite(self.stepping_start_time_s) and self.stepping_start_time_s >= 0.0):
+            raise ConfigError(f"stepping_start_time_s must be >= 0, got {self.stepping_start_time_s!r} s")
+
+    def with_weights(self, preset: str) -> "ClosedLoopConfig":
+        """A copy whose NMPC uses the named weights (``planner.WEIGHT_PRESETS``)."""
+        from planner import WEIGHT_PRESETS
+
+        if preset not in WEIGHT_PRESETS:
+            raise ConfigError(f"unknown weights preset {preset!r}; choose one of {', '.join(WEIGHT_PRESETS)}")
+        return replace(self, nmpc=self.nmpc.with_(weights=WEIGHT_PRESETS[preset]))
+
+
+def _stairs() -> ClosedLoopConfig:
+    wbc = WbcConfig(weights=TaskWeights(leg_posture=STAIRS_LEG_POSTURE_WEIGHT),
+                    solver=SolverConfig(relax_friction_on_infeasibility=True))
+    return ClosedLoopConfig(wbc=wbc)
+
+
+CLOSED_LOOP_PRESETS: dict[str, ClosedLoopConfig] = {
+    "finite-feet": ClosedLoopConfig(),
+    "point-feet": ClosedLoopConfig(nmpc=_point_feet_nmpc()),
+    "stairs": _stairs(),
+}
+"""Named closed-loop configurations: the production default, point feet, and the stairs' soft leg posture with
+the friction-relaxed retry."""

@@ -1,0 +1,174 @@
+"""What a user asks for (an :class:`Experiment`), checked and completed before anything runs.
+
+:func:`resolve` applies every option or refuses it with a :class:`~scenarios.errors.ConfigError` whose one-line
+message names it: an option that does not apply to the scenario, a push that would not happen inside the run, a
+force or a gait beyond the documented physical ranges. What it returns is exactly what will run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+from planner import Strategies
+from scenarios.config import CLOSED_LOOP_PRESETS, ClosedLoopConfig
+from scenarios.errors import ConfigError
+from scenarios.registry import Scenario, StandingScenario, SteppingScenario, scenario
+from sim.push import Push
+from sim.scene import FEET_TYPES
+
+PLANNERS = ("nmpc", "lip")
+"""Reference generators of the stepping scenarios: the paper's NMPC, or the LIP/DCM stepping baseline."""
+SCENARIO_PUSH: Literal["scenario"] = "scenario"
+"""``Experiment.push`` value meaning the scenario's own push."""
+MAX_PUSH_FORCE_WEIGHTS = 20.0
+"""A push may be at most this many times the robot's weight (beyond it nothing but a blow-up is tested) [-]."""
+MIN_STEP_PERIOD_S = 0.1
+"""Shortest step period: the NMPC's sampling time (one update per step at least) [s]."""
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One run, as asked for.
+
+    Attributes:
+        scenario: a name of ``scenarios.registry.SCENARIOS`` (stepping or standing).
+        planner: ``nmpc`` or ``lip`` for stepping scenarios (None: ``nmpc``); standing scenarios take none.
+        feet: ``finite`` or ``point`` (None: the scenario's).
+        strategies: the NMPC's balance strategies (None: all); only with the NMPC.
+        duration_s: simulated time [s] (None: the scenario's, extended to end the recovery time after its push).
+        push: the push to apply, None for none, or ``"scenario"`` for the scenario's own.
+        seed: seed of the small initial joint-velocity perturbation (0: none).
+        step_period_s: step duration T [s] (None: the scenario's).
+        step_length_m: forward step [m] (None: the scenario's).
+        weights_preset: NMPC weights (``planner.WEIGHT_PRESETS``; None: the closed loop's).
+        record_series: keep the 100 Hz and NMPC series in the result.
+    """
+
+    scenario: str
+    planner: str | None = None
+    feet: str | None = None
+    strategies: Strategies | None = None
+    duration_s: float | None = None
+    push: Push | None | Literal["scenario"] = SCENARIO_PUSH
+    seed: int = 0
+    step_period_s: float | None = None
+    step_length_m: float | None = None
+    weights_preset: str | None = None
+    record_series: bool = True
+
+
+@dataclass(frozen=True)
+class ResolvedExperiment:
+    """An experiment with every choice made, ready to run.
+
+    Attributes:
+        experiment: what was asked.
+        spec: the scenario, with the gait overrides applied.
+        planner: ``nmpc``, ``lip`` or ``standing``.
+        feet: ``finite`` or ``point``.
+        strategies: the NMPC's strategies, None without NMPC.
+        duration_s: simulated time [s].
+        push: the push to apply, or None.
+        config: the closed-loop configuration.
+        num_steps: steps scheduled (0 for standing).
+    """
+
+    experiment: Experiment
+    spec: Scenario
+    planner: str
+    feet: str
+    strategies: Strategies | None
+    duration_s: float
+    push: Push | None
+    config: ClosedLoopConfig = field(default_factory=ClosedLoopConfig)
+    num_steps: int = 0
+
+
+def _closed_loop_config(spec: SteppingScenario, feet: str, weights_preset: str | None) -> ClosedLoopConfig:
+    config = CLOSED_LOOP_PRESETS[spec.preset]
+    if feet != spec.feet:  # the NMPC of the other foot type, the scenario's whole-body QP
+        config = replace(config, nmpc=CLOSED_LOOP_PRESETS["point-feet" if feet == "point" else "finite-feet"].nmpc)
+    return config.with_weights(weights_preset) if weights_preset is not None else config
+
+
+def _check_gait(spec: SteppingScenario, config: ClosedLoopConfig) -> None:
+    if not (math.isfinite(spec.step_period) and spec.step_period >= MIN_STEP_PERIOD_S):
+        raise ConfigError(f"step period {spec.step_period!r} s is shorter than the NMPC interval "
+                          f"{MIN_STEP_PERIOD_S:g} s")
+    low, high = config.nmpc.limits.step_x_range
+    if not (math.isfinite(spec.step_length) and low <= spec.step_length <= high):
+        raise ConfigError(f"step length {spec.step_length!r} m is outside the reach of a step, [{low:g}, {high:g}] m")
+
+
+def _resolve_push(experiment: Experiment, spec: Scenario, duration: float | None, weight_N: float,
+                  recovery_s: float) -> tuple[Push | None, float]:
+    push = spec.push if experiment.push == SCENARIO_PUSH else experiment.push
+    if push is not None and push.force_N == 0.0:
+        push = None
+    if duration is None:
+        duration = spec.duration_s if push is None else max(spec.duration_s, push.end_s + recovery_s)
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise ConfigError(f"duration {duration!r} s must be a positive time")
+    if push is None:
+        return None, duration
+    if push.end_s > duration + 1e-9:
+        raise ConfigError(f"the push from {push.time_s:g} s to {push.end_s:g} s does not fall inside the "
+                          f"{duration:g} s run")
+    if push.force_N > MAX_PUSH_FORCE_WEIGHTS * weight_N:
+        raise ConfigError(f"push force {push.force_N:g} N is beyond {MAX_PUSH_FORCE_WEIGHTS:g} times the robot's "
+                          f"weight ({MAX_PUSH_FORCE_WEIGHTS * weight_N:.0f} N)")
+    return push, duration
+
+
+def _stepping(experiment: Experiment, spec: SteppingScenario, feet: str, weight_N: float) -> ResolvedExperiment:
+    planner = experiment.planner or "nmpc"
+    if planner not in PLANNERS:
+        raise ConfigError(f"unknown planner {planner!r}; choose one of {', '.join(PLANNERS)}")
+    if planner == "lip" and not spec.lip_supported:
+        raise ConfigError(f"the LIP baseline has no terrain model; scenario {spec.name!r} needs --planner nmpc")
+    if planner == "lip" and (experiment.strategies is not None or experiment.weights_preset is not None):
+        raise ConfigError("--strategies and [weights] apply to the NMPC only, not to --planner lip")
+    config = _closed_loop_config(spec, feet, experiment.weights_preset)
+    overrides = {"feet": feet, "step_period": experiment.step_period_s, "step_length": experiment.step_length_m}
+    spec = replace(spec, **{key: value for key, value in overrides.items() if value is not None})
+    _check_gait(spec, config)
+    push, duration = _resolve_push(experiment, spec, experiment.duration_s, weight_N,
+                                   config.recovery.time_after_push_s)
+    num_steps = math.ceil((duration - config.stepping_start_time_s) / spec.step_period) + 1
+    strategies = (experiment.strategies or Strategies()) if planner == "nmpc" else None
+    return ResolvedExperiment(experiment, spec, planner, feet, strategies, duration, push, config, num_steps)
+
+
+def _standing(experiment: Experiment, spec: StandingScenario, feet: str, weight_N: float) -> ResolvedExperiment:
+    given = {"--planner": experiment.planner, "--strategies": experiment.strategies,
+             "step period": experiment.step_period_s, "step length": experiment.step_length_m,
+             "[weights]": experiment.weights_preset}
+    for option, value in given.items():
+        if value is not None:
+            raise ConfigError(f"{option} does not apply to {spec.name!r}: it runs the whole-body QP alone")
+    if feet != "finite":
+        raise ConfigError(f"scenario {spec.name!r} stands on finite feet; point feet cannot stand still")
+    push, duration = _resolve_push(experiment, spec, experiment.duration_s, weight_N,
+                                   ClosedLoopConfig().recovery.time_after_push_s)
+    return ResolvedExperiment(experiment, spec, "standing", feet, None, duration, push)
+
+
+def resolve(experiment: Experiment, weight_N: float) -> ResolvedExperiment:
+    """Check ``experiment`` and make every choice, for a robot of weight ``weight_N`` [N].
+
+    Raises:
+        ConfigError: one line naming what cannot run as asked.
+    """
+    spec = scenario(experiment.scenario)
+    feet = experiment.feet or spec.feet
+    if feet not in FEET_TYPES:
+        raise ConfigError(f"unknown feet {feet!r}; choose one of {', '.join(FEET_TYPES)}")
+    if not isinstance(experiment.seed, int) or isinstance(experiment.seed, bool):
+        raise ConfigError(f"seed must be an integer, got {experiment.seed!r}")
+    if isinstance(spec, SteppingScenario):
+        return _stepping(experiment, spec, feet, weight_N)
+    if isinstance(spec, StandingScenario):
+        return _standing(experiment, spec, feet, weight_N)
+    raise ConfigError(f"scenario {spec.name!r} is an IPF simulation: run it with scenarios.ipf.run_ipf_scenario")

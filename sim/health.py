@@ -1,0 +1,104 @@
+"""Numerical health of a MuJoCo run: a blow-up is a verdict, never a silent "no fall".
+
+MuJoCo reports a bad acceleration, position or velocity through ``data.warning`` and then resets the simulation
+to the model's initial state, which teleports the robot. :class:`HealthMonitor` turns each of those, a non-finite
+state or torque, and a base that jumps farther in one tick than any physical motion could, into a reason that ends
+the run as ``diverged``. MuJoCo's own warning text is routed to Python's logging (and into the reason) instead of
+``MUJOCO_LOG.TXT`` in the working directory.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+LOGGER = logging.getLogger("sim.mujoco")
+"""Where MuJoCo's warnings go."""
+_WATCHED_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                     mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
+
+
+@dataclass(frozen=True)
+class HealthLimits:
+    """Bounds beyond which a run has blown up numerically.
+
+    Attributes:
+        max_base_speed_mps: the pelvis moving faster than this within one tick is a numerical jump, not a fall
+            (a falling 1 m pelvis reaches about 5 m/s) [m/s].
+    """
+
+    max_base_speed_mps: float = 50.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.max_base_speed_mps) and self.max_base_speed_mps > 0.0):
+            raise ValueError(f"max_base_speed_mps must be > 0, got {self.max_base_speed_mps!r} m/s")
+
+
+class HealthMonitor:
+    """Checks a MuJoCo run tick by tick.
+
+    Args:
+        model: the simulated model.
+        data: its data (the warning counters are read relative to their values at construction).
+        limits: the bounds.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, limits: HealthLimits = HealthLimits()) -> None:
+        self.model = model
+        self.limits = limits
+        self._max_jump = limits.max_base_speed_mps * float(model.opt.timestep)
+        self._counts = [int(data.warning[int(kind)].number) for kind in _WATCHED_WARNINGS]
+        self._base = np.array(data.qpos[:3], dtype=float)
+        self.messages: list[str] = []
+
+    def check_state(self, data: mujoco.MjData) -> str | None:
+        """A reason when the state is not finite, else None."""
+        if not (math.isfinite(float(data.qpos.sum())) and math.isfinite(float(data.qvel.sum()))):
+            return f"non-finite MuJoCo state at t = {data.time:.3f} s"
+        return None
+
+    @staticmethod
+    def check_torque(torque: np.ndarray, time: float) -> str | None:
+        """A reason when the commanded torques are not finite, else None."""
+        if not math.isfinite(float(torque.sum())):
+            return f"non-finite joint torques at t = {time:.3f} s"
+        return None
+
+    def check_step(self, data: mujoco.MjData) -> str | None:
+        """After ``mj_step``: a reason when MuJoCo warned (and reset) or the base jumped, else None."""
+        for index, kind in enumerate(_WATCHED_WARNINGS):
+            count = int(data.warning[int(kind)].number)
+            if count != self._counts[index]:
+                self._counts[index] = count
+                detail = f": {self.messages[-1]}" if self.messages else ""
+                return f"MuJoCo warning {kind.name} at t = {data.time:.3f} s{detail}"
+        base = data.qpos[:3]
+        jump = math.sqrt(float((base[0] - self._base[0]) ** 2 + (base[1] - self._base[1]) ** 2
+                               + (base[2] - self._base[2]) ** 2))
+        self._base[:] = base
+        if not jump <= self._max_jump:
+            return (f"the pelvis jumped {jump:.3g} m in one {self.model.opt.timestep:g} s tick at t = {data.time:.3f} s "
+                    f"(bound {self.limits.max_base_speed_mps:g} m/s)")
+        return None
+
+    @contextlib.contextmanager
+    def capture_warnings(self) -> Iterator[None]:
+        """Route MuJoCo's warning text to :data:`LOGGER` and :attr:`messages` while the block runs."""
+        previous = mujoco.get_mju_user_warning()
+
+        def handler(message: str) -> None:
+            text = message.strip()
+            self.messages.append(text)
+            LOGGER.warning("%s", text)
+
+        mujoco.set_mju_user_warning(handler)
+        try:
+            yield
+        finally:
+            mujoco.set_mju_user_warning(previous)

@@ -1,0 +1,462 @@
+"""Small observers of the closed loop: each watches every tick and reports one group of figures.
+
+:class:`~sim.closed_loop.ClosedLoop` calls ``observer.on_tick(tick)`` once per 1 kHz tick, after the controller has
+produced the torques and before MuJoCo steps; ``observer.report()`` gives the observer's figures at the end of the
+run. An observer only reads the :class:`TickRecord`; none of them changes the run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import mujoco
+import numpy as np
+
+from controller.reference import ControllerReference, MeasuredState
+from controller.robot_model import RobotModel
+from controller.wbc import WbcOutput
+from sim.contacts import combine_cops
+from sim.push import PushSchedule
+
+SLIP_CONTACT_SETTLE_S = 0.02
+"""Time after a touch-down before the stance sole position is latched for the slip measure [s]."""
+SERIES_DECIMATION = 10
+"""Ticks between two samples of the recorded time series (100 Hz at 1 kHz)."""
+
+
+@dataclass
+class TickRecord:
+    """What one tick measured and commanded (one object, updated in place every tick).
+
+    Attributes:
+        index: tick number since the start (0, 1, ...).
+        time: simulation time at the start of the tick [s].
+        measured: the measured state handed to the reference source.
+        reference: the reference of this tick.
+        output: the whole-body controller's output.
+        torque: the torques sent to MuJoCo, Pinocchio joint order [N m].
+        normal_forces: (2,) measured vertical contact force per foot [N].
+        cops: per-foot measured CoP (world, on the sole plane) or None without contact [m].
+        robot: the controller's robot model, updated to this tick's state.
+        data: the MuJoCo data of this tick (before the step).
+        model_update_s: wall time of the model update (kinematics and dynamics) [s].
+        controller_s: wall time of the controller step (QP build and solve) [s].
+    """
+
+    index: int
+    time: float
+    measured: MeasuredState
+    reference: ControllerReference
+    output: WbcOutput
+    torque: np.ndarray
+    normal_forces: np.ndarray
+    cops: list[np.ndarray | None]
+    robot: RobotModel
+    data: mujoco.MjData
+    model_update_s: float = 0.0
+    controller_s: float = 0.0
+
+
+class Observer(Protocol):
+    """A watcher of the closed loop."""
+
+    def on_tick(self, tick: TickRecord) -> None:
+        """Look at one tick."""
+        ...
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# torques
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class TorqueFigures:
+    """Torques sent to the robot.
+
+    Attributes:
+        max_abs_torque_ratio: largest |tau| / limit over all joints and ticks [-].
+        max_torque_step_Nm: largest change of one joint torque between two ticks [N m].
+        max_torque_step_time_s: when it happened [s].
+    """
+
+    max_abs_torque_ratio: float
+    max_torque_step_Nm: float
+    max_torque_step_time_s: float
+
+
+class TorqueObserver:
+    """Largest torque ratio to the limits, and the largest torque step between ticks."""
+
+    def __init__(self, limits: np.ndarray) -> None:
+        self._inverse_limits = 1.0 / np.asarray(limits, dtype=float)
+        self._previous: np.ndarray | None = None
+        self._work = np.zeros_like(self._inverse_limits)
+        self.max_ratio = 0.0
+        self.max_step = 0.0
+        self.max_step_time = 0.0
+
+    def on_tick(self, tick: TickRecord) -> None:
+        np.multiply(np.abs(tick.torque), self._inverse_limits, out=self._work)
+        self.max_ratio = max(self.max_ratio, float(self._work.max()))
+        if self._previous is None:
+            self._previous = tick.torque.copy()
+            return
+        np.subtract(tick.torque, self._previous, out=self._work)
+        step = float(np.abs(self._work).max())
+        if step > self.max_step:
+            self.max_step, self.max_step_time = step, tick.time
+        self._previous[:] = tick.torque
+
+    def report(self) -> TorqueFigures:
+        return TorqueFigures(self.max_ratio, self.max_step, self.max_step_time)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# foot slip
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SlipFigures:
+    """Horizontal slip of the stance soles.
+
+    Attributes:
+        max_foot_slip_m: largest horizontal displacement of a stance sole from where it settled [m].
+        max_foot_slip_per_step_m: that displacement for every stance period, in order [m].
+    """
+
+    max_foot_slip_m: float
+    max_foot_slip_per_step_m: tuple[float, ...]
+
+
+class SlipObserver:
+    """Slip of each stance sole from its position latched shortly after touch-down, per stance period."""
+
+    def __init__(self, settle_s: float = SLIP_CONTACT_SETTLE_S) -> None:
+        self.settle_s = settle_s
+        self._anchor: list[np.ndarray | None] = [None, None]
+        self._current = [0.0, 0.0]
+        self._since = [0.0, 0.0]
+        self._was_in_contact = [True, True]
+        self.per_step: list[float] = []
+        self.max_slip = 0.0
+
+    def on_tick(self, tick: TickRecord) -> None:
+        soles = tick.measured.sole_positions
+        for k, foot in enumerate(tick.reference.feet):
+            contact = foot.in_contact
+            if contact and not self._was_in_contact[k]:
+                self._since[k], self._anchor[k] = tick.time, None
+            if not contact and self._was_in_contact[k] and self._anchor[k] is not None:
+                self.per_step.append(self._current[k])
+                self._anchor[k] = None
+            if contact and tick.cops[k] is not None and tick.time - self._since[k] >= self.settle_s:
+                if self._anchor[k] is None:
+                    self._anchor[k] = soles[k][:2].copy()
+                    self._current[k] = 0.0
+                offset = soles[k][:2] - self._anchor[k]
+                self._current[k] = max(self._current[k], math.hypot(offset[0], offset[1]))
+                self.max_slip = max(self.max_slip, self._current[k])
+            self._was_in_contact[k] = contact
+
+    def report(self) -> SlipFigures:
+        open_periods = [self._current[k] for k in range(2) if self._anchor[k] is not None]
+        return SlipFigures(self.max_slip, tuple(self.per_step + open_periods))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# CoP inside the stance sole in single support
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SupportCopFigures:
+    """The measured CoP in single support, against the stance sole.
+
+    Attributes:
+        single_support_ticks: ticks with exactly one foot in contact (by the reference) [-].
+        single_support_cop_outside_ticks: of those, ticks with the CoP outside the sole or missing [-].
+        single_support_cop_missing_ticks: of those, ticks without a measured CoP under the stance foot [-].
+        single_support_min_cop_margin_m: smallest distance of the CoP inside the sole edges (negative: outside),
+            None without single support [m].
+    """
+
+    single_support_ticks: int
+    single_support_cop_outside_ticks: int
+    single_support_cop_missing_ticks: int
+    single_support_min_cop_margin_m: float | None
+
+
+class SupportCopObserver:
+    """Margin of the measured CoP inside the stance sole, each single-support tick."""
+
+    def __init__(self, sole_half_sizes: np.ndarray) -> None:
+        self._half = np.asarray(sole_half_sizes, dtype=float)  # (2, 2): half length, half width per foot
+        self.ticks = self.outside = self.missing = 0
+        self.min_margin = math.inf
+
+    def on_tick(self, tick: TickRecord) -> None:
+        feet = tick.reference.feet
+        if feet[0].in_contact == feet[1].in_contact:
+            return
+        k = 0 if feet[0].in_contact else 1
+        self.ticks += 1
+        cop = tick.cops[k]
+        if cop is None:
+            self.missing += 1
+            self.outside += 1
+            return
+        local = tick.robot.sole_rotation(k).T @ (cop - tick.measured.sole_positions[k])
+        margin = min(self._half[k, 0] - abs(local[0]), self._half[k, 1] - abs(local[1]))
+        self.min_margin = min(self.min_margin, margin)
+        if margin < 0.0:
+            self.outside += 1
+
+    def report(self) -> SupportCopFigures:
+        margin = self.min_margin if math.isfinite(self.min_margin) else None
+        return SupportCopFigures(self.ticks, self.outside, self.missing, margin)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# solver statuses and timing
+# ---------------------------------------------------------------------------------------------------------------
+MAX_FAILURE_TIMES = 100
+"""At most this many failure times are kept [-]."""
+
+
+@dataclass(frozen=True)
+class SolverFigures:
+    """Outcome of the whole-body QP over the run.
+
+    Attributes:
+        qp_failures: ticks whose QP failed and fell back to damped torques [-].
+        qp_solved_without_friction: ticks solved only after dropping the friction rows [-].
+        first_failure_status: what the first failed tick reported, or None.
+        qp_failure_times_s: when the QP failed (the first 100 ticks) [s].
+    """
+
+    qp_failures: int
+    qp_solved_without_friction: int
+    first_failure_status: str | None
+    qp_failure_times_s: tuple[float, ...]
+
+
+class SolverObserver:
+    """Counts the whole-body QP's fallbacks and relaxed solves."""
+
+    def __init__(self) -> None:
+        self.failures = 0
+        self.without_friction = 0
+        self.first_failure: str | None = None
+        self.failure_times: list[float] = []
+
+    def on_tick(self, tick: TickRecord) -> None:
+        output = tick.output
+        if output.ok:
+            if output.solved_without_friction:
+                self.without_friction += 1
+            return
+        self.failures += 1
+        if self.first_failure is None:
+            self.first_failure = output.status_text
+        if len(self.failure_times) < MAX_FAILURE_TIMES:
+            self.failure_times.append(tick.time)
+
+    def report(self) -> SolverFigures:
+        return SolverFigures(self.failures, self.without_friction, self.first_failure, tuple(self.failure_times))
+
+
+@dataclass(frozen=True)
+class Percentiles:
+    """Median and 99th percentile of a timing series."""
+
+    median: float
+    p99: float
+
+    @classmethod
+    def of(cls, values: np.ndarray, scale: float) -> "Percentiles":
+        """Percentiles of ``values`` times ``scale`` (NaN for an empty series)."""
+        if values.size == 0:
+            return cls(math.nan, math.nan)
+        median, p99 = np.percentile(values, (50, 99)) * scale
+        return cls(float(median), float(p99))
+
+
+@dataclass(frozen=True)
+class TimingFigures:
+    """Wall time of the whole-body controller per tick.
+
+    Attributes:
+        wbc_step_ms: model update + QP build + solve [ms].
+        kinematics_dynamics_us, qp_build_us, qp_solve_us: its parts [us].
+    """
+
+    wbc_step_ms: Percentiles
+    kinematics_dynamics_us: Percentiles
+    qp_build_us: Percentiles
+    qp_solve_us: Percentiles
+
+
+class TimingObserver:
+    """Per-tick wall times of the controller: model update, QP build and QP solve."""
+
+    def __init__(self, expected_ticks: int) -> None:
+        self._times = np.zeros((max(expected_ticks, 1), 3))
+        self._count = 0
+
+    def on_tick(self, tick: TickRecord) -> None:
+        if self._count == self._times.shape[0]:
+            self._times = np.vstack([self._times, np.zeros_like(self._times)])
+        solve = tick.output.solve_time_s
+        self._times[self._count] = (tick.model_update_s, tick.controller_s - solve, solve)
+        self._count += 1
+
+    def report(self) -> TimingFigures:
+        times = self._times[: self._count]
+        return TimingFigures(
+            Percentiles.of(times.sum(axis=1), 1e3),
+            Percentiles.of(times[:, 0], 1e6), Percentiles.of(times[:, 1], 1e6), Percentiles.of(times[:, 2], 1e6),
+        )
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# time series
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass
+class LoopSeries:
+    """The closed loop sampled at 100 Hz (world frame, SI units; one row per sample).
+
+    Attributes:
+        t: (n,) sample times [s].
+        com, com_ref: (n, 3) measured and reference CoM [m].
+        base_rpy: (n, 3) pelvis roll, pitch, yaw [rad].
+        body_rpy: (n, 3) roll, pitch, yaw of the body that realises the body-angle reference [rad].
+        body_rpy_ref: (n, 3) the body-angle reference [rad].
+        in_contact: (n, 2) stance flags of the reference (left, right).
+        load: (n, 2) normal-force shares of the reference [-].
+        measured_normal_force: (n, 2) measured vertical contact force per foot [N].
+        sole_pos: (n, 2, 3) sole positions [m].
+        sole_tilt: (n, 2) angle of each sole's normal from the vertical [rad].
+        cop: (n, 2) measured global CoP, NaN when no foot touches [m].
+        dcm: (n, 2) measured DCM, CoM + CoM velocity / omega with omega from the CoM height over the lower sole [m].
+        qpos: (n, nq) MuJoCo configuration.
+        tau: (n, nu) torques in MuJoCo's actuator order [N m].
+        push_force: (n, 3) applied push force [N].
+    """
+
+    t: np.ndarray
+    com: np.ndarray
+    com_ref: np.ndarray
+    base_rpy: np.ndarray
+    body_rpy: np.ndarray
+    body_rpy_ref: np.ndarray
+    in_contact: np.ndarray
+    load: np.ndarray
+    measured_normal_force: np.ndarray
+    sole_pos: np.ndarray
+    sole_tilt: np.ndarray
+    cop: np.ndarray
+    dcm: np.ndarray
+    qpos: np.ndarray
+    tau: np.ndarray
+    push_force: np.ndarray
+
+    def to_json(self) -> dict[str, list]:
+        """JSON-ready lists; a missing CoP is ``None``."""
+        out: dict[str, list] = {}
+        for name in self.__dataclass_fields__:
+            out[name] = getattr(self, name).tolist()
+        out["cop"] = [None if math.isnan(row[0]) else row for row in out["cop"]]
+        return out
+
+
+def rpy_of(rotation: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) of R = Rz Ry Rx [rad]."""
+    pitch = -math.asin(max(-1.0, min(1.0, rotation[2, 0])))
+    return np.array([math.atan2(rotation[2, 1], rotation[2, 2]), pitch, math.atan2(rotation[1, 0], rotation[0, 0])])
+
+
+class SeriesObserver:
+    """Samples the loop every ``decimation`` ticks into a :class:`LoopSeries`.
+
+    Args:
+        pushes: the applied pushes (their force is recorded).
+        actuator_order: MuJoCo actuator -> Pinocchio joint index (the torques are recorded in actuator order).
+        gravity: gravitational acceleration for the DCM's natural frequency [m/s^2].
+        decimation: ticks between samples.
+    """
+
+    def __init__(self, pushes: PushSchedule, gravity: float, decimation: int = SERIES_DECIMATION) -> None:
+        self.pushes = pushes
+        self.gravity = gravity
+        self.decimation = decimation
+        self._rows: dict[str, list] = {name: [] for name in LoopSeries.__dataclass_fields__}
+
+    def on_tick(self, tick: TickRecord) -> None:
+        if tick.index % self.decimation:
+            return
+        measured, ref, rows = tick.measured, tick.reference, self._rows
+        rows["t"].append(tick.time)
+        rows["com"].append(measured.com_position.copy())
+        rows["com_ref"].append(np.asarray(ref.com_position, dtype=float).copy())
+        rows["base_rpy"].append(measured.base_rpy.copy())
+        rows["body_rpy"].append(np.asarray(measured.body_rpy if measured.body_rpy is not None else measured.base_rpy))
+        rows["body_rpy_ref"].append(np.asarray(ref.body_rpy, dtype=float).copy())
+        rows["in_contact"].append([foot.in_contact for foot in ref.feet])
+        rows["load"].append([foot.load for foot in ref.feet])
+        rows["measured_normal_force"].append(tick.normal_forces.copy())
+        soles = measured.sole_positions
+        rows["sole_pos"].append(soles.copy())
+        rows["sole_tilt"].append([math.acos(max(-1.0, min(1.0, float(tick.robot.sole_rotation(k)[2, 2])))) for k in range(2)])
+        cop = combine_cops(tick.normal_forces, tick.cops)
+        rows["cop"].append(np.full(2, np.nan) if cop is None else cop[:2])
+        height = max(measured.com_position[2] - float(soles[:, 2].min()), 1e-3)
+        omega = math.sqrt(self.gravity / height)
+        rows["dcm"].append(measured.com_position[:2] + measured.com_velocity[:2] / omega)
+        rows["qpos"].append(tick.data.qpos.copy())
+        rows["tau"].append(tick.data.ctrl.copy())
+        rows["push_force"].append(self.pushes.active_force(tick.time))
+
+    def report(self) -> LoopSeries:
+        return LoopSeries(**{name: np.asarray(values, dtype=bool if name == "in_contact" else float)
+                             for name, values in self._rows.items()})
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the stance foot at each push
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PushContact:
+    """The support of the robot when a push started.
+
+    Attributes:
+        stance_foot: 0 (left) or 1 (right): the foot in contact that stays down longest.
+        lateral_sign: +1 when that foot is left of the CoM, -1 when right (world y) [-].
+    """
+
+    stance_foot: int
+    lateral_sign: float
+
+
+def stance_foot(reference: ControllerReference) -> int:
+    """The foot that carries the robot: the only one in contact, or of two, the one that lifts off later."""
+    left, right = reference.feet
+    if left.in_contact != right.in_contact:
+        return 0 if left.in_contact else 1
+    return 0 if left.liftoff_time >= right.liftoff_time else 1
+
+
+class PushObserver:
+    """Notes the stance foot at the first tick of every push."""
+
+    def __init__(self, pushes: PushSchedule) -> None:
+        self.pushes = pushes
+        self.contacts: list[PushContact | None] = [None] * len(pushes.pushes)
+        self._timestep = float(pushes.model.opt.timestep)
+
+    def on_tick(self, tick: TickRecord) -> None:
+        for index, push in enumerate(self.pushes.pushes):
+            if self.contacts[index] is None and push.is_active(tick.time, self._timestep):
+                foot = stance_foot(tick.reference)
+                offset = tick.measured.sole_positions[foot][1] - tick.measured.com_position[1]
+                self.contacts[index] = PushContact(foot, 1.0 if offset >= 0.0 else -1.0)
+
+    def report(self) -> tuple[PushContact | None, ...]:
+        return tuple(self.contacts)

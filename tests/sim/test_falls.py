@@ -1,0 +1,27 @@
+"""Fall detection: an unactuated robot falls, a held one does not; a knee on the floor is a non-foot contact."""
+
+from __future__ import annotations
+
+import mujoco
+
+from holding import settle
+from sim.contacts import ContactSensor
+from sim.falls import FallDetector
+
+
+def test_unactuated_robot_falls_and_held_robot_does_not(mj_model):
+    detector = FallDetector(mj_model)
+    sensor = ContactSensor(mj_model)
+    held = settle(mj_model, 0.5)
+    assert detector.check(held) is None and sensor.non_foot_contacts(held) == ()
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_resetDataKeyframe(mj_model, data, mj_model.key("stand").id)
+    fall, touching = None, ()
+    while data.time < 3.0 and fall is None and not touching:
+        data.ctrl[:] = 0.0
+        mujoco.mj_step(mj_model, data)
+        fall, touching = detector.check(data), sensor.non_foot_contacts(data)
+    assert fall is not None or touching, "a limp robot must be detected as fallen within 3 s"
+    if fall is not None:
+        assert fall.kind in {"pelvis_height", "torso_tilt"} and str(fall).startswith(fall.kind)
+    assert data.time < 3.0

@@ -1,0 +1,122 @@
+"""The loop's observers on scripted ticks: each figure against a hand-derived value."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from controller.reference import ControllerReference, FootReference, MeasuredState
+from sim.observers import (
+    SlipObserver,
+    SolverObserver,
+    SupportCopObserver,
+    TickRecord,
+    TimingObserver,
+    TorqueObserver,
+    stance_foot,
+)
+
+SOLES = np.array([[0.0, 0.07, 0.0], [0.0, -0.07, 0.0]])
+
+
+@dataclass
+class _Robot:
+    rotation: np.ndarray
+
+    def sole_rotation(self, k: int) -> np.ndarray:
+        return self.rotation
+
+
+def _reference(contact=(True, True), liftoff=(math.inf, math.inf)) -> ControllerReference:
+    feet = tuple(FootReference(contact[k], 1.0 if contact[k] else 0.0, SOLES[k], 0.0, liftoff[k]) for k in range(2))
+    zero = np.zeros(3)
+    return ControllerReference(0.0, zero, zero, zero, zero, zero, zero, feet)  # type: ignore[arg-type]
+
+
+def _tick(index=0, time=0.0, torque=np.zeros(2), contact=(True, True), cops=None, soles=SOLES, output=None,
+          rotation=np.eye(3), liftoff=(math.inf, math.inf)) -> TickRecord:
+    measured = MeasuredState(time, np.zeros(3), np.zeros(3), soles, np.array([150.0, 150.0]), np.zeros(3))
+    cops = [soles[0].copy(), soles[1].copy()] if cops is None else cops
+    output = output or SimpleNamespace(ok=True, solved_without_friction=False, status_text="solved",
+                                       solve_time_s=0.0)
+    return TickRecord(index, time, measured, _reference(contact, liftoff), output, torque, np.array([150.0, 150.0]),
+                      cops, _Robot(rotation), None)  # type: ignore[arg-type]
+
+
+def test_torque_observer_ratio_and_largest_step():
+    observer = TorqueObserver(np.array([10.0, 40.0]))
+    for index, torque in enumerate(([1.0, -20.0], [1.5, -20.0], [4.0, -30.0], [4.0, -30.0])):
+        observer.on_tick(_tick(index, 0.001 * index, np.array(torque)))
+    figures = observer.report()
+    assert figures.max_abs_torque_ratio == pytest.approx(0.75)  # |-30| / 40
+    assert figures.max_torque_step_Nm == pytest.approx(10.0)  # -20 -> -30 at the third tick
+    assert figures.max_torque_step_time_s == pytest.approx(0.002)
+
+
+def test_slip_observer_measures_each_stance_from_where_it_settled():
+    observer = SlipObserver(settle_s=0.02)
+    soles = SOLES.copy()
+    t = 0.0
+    for _ in range(30):  # left settles, then drifts 3 mm in x over the stance
+        soles = soles.copy()
+        soles[0, 0] += 0.0001 if t >= 0.02 else 0.01  # big moves before the latch do not count
+        observer.on_tick(_tick(time=t, soles=soles))
+        t += 0.001
+    observer.on_tick(_tick(time=t, contact=(False, True), soles=soles))  # left lifts: its stance period ends
+    figures = observer.report()
+    assert figures.max_foot_slip_m == pytest.approx(0.0009, abs=1e-9)  # 9 ticks of 0.1 mm after the latch at 0.02 s
+    assert figures.max_foot_slip_per_step_m[0] == pytest.approx(0.0009, abs=1e-9)
+
+
+def test_support_cop_observer_margin_in_the_stance_sole_frame():
+    observer = SupportCopObserver(np.array([[0.10, 0.05], [0.10, 0.05]]))
+    observer.on_tick(_tick())  # double support: not counted
+    inside = [SOLES[0] + np.array([0.07, 0.01, 0.0]), None]
+    observer.on_tick(_tick(contact=(True, False), cops=inside))
+    yawed = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # sole turned 90 deg: x_world = -y_sole
+    outside = [None, SOLES[1] + np.array([0.06, 0.0, 0.0])]  # 6 cm along the sole's 5 cm half width
+    observer.on_tick(_tick(contact=(False, True), cops=outside, rotation=yawed))
+    observer.on_tick(_tick(contact=(False, True), cops=[None, None]))
+    figures = observer.report()
+    assert figures.single_support_ticks == 3
+    assert figures.single_support_cop_missing_ticks == 1
+    assert figures.single_support_cop_outside_ticks == 2
+    assert figures.single_support_min_cop_margin_m == pytest.approx(-0.01)
+
+
+def test_solver_observer_counts_fallbacks_and_relaxed_solves():
+    observer = SolverObserver()
+    relaxed = SimpleNamespace(ok=True, solved_without_friction=True, status_text="solved_without_friction",
+                              solve_time_s=0.0)
+    failed = SimpleNamespace(ok=False, solved_without_friction=False, status_text="fallback: solver status X",
+                             solve_time_s=0.0)
+    for index, output in enumerate((None, relaxed, failed, failed)):
+        observer.on_tick(_tick(index, 0.001 * index, output=output))
+    figures = observer.report()
+    assert (figures.qp_failures, figures.qp_solved_without_friction) == (2, 1)
+    assert figures.first_failure_status == "fallback: solver status X"
+    assert figures.qp_failure_times_s == pytest.approx((0.002, 0.003))
+
+
+def test_timing_observer_splits_build_and_solve():
+    observer = TimingObserver(expected_ticks=1)
+    for index in range(3):  # grows past the expected size
+        output = SimpleNamespace(ok=True, solved_without_friction=False, status_text="solved", solve_time_s=1e-4)
+        record = _tick(index, output=output)
+        record.model_update_s, record.controller_s = 5e-5, 3e-4
+        observer.on_tick(record)
+    figures = observer.report()
+    assert figures.wbc_step_ms.median == pytest.approx(0.35)
+    assert figures.qp_build_us.median == pytest.approx(200.0)
+    assert figures.qp_solve_us.p99 == pytest.approx(100.0)
+
+
+def test_stance_foot_is_the_only_contact_or_the_later_lift_off():
+    assert stance_foot(_reference((True, False))) == 0
+    assert stance_foot(_reference((False, True))) == 1
+    assert stance_foot(_reference((True, True), liftoff=(1.0, 2.0))) == 1  # the left lifts first
+    assert stance_foot(_reference((True, True), liftoff=(3.0, 2.0))) == 0

@@ -1,0 +1,60 @@
+"""The IPF figure: written in every supported format, with the panels of the paper's Fig. 3 drawing the run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from viz.ipf_plot import ipf_figure, plot_ipf
+from viz.plot_formats import SUPPORTED_PLOT_FORMATS
+
+IPF_PANELS = ["", "CoP x vs support region", "CoP y vs support region", "final DCM offset at each landing",
+              "CoM height", "body angles", "CoP slacks"]
+"""Titles of the panels, x-y plane first."""
+MIN_SIDE_PX = 300
+"""A multi-panel figure is at least this many pixels on each side."""
+
+
+def _line(ax, label: str):
+    lines = [line for line in ax.get_lines() if line.get_label() == label]
+    assert lines, f"no line {label!r} in panel {ax.get_title()!r}"
+    return lines[0]
+
+
+def test_panels_draw_the_run(ipf_result):
+    fig = ipf_figure(ipf_result)
+    axes = fig.axes
+    assert [ax.get_title() for ax in axes] == IPF_PANELS
+    plane = axes[0]
+    np.testing.assert_allclose(_line(plane, "CoP").get_xydata(), ipf_result.plant.cop)
+    np.testing.assert_allclose(_line(plane, "DCM").get_xydata(), ipf_result.plant.dcm)
+    # the landed feet: one sole rectangle (0.2 x 0.1 m) per foothold
+    feet = [p for p in plane.patches if p.get_facecolor()[3] > 0.0]
+    assert len(feet) == len(ipf_result.steps) + 1
+    assert (feet[0].get_width(), feet[0].get_height()) == pytest.approx((0.20, 0.10))
+    np.testing.assert_allclose(_line(axes[1], "CoP x").get_ydata(), ipf_result.plant.cop[:, 0])
+    np.testing.assert_allclose(_line(axes[3], "offset y").get_ydata(), [s.final_dcm_offset[1] for s in ipf_result.steps])
+    assert len(axes[6].get_lines()) == 4  # the four slacks
+    assert any("push" in text.get_text() for text in plane.get_legend().get_texts())
+
+
+@pytest.mark.parametrize("suffix", SUPPORTED_PLOT_FORMATS)
+def test_written_in_every_supported_format(ipf_result, tmp_path, suffix):
+    path = plot_ipf(ipf_result, tmp_path / f"ipf{suffix}")
+    assert path.is_file() and path.stat().st_size > 1000
+    if suffix == ".png":
+        image = imread(path)
+        assert min(image.shape[:2]) >= MIN_SIDE_PX and float(np.std(image[..., :3])) > 0.0
+
+
+def test_unsupported_suffix_is_refused_before_drawing(ipf_result, tmp_path):
+    with pytest.raises(ValueError, match="out.txt"):
+        plot_ipf(ipf_result, tmp_path / "out.txt")
+    assert not (tmp_path / "out.txt").exists()
+
+
+def test_point_feet_are_drawn_as_markers(point_feet_ipf_result):
+    plane = ipf_figure(point_feet_ipf_result).axes[0]
+    feet = _line(plane, "point feet")
+    assert feet.get_marker() == "s" and len(feet.get_xdata()) == len(point_feet_ipf_result.steps) + 1

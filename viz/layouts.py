@@ -1,0 +1,61 @@
+"""Default viewer layouts (blueprints) stored in the recordings."""
+
+from __future__ import annotations
+
+import rerun.blueprint as rrb
+
+
+def _plot(name: str, origin: str) -> rrb.TimeSeriesView:
+    return rrb.TimeSeriesView(name=name, origin=origin)
+
+
+def _balance_tab() -> rrb.Grid:
+    """CoP and DCM (the paper's Fig. 3 / Fig. 6 plots), CoM height, body angles and slacks."""
+    return rrb.Grid(
+        _plot("CoP x [m]", "plots/cop/x"),
+        _plot("CoP y [m]", "plots/cop/y"),
+        _plot("DCM [m]", "plots/dcm"),
+        _plot("CoM height [m]", "plots/com_height"),
+        _plot("body angles [rad]", "plots/body_angles"),
+        _plot("CoP slacks [m]", "plots/slacks"),
+        name="balance",
+    )
+
+
+def _nmpc_tab() -> rrb.Grid:
+    """Final DCM offset vs (10), footstep adjustment, solver figures and status log."""
+    return rrb.Grid(
+        _plot("final DCM offset [m] vs bounds (10)", "plots/final_dcm_offset"),
+        _plot("footstep adjustment [m]", "plots/footstep_adjustment"),
+        _plot("NMPC", "plots/nmpc"),
+        rrb.TextLogView(name="status", origin="logs"),
+        name="NMPC",
+    )
+
+
+def _torque_tab() -> rrb.Grid:
+    return rrb.Grid(
+        _plot("torque / limit", "plots/torque_ratio"),
+        _plot("joint torques [N m]", "plots/torque"),
+        _plot("contacts", "plots/contact"),
+        _plot("push [N]", "plots/push"),
+        name="torques & contacts",
+    )
+
+
+def ipf_blueprint() -> rrb.Blueprint:
+    """Layout of an IPF recording: 3-D view, the Fig. 3 plots, and a tab of NMPC figures."""
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Spatial3DView(name="3-D", origin="world"), rrb.Tabs(_balance_tab(), _nmpc_tab()),
+                       column_shares=[2, 3]),
+        collapse_panels=True,
+    )
+
+
+def closed_loop_blueprint() -> rrb.Blueprint:
+    """Layout of a closed-loop recording: robot in 3-D, balance plots, NMPC and torque tabs."""
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Spatial3DView(name="robot", origin="world"),
+                       rrb.Tabs(_balance_tab(), _nmpc_tab(), _torque_tab()), column_shares=[2, 3]),
+        collapse_panels=True,
+    )
