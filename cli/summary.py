@@ -54,9 +54,6 @@ def _solver_rows(result: RunResult) -> list[tuple[str, str]]:
                                      f"; at {times}{more} s)"))
     else:
         rows.append(("QP fallbacks", "0"))
-    if loop.solver.qp_solved_without_friction:
-        rows.append(("QP without friction", f"{loop.solver.qp_solved_without_friction} ticks solved only after "
-                                            "dropping the friction rows"))
     nmpc = result.nmpc
     if nmpc is not None and nmpc.updates:
         rows.append(("NMPC", f"{nmpc.updates} updates, {nmpc.solve_ms_median:.2f} ms median, "

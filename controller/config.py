@@ -124,20 +124,21 @@ class SolverConfig:
 
     Attributes:
         eps_abs: absolute primal/dual tolerance [-].
+        eps_infeasibility: ProxQP's primal and dual infeasibility tolerances [-]. ProxQP's default (1e-4)
+            declares feasible but tight QPs infeasible: at a touch-down the landing foot's force bound starts near
+            zero (docs/tuning.md).
         max_iter: maximum ProxQP iterations per tick [-].
         warm_start: use the previous solution as initial guess [-].
         fallback_torque_decay: factor applied to the previous torques on a QP failure (damped hold) [-].
         fallback_joint_damping: joint damping added to the held torques on a QP failure [N m s/rad].
-        relax_friction_on_infeasibility: when the QP is primal infeasible, solve it once more without the
-            friction rows before falling back [-]. Off by default: it costs push recovery (docs/tuning.md).
     """
 
     eps_abs: float = 1.0e-5
+    eps_infeasibility: float = 1.0e-10
     max_iter: int = 200
     warm_start: bool = True
     fallback_torque_decay: float = 0.98
     fallback_joint_damping: float = 1.0
-    relax_friction_on_infeasibility: bool = False
 
 
 @dataclass(frozen=True)

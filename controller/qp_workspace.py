@@ -2,8 +2,8 @@
 
     minimise 1/2 x^T H x + g^T x   subject to  A x = b,  l <= C x <= u
 
-The controller talks to a :class:`QpWorkspace` (three calls: solve the tick's QP, solve it again from a cold
-start, solve it again cold with other inequality bounds) and decides the retries itself
+The controller talks to a :class:`QpWorkspace` (two calls: solve the tick's QP, solve it again from a cold
+start) and decides the retry itself
 (``WholeBodyController._solve``); tests and fault injection pass another workspace to the
 controller's constructor.
 """
@@ -58,8 +58,6 @@ class QpWorkspace(Protocol):
     def solve_cold(self) -> QpResult:
         """Solve the last QP again from a cold (equality-constrained) initial guess."""
 
-    def solve_cold_with_bounds(self, l: np.ndarray, u: np.ndarray) -> QpResult:
-        """Solve the last QP again, cold, with the inequality bounds replaced by (l, u)."""
 
 
 class ProxQpWorkspace:
@@ -79,6 +77,8 @@ class ProxQpWorkspace:
         s = qp.settings
         s.eps_abs = self.settings.eps_abs
         s.eps_rel = 0.0
+        s.eps_primal_inf = self.settings.eps_infeasibility
+        s.eps_dual_inf = self.settings.eps_infeasibility
         s.max_iter = self.settings.max_iter
         s.verbose = False
         s.initial_guess = self._default_guess
@@ -98,25 +98,17 @@ class ProxQpWorkspace:
         info = res.info
         return QpResult(res.x, info.status, int(info.iter), time.perf_counter() - t0)
 
-    def _solve_again_cold(self, l: np.ndarray | None = None, u: np.ndarray | None = None) -> QpResult:
+    def solve_cold(self) -> QpResult:
         t0 = time.perf_counter()
         qp = self._qp
         if qp is None:
             raise RuntimeError("solve() must come first")
         qp.settings.initial_guess = _COLD_GUESS
-        if l is not None:
-            qp.update(l=l, u=u)
         qp.solve()
         qp.settings.initial_guess = self._default_guess
         res = qp.results
         info = res.info
         return QpResult(res.x, info.status, int(info.iter), time.perf_counter() - t0)
-
-    def solve_cold(self) -> QpResult:
-        return self._solve_again_cold()
-
-    def solve_cold_with_bounds(self, l: np.ndarray, u: np.ndarray) -> QpResult:
-        return self._solve_again_cold(l, u)
 
 
 class FaultInjectingQp:
@@ -147,5 +139,3 @@ class FaultInjectingQp:
     def solve_cold(self) -> QpResult:
         return self._failed() if self.failing else self.inner.solve_cold()
 
-    def solve_cold_with_bounds(self, l: np.ndarray, u: np.ndarray) -> QpResult:
-        return self._failed() if self.failing else self.inner.solve_cold_with_bounds(l, u)

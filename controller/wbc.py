@@ -30,7 +30,6 @@ import numpy as np
 
 from controller.config import WbcConfig
 from controller.constraints import (
-    INF,
     ConstraintState,
     ContactAcceleration,
     ContactLayout,
@@ -52,16 +51,12 @@ class WbcStatus(str, Enum):
 
     SOLVED = "solved"
     """The QP was solved."""
-    SOLVED_WITHOUT_FRICTION = "solved_without_friction"
-    """Solved by the retry without friction rows (``SolverConfig.relax_friction_on_infeasibility``)."""
     FALLBACK = "fallback"
     """No solution: damped previous torques (the reason is in ``WbcOutput.failure_reason``)."""
 
 
 STATUS_SOLVED = WbcStatus.SOLVED
 """Alias of :attr:`WbcStatus.SOLVED`."""
-STATUS_SOLVED_WITHOUT_FRICTION = WbcStatus.SOLVED_WITHOUT_FRICTION
-"""Alias of :attr:`WbcStatus.SOLVED_WITHOUT_FRICTION`."""
 
 
 @dataclass(frozen=True)
@@ -126,17 +121,12 @@ class WbcOutput:
 
     @property
     def ok(self) -> bool:
-        """The torques come from a solved QP (possibly the retry without friction rows)."""
+        """The torques come from a solved QP."""
         return self.status is not WbcStatus.FALLBACK
 
     @property
-    def solved_without_friction(self) -> bool:
-        """Solved only by the retry without friction rows."""
-        return self.status is WbcStatus.SOLVED_WITHOUT_FRICTION
-
-    @property
     def status_text(self) -> str:
-        """The status as one line for logs: ``"solved"``, ``"solved_without_friction"`` or ``"fallback: <reason>"``."""
+        """The status as one line for logs: ``"solved"`` or ``"fallback: <reason>"``."""
         if self.status is WbcStatus.FALLBACK:
             return f"{self.status.value}: {self.failure_reason}"
         return self.status.value
@@ -212,7 +202,7 @@ class WholeBodyController:
         self._g = np.zeros(n)
         self._g_v = self._g[:nv]
         self._a, (self._b,), self._eq_blocks, _ = _stack_constraints([self.dynamics, self.contacts], n, 1)
-        self._c, (self._l, self._u), self._in_blocks, (rows_tau, _, self._rows_fric) = _stack_constraints(
+        self._c, (self._l, self._u), self._in_blocks, (rows_tau, _, _) = _stack_constraints(
             [self.torque_limits, self.cop, self.friction], n, 2)
         self._torque_rows = self._c[rows_tau]  # tau = C_tau x + h_a
         self._support_loads = np.zeros(2)
@@ -243,8 +233,8 @@ class WholeBodyController:
         for con, views in self._in_blocks:
             con.write(state, *views)
 
-    def _solve(self) -> tuple[QpResult, bool, int, float]:
-        """Solve the assembled QP with the retries; returns (last result, friction rows relaxed, total
+    def _solve(self) -> tuple[QpResult, int, float]:
+        """Solve the assembled QP, retrying cold after a failed warm start; returns (last result, total
         iterations, total solve time [s])."""
         qp, solver = self.qp, self.config.solver
         result = qp.solve(self._h, self._g, self._a, self._b, self._c, self._l, self._u)
@@ -253,18 +243,7 @@ class WholeBodyController:
             # a warm start across a contact change can trip ProxQP's infeasibility test: retry cold
             result = qp.solve_cold()
             iterations, solve_time = iterations + result.iterations, solve_time + result.solve_time_s
-        relaxed = False
-        if result.primal_infeasible and solver.relax_friction_on_infeasibility:
-            # Kinematically forced contact accelerations (a straight trailing leg at touch-down) can ask for
-            # forces outside the friction pyramids: solve once more without them, then clip to the torque limits.
-            rows = self._rows_fric
-            saved_l, saved_u = self._l[rows].copy(), self._u[rows].copy()
-            self._l[rows], self._u[rows] = -INF, INF
-            result = qp.solve_cold_with_bounds(self._l, self._u)
-            self._l[rows], self._u[rows] = saved_l, saved_u
-            iterations, solve_time = iterations + result.iterations, solve_time + result.solve_time_s
-            relaxed = True
-        return result, relaxed, iterations, solve_time
+        return result, iterations, solve_time
 
     # ------------------------------------------------------------------ tick
     def step(self, q: np.ndarray, v: np.ndarray, cmd: WbcCommand, update_model: bool = True) -> WbcOutput:
@@ -286,7 +265,7 @@ class WholeBodyController:
         # a non-finite task Jacobian also makes g non-finite (g = -J^T b), and non-finite loads the CoP bounds
         if not math.isfinite(float(self._g.sum() + self._b.sum() + self._l.sum())):
             return self._fallback(v, "non-finite QP data", build_time=build_time)
-        result, relaxed, iterations, solve_time = self._solve()
+        result, iterations, solve_time = self._solve()
         x = result.x
         if not result.solved or not math.isfinite(float(x.sum())):
             return self._fallback(v, f"solver status {result.status.name}", iterations, solve_time, build_time)
@@ -299,8 +278,7 @@ class WholeBodyController:
         np.maximum(tau, -limit, out=tau)
         self.previous_tau = tau
         wrenches = self.layout.foot_wrenches(f_hat)
-        status = WbcStatus.SOLVED_WITHOUT_FRICTION if relaxed else WbcStatus.SOLVED
-        return WbcOutput(tau.copy(), status, v_dot, wrenches[:, :3].copy(), wrenches, f_hat.copy(), iterations,
+        return WbcOutput(tau.copy(), WbcStatus.SOLVED, v_dot, wrenches[:, :3].copy(), wrenches, f_hat.copy(), iterations,
                          solve_time, build_time)
 
     def _fallback(self, v: np.ndarray, reason: str, iterations: int = 0, solve_time: float = 0.0,

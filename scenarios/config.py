@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-from controller.config import SolverConfig, TaskWeights, WbcConfig
+from controller.config import TaskWeights, WbcConfig
 from planner import DYNAMIC_FINITE_FEET, DYNAMIC_POINT_FEET, NmpcConfig, NmpcLimits
 from scenarios.errors import ConfigError
 from scenarios.nmpc_reference import NmpcLoopConfig
@@ -87,9 +87,7 @@ class ClosedLoopConfig:
 
 
 def _stairs() -> ClosedLoopConfig:
-    wbc = WbcConfig(weights=TaskWeights(leg_posture=STAIRS_LEG_POSTURE_WEIGHT),
-                    solver=SolverConfig(relax_friction_on_infeasibility=True))
-    return ClosedLoopConfig(wbc=wbc)
+    return ClosedLoopConfig(wbc=WbcConfig(weights=TaskWeights(leg_posture=STAIRS_LEG_POSTURE_WEIGHT)))
 
 
 CLOSED_LOOP_PRESETS: dict[str, ClosedLoopConfig] = {
@@ -97,5 +95,4 @@ CLOSED_LOOP_PRESETS: dict[str, ClosedLoopConfig] = {
     "point-feet": ClosedLoopConfig(nmpc=_point_feet_nmpc()),
     "stairs": _stairs(),
 }
-"""Named closed-loop configurations: the production default, point feet, and the stairs' soft leg posture with
-the friction-relaxed retry."""
+"""Named closed-loop configurations: the production default, point feet, and the stairs' soft leg posture."""

@@ -42,7 +42,6 @@ def _loop_json(result: "RunResult") -> dict[str, Any]:
         "max_foot_slip_m": loop.slip.max_foot_slip_m,
         "max_foot_slip_per_step_m": list(loop.slip.max_foot_slip_per_step_m),
         "qp_failures": loop.solver.qp_failures,
-        "qp_solved_without_friction": loop.solver.qp_solved_without_friction,
         "first_failure_status": loop.solver.first_failure_status,
         "qp_failure_times_s": list(loop.solver.qp_failure_times_s),
         "torques_finite": not (loop.diverged and termination is not None and "torque" in termination.reason),

@@ -227,31 +227,26 @@ class SolverFigures:
 
     Attributes:
         qp_failures: ticks whose QP failed and fell back to damped torques [-].
-        qp_solved_without_friction: ticks solved only after dropping the friction rows [-].
         first_failure_status: what the first failed tick reported, or None.
         qp_failure_times_s: when the QP failed (the first 100 ticks) [s].
     """
 
     qp_failures: int
-    qp_solved_without_friction: int
     first_failure_status: str | None
     qp_failure_times_s: tuple[float, ...]
 
 
 class SolverObserver:
-    """Counts the whole-body QP's fallbacks and relaxed solves."""
+    """Counts the whole-body QP's fallbacks."""
 
     def __init__(self) -> None:
         self.failures = 0
-        self.without_friction = 0
         self.first_failure: str | None = None
         self.failure_times: list[float] = []
 
     def on_tick(self, tick: TickRecord) -> None:
         output = tick.output
         if output.ok:
-            if output.solved_without_friction:
-                self.without_friction += 1
             return
         self.failures += 1
         if self.first_failure is None:
@@ -260,7 +255,7 @@ class SolverObserver:
             self.failure_times.append(tick.time)
 
     def report(self) -> SolverFigures:
-        return SolverFigures(self.failures, self.without_friction, self.first_failure, tuple(self.failure_times))
+        return SolverFigures(self.failures, self.first_failure, tuple(self.failure_times))
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,8 @@ FaultInjectingQp decorator."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -29,7 +31,7 @@ def test_first_solve_initialises_and_later_solves_update_the_data() -> None:
     np.testing.assert_allclose(second.x, [4.0 / 3.0, 1.0 / 3.0, -2.0 / 3.0], atol=TOL)
 
 
-def test_cold_solves_reuse_the_last_data_and_can_replace_the_bounds() -> None:
+def test_cold_solves_reuse_the_last_data() -> None:
     workspace = ProxQpWorkspace(SolverConfig())
     with pytest.raises(RuntimeError):
         workspace.solve_cold()
@@ -37,9 +39,6 @@ def test_cold_solves_reuse_the_last_data_and_can_replace_the_bounds() -> None:
     cold = workspace.solve_cold()
     assert cold.solved
     np.testing.assert_allclose(cold.x, [4.0 / 3.0, 1.0 / 3.0, -2.0 / 3.0], atol=TOL)
-    bounded = workspace.solve_cold_with_bounds(LOWER, np.array([-1.0]))  # x_3 = -1 active: x = (3/2, 1/2, -1)
-    assert bounded.solved
-    np.testing.assert_allclose(bounded.x, [1.5, 0.5, -1.0], atol=TOL)
 
 
 def test_infeasible_qp_reports_primal_infeasible() -> None:
@@ -49,7 +48,7 @@ def test_infeasible_qp_reports_primal_infeasible() -> None:
 
 def test_fault_injection_fails_every_solve_while_failing() -> None:
     workspace = FaultInjectingQp(ProxQpWorkspace(SolverConfig()), failing=True)
-    results = (_solve(workspace, -np.ones(3)), workspace.solve_cold(), workspace.solve_cold_with_bounds(LOWER, UPPER))
+    results = (_solve(workspace, -np.ones(3)), workspace.solve_cold())
     for result in results:
         assert result.status == QpStatus.PROXQP_NOT_RUN and not result.solved
         assert result.x.shape == (3,) and np.isnan(result.x).all()
@@ -57,3 +56,26 @@ def test_fault_injection_fails_every_solve_while_failing() -> None:
     result = _solve(workspace, -np.array([1.0, 2.0, 3.0]))
     assert result.solved
     np.testing.assert_allclose(result.x, [-0.5, 0.5, 1.0], atol=TOL)
+
+
+def test_a_tight_touch_down_qp_is_solved_not_declared_infeasible() -> None:
+    """Whole-body QPs recorded in the push scenario: the first tick's (which sets ProxQP's preconditioner), the
+    tick before a touch-down and the tick 1 ms after it, when the landing foot's normal forces are bounded by
+    2e-4 m g. The last is feasible (quadprog solves it), but with ProxQP's default infeasibility tolerance 1e-4
+    its cold re-solve reported PROXQP_PRIMAL_INFEASIBLE and the tick fell back to damped torques (docs/tuning.md)."""
+    data = np.load(Path(__file__).with_name("data") / "touchdown_qp.npz")
+    ticks = [[data[f"{name}_{key}"] for key in ("h", "g", "a", "b", "c", "l", "u")]
+             for name in ("first", "previous", "touchdown")]
+
+    def cold_touchdown(eps: float):
+        workspace = ProxQpWorkspace(SolverConfig(eps_infeasibility=eps))
+        for qp in ticks:
+            workspace.solve(*qp)
+        return workspace.solve_cold()
+
+    solved = cold_touchdown(SolverConfig().eps_infeasibility)
+    assert solved.solved
+    _, _, a, b, c, l, u = ticks[-1]
+    x = solved.x
+    assert np.abs(a @ x - b).max() < 1e-4 and (l - c @ x).max() < 1e-4 and (c @ x - u).max() < 1e-4
+    assert cold_touchdown(1e-4).primal_infeasible

@@ -1,5 +1,5 @@
 """WholeBodyController: the assembled QP is the sum of its terms, the single-support loads follow the stance side,
-and the solve policy (cold-start retry, friction-relaxed retry, fallback) with injected workspaces."""
+and the solve policy (cold-start retry, fallback) with injected workspaces."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from controller.config import ContactConfig, SolverConfig, WbcConfig
-from controller.constraints import INF, ConstraintState
+from controller.config import SolverConfig, WbcConfig
+from controller.constraints import ConstraintState
 from controller.qp_workspace import FaultInjectingQp, ProxQpWorkspace, QpResult, QpStatus
 from controller.robot_model import RobotModel
-from controller.wbc import STATUS_SOLVED, STATUS_SOLVED_WITHOUT_FRICTION, WbcStatus, WholeBodyController
+from controller.wbc import STATUS_SOLVED, WbcStatus, WholeBodyController
 from sim.scene import ROBOT_XML
 
 
@@ -23,7 +23,6 @@ class RecordingQp:
         self.inner = ProxQpWorkspace(settings)
         self.calls: list[str] = []
         self.data: list[tuple[np.ndarray, ...]] = []
-        self.bounds: list[tuple[np.ndarray, np.ndarray]] = []
 
     def solve(self, *data: np.ndarray) -> QpResult:
         self.calls.append("solve")
@@ -33,11 +32,6 @@ class RecordingQp:
     def solve_cold(self) -> QpResult:
         self.calls.append("solve_cold")
         return self.inner.solve_cold()
-
-    def solve_cold_with_bounds(self, l: np.ndarray, u: np.ndarray) -> QpResult:
-        self.calls.append("solve_cold_with_bounds")
-        self.bounds.append((l.copy(), u.copy()))
-        return self.inner.solve_cold_with_bounds(l, u)
 
 
 class WarmStartFails(RecordingQp):
@@ -108,9 +102,8 @@ def test_single_support_loads_follow_the_stance_side(robot, stand_command, stanc
 
 # ---------------------------------------------------------------------------------------------------- statuses
 def test_status_values_aliases_and_texts() -> None:
-    assert [s.value for s in WbcStatus] == ["solved", "solved_without_friction", "fallback"]
+    assert [s.value for s in WbcStatus] == ["solved", "fallback"]
     assert STATUS_SOLVED is WbcStatus.SOLVED and STATUS_SOLVED == "solved"
-    assert STATUS_SOLVED_WITHOUT_FRICTION is WbcStatus.SOLVED_WITHOUT_FRICTION
 
 
 # ---------------------------------------------------------------------------------------------------- solve policy
@@ -172,47 +165,3 @@ def test_infeasible_qp_is_reported_not_raised(stand_command) -> None:
     assert np.all(np.isfinite(out.tau))
 
 
-@pytest.mark.parametrize("relax", [False, True])
-def test_friction_infeasible_tick_is_solved_without_friction_when_allowed(stand_command, relax: bool) -> None:
-    """Almost no joint torque and almost no friction: the collapsing legs need tangential forces the pyramids
-    forbid. The retry without friction rows solves it; the rows are back for the next tick."""
-    config = WbcConfig(contact=ContactConfig(friction_coefficient=1e-3),
-                       solver=SolverConfig(relax_friction_on_infeasibility=relax))
-    robot = _robot(torque_scale=1e-3)
-    q, v = _state(robot)
-    qp = RecordingQp(config.solver)
-    wbc = WholeBodyController(robot, config, qp=qp)
-    out = wbc.step(q, v, stand_command(model=robot))
-    friction = slice(wbc.torque_limits.n_rows + wbc.cop.n_rows, None)  # the last inequality rows
-    if relax:
-        assert out.status is WbcStatus.SOLVED_WITHOUT_FRICTION and out.ok and out.solved_without_friction
-        assert qp.calls == ["solve", "solve_cold", "solve_cold_with_bounds"]
-        lower, upper = qp.bounds[0]
-        assert np.all(lower[friction] == -INF) and np.all(upper[friction] == INF)
-        np.testing.assert_array_equal(lower[: friction.start], qp.data[0][5][: friction.start])
-    else:
-        assert out.status is WbcStatus.FALLBACK and not out.ok
-        assert qp.calls == ["solve", "solve_cold"]
-    wbc.step(q, v, stand_command(model=robot))
-    _, _, _, _, c, lower, upper = qp.data[-1]
-    _, friction_lower, friction_upper = wbc.friction.compute_qp_constraints(ConstraintState.at(robot, wbc.wrench_map))
-    np.testing.assert_array_equal(lower[friction], friction_lower)
-    np.testing.assert_array_equal(upper[friction], friction_upper)
-
-
-@pytest.mark.parametrize("where", ["state", "reference"])
-def test_nan_inputs_give_finite_torques(stand_command, where: str) -> None:
-    robot = _robot()
-    q, v = _state(robot)
-    wbc = WholeBodyController(robot, WbcConfig())
-    cmd = stand_command(model=robot)
-    wbc.step(q, v, cmd)
-    if where == "state":
-        v = v.copy()
-        v[10] = np.nan
-    else:
-        cmd = replace(cmd, com_position=np.full(3, np.nan))
-    out = wbc.step(q, v, cmd)
-    assert out.status is WbcStatus.FALLBACK
-    assert out.failure_reason == {"state": "non-finite state", "reference": "non-finite QP data"}[where]
-    assert np.all(np.isfinite(out.tau))

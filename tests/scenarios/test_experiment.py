@@ -27,7 +27,7 @@ def test_gait_and_feet_overrides_are_applied():
     assert (resolved.spec.step_period, resolved.spec.step_length, resolved.feet) == (0.6, 0.1, "point")
     assert resolved.config.nmpc.cop_x_bounds == (0.0, 0.0)  # the point-feet NMPC follows the feet
     assert resolved.num_steps == 18  # ceil((10.4 - 0.6) / 0.6) + 1
-    assert resolve(Experiment("stairs"), WEIGHT_N).config.wbc.solver.relax_friction_on_infeasibility
+    assert resolve(Experiment("stairs"), WEIGHT_N).config.wbc.weights.leg_posture == pytest.approx(0.005)
 
 
 def test_strategies_and_weights_reach_the_nmpc_only():

@@ -103,8 +103,8 @@ def test_stairs_are_climbed():
     soles = result.loop.series.sole_pos[-1]
     assert np.allclose(soles[:, 2], 0.15, atol=0.005)
     assert result.nmpc.max_cop_slack_m < 0.001
-    # The touch-downs with a straight trailing leg are solved without the friction rows instead of falling back.
-    assert result.loop.solver.qp_failures == 0 and result.loop.solver.qp_solved_without_friction > 0
+    # The touch-downs with a straight trailing leg ask for tight but feasible QPs (docs/tuning.md): none falls back.
+    assert result.loop.solver.qp_failures == 0
 
 
 def test_planner_terrain_heights_come_from_the_simulated_terrain():

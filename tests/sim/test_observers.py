@@ -41,8 +41,7 @@ def _tick(index=0, time=0.0, torque=np.zeros(2), contact=(True, True), cops=None
           rotation=np.eye(3), liftoff=(math.inf, math.inf)) -> TickRecord:
     measured = MeasuredState(time, np.zeros(3), np.zeros(3), soles, np.array([150.0, 150.0]), np.zeros(3))
     cops = [soles[0].copy(), soles[1].copy()] if cops is None else cops
-    output = output or SimpleNamespace(ok=True, solved_without_friction=False, status_text="solved",
-                                       solve_time_s=0.0)
+    output = output or SimpleNamespace(ok=True, status_text="solved", solve_time_s=0.0)
     return TickRecord(index, time, measured, _reference(contact, liftoff), output, torque, np.array([150.0, 150.0]),
                       cops, _Robot(rotation), None)  # type: ignore[arg-type]
 
@@ -88,16 +87,13 @@ def test_support_cop_observer_margin_in_the_stance_sole_frame():
     assert figures.single_support_min_cop_margin_m == pytest.approx(-0.01)
 
 
-def test_solver_observer_counts_fallbacks_and_relaxed_solves():
+def test_solver_observer_counts_fallbacks():
     observer = SolverObserver()
-    relaxed = SimpleNamespace(ok=True, solved_without_friction=True, status_text="solved_without_friction",
-                              solve_time_s=0.0)
-    failed = SimpleNamespace(ok=False, solved_without_friction=False, status_text="fallback: solver status X",
-                             solve_time_s=0.0)
-    for index, output in enumerate((None, relaxed, failed, failed)):
+    failed = SimpleNamespace(ok=False, status_text="fallback: solver status X", solve_time_s=0.0)
+    for index, output in enumerate((None, None, failed, failed)):
         observer.on_tick(_tick(index, 0.001 * index, output=output))
     figures = observer.report()
-    assert (figures.qp_failures, figures.qp_solved_without_friction) == (2, 1)
+    assert figures.qp_failures == 2
     assert figures.first_failure_status == "fallback: solver status X"
     assert figures.qp_failure_times_s == pytest.approx((0.002, 0.003))
 
@@ -105,7 +101,7 @@ def test_solver_observer_counts_fallbacks_and_relaxed_solves():
 def test_timing_observer_splits_build_and_solve():
     observer = TimingObserver(expected_ticks=1)
     for index in range(3):  # grows past the expected size
-        output = SimpleNamespace(ok=True, solved_without_friction=False, status_text="solved", solve_time_s=1e-4)
+        output = SimpleNamespace(ok=True, status_text="solved", solve_time_s=1e-4)
         record = _tick(index, output=output)
         record.model_update_s, record.controller_s = 5e-5, 3e-4
         observer.on_tick(record)

@@ -1,0 +1,83 @@
+"""The ClosedLoop's endings: a numerical blow-up is `diverged` with MuJoCo's own words, a body on the floor is a
+fall, a stop request ends the run between ticks, and the observers see every tick."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from controller.locomotion import LocomotionController
+from controller.robot_model import RobotModel
+from controller.standing_reference import StandingReference
+from sim.closed_loop import ClosedLoop, Ending
+from sim.push import PushSchedule
+from sim.scene import ROBOT_XML, load_model, reset_to_keyframe
+from sim.state import mujoco_to_pinocchio
+
+
+class _Counter:
+    def __init__(self) -> None:
+        self.ticks = 0
+
+    def on_tick(self, tick) -> None:
+        self.ticks += 1
+
+
+class _BlowUp:
+    """An observer that corrupts the state at one tick (MuJoCo then warns and resets)."""
+
+    def __init__(self, at_tick: int) -> None:
+        self.at_tick = at_tick
+
+    def on_tick(self, tick) -> None:
+        if tick.index == self.at_tick:
+            tick.data.qvel[0] = 1e30
+
+
+def _loop(observers=()):
+    model = load_model()
+    data = mujoco.MjData(model)
+    reset_to_keyframe(model, data)
+    robot = RobotModel.from_mjcf(ROBOT_XML)
+    controller = LocomotionController(robot)
+    q, v = mujoco_to_pinocchio(data.qpos, data.qvel)
+    controller.update_model(q, v)
+    soles = np.stack([robot.sole_translation(k).copy() for k in range(2)])
+    source = StandingReference(robot.com_pos.copy(), soles)
+    return ClosedLoop(model, data, controller, source, PushSchedule(model), observers)
+
+
+def test_a_numerical_blow_up_ends_the_run_as_diverged_with_mujocos_words():
+    counter = _Counter()
+    outcome = _loop([counter, _BlowUp(at_tick=20)]).run(0.5)
+    termination = outcome.termination
+    assert termination is not None and termination.ending is Ending.DIVERGED
+    assert "mjWARN_BADQVEL" in termination.reason and "unstable" in termination.reason
+    assert outcome.ticks == 21 == counter.ticks  # it stops at the tick that blew up
+    assert termination.time_s == outcome.sim_time_s
+
+
+def test_a_body_on_the_floor_is_a_non_foot_contact_fall():
+    loop = _loop()
+    loop.data.qpos[2] -= 0.3  # sink the robot: knees and more into the floor
+    mujoco.mj_forward(loop.model, loop.data)
+    termination = loop.check_fall()
+    assert termination is not None and termination.ending is Ending.FELL
+    assert termination.non_foot_geoms and "touched the environment" in termination.reason
+    assert termination.reason.startswith("non_foot_contact")
+
+
+def test_a_stop_request_ends_the_run_between_ticks():
+    counter = _Counter()
+    requests = []
+    outcome = _loop([counter]).run(1.0, stop_requested=lambda: requests.append(1) or len(requests) >= 3)
+    assert outcome.termination.ending is Ending.INTERRUPTED
+    assert outcome.ticks == counter.ticks == 21  # checked with the falls, every 10 ticks: ticks 0, 10, 20
+    assert outcome.sim_time_s == outcome.ticks * 0.001
+
+
+def test_a_full_run_calls_the_observers_every_tick():
+    counter = _Counter()
+    outcome = _loop([counter]).run(0.2)
+    assert outcome.termination is None and outcome.ticks == 200 == counter.ticks
+    assert outcome.real_time_factor > 0.0
