@@ -35,14 +35,14 @@ Example files: ``configs/*.toml``. Unknown keys or sections and values of the wr
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from planner import WEIGHT_PRESETS
+from planner import WEIGHT_PRESETS, Strategies
 from scenarios.errors import ConfigError
+from scenarios.toml_file import load_toml
 from scenarios.experiment import PLANNERS
 from scenarios.registry import SCENARIOS
 from sim.scene import FEET_TYPES
@@ -132,24 +132,32 @@ class PushSection:
 
 @dataclass(frozen=True)
 class StrategiesSection:
-    """[strategies]: the balance strategies switched on (true) or off (false).
+    """[strategies]: the balance strategies switched on (true) or off (false); one not set keeps the scenario's
+    setting.
 
     Attributes:
         ankle: CoP modulation in the foot.
         hip: upper-body rotation.
         step: footstep adjustment.
         height: CoM height variation.
+        timing: step-duration adaptation.
     """
 
     ankle: bool | None = _spec(bool)
     hip: bool | None = _spec(bool)
     step: bool | None = _spec(bool)
     height: bool | None = _spec(bool)
+    timing: bool | None = _spec(bool)
 
-    def names(self, default: bool = True) -> str:
-        """Comma list of the enabled strategies (a strategy not set counts as ``default``)."""
-        return ",".join(f.name for f in fields(self) if (getattr(self, f.name) if getattr(self, f.name) is not None
-                                                          else default))
+    @property
+    def empty(self) -> bool:
+        """Whether no strategy is set."""
+        return all(getattr(self, f.name) is None for f in fields(self))
+
+    def names(self, default: Strategies) -> str:
+        """Comma list of the enabled strategies (a strategy not set as in ``default``)."""
+        return ",".join(f.name for f in fields(self)
+                        if (getattr(self, f.name) if getattr(self, f.name) is not None else getattr(default, f.name)))
 
 
 WEIGHT_PRESET_NAMES = tuple(WEIGHT_PRESETS)
@@ -227,14 +235,4 @@ def load_scenario_config(path: Path | str) -> ScenarioConfig:
     Raises:
         ConfigError: no such file, not valid TOML, or a key, type or value the schema refuses (named).
     """
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"--config: no such file: {p}")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-        raise ConfigError(f"{p}: not valid TOML: {error}") from error
-    try:
-        return parse_scenario_config(data)
-    except ConfigError as error:
-        raise ConfigError(f"{p}: {error}") from error
+    return load_toml(path, "file", lambda document, _: parse_scenario_config(document))

@@ -36,6 +36,8 @@ class Job(Protocol):
 
     def interrupted(self, outcome: Any) -> bool: ...
 
+    # optional: ``exit_status(outcome) -> int``, the status of a job that ran to the end (default 0)
+
 
 @dataclass
 class ClosedLoopJob:
@@ -188,17 +190,21 @@ class MaxPushJob:
 
 def make_job(args: argparse.Namespace, command_line: str) -> Job:
     """The job of the parsed command, every option checked (ConfigError otherwise)."""
+    if args.command == "gate":
+        from cli.gate import gate_job
+
+        return gate_job(args)
     if args.command == "max-push":
         queries = max_push_queries(args)
         facts = robot_facts()
         for query in queries:  # refuse now what the search would refuse at its first run
-            resolve(query.experiment(1.0), facts.mass_kg * facts.gravity)
+            resolve(query.experiment(1.0), facts.mass_kg * facts.gravity, facts.mass_kg)
         return MaxPushJob(queries, args.processes or 2, plan_outputs(args, "max-push", recording=False))
     spec = SCENARIOS[args.command]
     if isinstance(spec, (SteppingScenario, StandingScenario)):
         experiment = closed_loop_experiment(args, spec, read_config(args))
         facts = robot_facts()
-        resolve(experiment, facts.mass_kg * facts.gravity)  # refuse before the run starts
+        resolve(experiment, facts.mass_kg * facts.gravity, facts.mass_kg)  # refuse before the run starts
         return ClosedLoopJob(experiment, plan_outputs(args, spec.name), command_line, label=spec.name)
     if args.duration is not None and args.duration <= 0.0:
         raise ConfigError(f"--duration {args.duration!r} must be a positive time")

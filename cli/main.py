@@ -1,7 +1,8 @@
 """``run_sim.py``: run an experiment headless, print what happened, write its files.
 
 Exit status: 0 when the run completed (whatever the verdict), 2 for an option or input that cannot run as asked
-(one line on stderr, before anything runs), 130 when interrupted with Ctrl-C (what was produced so far is kept).
+(one line on stderr, before anything runs), 130 when interrupted with Ctrl-C (what was produced so far is kept);
+``gate`` exits 1 when a check falls short (the job's ``exit_status``).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from cli.options import PROG, build_parser, with_default_scenario
 from cli.progress import ProgressBar
 from scenarios.errors import ConfigError
 
-EXIT_OK, EXIT_USAGE, EXIT_INTERRUPTED = 0, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 """Exit statuses."""
 
 
@@ -68,7 +69,8 @@ def _run(job: Job, quiet: bool) -> int:
         where = ", ".join(str(path) for _, path in files) or "nothing"
         print(f"{PROG}: interrupted; kept {where}", file=sys.stderr)
         return EXIT_INTERRUPTED
-    return EXIT_OK
+    exit_status = getattr(job, "exit_status", None)  # gate: 1 when a check falls short
+    return EXIT_OK if exit_status is None else int(exit_status(outcome))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -94,4 +96,4 @@ def main(argv: list[str] | None = None) -> int:
     return status
 
 
-__all__ = ["main", "EXIT_OK", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+__all__ = ["main", "EXIT_OK", "EXIT_FAILED", "EXIT_USAGE", "EXIT_INTERRUPTED"]

@@ -12,8 +12,9 @@ import math
 from pathlib import Path
 from typing import NoReturn
 
-from planner import Strategies
+from planner import STRATEGY_NAMES, Strategies
 from scenarios.experiment import PLANNERS
+from scenarios.max_push import MAX_PUSH_SCENARIOS
 from scenarios.registry import DEFAULT_SCENARIO, PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S, SCENARIOS, Scenario
 from scenarios.registry import StandingScenario, SteppingScenario
 from sim.scene import FEET_TYPES
@@ -22,6 +23,8 @@ PROG = "run_sim.py"
 """The program name in messages."""
 MAX_PUSH = "max-push"
 """The max-push search command."""
+GATE = "gate"
+"""The push-gate command."""
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -99,12 +102,27 @@ def _outputs(parser: argparse.ArgumentParser, recording: bool = True) -> None:
     group.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress bar)")
 
 
-def _push(parser: argparse.ArgumentParser, default: str) -> None:
+def phase(text: str) -> float:
+    value = _number(text)
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be a fraction of the step in [0, 1), got {text!r}")
+    return value
+
+
+def _push(parser: argparse.ArgumentParser, default: str, stepping: bool) -> None:
     group = parser.add_argument_group(f"push (each option changes one field of the scenario's push: {default})")
-    group.add_argument("--push-force", type=non_negative, metavar="N", help="push magnitude [N]; 0 = no push")
+    force = group.add_mutually_exclusive_group()
+    force.add_argument("--push-force", type=non_negative, metavar="N", help="push magnitude [N]; 0 = no push")
+    force.add_argument("--push-dv", type=non_negative, metavar="M/S",
+                       help="push magnitude as the velocity change it gives the robot: force = m dv / duration [m/s]")
     group.add_argument("--push-direction", type=finite, metavar="DEG",
                        help="push direction [deg], 0 = +x forward, 90 = +y left")
-    group.add_argument("--push-time", type=non_negative, metavar="S", help="push start [s]")
+    start = group.add_mutually_exclusive_group()
+    start.add_argument("--push-time", type=non_negative, metavar="S", help="push start [s]")
+    if stepping:
+        start.add_argument("--push-phase", type=phase, metavar="F",
+                           help=f"push start as the fraction in [0, 1) of the step in progress at "
+                                f"{PUSH_TEST_TIME_S:g} s (0 = the start of its double support)")
     group.add_argument("--push-duration", type=positive_time, metavar="S", help="push length [s], > 0")
 
 
@@ -118,12 +136,13 @@ def _run(parser: argparse.ArgumentParser, duration: float) -> None:
                         help='render an MP4 at 30 fps offscreen (needs pip install -e ".[video]")')
 
 
-def _nmpc(parser: argparse.ArgumentParser, feet_default: str) -> None:
+def _nmpc(parser: argparse.ArgumentParser, feet_default: str, strategies_default: str) -> None:
     parser.add_argument("--planner", choices=PLANNERS, default=None,
                         help="nmpc (the paper's NMPC at 10 Hz, default) or lip (the LIP/DCM stepping baseline)")
     parser.add_argument("--feet", choices=FEET_TYPES, default=None, help=f"foot type (default {feet_default})")
     parser.add_argument("--strategies", type=strategies, metavar="LIST",
-                        help="the NMPC's balance strategies, a comma list of ankle, hip, step, height (default all)")
+                        help=f"the NMPC's balance strategies, a comma list of {', '.join(STRATEGY_NAMES)} "
+                             f"(default {strategies_default}; without timing, the paper's fixed step timing)")
 
 
 def push_text(spec: Scenario) -> str:
@@ -149,9 +168,10 @@ def _scenario_parser(sub, spec: Scenario) -> None:
     if isinstance(spec, (SteppingScenario, StandingScenario)):
         _run(parser, spec.duration_s)
         _push(parser, push_text(spec) if spec.push else f"none; given a force: 0 deg at {PUSH_TEST_TIME_S:g} s for "
-                                                        f"{PUSH_TEST_DURATION_S:g} s")
+                                                        f"{PUSH_TEST_DURATION_S:g} s",
+              stepping=isinstance(spec, SteppingScenario))
         if isinstance(spec, SteppingScenario):
-            _nmpc(parser, spec.feet)
+            _nmpc(parser, spec.feet, spec.strategies.label)
         _outputs(parser)
     else:
         parser.add_argument("--duration", type=positive_time, metavar="S",
@@ -167,12 +187,29 @@ def _max_push_parser(sub) -> None:
                     "to 5 N in [0, 400] N; every force tried and its verdict are listed.")
     parser.add_argument("--push-direction", type=directions, metavar="DEG[,DEG...]",
                         help="push direction(s) [deg], 0 = +x forward, 90 = +y left (default 0)")
-    parser.add_argument("--push-time", type=non_negative, metavar="S", help=f"push start [s] (default {PUSH_TEST_TIME_S:g})")
+    start = parser.add_mutually_exclusive_group()
+    start.add_argument("--push-time", type=non_negative, metavar="S", help=f"push start [s] (default {PUSH_TEST_TIME_S:g})")
+    start.add_argument("--push-phase", type=phase, metavar="F",
+                       help=f"push start as the fraction in [0, 1) of the step in progress at {PUSH_TEST_TIME_S:g} s")
     parser.add_argument("--push-duration", type=positive_time, metavar="S",
                         help=f"push length [s] (default {PUSH_TEST_DURATION_S:g})")
-    _nmpc(parser, "finite")
+    _nmpc(parser, "finite", f"the scenario's: {SCENARIOS['push'].strategies.label} for push")
+    parser.add_argument("--scenario", choices=MAX_PUSH_SCENARIOS, default=None,
+                        help="the stepping scenario pushed (default push, or point-feet with --feet point)")
     parser.add_argument("--seed", type=int, metavar="N", help="seed of the initial perturbation (default 0)")
     parser.add_argument("--processes", type=positive_int, metavar="N", help="worker processes (default 2, the cores)")
+    _outputs(parser, recording=False)
+
+
+def _gate_parser(sub) -> None:
+    parser = sub.add_parser(
+        GATE, help="the push gate: every check of a TOML file, pass (exit 0) or fail (exit 1)",
+        description="Run every check of a gate file (max push, strategy ladder, ratio, scenario recovered) on the "
+                    "available cores, print a table of threshold, measured value and margin, and exit 0 when all "
+                    "pass, 1 when one falls short, 2 for a bad file.")
+    parser.add_argument("--config", type=Path, metavar="PATH", help="the gate file (default gates/default.toml)")
+    parser.add_argument("--junit", type=Path, metavar="PATH", help="write a JUnit XML report, one test case per check")
+    parser.add_argument("--processes", type=positive_int, metavar="N", help="worker processes (default: the cores)")
     _outputs(parser, recording=False)
 
 
@@ -182,12 +219,14 @@ def build_parser() -> OneLineParser:
     parser = OneLineParser(
         prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Run a versatile-locomotion experiment headless (default: the push demo, 150 N forward).",
-        epilog=f"scenarios:\n{lines}\n  {MAX_PUSH:<18} largest recovered push (bisection)\n\n"
+        epilog=f"scenarios:\n{lines}\n  {MAX_PUSH:<18} largest recovered push (bisection)\n"
+               f"  {GATE:<18} the push gate (pass/fail, JUnit report)\n\n"
                f"{PROG} SCENARIO --help shows a scenario's options and defaults.")
     sub = parser.add_subparsers(dest="command", metavar="SCENARIO", parser_class=OneLineParser)
     for spec in SCENARIOS.values():
         _scenario_parser(sub, spec)
     _max_push_parser(sub)
+    _gate_parser(sub)
     return parser
 
 

@@ -70,14 +70,14 @@ def read_config(args: argparse.Namespace) -> ScenarioConfig:
     return load_scenario_config(path) if path is not None else ScenarioConfig()
 
 
-def _strategies(args: argparse.Namespace, config: ScenarioConfig) -> Strategies | None:
+def _strategies(args: argparse.Namespace, config: ScenarioConfig, spec: Scenario) -> Strategies | None:
     if getattr(args, "strategies", None) is not None:
         return args.strategies
     section = config.strategies
-    if all(getattr(section, name) is None for name in section.__dataclass_fields__):
+    if section.empty:
         return None
     try:
-        return Strategies.from_names(section.names())
+        return Strategies.from_names(section.names(getattr(spec, "strategies", Strategies())))
     except ValueError as error:
         raise ConfigError(f"[strategies] (--config): {error}") from None
 
@@ -87,25 +87,33 @@ def closed_loop_experiment(args: argparse.Namespace, spec: Scenario, config: Sce
     if config.scenario is not None and config.scenario != spec.name:
         raise ConfigError(f"--config sets scenario {config.scenario!r} but the command runs {spec.name!r}")
     section = config.push
+    dv, phase = getattr(args, "push_dv", None), getattr(args, "push_phase", None)
+    force = _Given(1.0, "--push-dv") if dv is not None else None  # the force follows from dv when resolved
     push = compose_push(
         spec,
-        _pick(args.push_force, "--push-force", section.force_N, "[push] force_N"),
+        force or _pick(args.push_force, "--push-force", section.force_N, "[push] force_N"),
         _pick(args.push_direction, "--push-direction", section.direction_deg, "[push] direction_deg"),
         _pick(args.push_time, "--push-time", section.time_s, "[push] time_s"),
         _pick(args.push_duration, "--push-duration", section.duration_s, "[push] duration_s"),
     )
     seed = _value(_pick(args.seed, "--seed", config.seed, "seed"))
+    if phase is not None and push is None:
+        raise ConfigError("--push-phase has no effect: --push-force 0 means no push")
+    if phase is not None and push == SCENARIO_PUSH and spec.push is None:
+        raise ConfigError(f"scenario {spec.name!r} has no push to change: give --push-force or --push-dv to push")
     return Experiment(
         scenario=spec.name,
         planner=_value(_pick(getattr(args, "planner", None), "--planner", config.planner, "planner")),  # type: ignore[arg-type]
         feet=_value(_pick(getattr(args, "feet", None), "--feet", config.feet, "feet")),  # type: ignore[arg-type]
-        strategies=_strategies(args, config),
+        strategies=_strategies(args, config, spec),
         duration_s=_value(_pick(args.duration, "--duration", config.duration_s, "duration_s")),  # type: ignore[arg-type]
         push=push,
         seed=0 if seed is None else int(seed),  # type: ignore[arg-type]
         step_period_s=config.gait.step_period_s,
         step_length_m=config.gait.step_length_m,
         weights_preset=config.weights.preset,
+        push_phase=phase,
+        push_delta_v_mps=dv,
     )
 
 
@@ -120,7 +128,8 @@ def max_push_queries(args: argparse.Namespace) -> list[MaxPushQuery]:
             direction_deg=direction, strategies=args.strategies, feet=feet, planner=planner,
             push_time_s=PUSH_TEST_TIME_S if args.push_time is None else args.push_time,
             push_duration_s=PUSH_TEST_DURATION_S if args.push_duration is None else args.push_duration,
-            scenario="point-feet" if feet == "point" else "push", seed=args.seed or 0,
+            scenario=args.scenario or ("point-feet" if feet == "point" else "push"), seed=args.seed or 0,
+            push_phase=args.push_phase,
         )
         for direction in (args.push_direction or [0.0])
     ]

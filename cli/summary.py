@@ -90,8 +90,10 @@ def _max_push_line(result: MaxPushResult) -> str:
     dv = result.max_delta_v_mps
     dv_text = "" if dv is None or not math.isfinite(dv) else f" (delta-v {dv:.3f} m/s)"
     who = f"{q.strategies_label} ({q.planner}" if q.strategies_label else f"({q.planner}"
-    return (f"  direction {q.direction_deg:g} deg, {who}, {q.feet} feet): max push {result.max_push_N:g} N{dv_text}"
-            f"   [{tried}]")
+    phase = f" (phase {q.push_phase:g})" if q.push_phase is not None else ""
+    when = f"{q.push_duration_s:g} s from {q.push_start_s():g} s{phase}, {q.scenario}"
+    return (f"  direction {q.direction_deg:g} deg, {who}, {q.feet} feet), {when}: max push {result.max_push_N:g} N"
+            f"{dv_text}   [{tried}]")
 
 
 def max_push_summary(results: Sequence[MaxPushResult], files: Sequence[tuple[str, Path]] = (),

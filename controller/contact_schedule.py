@@ -77,6 +77,19 @@ class ContactSchedule:
         self._liftoff_times = [s.liftoff_time for s in self.steps]
         self._by_foot = [[i for i, s in enumerate(self.steps) if s.foot == k] for k in range(2)]
 
+    def retime(self, index: int, liftoff_time: float, touchdown_time: float) -> None:
+        """Give step ``index`` new lift-off and scheduled touch-down times [s] (step-timing adaptation). A
+        touch-down already detected earlier than scheduled stays where it happened; the lift-off times must stay in
+        chronological order."""
+        old = self.steps[index]
+        if not touchdown_time > liftoff_time:
+            raise ValueError(f"step {index}: touch-down {touchdown_time!r} s must come after lift-off {liftoff_time!r} s")
+        landed_early = self.actual_touchdown[index] < old.touchdown_time
+        self.steps[index] = StepTiming(old.foot, liftoff_time, touchdown_time)
+        self._liftoff_times[index] = liftoff_time
+        if not landed_early:
+            self.actual_touchdown[index] = touchdown_time
+
     @property
     def end_time(self) -> float:
         """Scheduled end of the last double support [s]."""

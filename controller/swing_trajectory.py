@@ -5,7 +5,9 @@ acceleration at the touch-down time. Vertical motion: a rise quintic to the apex
 the higher of the lift-off and landing heights) at mid-swing, then a descent quintic to the landing
 height with zero velocity and acceleration at touch-down. When a new landing point or touch-down time
 arrives (the NMPC moves footsteps at 10 Hz), the active segments are re-planned from the current
-desired position, velocity and acceleration, so the reference stays C2 (no jumps in p, v or a).
+desired position, velocity and acceleration, so the reference stays C2 (no jumps in p, v or a). When the
+touch-down time itself moves (step-timing adaptation) before the apex, the rise keeps at least half of the time
+left, so a swing shortened near its apex does not demand a sudden climb.
 Changes arriving within ``SwingConfig.retarget_lock_time`` of the touch-down are ignored (a re-plan
 over a few milliseconds would demand huge accelerations).
 """
@@ -151,13 +153,17 @@ class SwingTrajectory:
         if min(touchdown_time, self.touchdown_time) - t < max(self.config.retarget_lock_time, _MIN_SEGMENT_DURATION):
             return
         p, v, a = self.evaluate(t)
+        retimed = abs(touchdown_time - self.touchdown_time) >= _MIN_SEGMENT_DURATION * 1e-3
         self.target = target.copy()
         self.touchdown_time = touchdown_time
         zero2, zero1 = np.zeros(2), np.zeros(1)
         self._xy = QuinticSegment.from_boundary(t, touchdown_time, p[:2], v[:2], a[:2], target[:2], zero2, zero2)
         landing = [self._landing_height()]
         if t < self._apex_time:
-            self._apex_time = max(0.5 * (self.liftoff_time + touchdown_time), t + _MIN_SEGMENT_DURATION)
+            apex_time = 0.5 * (self.liftoff_time + touchdown_time)
+            if retimed:  # a new touch-down time: the rise gets at least half of what is left of the swing
+                apex_time = max(apex_time, t + 0.5 * (touchdown_time - t))
+            self._apex_time = max(apex_time, t + _MIN_SEGMENT_DURATION)
             apex = [self._apex_height()]
             self._rise = QuinticSegment.from_boundary(t, self._apex_time, p[2:], v[2:], a[2:], apex, zero1, zero1)
             self._descent = QuinticSegment.from_boundary(

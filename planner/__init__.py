@@ -16,6 +16,7 @@ from .config import (
     NmpcLimits,
     NmpcWeights,
     QpSettings,
+    StepTimingConfig,
     Strategies,
 )
 from .constraints import dcm_offset_bounds
@@ -26,6 +27,7 @@ from .plan import Plan, PlanSample, PlanStats
 from .prediction import PredictionMatrices, prediction_matrices
 from .qp_solvers import ProxQpSolver, QpProblem, QpResult, QpSolver, QuadprogSolver, make_qp_solver
 from .status import NmpcStatus
+from .step_timing import StepTimingSearch, TimingChoice, TimingDecision
 
 __all__ = [
     "CHANNELS",
@@ -40,6 +42,10 @@ __all__ = [
     "NmpcWeights",
     "QpSettings",
     "Strategies",
+    "StepTimingConfig",
+    "StepTimingSearch",
+    "TimingChoice",
+    "TimingDecision",
     "dcm_offset_bounds",
     "GaitSchedule",
     "HorizonSchedule",

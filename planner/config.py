@@ -19,6 +19,7 @@ __all__ = [
     "NmpcWeights",
     "NmpcLimits",
     "Strategies",
+    "StepTimingConfig",
     "QpSettings",
     "NmpcConfig",
     "TABLE_II_FINITE_FEET",
@@ -37,7 +38,7 @@ CHANNELS: tuple[str, ...] = ("cx", "cy", "cz", "theta_roll", "theta_pitch")
 #: Termination rules of the SQP loop (see NmpcConfig.sqp_termination).
 SQP_TERMINATIONS: tuple[str, ...] = ("min_block", "max_block")
 #: Names accepted by :meth:`Strategies.from_names`.
-STRATEGY_NAMES: tuple[str, ...] = ("ankle", "hip", "step", "height")
+STRATEGY_NAMES: tuple[str, ...] = ("ankle", "hip", "step", "height", "timing")
 
 #: Standard gravity [m/s^2].
 STANDARD_GRAVITY = 9.81
@@ -207,13 +208,16 @@ class NmpcLimits:
 
 @dataclass(frozen=True)
 class Strategies:
-    """The four balance strategies that can be switched off one by one (at least one stays on).
+    """The balance strategies: the paper's four, which can be switched off one by one, and step timing, which is
+    off unless asked for (at least one stays on).
 
     Attributes:
         ankle: CoP modulation inside the foot (off: point foot, zero CoP region).
         hip: upper-body rotation (off: body angles held at zero).
         step: footstep adjustment (off: footsteps equal to the reference).
         height: CoM height variation within its band (off: CoM height held at the reference (6)).
+        timing: step-duration adaptation, the paper's "next focus" (off: fixed step timing, the paper's mode);
+            see :class:`StepTimingConfig` and :mod:`planner.step_timing`.
 
     Raises:
         ValueError: every strategy off (the NMPC would have nothing to balance with).
@@ -223,6 +227,7 @@ class Strategies:
     hip: bool = True
     step: bool = True
     height: bool = True
+    timing: bool = False
 
     def __post_init__(self) -> None:
         if not any(getattr(self, name) for name in STRATEGY_NAMES):
@@ -298,6 +303,47 @@ class QpSettings:
 
 
 @dataclass(frozen=True)
+class StepTimingConfig:
+    """The step-duration adaptation (the ``timing`` strategy): bounds, candidates, trigger and cost.
+
+    Attributes:
+        min_swing_s: shortest single support (swing) the swing leg can do [s].
+        max_swing_s: longest single support [s].
+        min_time_to_touchdown_s: a touch-down is moved only when both its old and its new time are at least this
+            far ahead [s] (the swing trajectory ignores later changes).
+        touchdown_grid_s: spacing of the candidate touch-down times of the current step [s].
+        next_step_scales: candidate durations of the next step, as multiples of the nominal period T [-] (1.0 is
+            always a candidate).
+        trigger_dcm_error_m: the search runs when the measured DCM is this far from where the previous plan put
+            it, and for the rest of a step whose timing it changed [m].
+        timing_cost: cost of moving the touch-down, and of changing the next step's duration, from nominal
+            [cost / s^2] (the cost (4) is in the same units as the footstep and slack terms).
+        slack_tolerance_m: a candidate whose plan puts the CoP more than this beyond its region (CoP slack) is
+            ranked after every candidate that does not, by its slack [m]: the robot cannot realise such a CoP.
+    """
+
+    min_swing_s: float = 0.2
+    max_swing_s: float = 0.84
+    min_time_to_touchdown_s: float = 0.1
+    touchdown_grid_s: float = 0.05
+    next_step_scales: tuple[float, ...] = (0.5, 0.75)
+    trigger_dcm_error_m: float = 0.015
+    timing_cost: float = 1e4
+    slack_tolerance_m: float = 0.002
+
+    def __post_init__(self) -> None:
+        for name in ("min_swing_s", "max_swing_s", "min_time_to_touchdown_s", "touchdown_grid_s",
+                     "trigger_dcm_error_m"):
+            _check_positive(f"StepTimingConfig.{name}", getattr(self, name))
+        _check_non_negative("StepTimingConfig.timing_cost", self.timing_cost)
+        _check_non_negative("StepTimingConfig.slack_tolerance_m", self.slack_tolerance_m)
+        if self.min_swing_s > self.max_swing_s:
+            raise ValueError(f"StepTimingConfig: min_swing_s {self.min_swing_s!r} > max_swing_s {self.max_swing_s!r}")
+        for scale in self.next_step_scales:
+            _check_positive("StepTimingConfig.next_step_scales", scale)
+
+
+@dataclass(frozen=True)
 class NmpcConfig:
     """NMPC configuration (Sections II-III of the paper).
 
@@ -326,6 +372,10 @@ class NmpcConfig:
         held_channel_frequency: natural frequency (rad/s, critically damped) with which a switched-off channel
             (CoM height with the height strategy off, body angles with the hip strategy off) returns to its
             reference; the channel is then not optimised.
+        step_timing: the step-duration adaptation, used when ``strategies.timing`` is on.
+        double_support_handover: the CoP moves to a new foot over the double support at the start of its step,
+            following the whole-body controller's load ramp (True), or at once at the step's start (False, the
+            paper's model).
     """
 
     dt: float = 0.1
@@ -348,6 +398,8 @@ class NmpcConfig:
     gravity: float = STANDARD_GRAVITY
     qp: QpSettings = field(default_factory=QpSettings)
     held_channel_frequency: float = 4.0
+    step_timing: StepTimingConfig = field(default_factory=StepTimingConfig)
+    double_support_handover: bool = False
 
     def __post_init__(self) -> None:
         _check_positive("dt", self.dt)

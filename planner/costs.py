@@ -49,6 +49,10 @@ class CostTerm(ABC):
     def gradient(self, data: UpdateData) -> np.ndarray:
         """Linear term g (Nt,) for this update."""
 
+    def constant(self, data: UpdateData) -> float:
+        """The term's value at X = 0 (what ``value`` leaves out); zero unless the term tracks a reference."""
+        return 0.0
+
     def value(self, data: UpdateData, x: np.ndarray) -> float:
         """Cost value (up to the constant) at X, for tests and diagnostics."""
         return float(0.5 * x @ self._hessian @ x + self.gradient(data) @ x)
@@ -76,6 +80,10 @@ class PositionTrackingCost(CostTerm):
         g[self.layout.all_acc] = (p.ppu.T @ (residual * self.weights)).T.ravel()
         return g
 
+    def constant(self, data: UpdateData) -> float:
+        residual = self.prediction.pps @ data.x_hat.T - data.refs.T
+        return float(0.5 * np.sum(self.weights * residual * residual))
+
 
 class VelocityRegularisationCost(CostTerm):
     """sum_x beta_x / 2 ||P_vs x_hat + P_vu x_dd||^2 over the five channels."""
@@ -97,6 +105,10 @@ class VelocityRegularisationCost(CostTerm):
         g = np.zeros(self.layout.size)
         g[self.layout.all_acc] = (p.pvu.T @ ((p.pvs @ data.x_hat.T) * self.weights)).T.ravel()
         return g
+
+    def constant(self, data: UpdateData) -> float:
+        velocity = self.prediction.pvs @ data.x_hat.T
+        return float(0.5 * np.sum(self.weights * velocity * velocity))
 
 
 class AccelerationRegularisationCost(CostTerm):
@@ -131,6 +143,9 @@ class FootstepTrackingCost(CostTerm):
         g = np.zeros(self.layout.size)
         g[self.layout.all_steps] = -(data.step_ref * self.weights).T.ravel()
         return g
+
+    def constant(self, data: UpdateData) -> float:
+        return float(0.5 * np.sum(self.weights * data.step_ref * data.step_ref))
 
 
 class SlackCost(CostTerm):

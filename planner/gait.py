@@ -1,14 +1,16 @@
 """Gait schedule, footstep mapping over the horizon (15)-(16) and references (6)-(8).
 
-Step timing is fixed. Step j (j = 0, 1, ...) lasts from ``start_time + j T`` to ``start_time + (j + 1) T``;
-before ``start_time`` the robot is in step 0 (which therefore lasts until ``start_time + T``).
-The support foot of step 0 is ``first_support_foot``; sides alternate.
+Step j (j = 0, 1, ...) lasts from ``start_time + j T`` to ``start_time + (j + 1) T``; before ``start_time`` the
+robot is in step 0 (which therefore lasts until ``start_time + T``). With step-timing adaptation the end times of
+the steps so far are explicit (``GaitSchedule.step_ends``) and the later steps follow with the period T from the
+last one. The support foot of step 0 is ``first_support_foot``; sides alternate.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
 import numpy as np
@@ -17,6 +19,7 @@ __all__ = [
     "SIDES",
     "GaitSchedule",
     "HorizonSchedule",
+    "handover_weights",
     "horizon_schedule",
     "lip_reference",
     "periodic_lip_state",
@@ -29,10 +32,10 @@ _TIME_TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class GaitSchedule:
-    """Fixed-timing gait.
+    """The gait: step timing, footholds, terrain and CoM height.
 
     Attributes:
-        step_period: step duration T [s] (single support, the double support is inside it).
+        step_period: nominal step duration T [s] (single support, the double support is inside it).
         double_support_fraction: share of T spent in double support at the start of each step [-]
             (swing timing and force distribution only; the CoP constraint uses the single assigned foot).
         step_length: forward distance between consecutive footsteps [m].
@@ -46,6 +49,9 @@ class GaitSchedule:
         com_height_schedule: h_c over time for low passages: None (use NmpcConfig.com_height), a callable
             t -> h_c [m], or a sequence of (t [s], h_c [m]) knots interpolated linearly (constant outside).
         start_time: time at which stepping starts [s].
+        step_ends: end times [s] of steps 0, 1, ..., k - 1 where they differ from the periodic timing (step-timing
+            adaptation, :meth:`with_step_timing`); step k and later last T each from the last of them. Empty:
+            periodic.
     """
 
     step_period: float = 0.8
@@ -57,6 +63,7 @@ class GaitSchedule:
     terrain_heights: Sequence[float] | Callable[[int], float] = (0.0,)
     com_height_schedule: Callable[[float], float] | Sequence[tuple[float, float]] | None = None
     start_time: float = 0.0
+    step_ends: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.step_period) and self.step_period > 0.0):
@@ -79,6 +86,9 @@ class GaitSchedule:
             raise ValueError(f"GaitSchedule.first_support_foot must be 'left' or 'right', got {self.first_support_foot!r}")
         if not math.isfinite(self.start_time):
             raise ValueError(f"GaitSchedule.start_time must be finite, got {self.start_time!r}")
+        ends = np.asarray(self.step_ends, dtype=float)
+        if ends.size and (not np.all(np.isfinite(ends)) or np.any(np.diff(ends) <= 0.0)):
+            raise ValueError(f"GaitSchedule.step_ends must be increasing finite times, got {self.step_ends!r}")
         if not callable(self.terrain_heights):
             heights = np.asarray(self.terrain_heights, dtype=float)
             if heights.ndim != 1 or heights.size == 0 or not np.all(np.isfinite(heights)):
@@ -97,23 +107,68 @@ class GaitSchedule:
 
     # --- timing -------------------------------------------------------------------------------
     def step_index(self, t: float | np.ndarray) -> int | np.ndarray:
-        """Index of the step that is active at time t (vectorised)."""
+        """Index of the step that is active at time t (vectorised); a time on a boundary is in the later step."""
+        ends, period = self.step_ends, self.step_period
         if np.ndim(t) == 0:
-            return max(math.floor((float(t) - self.start_time) / self.step_period + _TIME_TOLERANCE), 0)
-        raw = np.floor((np.asarray(t, dtype=float) - self.start_time) / self.step_period + _TIME_TOLERANCE)
-        return np.maximum(raw, 0.0).astype(int)
-
-    def step_start_time(self, j: int) -> float:
-        """Start time of step j [s] (step 0 is open to the past)."""
-        return self.start_time + j * self.step_period
+            if ends:
+                done = bisect.bisect_right(ends, float(t) + _TIME_TOLERANCE)
+                if done < len(ends):
+                    return done
+                return len(ends) + max(math.floor((float(t) - ends[-1]) / period + _TIME_TOLERANCE), 0)
+            return max(math.floor((float(t) - self.start_time) / period + _TIME_TOLERANCE), 0)
+        t_arr = np.asarray(t, dtype=float)
+        if not ends:
+            raw = np.floor((t_arr - self.start_time) / period + _TIME_TOLERANCE)
+            return np.maximum(raw, 0.0).astype(int)
+        done = np.searchsorted(np.asarray(ends), t_arr + _TIME_TOLERANCE, side="right")
+        later = len(ends) + np.maximum(np.floor((t_arr - ends[-1]) / period + _TIME_TOLERANCE), 0.0).astype(int)
+        return np.where(done < len(ends), done, later)
 
     def step_end_time(self, j: int) -> float:
         """End time of step j [s]."""
-        return self.start_time + (j + 1) * self.step_period
+        ends = self.step_ends
+        if not ends:
+            return self.start_time + (j + 1) * self.step_period
+        if j < len(ends):
+            return ends[j]
+        return ends[-1] + (j - len(ends) + 1) * self.step_period
+
+    def step_start_time(self, j: int) -> float:
+        """Start time of step j [s] (step 0 is open to the past; its nominal start is ``start_time``)."""
+        if not self.step_ends:
+            return self.start_time + j * self.step_period
+        return self.start_time if j == 0 else self.step_end_time(j - 1)
+
+    def step_duration(self, j: int) -> float:
+        """Duration of step j [s]: T unless the timing of that step was adapted."""
+        if j >= len(self.step_ends):
+            return self.step_period
+        return self.step_end_time(j) - self.step_start_time(j)
+
+    @property
+    def double_support_duration(self) -> float:
+        """Double support at the start of every step [s] (a fixed share of the nominal period)."""
+        return self.double_support_fraction * self.step_period
+
+    def liftoff_time(self, j: int) -> float:
+        """Start of step j's swing, after its double support [s]."""
+        return self.step_start_time(j) + self.double_support_duration
 
     def time_remaining(self, t: float) -> float:
         """Time left in the step active at t [s]."""
         return self.step_end_time(self.step_index(t)) - t
+
+    def with_step_timing(self, j: int, end_time: float, next_duration: float | None = None) -> "GaitSchedule":
+        """A copy in which step j ends at ``end_time`` [s] and step j + 1 lasts ``next_duration`` [s] (default T);
+        the steps before j keep their times and the later steps follow with the period T."""
+        if not end_time > self.step_start_time(j) + _TIME_TOLERANCE:
+            raise ValueError(f"step {j} cannot end at {end_time!r} s, before its start {self.step_start_time(j)!r} s")
+        if next_duration is not None and not (math.isfinite(next_duration) and next_duration > 0.0):
+            raise ValueError(f"next_duration must be a positive time, got {next_duration!r} s")
+        ends = [self.step_end_time(i) for i in range(j)] + [float(end_time)]
+        if next_duration is not None:
+            ends.append(float(end_time) + float(next_duration))
+        return replace(self, step_ends=tuple(ends))
 
     # --- sides, terrain, heights ----------------------------------------------------------------
     def support_side(self, j: int) -> str:
@@ -195,6 +250,8 @@ class HorizonSchedule:
         com_height: (N_h,) h_c of each sample [m].
         step_end_in_horizon: the current step ends inside the horizon (0 < time_remaining <= N_h dt), so the
             final DCM of the step (10) is predicted (at time_remaining, on or between samples).
+        step_durations: (max(step_offset) + 1,) duration of the current step (its remaining time) and of each
+            later step the horizon reaches [s].
     """
 
     sample_times: np.ndarray
@@ -209,6 +266,7 @@ class HorizonSchedule:
     sample_terrain: np.ndarray
     com_height: np.ndarray
     step_end_in_horizon: bool
+    step_durations: np.ndarray
 
 
 def horizon_schedule(
@@ -222,13 +280,16 @@ def horizon_schedule(
     num_future_steps: int,
     default_com_height: float,
     z_origin: float = 0.0,
+    handover_s: float = 0.0,
 ) -> HorizonSchedule:
     """Build the sample-to-footstep mapping for an update at ``time`` in step ``step_index``.
 
     The step timing comes from the gait; the step index and side come from the state (so a caller whose
     contact switch lags the clock still gets a consistent current step). ``support_z`` is the actual
     height of the current stance foot (used for the current-step samples). Terrain heights in the result
-    are relative to ``z_origin``.
+    are relative to ``z_origin``. With ``handover_s`` > 0 the support of a sample in the first ``handover_s``
+    of a future step is the previous foot and the new one blended by the smoothstep load ramp of the
+    whole-body controller's double support (:func:`handover_weights`); 0 is the paper's instant hand-over.
     """
     i = np.arange(1, horizon_steps + 1)
     sample_times = time + i * dt
@@ -238,6 +299,8 @@ def horizon_schedule(
     foot = np.minimum(step_offset, num_future_steps)
     e_c = (foot == 0).astype(float)
     E_c = (foot[:, None] == np.arange(1, num_future_steps + 1)[None, :]).astype(float)
+    if handover_s > 0.0:
+        _blend_handover(E_c, gait, current, sample_times, step_offset, foot, handover_s)
     k_i = int(horizon_steps - np.count_nonzero(step_offset))
     first_left = support_side == "left"
     offsets = np.arange(num_future_steps + 1)
@@ -247,6 +310,7 @@ def horizon_schedule(
     )
     step_terrain = np.concatenate([[support_z - z_origin], future_terrain])
     time_remaining = float(gait.step_end_time(current) - time)
+    durations = [time_remaining] + [gait.step_duration(current + o) for o in range(1, int(step_offset.max()) + 1)]
     return HorizonSchedule(
         sample_times=sample_times,
         step_offset=step_offset,
@@ -260,12 +324,32 @@ def horizon_schedule(
         sample_terrain=step_terrain[foot],
         com_height=np.asarray(gait.com_height(sample_times, default_com_height), dtype=float).reshape(horizon_steps),
         step_end_in_horizon=bool(_TIME_TOLERANCE < time_remaining <= horizon_steps * dt + _TIME_TOLERANCE),
+        step_durations=np.array(durations),
     )
+
+
+def handover_weights(elapsed_s: np.ndarray, handover_s: float) -> np.ndarray:
+    """Share of the support on the new foot ``elapsed_s`` [s] into a double support of ``handover_s`` [s]: the
+    smoothstep 3x^2 - 2x^3 of the controller's load ramp."""
+    x = np.clip(np.asarray(elapsed_s, dtype=float) / handover_s, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _blend_handover(E_c: np.ndarray, gait: GaitSchedule, current: int, sample_times: np.ndarray,
+                    step_offset: np.ndarray, foot: np.ndarray, handover_s: float) -> None:
+    """Blend the rows of E_c in each future step's double support between the previous foot and the new one
+    (in place; the current foot is the origin, so its share needs no column)."""
+    for i in np.flatnonzero((foot > 0) & (step_offset == foot)):
+        k = int(foot[i])
+        share = float(handover_weights(sample_times[i] - gait.step_start_time(current + k), handover_s))
+        if share < 1.0:
+            E_c[i, k - 1] = share
+            if k >= 2:
+                E_c[i, k - 2] = 1.0 - share
 
 
 def lip_reference(
     schedule: HorizonSchedule,
-    step_period: float,
     dt: float,
     omega0: float,
     com_xy: np.ndarray,
@@ -276,7 +360,7 @@ def lip_reference(
     During step o (o = 0 current) the LIP pivots about foothold F_o. The current step starts at the
     actual CoM (8) and ends at the midpoint (F_0 + F_1) / 2; a future step o starts at (F_{o-1} + F_o) / 2
     and ends at (F_o + F_{o+1}) / 2. Each segment is c(t) - F_o = A cosh(w t) + B sinh(w t), solved for
-    A, B from its two boundary points.
+    A, B from its two boundary points. The steps last ``schedule.step_durations``.
 
     Args:
         footholds_xy: (M, 2) footholds F_0 (current support), F_1, ...; M >= max(step_offset) + 2.
@@ -288,9 +372,14 @@ def lip_reference(
     f = footholds_xy[: n_steps + 1]
     mids = 0.5 * (f[:-1] + f[1:])  # end point of each step o = 0..n_steps-1
     starts = np.vstack([com_xy[None, :], mids[:-1]])
-    durations = np.full(n_steps, step_period)
+    durations = schedule.step_durations[:n_steps].copy()
     durations[0] = max(schedule.time_remaining, dt * _TIME_TOLERANCE)
-    step_start = np.concatenate([[0.0], schedule.time_remaining + step_period * np.arange(n_steps - 1)])
+    later = durations[1:-1]
+    if later.size and np.all(later == later[0]):  # k T, as the fixed timing always computed it
+        elapsed = later[0] * np.arange(n_steps - 1)
+    else:
+        elapsed = np.concatenate([[0.0], np.cumsum(later)])
+    step_start = np.concatenate([[0.0], schedule.time_remaining + elapsed])
     a = starts - f[:-1]
     ch = np.cosh(omega0 * durations)[:, None]
     sh = np.sinh(omega0 * durations)[:, None]

@@ -18,6 +18,7 @@ shifted previous plan is returned (``QP_FAILED_FALLBACK``).
 from __future__ import annotations
 
 import time as _time
+from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
@@ -37,7 +38,7 @@ from .state import NmpcState
 from .update_data import UpdateDataBuilder
 from .warm_start import WarmStart
 
-__all__ = ["NmpcState", "Nmpc", "FROM_CONFIG"]
+__all__ = ["NmpcState", "Nmpc", "NmpcCandidate", "FROM_CONFIG"]
 
 RELAXABLE_FAMILIES: tuple[type[ConstraintFamily], ...] = (DcmOffsetConstraint, ComHeightBandConstraint)
 """State-bound families dropped for one retry when a QP is infeasible (``PlanStats.relaxed``)."""
@@ -69,6 +70,33 @@ def _make_solvers(
     return primary, backup_solver
 
 
+@dataclass
+class NmpcCandidate:
+    """An update solved for one gait, not yet taken (the warm start is unchanged until :meth:`Nmpc.accept`).
+
+    Attributes:
+        state: the measured state it was solved from.
+        gait: the gait (step timing) it was solved for.
+        data: its problem data.
+        x: the final SQP iterate (re-based on the support foot).
+        plan: the plan (world frame).
+        cost: the cost (4) of ``x``, constants included, so that candidates with different references compare.
+    """
+
+    state: NmpcState
+    gait: GaitSchedule
+    data: UpdateData
+    x: np.ndarray
+    plan: Plan
+    cost: float
+
+    @property
+    def feasible(self) -> bool:
+        """Every constraint held: the QPs succeeded without dropping the state-bound rows."""
+        stats = self.plan.stats
+        return not stats.status.qp_failed and not stats.relaxed
+
+
 class Nmpc:
     """Nonlinear MPC of the paper (IPF model, soft CoP and hard DCM constraints, SQP).
 
@@ -94,7 +122,6 @@ class Nmpc:
         if gait.step_period < config.dt:
             raise ValueError(f"gait.step_period {gait.step_period!r} is shorter than dt {config.dt!r}")
         self.config = config
-        self.gait = gait
         self.layout = DecisionLayout(config.horizon_steps, config.num_future_steps)
         self.prediction = prediction_matrices(config.dt, config.horizon_steps)
         self.cost_terms: list[CostTerm] = default_cost_terms(self.layout, self.prediction, config.weights)
@@ -141,23 +168,48 @@ class Nmpc:
         """Forget the warm start."""
         self._warm.reset()
 
-    def build_data(self, state: NmpcState) -> UpdateData:
-        """Re-based problem data (references, mapping, bounds) for ``state``."""
-        return self._data_builder.build(state, self._warm)
+    @property
+    def gait(self) -> GaitSchedule:
+        """The gait the updates plan with."""
+        return self._data_builder.gait
 
-    def update(self, state: NmpcState) -> Plan:
-        """Plan from the measured ``state``."""
+    @gait.setter
+    def gait(self, gait: GaitSchedule) -> None:
+        if not isinstance(gait, GaitSchedule):
+            raise ValueError(f"gait must be a GaitSchedule, got {type(gait).__name__}")
+        self._data_builder.gait = gait
+
+    def build_data(self, state: NmpcState, gait: GaitSchedule | None = None) -> UpdateData:
+        """Re-based problem data (references, mapping, bounds) for ``state`` (with ``gait``, default the NMPC's)."""
+        return self._data_builder.build(state, self._warm, gait)
+
+    def solve(self, state: NmpcState, gait: GaitSchedule | None = None) -> NmpcCandidate:
+        """Solve the update of ``state`` for ``gait`` (default the NMPC's) from the current warm start, without
+        changing it. ``stats.solve_time_s`` is this solve's wall time."""
         if not isinstance(state, NmpcState):
             raise ValueError(f"state must be an NmpcState, got {type(state).__name__}")
         t_start = _time.perf_counter()
-        data = self.build_data(state)
-        self.last_data = data
+        gait = self.gait if gait is None else gait
+        data = self.build_data(state, gait)
         x0 = self._warm.initial_iterate(state.time, data)
         self._assembler.assemble_constant_rows(data, x0)
         h_lin = sum(term.gradient(data) for term in self.cost_terms)
         x, stats = self._sqp.run(data, x0, h_lin)
-        self.last_solution = x.copy()
         plan = make_plan(self.config, self.layout, state, data, x, stats)
-        self._warm.remember(state.time, state.step_index, x, plan.step_locations)
+        cost = float(0.5 * x @ self._assembler.hessian @ x + h_lin @ x
+                     + sum(term.constant(data) for term in self.cost_terms))
         stats.solve_time_s = _time.perf_counter() - t_start
-        return plan
+        return NmpcCandidate(state, gait, data, x, plan, cost)
+
+    def accept(self, candidate: NmpcCandidate) -> Plan:
+        """Take ``candidate``: its gait becomes the NMPC's and its solution the next warm start."""
+        self.gait = candidate.gait
+        self.last_data = candidate.data
+        self.last_solution = candidate.x.copy()
+        self._warm.remember(candidate.state.time, candidate.state.step_index, candidate.x,
+                            candidate.plan.step_locations)
+        return candidate.plan
+
+    def update(self, state: NmpcState) -> Plan:
+        """Plan from the measured ``state`` (solve and accept)."""
+        return self.accept(self.solve(state))

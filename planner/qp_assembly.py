@@ -10,6 +10,7 @@ divided by its infinity norm.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import numpy as np
@@ -17,6 +18,9 @@ import numpy as np
 from .constraints import ConstraintFamily
 from .problem import UpdateData
 from .qp_solvers import QpProblem
+
+_HESSIAN_TOKENS = itertools.count()
+"""Identities of Hessians: a new one per assembly, never reused (an ``id()`` can be, once its array is freed)."""
 
 __all__ = ["QpAssembler", "RELAXED_BOUND"]
 
@@ -53,7 +57,7 @@ class QpAssembler:
         self._var_scale = 1.0 / np.sqrt(np.diag(hessian))
         self._hessian_scaled = hessian * np.outer(self._var_scale, self._var_scale)
         self._hessian_scaled.setflags(write=False)
-        self._hessian_token = id(self._hessian_scaled)
+        self._hessian_token = next(_HESSIAN_TOKENS)
         self._eq_slices = _row_slices(self.equalities)
         self._in_slices = _row_slices(self.inequalities)
         relax = [sl for fam, sl in zip(self.inequalities, self._in_slices) if isinstance(fam, relaxable)]

@@ -31,10 +31,11 @@ class UpdateDataBuilder:
         self.layout = layout
         self.prediction = prediction
 
-    def build(self, state: NmpcState, warm: WarmStart) -> UpdateData:
-        """Re-based problem data (references, mapping, bounds) for ``state``."""
+    def build(self, state: NmpcState, warm: WarmStart, gait: GaitSchedule | None = None) -> UpdateData:
+        """Re-based problem data (references, mapping, bounds) for ``state`` with ``gait`` (default the
+        builder's)."""
         cfg = self.config
-        gait = self.gait
+        gait = self.gait if gait is None else gait
         lay = self.layout
         origin = state.support_foot_pos.copy()
         x_hat = np.empty((5, 2))
@@ -45,15 +46,16 @@ class UpdateDataBuilder:
         sched = horizon_schedule(
             gait, state.time, state.step_index, state.support_side, origin[2], cfg.dt,
             cfg.horizon_steps, cfg.num_future_steps, cfg.com_height, z_origin=origin[2],
+            handover_s=gait.double_support_duration if cfg.double_support_handover else 0.0,
         )
         h_c = float(gait.com_height(state.time, cfg.com_height))
         omega0 = float(natural_frequency(cfg.gravity, h_c))
         step_ref = gait.reference_step_locations(state.step_index, state.support_side, origin, lay.num_future_steps)
         step_ref -= origin
         steps_prev = warm.shifted_steps(state.step_index, state.support_foot_pos, step_ref)
-        footholds = self._footholds(state, sched, steps_prev)
+        footholds = self._footholds(state, sched, steps_prev, gait)
         refs = np.zeros((5, lay.horizon_steps))
-        refs[:2] = lip_reference(sched, gait.step_period, cfg.dt, omega0, x_hat[:2, 0], footholds).T  # (7)-(8)
+        refs[:2] = lip_reference(sched, cfg.dt, omega0, x_hat[:2, 0], footholds).T  # (7)-(8)
         refs[2] = sched.sample_terrain + sched.com_height  # (6)
         support_left = state.support_side == "left"
         return UpdateData(
@@ -65,16 +67,15 @@ class UpdateDataBuilder:
             omega0=omega0,
             support_left=support_left,
             prev_next_step=warm.previous_next_step(state.step_index, origin),
-            dcm_bounds=dcm_offset_bounds(cfg.limits, gait.step_period, omega0, support_left),
+            dcm_bounds=dcm_offset_bounds(cfg.limits, gait.step_duration(state.step_index + 1), omega0, support_left),
             prediction=self.prediction,
             warm_steps=steps_prev,
-            cop_bounds=self._cop_bounds(state, sched, origin),
+            cop_bounds=self._cop_bounds(state, sched, origin, gait),
         )
 
-    def _footholds(self, state: NmpcState, sched: HorizonSchedule, steps: np.ndarray) -> np.ndarray:
+    def _footholds(self, state: NmpcState, sched: HorizonSchedule, steps: np.ndarray, gait: GaitSchedule) -> np.ndarray:
         """(M, 2) footholds of the references (7)-(8): current support (origin), the planned steps, then the
         nominal continuation when the horizon spans more steps than the decision vector has."""
-        gait = self.gait
         nf = self.layout.num_future_steps
         n_needed = int(sched.step_offset.max()) + 2
         footholds = np.zeros((max(n_needed, nf + 1), 2))
@@ -88,7 +89,8 @@ class UpdateDataBuilder:
             footholds[nf + 1 :] = footholds[nf] + np.cumsum(deltas, axis=0)
         return footholds
 
-    def _cop_bounds(self, state: NmpcState, sched: HorizonSchedule, origin: np.ndarray) -> np.ndarray | None:
+    def _cop_bounds(self, state: NmpcState, sched: HorizonSchedule, origin: np.ndarray,
+                    gait: GaitSchedule) -> np.ndarray | None:
         """Per-sample CoP region (4, Nh) rows (x upper, x lower, y upper, y lower) about each sample's support.
 
         None unless the state gives the trailing foot: then the samples of the current step's double support
@@ -97,10 +99,9 @@ class UpdateDataBuilder:
         """
         if state.trailing_foot_pos is None:
             return None
-        gait = self.gait
         (px_min, px_max), (py_min, py_max) = self.config.effective_cop_bounds
         bounds = np.repeat(np.array([[px_max], [px_min], [py_max], [py_min]]), self.layout.horizon_steps, axis=1)
-        liftoff = gait.step_start_time(gait.step_index(state.time)) + gait.double_support_fraction * gait.step_period
+        liftoff = gait.liftoff_time(gait.step_index(state.time))
         in_double_support = (sched.sample_times < liftoff - 1e-9) & (sched.e_c > 0.0)
         offset = state.trailing_foot_pos[:2] - origin[:2]
         bounds[0, in_double_support] = max(px_max, offset[0] + px_max)

@@ -8,6 +8,7 @@ force or a gait beyond the documented physical ranges. What it returns is exactl
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -36,7 +37,7 @@ class Experiment:
         scenario: a name of ``scenarios.registry.SCENARIOS`` (stepping or standing).
         planner: ``nmpc`` or ``lip`` for stepping scenarios (None: ``nmpc``); standing scenarios take none.
         feet: ``finite`` or ``point`` (None: the scenario's).
-        strategies: the NMPC's balance strategies (None: all); only with the NMPC.
+        strategies: the NMPC's balance strategies (None: the scenario's); only with the NMPC.
         duration_s: simulated time [s] (None: the scenario's, extended to end the recovery time after its push).
         push: the push to apply, None for none, or ``"scenario"`` for the scenario's own.
         seed: seed of the small initial joint-velocity perturbation (0: none).
@@ -44,6 +45,10 @@ class Experiment:
         step_length_m: forward step [m] (None: the scenario's).
         weights_preset: NMPC weights (``planner.WEIGHT_PRESETS``; None: the closed loop's).
         record_series: keep the 100 Hz and NMPC series in the result.
+        push_phase: start the push at this phase in [0, 1) of the step in progress at the paper's push time
+            (2.4 s), instead of at its own time (:mod:`scenarios.phase`; stepping scenarios).
+        push_delta_v_mps: give the push the force that changes the robot's velocity by this much over its
+            duration, m dv / T, instead of its own force [m/s].
     """
 
     scenario: str
@@ -57,6 +62,8 @@ class Experiment:
     step_length_m: float | None = None
     weights_preset: str | None = None
     record_series: bool = True
+    push_phase: float | None = None
+    push_delta_v_mps: float | None = None
 
 
 @dataclass(frozen=True)
@@ -102,11 +109,29 @@ def _check_gait(spec: SteppingScenario, config: ClosedLoopConfig) -> None:
         raise ConfigError(f"step length {spec.step_length!r} m is outside the reach of a step, [{low:g}, {high:g}] m")
 
 
-def _resolve_push(experiment: Experiment, spec: Scenario, duration: float | None, weight_N: float,
-                  recovery_s: float) -> tuple[Push | None, float]:
+def _requested_push(experiment: Experiment, spec: Scenario, mass_kg: float | None,
+                    phase_time: Callable[[float], float] | None) -> Push | None:
+    """The push asked for: the scenario's or the experiment's, with the velocity change and the phase applied."""
     push = spec.push if experiment.push == SCENARIO_PUSH else experiment.push
-    if push is not None and push.force_N == 0.0:
-        push = None
+    if push is None:
+        if experiment.push_phase is not None or experiment.push_delta_v_mps is not None:
+            raise ConfigError(f"a push phase or velocity change needs a push; scenario {spec.name!r} has none here")
+        return None
+    if experiment.push_delta_v_mps is not None:
+        if mass_kg is None:
+            raise ConfigError("a push velocity change needs the robot's mass")
+        from scenarios.phase import force_for_delta_v
+
+        push = replace(push, force_N=force_for_delta_v(experiment.push_delta_v_mps, push.duration_s, mass_kg))
+    if experiment.push_phase is not None:
+        if phase_time is None:
+            raise ConfigError(f"--push-phase applies to stepping scenarios, not to {spec.name!r}")
+        push = replace(push, time_s=phase_time(experiment.push_phase))
+    return None if push.force_N == 0.0 else push
+
+
+def _resolve_push(push: Push | None, spec: Scenario, duration: float | None, weight_N: float,
+                  recovery_s: float) -> tuple[Push | None, float]:
     if duration is None:
         duration = spec.duration_s if push is None else max(spec.duration_s, push.end_s + recovery_s)
     if not (math.isfinite(duration) and duration > 0.0):
@@ -122,7 +147,8 @@ def _resolve_push(experiment: Experiment, spec: Scenario, duration: float | None
     return push, duration
 
 
-def _stepping(experiment: Experiment, spec: SteppingScenario, feet: str, weight_N: float) -> ResolvedExperiment:
+def _stepping(experiment: Experiment, spec: SteppingScenario, feet: str, weight_N: float,
+              mass_kg: float | None) -> ResolvedExperiment:
     planner = experiment.planner or "nmpc"
     if planner not in PLANNERS:
         raise ConfigError(f"unknown planner {planner!r}; choose one of {', '.join(PLANNERS)}")
@@ -134,14 +160,18 @@ def _stepping(experiment: Experiment, spec: SteppingScenario, feet: str, weight_
     overrides = {"feet": feet, "step_period": experiment.step_period_s, "step_length": experiment.step_length_m}
     spec = replace(spec, **{key: value for key, value in overrides.items() if value is not None})
     _check_gait(spec, config)
-    push, duration = _resolve_push(experiment, spec, experiment.duration_s, weight_N,
+    from scenarios.phase import time_at_phase
+
+    requested = _requested_push(experiment, spec, mass_kg, lambda phase: time_at_phase(spec, planner, config, phase))
+    push, duration = _resolve_push(requested, spec, experiment.duration_s, weight_N,
                                    config.recovery.time_after_push_s)
     num_steps = math.ceil((duration - config.stepping_start_time_s) / spec.step_period) + 1
-    strategies = (experiment.strategies or Strategies()) if planner == "nmpc" else None
+    strategies = (experiment.strategies or spec.strategies) if planner == "nmpc" else None
     return ResolvedExperiment(experiment, spec, planner, feet, strategies, duration, push, config, num_steps)
 
 
-def _standing(experiment: Experiment, spec: StandingScenario, feet: str, weight_N: float) -> ResolvedExperiment:
+def _standing(experiment: Experiment, spec: StandingScenario, feet: str, weight_N: float,
+              mass_kg: float | None) -> ResolvedExperiment:
     given = {"--planner": experiment.planner, "--strategies": experiment.strategies,
              "step period": experiment.step_period_s, "step length": experiment.step_length_m,
              "[weights]": experiment.weights_preset}
@@ -150,13 +180,14 @@ def _standing(experiment: Experiment, spec: StandingScenario, feet: str, weight_
             raise ConfigError(f"{option} does not apply to {spec.name!r}: it runs the whole-body QP alone")
     if feet != "finite":
         raise ConfigError(f"scenario {spec.name!r} stands on finite feet; point feet cannot stand still")
-    push, duration = _resolve_push(experiment, spec, experiment.duration_s, weight_N,
-                                   ClosedLoopConfig().recovery.time_after_push_s)
+    push, duration = _resolve_push(_requested_push(experiment, spec, mass_kg, None), spec, experiment.duration_s,
+                                   weight_N, ClosedLoopConfig().recovery.time_after_push_s)
     return ResolvedExperiment(experiment, spec, "standing", feet, None, duration, push)
 
 
-def resolve(experiment: Experiment, weight_N: float) -> ResolvedExperiment:
-    """Check ``experiment`` and make every choice, for a robot of weight ``weight_N`` [N].
+def resolve(experiment: Experiment, weight_N: float, mass_kg: float | None = None) -> ResolvedExperiment:
+    """Check ``experiment`` and make every choice, for a robot of weight ``weight_N`` [N] and mass ``mass_kg``
+    [kg] (needed by a push given as a velocity change).
 
     Raises:
         ConfigError: one line naming what cannot run as asked.
@@ -168,7 +199,7 @@ def resolve(experiment: Experiment, weight_N: float) -> ResolvedExperiment:
     if not isinstance(experiment.seed, int) or isinstance(experiment.seed, bool):
         raise ConfigError(f"seed must be an integer, got {experiment.seed!r}")
     if isinstance(spec, SteppingScenario):
-        return _stepping(experiment, spec, feet, weight_N)
+        return _stepping(experiment, spec, feet, weight_N, mass_kg)
     if isinstance(spec, StandingScenario):
-        return _standing(experiment, spec, feet, weight_N)
+        return _standing(experiment, spec, feet, weight_N, mass_kg)
     raise ConfigError(f"scenario {spec.name!r} is an IPF simulation: run it with scenarios.ipf.run_ipf_scenario")

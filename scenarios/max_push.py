@@ -11,17 +11,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any
 
 from planner import Strategies
 from scenarios.errors import ConfigError
 from scenarios.experiment import Experiment
-from scenarios.registry import PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S
+from scenarios.registry import PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S, scenario
 from scenarios.result import Verdict
+from scenarios.workers import run_pool
 from sim.push import Push
 
+MAX_PUSH_SCENARIOS = ("push", "step-in-place", "walk", "point-feet")
+"""The stepping scenarios a max-push search can push."""
 DEFAULT_MAX_FORCE = 400.0
 """Upper end (N) of the searched force range."""
 DEFAULT_RESOLUTION = 5.0
@@ -34,13 +37,15 @@ class MaxPushQuery:
 
     Attributes:
         direction_deg: push direction [deg], 0 = +x forward, 90 = +y left.
-        strategies: the NMPC's balance strategies (None: all); ignored by the LIP baseline.
+        strategies: the NMPC's balance strategies (None: the scenario's); ignored by the LIP baseline.
         feet: ``finite`` or ``point``.
         planner: ``nmpc`` or ``lip``.
         push_time_s: push start [s].
         push_duration_s: push length [s].
         scenario: the stepping scenario pushed.
         seed: seed of the initial perturbation.
+        push_phase: push at this phase of the step in progress at the paper's push time instead of at
+            ``push_time_s`` (:mod:`scenarios.phase`).
     """
 
     direction_deg: float = 0.0
@@ -51,6 +56,7 @@ class MaxPushQuery:
     push_duration_s: float = PUSH_TEST_DURATION_S
     scenario: str = "push"
     seed: int = 0
+    push_phase: float | None = None
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.direction_deg):
@@ -59,6 +65,8 @@ class MaxPushQuery:
             raise ConfigError(f"push time must be >= 0, got {self.push_time_s!r} s")
         if not (math.isfinite(self.push_duration_s) and self.push_duration_s > 0.0):
             raise ConfigError(f"push duration must be > 0, got {self.push_duration_s!r} s")
+        if self.push_phase is not None and not (math.isfinite(self.push_phase) and 0.0 <= self.push_phase < 1.0):
+            raise ConfigError(f"push phase must be in [0, 1), got {self.push_phase!r}")
 
     def push(self, force_N: float) -> Push:
         """The push of ``force_N`` [N] this search tries."""
@@ -68,14 +76,26 @@ class MaxPushQuery:
         """The run that tries ``force_N`` [N] (no series kept)."""
         strategies = None if self.planner == "lip" else self.strategies
         return Experiment(self.scenario, planner=self.planner, feet=self.feet, strategies=strategies,
-                          push=self.push(force_N), seed=self.seed, record_series=False)
+                          push=self.push(force_N), seed=self.seed, record_series=False, push_phase=self.push_phase)
+
+    def push_start_s(self) -> float:
+        """When the push starts [s]: ``push_time_s``, or the time of ``push_phase`` in the scenario's schedule."""
+        if self.push_phase is None:
+            return self.push_time_s
+        from scenarios.experiment import resolve
+        from scenarios.run import robot_facts
+
+        facts = robot_facts()
+        resolved = resolve(self.experiment(1.0), facts.mass_kg * facts.gravity, facts.mass_kg)
+        assert resolved.push is not None
+        return resolved.push.time_s
 
     @property
     def strategies_label(self) -> str | None:
         """The strategies as a comma list (None for the LIP baseline)."""
         if self.planner == "lip":
             return None
-        return (self.strategies or Strategies()).label
+        return (self.strategies or scenario(self.scenario).strategies).label
 
 
 @dataclass(frozen=True)
@@ -131,7 +151,7 @@ class MaxPushResult:
         q = self.query
         return {
             "direction_deg": q.direction_deg, "strategies": q.strategies_label, "feet": q.feet, "planner": q.planner,
-            "push_time_s": q.push_time_s, "push_duration_s": q.push_duration_s,
+            "push_time_s": q.push_start_s(), "push_duration_s": q.push_duration_s, "push_phase": q.push_phase,
             "options": {"scenario": q.scenario, "seed": q.seed},
             "max_push_N": self.max_push_N, "max_delta_v_mps": self.max_delta_v_mps,
             "fallen_above_N": self.fallen_above_N,
@@ -282,10 +302,9 @@ def sweep_max_push(
     if processes < 1:
         raise ConfigError(f"processes must be >= 1, got {processes!r}")
     _check_search(max_force, resolution, 1)
-    # A fresh process per run: a verdict must never depend on which runs a worker did before (see the note in
-    # sim/closed_loop.py), so the search stays reproducible.
+    # A fresh process per run under a fixed hash seed: the search is repeatable (scenarios/workers.py).
     stop = stop_requested or (lambda: False)
-    with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1, initializer=_ignore_interrupts) as pool:
+    with run_pool(processes) as pool:
         if processes == 1:
             results = [
                 find_max_push(query, run, max_force=max_force, resolution=resolution, executor=pool,
@@ -301,13 +320,6 @@ def sweep_max_push(
             results = _parallel_searches(queries, run, pool, max_force, resolution, progress or (lambda f: None),
                                          stop)
     return results
-
-
-def _ignore_interrupts() -> None:
-    """Worker initialiser: Ctrl-C goes to the parent, which ends the search between rounds."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def push_trial(query: MaxPushQuery, force_N: float) -> Trial:

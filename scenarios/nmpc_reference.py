@@ -28,6 +28,8 @@ from controller.reference import (
     scheduled_touchdowns,
 )
 from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan
+from planner.ipf_model import natural_frequency
+from planner.step_timing import StepTimingSearch
 
 SIDE_INDEX = {"left": LEFT, "right": RIGHT}
 _TIME_TOLERANCE = 1e-9
@@ -102,6 +104,9 @@ class NmpcUpdateRecord:
     support_location: np.ndarray
     support_side: str
     step_index: int
+    touchdown_time: float = math.nan
+    next_step_duration: float = math.nan
+    timing_searched: bool = False
 
 
 @dataclass
@@ -145,15 +150,16 @@ class NmpcReference:
         self.gait = gait
         self.loop = loop
         self.nmpc = Nmpc(nmpc_config, gait, solver=loop.solver)
+        self.timing = StepTimingSearch(nmpc_config.step_timing) if nmpc_config.strategies.timing else None
         self.initial_yaw = float(initial_yaw)
         self.initial_soles = np.asarray(initial_soles, dtype=float).copy()
-        double_support = gait.double_support_fraction * gait.step_period
+        self.num_steps = num_steps
         steps = []
         for index in range(num_steps):
             swing = RIGHT if gait.support_side(index) == "left" else LEFT
-            steps.append(StepTiming(swing, gait.step_start_time(index) + double_support, gait.step_end_time(index)))
+            steps.append(StepTiming(swing, gait.liftoff_time(index), gait.step_end_time(index)))
         self.schedule = ContactSchedule(
-            steps, double_support, contact.touchdown_force_threshold, contact.touchdown_min_swing_fraction
+            steps, gait.double_support_duration, contact.touchdown_force_threshold, contact.touchdown_min_swing_fraction
         )
         self.end_time = gait.step_end_time(num_steps - 1)
         self.plan: Plan | None = None
@@ -216,6 +222,39 @@ class NmpcReference:
                             self.loop.blend_time)
         return value + fade[0], rate + fade[1], acc + fade[2]
 
+    def _dcm_error(self, t: float, measured: MeasuredState, previous: tuple[np.ndarray, ...] | None) -> float:
+        """Horizontal distance between the measured DCM and the reference's at ``t`` [m] (0 before a plan)."""
+        if previous is None:
+            return 0.0
+        omega = float(natural_frequency(self.config.gravity, float(self.gait.com_height(t, self.config.com_height))))
+        measured_dcm = measured.com_position[:2] + measured.com_velocity[:2] / omega
+        reference_dcm = previous[0][:2] + previous[1][:2] / omega
+        return float(np.linalg.norm(measured_dcm - reference_dcm))
+
+    def _retime(self, step: int) -> None:
+        """Move the contact schedule of ``step`` and the later steps to the NMPC's (adapted) gait."""
+        gait = self.nmpc.gait
+        for index in range(step, self.num_steps):
+            liftoff = self.schedule.steps[index].liftoff_time if index == step else gait.liftoff_time(index)
+            self.schedule.retime(index, liftoff, gait.step_end_time(index))
+        self.gait = gait
+        self.end_time = gait.step_end_time(self.num_steps - 1)
+
+    def _plan(self, t: float, state: NmpcState, measured: MeasuredState,
+              previous: tuple[np.ndarray, ...] | None) -> tuple[Plan, float, float, bool, float]:
+        """(plan, touch-down of the current step, next step's duration, timing searched, update time [s])."""
+        step = state.step_index
+        if self.timing is None:
+            plan = self.nmpc.update(state)
+            return plan, self.gait.step_end_time(step), self.gait.step_duration(step + 1), False, \
+                plan.stats.solve_time_s
+        before = self.gait.step_end_time(step), self.gait.step_duration(step + 1)
+        decision = self.timing.update(self.nmpc, state, self._dcm_error(t, measured, previous))
+        if (decision.touchdown_s, decision.next_duration_s) != before:
+            self._retime(step)
+        return decision.plan, decision.touchdown_s, decision.next_duration_s, decision.searched, \
+            decision.solve_time_s
+
     def _update(self, t: float, measured: MeasuredState, theta_rate: np.ndarray) -> None:
         previous = self._channels(t) if self.plan is not None else None
         state = self.nmpc_state(t, measured, theta_rate)
@@ -223,7 +262,7 @@ class NmpcReference:
             # The flywheel state is the reference's own (upright and at rest before the first plan).
             state.theta = previous[0][3:5].copy() if previous is not None else np.zeros(2)
             state.theta_rate = previous[1][3:5].copy() if previous is not None else np.zeros(2)
-        plan = self.nmpc.update(state)
+        plan, touchdown, next_duration, searched, solve_time = self._plan(t, state, measured, previous)
         self.plan = plan
         if previous is not None:
             new = self._plan_channels(t)
@@ -231,7 +270,7 @@ class NmpcReference:
         self.updates.append(
             NmpcUpdateRecord(
                 time=t,
-                solve_time_s=plan.stats.solve_time_s,
+                solve_time_s=solve_time,
                 iterations=plan.stats.iterations,
                 status=plan.stats.label,
                 epsilon=plan.stats.epsilon,
@@ -245,6 +284,9 @@ class NmpcReference:
                 support_location=plan.support_location[0].copy(),
                 support_side=plan.support_side,
                 step_index=plan.step_index,
+                touchdown_time=touchdown,
+                next_step_duration=next_duration,
+                timing_searched=searched,
             )
         )
 
@@ -306,7 +348,10 @@ class NmpcSeries:
         planned_cop: (n, 2) the plan's CoP at its first sample [m].
         support_location: (n, 3) the plan's support foot at its first sample [m].
         support_side: the stance side of each update.
-        solve_ms: (n,) wall time of each update [ms].
+        touchdown_time: (n,) end of the current step in the plan taken (its touch-down) [s].
+        next_step_duration: (n,) duration of the next step in the plan taken [s].
+        timing_searched: (n,) the step-timing candidates were solved at this update.
+        solve_ms: (n,) wall time of each update (every timing candidate included) [ms].
         iterations: (n,) SQP iterations.
         status: the status label of each update (``solved``, ``max_iterations``, ..., ``_relaxed`` suffix).
     """
@@ -321,6 +366,9 @@ class NmpcSeries:
     planned_cop: np.ndarray
     support_location: np.ndarray
     support_side: tuple[str, ...]
+    touchdown_time: np.ndarray
+    next_step_duration: np.ndarray
+    timing_searched: np.ndarray
     solve_ms: np.ndarray
     iterations: np.ndarray
     status: tuple[str, ...]
@@ -368,6 +416,9 @@ class NmpcReport:
             planned_cop=np.array([r.planned_cop for r in records]).reshape(-1, 2),
             support_location=np.array([r.support_location for r in records]).reshape(-1, 3),
             support_side=tuple(r.support_side for r in records),
+            touchdown_time=np.array([r.touchdown_time for r in records]),
+            next_step_duration=np.array([r.next_step_duration for r in records]),
+            timing_searched=np.array([r.timing_searched for r in records], dtype=bool),
             solve_ms=np.array([r.solve_time_s * 1e3 for r in records]),
             iterations=np.array([r.iterations for r in records], dtype=int),
             status=tuple(r.status for r in records),

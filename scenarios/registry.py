@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner import Strategies
 from scenarios.errors import ConfigError
 from scenarios.scenario import Scenario
 from sim.push import Push
@@ -28,6 +29,11 @@ PUSH_TEST_TIME_S = DEFAULT_PUSH.time_s
 """Push start of the paper's stepping-in-place push tests [s]."""
 PUSH_TEST_DURATION_S = DEFAULT_PUSH.duration_s
 """Push length of the paper's push tests [s]."""
+PAPER_STRATEGIES = Strategies()
+"""The paper's four strategies with its fixed step timing."""
+WITH_TIMING = Strategies(timing=True)
+"""The four strategies and step timing: the default of the flat-ground stepping scenarios, where it recovers
+larger pushes than fixed timing in every direction measured (README, docs/tuning.md)."""
 
 
 @dataclass(frozen=True)
@@ -42,6 +48,7 @@ class SteppingScenario(Scenario):
         lip_supported: whether the LIP baseline can run it (flat ground).
         step_length_pattern: forward advances [m] repeated over the steps instead of ``step_length``.
         preset: name of the closed-loop configuration (``scenarios.config.CLOSED_LOOP_PRESETS``).
+        strategies: the NMPC's balance strategies when the run asks for none.
     """
 
     step_period: float = 0.8
@@ -51,6 +58,7 @@ class SteppingScenario(Scenario):
     lip_supported: bool = True
     step_length_pattern: tuple[float, ...] | None = None
     preset: str = "finite-feet"
+    strategies: Strategies = PAPER_STRATEGIES
 
     def step_advance(self, step_index: int) -> float:
         """Forward advance [m] of step j >= 1 over step j - 1 (the planner's GaitSchedule rule)."""
@@ -111,9 +119,10 @@ def _registry() -> dict[str, Scenario]:
     stairs = stairs_terrain(STAIRS_FIRST_EDGE, STAIRS["tread"], STAIRS["rise"], STAIRS["steps"])
     scenarios: list[Scenario] = [
         SteppingScenario("push", "stepping in place with a pelvis push (default 150 N forward at 2.4 s for 0.1 s)",
-                         push=DEFAULT_PUSH),
-        SteppingScenario("step-in-place", "stepping in place, 0.8 s steps, finite feet, 10 s"),
-        SteppingScenario("walk", "forward walking, 0.15 m steps, 12 steps", step_length=0.15, duration_s=10.4),
+                         push=DEFAULT_PUSH, strategies=WITH_TIMING),
+        SteppingScenario("step-in-place", "stepping in place, 0.8 s steps, finite feet, 10 s", strategies=WITH_TIMING),
+        SteppingScenario("walk", "forward walking, 0.15 m steps, 12 steps", step_length=0.15, duration_s=10.4,
+                         strategies=WITH_TIMING),
         SteppingScenario("stairs", "walking up three 5 cm steps (0.30 m treads, step-to gait) and on",
                          step_length_pattern=STAIRS_STEP_PATTERN, duration_s=10.4, terrain=stairs,
                          lip_supported=False, preset="stairs"),

@@ -61,6 +61,8 @@ class AppliedPush:
         side: relative to the stance foot at the push.
         stance_side: ``left`` or ``right``, the stance foot at the push.
         applied_ticks: controller ticks during which the force acted.
+        phase: the phase of the step in progress at the push start, 0 = the start of its double support
+            (:mod:`scenarios.phase`); None without stepping.
     """
 
     push: Push
@@ -68,12 +70,13 @@ class AppliedPush:
     side: PushSide
     stance_side: str
     applied_ticks: int
+    phase: float | None = None
 
     def to_json(self) -> dict[str, Any]:
         p = self.push
         return {"force_N": p.force_N, "direction_deg": p.direction_deg, "time_s": p.time_s,
                 "duration_s": p.duration_s, "delta_v_mps": self.delta_v_mps, "side": self.side.value,
-                "stance_side": self.stance_side, "body": p.body}
+                "stance_side": self.stance_side, "phase": self.phase, "body": p.body}
 
 
 def push_side(direction_deg: float, stance_lateral_sign: float) -> PushSide:

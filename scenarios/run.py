@@ -22,12 +22,15 @@ from controller.reference import ReferenceSource
 from controller.robot_model import RobotModel
 from scenarios.experiment import Experiment, ResolvedExperiment, resolve
 from scenarios.nmpc_reference import NmpcReference
+from scenarios.phase import push_phase
 from scenarios.registry import StandingScenario, SteppingScenario
 from scenarios.result import AppliedPush, LoopRun, Provenance, RunResult, push_side
 from scenarios.sources import InitialState, lip_source, nmpc_source, standing_source
+from scenarios.step_geometry import lateral_step_limits
 from scenarios.verdict import judge
 from sim.closed_loop import ClosedLoop
 from sim.observers import (
+    Observer,
     PushObserver,
     SeriesObserver,
     SlipObserver,
@@ -97,9 +100,10 @@ def run_loop(
     record_series: bool = True,
     progress: Callable[[float], None] | None = None,
     stop_requested: Callable[[], bool] | None = None,
+    extra_observers: Sequence[Observer] = (),
 ) -> tuple[LoopRun, PushObserver]:
     """Run the closed loop of ``setup`` with ``source`` for ``duration_s`` and return what it measured, and
-    the stance foot at each push."""
+    the stance foot at each push. ``extra_observers`` watch every tick too (tests, analyses)."""
     model, data, controller = setup.model, setup.data, setup.controller
     robot, wbc = controller.robot, controller.wbc
     schedule = PushSchedule(model, pushes)
@@ -112,7 +116,7 @@ def run_loop(
     if record_series:
         observers["series"] = SeriesObserver(schedule, setup.facts.gravity)
     torso = wbc.config.body_rotation == "torso" and wbc.torso_id is not None
-    loop = ClosedLoop(model, data, controller, source, schedule, tuple(observers.values()),
+    loop = ClosedLoop(model, data, controller, source, schedule, (*observers.values(), *extra_observers),
                       body_frame=wbc.torso_id if torso else wbc.pelvis_id)
     outcome = loop.run(duration_s, progress, stop_requested)
     q, v = mujoco_to_pinocchio(data.qpos, data.qvel) if np.isfinite(data.qpos).all() else (robot.q, robot.v)
@@ -139,7 +143,9 @@ def _source(resolved: ResolvedExperiment, setup: LoopSetup) -> tuple[ReferenceSo
         lip = lip_source(spec, resolved.duration_s, resolved.num_steps, setup.controller.wbc.config, setup.initial)
         return lip, lip.gait.step_period
     assert resolved.strategies is not None
-    nmpc = nmpc_source(spec, resolved.config, resolved.strategies, resolved.num_steps, setup.initial)
+    robot = setup.controller.robot
+    lateral = lateral_step_limits(robot.model, float(setup.facts.sole_half_sizes[0, 1]))
+    nmpc = nmpc_source(spec, resolved.config, resolved.strategies, resolved.num_steps, setup.initial, lateral)
     return nmpc, nmpc.gait.step_period
 
 
@@ -149,13 +155,17 @@ def robot_facts() -> RobotFacts:
     return RobotFacts.from_model(load_model())
 
 
-def _applied_push(push: Push | None, observer: PushObserver, loop: LoopRun) -> AppliedPush | None:
+def _applied_push(resolved: ResolvedExperiment, observer: PushObserver, loop: LoopRun) -> AppliedPush | None:
+    push = resolved.push
     contact = observer.report()[0] if push is not None else None
     if push is None or contact is None:
         return None  # the run ended (fell, diverged, interrupted) before the push started
     ticks = observer.pushes.applied_steps[0]
     side = push_side(push.direction_deg, contact.lateral_sign)
-    return AppliedPush(push, push.delta_v(loop.mass_kg), side, ("left", "right")[contact.stance_foot], ticks)
+    spec = resolved.spec
+    phase = push_phase(spec, resolved.planner, resolved.config, push.time_s) if isinstance(spec, SteppingScenario) \
+        else None
+    return AppliedPush(push, push.delta_v(loop.mass_kg), side, ("left", "right")[contact.stance_foot], ticks, phase)
 
 
 def run_experiment(
@@ -171,7 +181,7 @@ def run_experiment(
         ConfigError: the experiment cannot run as asked (before anything runs).
     """
     facts = robot_facts()
-    resolved = resolve(experiment, facts.mass_kg * facts.gravity)
+    resolved = resolve(experiment, facts.mass_kg * facts.gravity, facts.mass_kg)
     spec = resolved.spec
     terrain = spec.terrain if isinstance(spec, SteppingScenario) else None
     setup = build_loop(resolved.feet, terrain, resolved.config.wbc, experiment.seed)
@@ -190,6 +200,6 @@ def run_experiment(
         strategies=resolved.strategies.label if resolved.strategies is not None else None,
         duration_requested_s=resolved.duration_s,
         step_period_s=step_period,
-        push=_applied_push(resolved.push, push_observer, loop), verdict=verdict, verdict_reason=reason,
+        push=_applied_push(resolved, push_observer, loop), verdict=verdict, verdict_reason=reason,
         final_com_speed_mps=speed, loop=loop, nmpc=nmpc, provenance=Provenance.here(command_line),
     )

@@ -11,10 +11,11 @@ import numpy as np
 from controller.config import GaitConfig, WbcConfig
 from controller.lip_reference import LipSteppingReference
 from controller.standing_reference import StandingReference, SwayConfig
-from planner import GaitSchedule, Strategies
+from planner import GaitSchedule, NmpcConfig, Strategies
 from scenarios.config import ClosedLoopConfig
 from scenarios.nmpc_reference import NmpcReference
 from scenarios.registry import StandingScenario, SteppingScenario
+from scenarios.step_geometry import LateralStepLimits
 
 LIP_POINT_FEET_GAIT = GaitConfig(step_period=0.4, double_support_fraction=0.2, initial_standing=0.3,
                                  final_standing=0.0, footstep_adjustment_gain=1.0, max_footstep_adjustment=0.15,
@@ -48,9 +49,21 @@ class InitialState:
         return float(np.mean(self.soles[:, 2]))
 
 
+def timing_model(nmpc: NmpcConfig, wbc: WbcConfig, lateral: LateralStepLimits) -> NmpcConfig:
+    """The NMPC of the step-timing strategy. Ranking candidate timings needs a plan the robot can follow, so this
+    NMPC also models the double-support hand-over of the CoP (the whole-body QP's load ramp), keeps the CoP the
+    whole-body QP's margin inside the sole, and takes its lateral step limits from the model's geometry
+    (docs/tuning.md has the measurements; the paper's fixed-timing mode keeps the paper's model)."""
+    (x_low, x_high), _ = nmpc.cop_x_bounds, nmpc.cop_y_bounds
+    margin = min(wbc.contact.cop_margin, 0.5 * (x_high - x_low), 0.5 * (nmpc.cop_y_bounds[1] - nmpc.cop_y_bounds[0]))
+    limits = replace(nmpc.limits, step_width_range=(lateral.min_width_m, lateral.max_width_m))
+    return nmpc.with_(double_support_handover=True, cop_margin=margin, limits=limits)
+
+
 def nmpc_source(spec: SteppingScenario, config: ClosedLoopConfig, strategies: Strategies, num_steps: int,
-                initial: InitialState) -> NmpcReference:
-    """The NMPC of the closed loop for ``spec``: gait from the scenario and the robot's stance, h_c from its CoM."""
+                initial: InitialState, lateral: LateralStepLimits | None = None) -> NmpcReference:
+    """The NMPC of the closed loop for ``spec``: gait from the scenario and the robot's stance, h_c from its CoM;
+    with the timing strategy, :func:`timing_model` with the ``lateral`` step limits of the model."""
     ground = initial.ground_height
     com_height = float(initial.com[2] - ground)
     knots = tuple((t, com_height + offset) for t, offset in spec.com_height_offsets) or None
@@ -68,10 +81,25 @@ def nmpc_source(spec: SteppingScenario, config: ClosedLoopConfig, strategies: St
     )
     nmpc = config.nmpc.with_(com_height=com_height, mass=initial.mass_kg, strategies=strategies,
                              gravity=initial.gravity)
-    # Every step inside the horizon gets its own footstep (the paper's N_f = 2 covers T = 0.8 s).
-    steps_in_horizon = math.ceil(nmpc.horizon_steps * nmpc.dt / spec.step_period - 1e-9)
-    nmpc = nmpc.with_(num_future_steps=max(nmpc.num_future_steps, steps_in_horizon))
+    if strategies.timing:
+        if lateral is None:
+            raise ValueError("the timing strategy needs the model's lateral step limits")
+        nmpc = timing_model(nmpc, config.wbc, lateral)
+    nmpc = nmpc.with_(num_future_steps=max(nmpc.num_future_steps, _future_steps_needed(nmpc, spec.step_period)))
     return NmpcReference(nmpc, gait, initial.soles, num_steps, contact=config.wbc.contact, loop=config.bridge)
+
+
+def _future_steps_needed(nmpc: NmpcConfig, period: float) -> int:
+    """Footsteps that every step inside the horizon needs: the paper's N_f = 2 covers T = 0.8 s; with step timing
+    the current step may end within ``min_time_to_touchdown_s`` and the next one may be shortened."""
+    horizon = nmpc.horizon_steps * nmpc.dt
+    needed = math.ceil(horizon / period - 1e-9)
+    if nmpc.strategies.timing:
+        timing = nmpc.step_timing
+        shortest_next = min([period] + [scale * period for scale in timing.next_step_scales])
+        rest = max(0.0, horizon - timing.min_time_to_touchdown_s - shortest_next)
+        needed = max(needed, 1 + math.ceil(rest / period - 1e-9))
+    return needed
 
 
 def lip_source(spec: SteppingScenario, duration_s: float, num_steps: int, wbc: WbcConfig,

@@ -5,11 +5,11 @@ contact forces and CoPs, asks the reference source for this tick's reference, st
 hands the torques to MuJoCo, lets the observers look, applies the pushes and steps MuJoCo (zero-order hold of the
 torques over the 1 ms step). Every tenth tick it checks for a fall; every tick it checks the numerical health.
 
-Reproducibility: runs agree to round-off, not bit for bit. numpy's vectorised reductions depend on the alignment
-of the arrays (so on the allocation history of the process), and stepping on contacts amplifies those 1e-15
-differences to about 0.1 mm within a second. The max-push search therefore runs every verdict in a fresh worker
-process, so a verdict never depends on what ran before it; a force within a few newtons of the threshold can still
-flip between machines.
+Reproducibility: the loop itself is deterministic, but numpy's, Eigen's and BLAS's vectorised loops round
+differently on differently aligned data, and stepping on contacts amplifies those 1e-15 differences to about
+0.1 mm within a second. A run in a worker of ``scenarios.workers.run_pool`` (the max-push search, the gate) is
+repeatable to the last bit on one machine; an in-process run agrees to round-off. A force within a few newtons
+of a threshold can still flip between machines.
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from cli.config_file import load_scenario_config, parse_scenario_config
+from planner import Strategies
 from scenarios.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -47,9 +48,10 @@ def test_valid_config_is_loaded(tmp_path):
     assert config.duration_s == 6.0 and isinstance(config.duration_s, float)
     assert (config.gait.step_period_s, config.gait.step_length_m) == (0.8, 0.1)
     assert config.push.direction_deg == 90.0
-    assert config.strategies.hip is False and config.strategies.names() == "ankle,step,height"
+    assert config.strategies.hip is False and config.strategies.names(Strategies()) == "ankle,step,height"
+    assert config.strategies.names(Strategies(timing=True)) == "ankle,step,height,timing"
     assert config.weights.preset == "finite-feet"
-    assert parse_scenario_config({"strategies": {"hip": False}}).strategies.names() == "ankle,step,height"
+    assert parse_scenario_config({"strategies": {"hip": False}}).strategies.names(Strategies()) == "ankle,step,height"
 
 
 @pytest.mark.parametrize(

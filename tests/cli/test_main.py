@@ -164,3 +164,22 @@ def test_ctrl_c_stops_cleanly_and_keeps_a_consistent_json(tmp_path):
     assert result["interrupted"] is True and result["verdict"] == "not_recovered"
     assert 0.0 < result["sim_time_s"] < 60.0
     assert not list(tmp_path.glob(".*partial*"))
+
+
+@pytest.mark.slow
+def test_push_velocity_change_and_phase_convert_exactly(tmp_path):
+    result = run_json(tmp_path, "push", "--push-dv", "0.4", "--push-phase", "0.5", "--duration", "2.8")
+    push = result["push"]
+    assert push["time_s"] == pytest.approx(2.6) and push["phase"] == pytest.approx(0.5)
+    assert push["force_N"] == pytest.approx(result["mass_kg"] * 0.4 / 0.1)
+    assert push["delta_v_mps"] == pytest.approx(0.4)
+    assert push["side"] == "forward"
+
+
+@pytest.mark.slow
+def test_the_timing_strategy_reaches_the_nmpc(tmp_path):
+    result = run_json(tmp_path, "push", "--strategies", "ankle,hip,step,height,timing", "--push-force", "60",
+                      "--push-direction", "270", "--duration", "3.0")
+    assert result["strategies"] == "ankle,hip,step,height,timing"
+    nmpc = result["nmpc"]
+    assert any(nmpc["timing_searched"]) and min(nmpc["touchdown_time"][25:]) < 3.0  # the step at 2.2-3.0 s shortened

@@ -43,3 +43,21 @@ def test_early_touchdown_from_force() -> None:
     s.update(1.55, np.array([300.0, 50.0]))
     state = s.foot_state(1.56, RIGHT)
     assert state.in_contact and 0.0 < state.load < 1.0
+
+
+def test_retimed_steps_change_the_phases_and_keep_an_early_touchdown() -> None:
+    """Step-timing adaptation: the right swing lands at 1.4 s instead of 1.64 s, the left step follows."""
+    s = _schedule()
+    s.retime(0, 1.0, 1.4)
+    s.retime(1, 1.56, 2.0)
+    assert s.foot_state(1.39, RIGHT).in_contact is False
+    assert s.foot_state(1.41, RIGHT).in_contact and s.foot_state(1.48, RIGHT).load == pytest.approx(smoothstep(0.5))
+    assert s.foot_state(1.6, LEFT).in_contact is False  # the left lifts at 1.56 s now, not 1.8 s
+    assert s.end_time == pytest.approx(2.16)
+    # a touch-down detected early stays where it happened when its step is retimed
+    early = _schedule()
+    early.update(1.5, np.array([300.0, 100.0]))  # right foot force after 78 % of its swing
+    early.retime(0, 1.0, 1.6)
+    assert early.actual_touchdown[0] == pytest.approx(1.5) and early.foot_state(1.55, RIGHT).in_contact
+    with pytest.raises(ValueError, match="after lift-off"):
+        s.retime(1, 2.0, 1.9)

@@ -80,11 +80,12 @@ def test_other_bad_values() -> None:
 
 
 def test_strategies_from_names() -> None:
-    assert STRATEGY_NAMES == ("ankle", "hip", "step", "height")
+    assert STRATEGY_NAMES == ("ankle", "hip", "step", "height", "timing")
     s = Strategies.from_names("ankle, step")
     assert s == Strategies(ankle=True, hip=False, step=True, height=False)
     assert s.names() == ("ankle", "step") and s.label == "ankle,step"
-    assert Strategies().label == "ankle,hip,step,height"
+    assert Strategies().label == "ankle,hip,step,height"  # the paper's four; step timing is off by default
+    assert Strategies.from_names("ankle,hip,step,height,timing").timing
     assert Strategies.from_names(["step"]).names() == ("step",)
     assert Strategies.from_names(Strategies(hip=False).label) == Strategies(hip=False)
     with pytest.raises(ValueError, match="knee"):

@@ -57,10 +57,56 @@ def test_lip_reference_solves_the_two_point_boundary_problems() -> None:
     sched = horizon_schedule(gait, 0.3, 0, "left", 0.0, dt, 10, 2, 0.47)
     footholds = np.array([[0.0, 0.0], [0.15, -0.145], [0.30, 0.0]])
     com = np.array([-0.02, -0.06])
-    ref = lip_reference(sched, gait.step_period, dt, omega, com, footholds)
+    ref = lip_reference(sched, dt, omega, com, footholds)
     samples = np.vstack([com, ref])  # sample 0 is the current CoM; the step ends at sample 5 (t = 0.8 s)
     np.testing.assert_allclose(samples[5], 0.5 * (footholds[0] + footholds[1]), rtol=0, atol=1e-16)  # 1.4e-17 m
     ch = np.cosh(omega * dt)
     for j, foot in ((1, 0), (2, 0), (3, 0), (4, 0), (6, 1), (7, 1), (8, 1), (9, 1)):
         lhs = samples[j + 1] + samples[j - 1] - 2.0 * footholds[foot]
         np.testing.assert_allclose(lhs, 2.0 * ch * (samples[j] - footholds[foot]), rtol=0, atol=3e-16)  # 8.3e-17 m
+
+
+def test_adapted_step_timing_moves_the_later_steps():
+    """Step 2 of a 0.8 s gait ends at 2.7 s instead of 3.0 s and step 3 lasts 0.6 s; step 4 and later keep 0.8 s."""
+    gait = GaitSchedule(step_period=0.8, start_time=0.6)
+    timed = gait.with_step_timing(2, 2.7, 0.6)
+    assert timed.step_ends == pytest.approx((1.4, 2.2, 2.7, 3.3))
+    assert [timed.step_end_time(j) for j in range(6)] == pytest.approx([1.4, 2.2, 2.7, 3.3, 4.1, 4.9])
+    assert [timed.step_start_time(j) for j in range(1, 5)] == pytest.approx([1.4, 2.2, 2.7, 3.3])
+    assert [timed.step_duration(j) for j in (2, 3, 4)] == pytest.approx([0.5, 0.6, 0.8])
+    times = np.array([0.0, 1.39, 2.2, 2.69, 2.7, 3.29, 3.3, 4.2, 4.9])
+    expected = [0, 0, 2, 2, 3, 3, 4, 5, 6]  # a time on a boundary belongs to the later step
+    assert [timed.step_index(t) for t in times] == expected
+    np.testing.assert_array_equal(timed.step_index(times), expected)  # vectorised, same answer
+    assert timed.liftoff_time(3) == pytest.approx(2.7 + 0.16)
+    assert timed.time_remaining(2.5) == pytest.approx(0.2)
+    # unchanged: the periodic timing before the adapted step, and the nominal gait is untouched
+    assert gait.step_ends == () and gait.step_end_time(2) == pytest.approx(3.0)
+    again = timed.with_step_timing(4, 4.0)  # a later adaptation keeps the earlier one
+    assert again.step_end_time(3) == pytest.approx(3.3) and again.step_end_time(5) == pytest.approx(4.8)
+    with pytest.raises(ValueError, match="before its start"):
+        gait.with_step_timing(2, 2.1)
+
+
+def test_the_horizon_follows_the_adapted_timing():
+    gait = GaitSchedule(step_period=0.8, start_time=0.6).with_step_timing(2, 2.7, 0.6)
+    sched = horizon_schedule(gait, 2.4, 2, "left", 0.0, 0.1, 10, 2, 0.47)
+    assert sched.time_remaining == pytest.approx(0.3)
+    # samples end at 2.5 .. 3.4: step 2 until 2.7, step 3 (0.6 s) until 3.3, then step 4
+    np.testing.assert_array_equal(sched.step_offset, [0, 0, 0, 1, 1, 1, 1, 1, 1, 2])
+    np.testing.assert_allclose(sched.step_durations, [0.3, 0.6, 0.8])
+
+
+def test_the_double_support_hand_over_blends_the_support():
+    """With the hand-over model the first 0.16 s of a future step share the support by the controller's load
+    ramp (smoothstep): the rows of E_c over the current foot (implicit) and the new one sum to one."""
+    gait = GaitSchedule(step_period=0.8, start_time=0.6)
+    sched = horizon_schedule(gait, 2.72, 2, "left", 0.0, 0.1, 10, 2, 0.47, handover_s=0.16)
+    instant = horizon_schedule(gait, 2.72, 2, "left", 0.0, 0.1, 10, 2, 0.47)
+    # samples at 2.82, 2.92, 3.02, 3.12, 3.22, ...: step 3 starts at 3.0; the sample at 3.02 belongs to the
+    # interval (2.92, 3.02] of the current step, the one at 3.12 is 0.12 s into step 3's double support
+    x = 0.12 / 0.16
+    assert sched.E_c[3, 0] == pytest.approx(x * x * (3 - 2 * x))
+    np.testing.assert_allclose(sched.E_c[4:, 0], 1.0)
+    np.testing.assert_array_equal(instant.E_c[3:, 0], 1.0)
+    np.testing.assert_array_equal(sched.E_c[:3], instant.E_c[:3])  # the current step is untouched

@@ -38,6 +38,17 @@ def test_strategies_and_weights_reach_the_nmpc_only():
     assert resolve(Experiment("push", planner="lip"), WEIGHT_N).strategies is None
 
 
+@pytest.mark.parametrize("name, timing", [("push", True), ("step-in-place", True), ("walk", True),
+                                          ("stairs", False), ("passage", False), ("point-feet", False)])
+def test_without_strategies_a_scenario_runs_its_own(name, timing):
+    """Step timing is the default where it was measured better (flat ground, finite feet); elsewhere the paper's
+    four strategies with fixed timing."""
+    strategies = resolve(Experiment(name), WEIGHT_N).strategies
+    assert strategies == Strategies(timing=timing)
+    paper = resolve(Experiment(name, strategies=Strategies()), WEIGHT_N).strategies
+    assert paper == Strategies() and not paper.timing
+
+
 @pytest.mark.parametrize(
     "experiment, message",
     [

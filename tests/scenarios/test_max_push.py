@@ -65,3 +65,13 @@ def test_bad_query_is_rejected():
         MaxPushQuery(direction_deg=float("nan"))
     with pytest.raises(ConfigError, match="processes"):
         sweep_max_push([MaxPushQuery()], threshold_verdict, processes=0)
+
+
+def test_a_search_at_a_phase_reports_when_its_push_starts():
+    """Phase 0.5 of the step in progress at 2.4 s (step 2, 2.2-3.0 s) is 2.6 s; the JSON gives that time."""
+    query = MaxPushQuery(direction_deg=90.0, push_phase=0.5)
+    assert query.push_start_s() == pytest.approx(2.6)
+    result = find_max_push(query, lambda q, force: Trial(force, Verdict.RECOVERED if force < 50.0 else Verdict.FELL))
+    document = result.to_json()
+    assert document["push_time_s"] == pytest.approx(2.6) and document["push_phase"] == 0.5
+    assert MaxPushQuery(push_time_s=1.5).push_start_s() == 1.5

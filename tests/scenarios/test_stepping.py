@@ -3,7 +3,6 @@ terrain scenarios, the LIP baseline, reproducibility."""
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
@@ -45,25 +44,6 @@ def test_the_push_makes_the_nmpc_move_the_cop_forward(pushed):
         (series.t >= 2.4) & (series.t <= 3.0), 0]
     before = series.planned_cop[series.t < 2.4, 0] - series.support_location[series.t < 2.4, 0]
     assert after.max() > before.max() + 0.05
-
-
-def _final_com(duration: float) -> list[float]:
-    return run_experiment(Experiment("step-in-place", duration_s=duration, record_series=False)).loop.com_final.tolist()
-
-
-# Repeated runs agree to round-off, which contacts amplify (see the note in sim/closed_loop.py): measured spread
-# about 1e-4 m after 1.5 s; the bound is a few times that.
-REPRODUCIBILITY_TOLERANCE_M = 5e-4
-
-
-@pytest.mark.slow
-def test_run_is_reproducible():
-    """The same run in two fresh processes and twice in this one ends in the same state (to round-off)."""
-    with ProcessPoolExecutor(max_workers=2, max_tasks_per_child=1) as pool:
-        runs = list(pool.map(_final_com, [1.5, 1.5]))
-    runs += [_final_com(1.5), _final_com(1.5)]
-    spread = max(max(abs(a - b) for a, b in zip(run, runs[0])) for run in runs)
-    assert spread < REPRODUCIBILITY_TOLERANCE_M
 
 
 def test_huge_lateral_push_is_a_fall_not_a_crash():

@@ -32,7 +32,7 @@ def _loop(end_s: float, final_speed: float, termination: Termination | None = No
                         np.zeros((t.size, 30)), np.zeros((t.size, 23)), np.zeros((t.size, 3)))
     nan = Percentiles(np.nan, np.nan)
     return LoopRun(LoopOutcome(end_s, 1.0, termination, int(end_s * 1000)), TorqueFigures(0.0, 0.0, 0.0),
-                   SlipFigures(0.0, ()), SupportCopFigures(0, 0, 0, None), SolverFigures(0, 0, None, ()),
+                   SlipFigures(0.0, ()), SupportCopFigures(0, 0, 0, None), SolverFigures(0, None, ()),
                    TimingFigures(nan, nan, nan, nan), series, np.zeros(3), np.zeros(3), 1000.0, 0, 30.854)
 
 

@@ -171,3 +171,59 @@ def test_crouch_is_tracked_with_soft_leg_posture():
     com, ref = run.series.com, run.series.com_ref
     assert ref[-1, 2] == pytest.approx(ref[0, 2] - 0.04, abs=1e-6)
     assert abs(com[-1, 2] - ref[-1, 2]) < 0.005  # measured 3 mm
+
+
+class _RetimedFirstStep:
+    """The LIP stepping reference whose first swing (the right foot, 0.6-1.24 s) is retimed at 0.8 s: it lands at
+    1.05 s instead, 4 cm further out (what the step-timing strategy does to a swing in flight)."""
+
+    RETIME_AT, TOUCHDOWN, OUTWARD = 0.8, 1.05, 0.04
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+        self.end_time = inner.end_time
+        self.target = None
+
+    def steps_completed(self, t):
+        return self.inner.steps_completed(t)
+
+    def reference(self, t, measured):
+        if self.target is None and t >= self.RETIME_AT:
+            step = self.inner.schedule.steps[0]
+            self.inner.schedule.retime(0, step.liftoff_time, self.TOUCHDOWN)
+            self.target = self.inner.initial_soles[1] + np.array([0.0, -self.OUTWARD, 0.0])
+        ref = self.inner.reference(t, measured)
+        if self.target is None:
+            return ref
+        right = ref.feet[1]
+        if not right.in_contact:
+            right = replace(right, target_position=self.target, touchdown_time=self.TOUCHDOWN)
+        return replace(ref, feet=(ref.feet[0], right))
+
+
+class _TorqueStepAround:
+    """Largest change of a joint torque between two ticks within [start, end] s."""
+
+    def __init__(self, start: float, end: float) -> None:
+        self.start, self.end, self.previous, self.largest = start, end, None, 0.0
+
+    def on_tick(self, tick) -> None:
+        if self.start <= tick.time <= self.end:
+            if self.previous is not None:
+                self.largest = max(self.largest, float(np.abs(tick.torque - self.previous).max()))
+            self.previous = tick.torque.copy()
+
+
+def test_a_swing_retimed_mid_flight_lands_on_time_on_the_new_target():
+    """The whole-body QP follows a swing shortened from 0.64 to 0.45 s and moved 4 cm outward, mid-flight: the
+    sole lands at the new time on the new target (within 1 cm) and the torques do not jump at the re-timing."""
+    gait = replace(GaitConfig(), n_steps=2)
+    around = _TorqueStepAround(_RetimedFirstStep.RETIME_AT - 0.01, _RetimedFirstStep.RETIME_AT + 0.05)
+    run, source = run_source(lambda initial: _RetimedFirstStep(lip(gait)(initial)), 1.5, observers=[around])
+    assert not run.fell
+    series = run.series
+    landing = np.searchsorted(series.t, _RetimedFirstStep.TOUCHDOWN + 0.02)
+    error = np.linalg.norm(series.sole_pos[landing, 1, :2] - source.target[:2])
+    assert error < 0.01  # measured 1.8 mm
+    assert series.in_contact[landing, 1]
+    assert around.largest < 0.5  # measured 0.07 N m (21 N m when the rise was squeezed into 25 ms)

@@ -11,7 +11,7 @@ from scenarios.result import Verdict
 from viz.max_push_plot import max_push_figure, plot_max_push, search_label
 
 
-def _search(direction: float, max_push: float, strategies: Strategies | None = None, planner: str = "nmpc"):
+def _search(direction: float, max_push: float, strategies: Strategies | None = Strategies(), planner: str = "nmpc"):
     trials = [Trial(0.0, Verdict.RECOVERED), Trial(400.0, Verdict.FELL), Trial(max_push, Verdict.RECOVERED),
               Trial(max_push + 5.0, Verdict.FELL)]
     query = MaxPushQuery(direction_deg=direction, strategies=strategies, planner=planner)

@@ -1,0 +1,22 @@
+"""The printed summaries say what ran: the max-push line names the push's start, phase and scenario."""
+
+from __future__ import annotations
+
+from cli.summary import max_push_summary
+from scenarios.max_push import MaxPushQuery, Trial, find_max_push
+from scenarios.result import Verdict
+
+
+def _below(limit_N: float):
+    return lambda query, force: Trial(force, Verdict.RECOVERED if force < limit_N else Verdict.FELL)
+
+
+def test_the_max_push_line_names_the_push_start_its_phase_and_the_scenario():
+    at_phase = find_max_push(MaxPushQuery(direction_deg=90.0, push_phase=0.5, scenario="walk"), _below(60.0))
+    at_time = find_max_push(MaxPushQuery(direction_deg=0.0, push_time_s=1.5), _below(100.0))
+    text = max_push_summary([at_phase, at_time], wall_time_s=3.0)
+    phase_line, time_line = text.splitlines()[1:3]
+    assert "direction 90 deg" in phase_line and "0.1 s from 2.6 s (phase 0.5), walk" in phase_line
+    assert "ankle,hip,step,height,timing (nmpc" in phase_line  # the walk's own strategies
+    assert "0.1 s from 1.5 s, push" in time_line and "(phase" not in time_line
+    assert "max push 59.4 N" in phase_line and text.endswith("wall time 3.0 s")

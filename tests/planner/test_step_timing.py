@@ -1,0 +1,123 @@
+"""Step-duration adaptation (planner/step_timing.py): the candidates, the choice after a lateral DCM jump, the
+nominal timing without one, and the chosen plan against the DCM relation (10) integrated explicitly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner import (
+    DYNAMIC_FINITE_FEET,
+    GaitSchedule,
+    Nmpc,
+    NmpcConfig,
+    StepTimingConfig,
+    StepTimingSearch,
+    Strategies,
+    dcm_offset_bounds,
+    natural_frequency,
+    periodic_lip_state,
+)
+from planner.state import NmpcState
+from planner.step_timing import next_durations, timing_candidates, touchdown_bounds
+
+GAIT = GaitSchedule(step_period=0.8, step_length=0.0, step_width=0.145, start_time=0.0)
+"""Stepping in place with 0.8 s steps; step 0 stands on the left foot, its swing starts at 0.16 s."""
+
+
+def _config() -> NmpcConfig:
+    strategies = Strategies.from_names("ankle,hip,step,height,timing")
+    return NmpcConfig.finite_feet(strategies=strategies, double_support_handover=True).with_(
+        weights=DYNAMIC_FINITE_FEET, com_height=0.508)
+
+
+def _mid_swing_state(config: NmpcConfig, lateral_velocity: float, time: float = 0.3) -> NmpcState:
+    """Left stance, 0.14 s into the right swing, on the periodic gait plus a lateral CoM velocity [m/s]."""
+    omega = natural_frequency(config.gravity, config.com_height)
+    rel, vel = periodic_lip_state(GAIT, omega, "left")
+    foot = np.array([0.0, 0.0725, 0.0])
+    com = np.array([rel[0], foot[1] + rel[1], config.com_height])
+    return NmpcState(time, com, np.array([vel[0], vel[1] + lateral_velocity, 0.0]), np.zeros(2), np.zeros(2), foot,
+                     "left", 0)
+
+
+def test_candidates_respect_the_swing_bounds():
+    config = StepTimingConfig()
+    lower, upper = touchdown_bounds(GAIT, 0, 0.3, config)
+    assert lower == pytest.approx(max(0.3 + 0.1, 0.16 + 0.2)) and upper == pytest.approx(0.16 + 0.84)
+    candidates = timing_candidates(GAIT, 0, 0.3, config)
+    assert candidates[0] == (pytest.approx(0.8), pytest.approx(0.8))  # the current timing first
+    touchdowns = {t for t, _ in candidates}
+    assert min(touchdowns) == pytest.approx(lower) and max(touchdowns) == pytest.approx(upper)
+    assert {round(d, 6) for _, d in candidates} == {0.8, 0.6, 0.4}  # T, 0.75 T, 0.5 T (swing 0.24 s >= 0.2 s)
+    assert next_durations(GAIT, StepTimingConfig(min_swing_s=0.3)) == pytest.approx([0.8, 0.6])  # 0.4 s too short
+    # a touch-down closer than min_time_to_touchdown_s is not moved
+    assert timing_candidates(GAIT, 0, 0.75, config) == [(pytest.approx(0.8), pytest.approx(0.8))]
+
+
+def test_without_a_disturbance_the_timing_stays_nominal():
+    config = _config()
+    nmpc = Nmpc(config, GAIT)
+    search = StepTimingSearch(config.step_timing)
+    decision = search.update(nmpc, _mid_swing_state(config, 0.0), dcm_error_m=0.005)
+    assert not decision.searched and decision.candidates == ()
+    assert decision.touchdown_s == pytest.approx(0.8) and nmpc.gait.step_ends == ()
+    # searched anyway (a DCM error above the trigger but an undisturbed state): the nominal timing wins
+    searched = StepTimingSearch(config.step_timing).update(Nmpc(config, GAIT), _mid_swing_state(config, 0.0), 0.1)
+    assert searched.searched and searched.touchdown_s == pytest.approx(0.8)
+    assert searched.next_duration_s == pytest.approx(0.8)
+
+
+def test_a_lateral_dcm_jump_shortens_the_step_within_its_bounds():
+    """An outward push (toward the swing foot's side, -y) of 0.4 m/s mid-swing: the step ends earlier than the
+    nominal 0.8 s, within the bounds, and the contact schedule's gait follows."""
+    config = _config()
+    nmpc = Nmpc(config, GAIT)
+    search = StepTimingSearch(config.step_timing)
+    state = _mid_swing_state(config, -0.4)
+    decision = search.update(nmpc, state, dcm_error_m=0.1)
+    assert decision.searched and len(decision.candidates) > 10
+    lower, upper = touchdown_bounds(GAIT, 0, state.time, config.step_timing)
+    assert lower - 1e-9 <= decision.touchdown_s < 0.8 - 0.05  # measured: 0.45 s
+    assert min(abs(decision.next_duration_s - d) for d in (0.8, 0.6, 0.4)) < 1e-9
+    assert nmpc.gait.step_end_time(0) == pytest.approx(decision.touchdown_s)
+    chosen = [c for c in decision.candidates
+              if c.touchdown_s == decision.touchdown_s and c.next_duration_s == decision.next_duration_s][0]
+    assert chosen.feasible and chosen.slack_m <= config.step_timing.slack_tolerance_m
+    nominal = [c for c in decision.candidates if c.touchdown_s == pytest.approx(0.8) and c.next_duration_s == 0.8][0]
+    assert (not nominal.feasible) or nominal.cost > chosen.cost
+
+
+def test_the_chosen_plan_satisfies_the_dcm_relation_at_its_own_step_end():
+    """Integrate the chosen plan's piecewise-constant accelerations (Plan.state_at) to the new touch-down: the
+    final DCM minus the next footstep is within the bounds (11) for the next step's duration, and equals the
+    plan's own final offset (from the prediction rows) to round-off."""
+    config = _config()
+    nmpc = Nmpc(config, GAIT)
+    decision = StepTimingSearch(config.step_timing).update(nmpc, _mid_swing_state(config, -0.4), dcm_error_m=0.1)
+    plan = decision.plan
+    omega = natural_frequency(config.gravity, config.com_height)
+    at_touchdown = plan.state_at(decision.touchdown_s)
+    final_dcm = at_touchdown.com_pos[:2] + at_touchdown.com_vel[:2] / omega
+    offset = final_dcm - plan.step_locations[0, :2]
+    bounds = dcm_offset_bounds(config.limits, decision.next_duration_s, omega, support_left=True)
+    np.testing.assert_allclose(plan.dcm_bounds, bounds)
+    assert bounds[0] - 1e-6 <= offset[0] <= bounds[1] + 1e-6 and bounds[2] - 1e-6 <= offset[1] <= bounds[3] + 1e-6
+    np.testing.assert_allclose(offset, plan.final_dcm_offset, atol=1e-9)
+
+
+def test_candidate_cost_is_the_full_cost_of_the_plan():
+    """The cost that ranks candidates is the cost (4) with its constant terms: recomputed here from the plan's
+    own trajectories (world frame), independently of the QP matrices."""
+    config = _config()
+    nmpc = Nmpc(config, GAIT)
+    candidate = nmpc.solve(_mid_swing_state(config, -0.2))
+    plan, w = candidate.plan, config.weights
+    position = np.column_stack([plan.com_pos - plan.com_ref, plan.theta])
+    velocity = np.column_stack([plan.com_vel, plan.theta_rate])
+    acceleration = np.column_stack([plan.com_acc, plan.theta_acc])
+    steps = plan.step_locations - plan.step_locations_ref
+    expected = 0.5 * (np.sum(np.asarray(w.alpha) * position**2) + np.sum(np.asarray(w.beta) * velocity**2)
+                      + np.sum(np.asarray(w.gamma) * acceleration**2) + np.sum(np.asarray(w.delta) * steps**2)
+                      + w.slack * np.sum(plan.slacks**2))
+    assert candidate.cost == pytest.approx(expected, rel=1e-9)
