@@ -196,6 +196,12 @@ class SwingConfig:
     liftoff_blend_duration: float = 0.05
     retarget_lock_time: float = 0.05
 
+    def __post_init__(self) -> None:
+        if not self.liftoff_weight_factor > 0.0:  # the blend is factor ** (1 - s): a positive weight scale
+            raise ValueError(f"liftoff_weight_factor must be > 0, got {self.liftoff_weight_factor}")
+        if not self.liftoff_blend_duration > 0.0:
+            raise ValueError(f"liftoff_blend_duration must be > 0, got {self.liftoff_blend_duration} s")
+
 
 @dataclass(frozen=True)
 class GaitConfig:

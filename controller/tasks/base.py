@@ -44,7 +44,7 @@ class Task(ABC):
     """Frame ids whose Jacobian and drift the task reads (``RobotModel.update(extra_frames=...)``)."""
 
     def __init__(self, weight: float) -> None:
-        if weight < 0.0:
+        if not weight >= 0.0:  # refuses NaN too
             raise InvalidTaskParameter(f"weight must be >= 0, got {weight}")
         self.weight = float(weight)
 

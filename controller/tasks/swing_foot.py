@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from controller.config import PdGains
 from controller.robot_model import RobotModel
-from controller.tasks.base import Task
+from controller.tasks.base import InvalidTaskParameter, Task
 
 if TYPE_CHECKING:
     from controller.wbc import WbcCommand
@@ -41,9 +41,10 @@ class SolePoseTask(Task):
         orientation_gains: PdGains,
         stance_orientation: bool = False,
     ) -> None:
+        for name, value in (("position_weight", position_weight), ("orientation_weight", orientation_weight)):
+            if not value >= 0.0:  # refuses NaN too
+                raise InvalidTaskParameter(f"{name} must be >= 0, got {value}")
         super().__init__(max(position_weight, orientation_weight))
-        if orientation_weight < 0.0:
-            raise ValueError("orientation_weight must be >= 0")
         self.sole_index = sole_index
         self.swing_weights = (float(position_weight), float(orientation_weight))
         self.position_weight, self.orientation_weight = self.swing_weights
@@ -67,10 +68,6 @@ class SolePoseTask(Task):
     ) -> None:
         """Desired sole position [m], velocity [m/s], acceleration [m/s^2] and rotation (world)."""
         self.position, self.velocity, self.acceleration, self.rotation = position, velocity, acceleration, rotation
-
-    def set_weights(self, position_weight: float, orientation_weight: float) -> None:
-        """Change the row weights (e.g. swing vs point-foot stance use)."""
-        self.position_weight, self.orientation_weight = position_weight, orientation_weight
 
     def apply_command(self, cmd: WbcCommand) -> None:
         """Swing foot: active with the swing weights times the lift-off blend ``swing_weight_scale``; stance foot:

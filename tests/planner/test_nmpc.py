@@ -1,4 +1,5 @@
-"""The NMPC (planner/nmpc.py): solver injection, constraint satisfaction of its plans, warm-start reset."""
+"""The NMPC (planner/nmpc.py): solver injection, constraint satisfaction of its plans, warm-start reset, and which
+candidates count as feasible."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ import pytest
 from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcStatus, ProxQpSolver, QuadprogSolver
 from planner.constraints import CopConstraint
 
-from planner_testing import ScriptedSolver, limit_violations, walking_state
+from planner_testing import ScriptedSolver, always_fails, fails_unless_relaxed, limit_violations, never_fails
+from planner_testing import walking_state
 
 LIMIT_TOLERANCE = 5e-12
 """Allowed excess over a physical limit or the DCM bounds [m, rad, rad/s^2]; measured at most 1.3e-12 (the DCM
@@ -98,3 +100,17 @@ def test_reset_forgets_the_warm_start() -> None:
     np.testing.assert_allclose(cold.com_acc, fresh.com_acc, rtol=0, atol=1e-12)  # measured 0 (same QPs)
     # the warm start does change the plan: measured 6.5e-4 m/s^2 (3 SQP iterations from another iterate)
     assert np.max(np.abs(warm.com_acc - cold.com_acc)) > 1e-4
+
+
+@pytest.mark.parametrize("solver, qp_failed, relaxed", [(never_fails, False, False),
+                                                       (fails_unless_relaxed, False, True),
+                                                       (always_fails, True, False)])
+def test_a_candidate_is_feasible_only_when_its_qps_held_every_row(solver, qp_failed: bool, relaxed: bool) -> None:
+    """The step-timing search ranks candidates by this: a relaxed retry (state-bound rows dropped) or a failed QP
+    is not feasible, even when the other condition holds."""
+    cfg = NmpcConfig.finite_feet()
+    gait = GaitSchedule()
+    nmpc = Nmpc(cfg, gait, solver=solver(), backup_solver=None)
+    candidate = nmpc.solve(walking_state(cfg, gait, time=0.2, extra_velocity=(0.3, 0.1)))
+    assert (candidate.plan.stats.status.qp_failed, candidate.plan.stats.relaxed) == (qp_failed, relaxed)
+    assert candidate.feasible is (not qp_failed and not relaxed)

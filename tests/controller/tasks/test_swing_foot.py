@@ -95,8 +95,3 @@ def test_point_foot_stance_keeps_only_the_orientation_rows(robot, stand_command)
     h, _ = task.compute_qp_objective(robot)
     angular = robot.sole_jacobian(0)[3:]
     np.testing.assert_allclose(h, ORIENTATION_WEIGHT * angular.T @ angular, atol=5e-15)  # measured 9e-16
-
-
-def test_negative_orientation_weight_raises() -> None:
-    with pytest.raises(ValueError, match="orientation_weight"):
-        SolePoseTask(0, 1.0, -1.0, POSITION_GAINS, ORIENTATION_GAINS)

@@ -1,5 +1,6 @@
 """CoP constraints (planner/constraints/cop.py): the exact value of (17) against eq. (1), its SQP linearisation
-against finite differences, and the ankle strategy switch (zero CoP region)."""
+against finite differences (on the default layout and on one whose slack block is not 4-aligned), and the ankle
+strategy switch (zero CoP region)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,15 @@ def _random_iterate(nmpc: Nmpc, rng: np.random.Generator) -> np.ndarray:
     x[lay.all_steps] = rng.normal(0.0, 0.2, 3 * lay.num_future_steps)
     x[lay.slacks] = rng.normal(0.0, 0.01, 4)
     return x
+
+
+def _central_difference_jacobian(fam: CopConstraint, data, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    fd = np.empty((fam.value(data, x).size, x.size))
+    for j in range(x.size):
+        e = np.zeros(x.size)
+        e[j] = h
+        fd[:, j] = (fam.value(data, x + e) - fam.value(data, x - e)) / (2.0 * h)
+    return fd
 
 
 @pytest.fixture(scope="module")
@@ -61,15 +71,10 @@ def test_cop_constraint_value_equals_eq1_times_normal_force(setup) -> None:
 def test_cop_linearisation_matches_finite_differences(setup) -> None:
     nmpc, data, fam = setup
     rng = np.random.default_rng(7)
-    h = 1e-6
     for _ in range(5):
         x = _random_iterate(nmpc, rng)
         jac = fam.jacobian(data, x)
-        fd = np.empty_like(jac)
-        for j in range(x.size):
-            e = np.zeros(x.size)
-            e[j] = h
-            fd[:, j] = (fam.value(data, x + e) - fam.value(data, x - e)) / (2.0 * h)
+        fd = _central_difference_jacobian(fam, data, x)
         np.testing.assert_allclose(jac, fd, rtol=0, atol=5e-9)  # measured 1.2e-9 (central differences, h = 1e-6)
         # the linear model of rows() is exact up to second order (the constraint is bilinear): the error is the
         # quadratic term, measured 3.6e-8 for |dx| ~ 1e-4
@@ -106,3 +111,20 @@ def test_ankle_off_is_a_point_foot() -> None:
     # any CoP offset comes only from the (penalised) slacks: measured excess 1.1e-13 m
     excess = np.concatenate([rel[:, 0] - xu, xl - rel[:, 0], rel[:, 1] - yu, yl - rel[:, 1]])
     assert np.max(excess) <= 5e-13
+
+
+def test_cop_jacobian_matches_finite_differences_on_another_layout() -> None:
+    """N_h = 9, N_f = 3: the flat indices of the iterate-dependent entries and the slack columns move."""
+    cfg = NmpcConfig.finite_feet(horizon_steps=9, num_future_steps=3)
+    gait = GaitSchedule(step_period=0.4, terrain_heights=(0.0, 0.05, 0.10))
+    nmpc = Nmpc(cfg, gait)
+    assert nmpc.layout.slacks.start == 54  # not a multiple of 4, unlike the default layout's 56
+    data = nmpc.build_data(walking_state(cfg, gait, time=0.1, extra_velocity=(0.2, -0.1)))
+    fam = next(f for f in nmpc.inequalities if isinstance(f, CopConstraint))
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        x = _random_iterate(nmpc, rng)
+        jac = fam.jacobian(data, x)
+        np.testing.assert_allclose(jac, _central_difference_jacobian(fam, data, x), rtol=0, atol=5e-9)  # 1.2e-9
+        c, _, upper = fam.rows(data, x)
+        np.testing.assert_allclose(c @ x - upper, fam.value(data, x), rtol=0, atol=5e-15)  # measured 8.9e-16

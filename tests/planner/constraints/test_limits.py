@@ -125,6 +125,6 @@ def test_roll_angle_bound_depends_on_the_support_side() -> None:
     assert limit_violations(nmpc, plan)["roll"] <= 5e-16
     assert np.max(roll[on_left]) == pytest.approx(0.05, abs=5e-16)  # samples 2 and 4
     assert np.max(roll[~on_left]) == pytest.approx(0.02, abs=5e-16)  # sample 7, the first on the right foot
-    assert np.max(mid) <= 0.05  # measured excess 0
+    assert np.max(mid) <= 0.05 + 5e-16  # measured excess 0 to 1e-17 rad (one ulp, by machine)
     _, mirror = _hip_plan(limits, "right", 0.4)
     np.testing.assert_allclose(mirror.theta[:, 0], -roll, rtol=0, atol=1e-14)  # measured 2.5e-15 rad

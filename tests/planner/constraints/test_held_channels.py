@@ -1,0 +1,52 @@
+"""Held channels (planner/constraints/equalities.py): with the height or hip strategy off, the rows of the held
+channel are the critically damped PD law towards its reference, checked against a step-by-step integration of
+that law from a state off the reference (the strategy tests only start on it, where the gains do not show)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from planner import GaitSchedule, Nmpc, NmpcConfig, Strategies
+from planner.constraints import FixedBodyAngleEquality, FixedHeightEquality
+
+from planner_testing import walking_state
+
+
+def _pd_accelerations(position: float, velocity: float, reference: np.ndarray, w: float, dt: float) -> np.ndarray:
+    """Accelerations of x_dd = -w^2 (x - x_ref) - 2 w x_dot, held over each interval (state and reference of its
+    start; the first interval uses the first sample's reference)."""
+    out = np.empty(reference.size)
+    for i in range(reference.size):
+        ref = reference[max(i - 1, 0)]
+        acc = -w * w * (position - ref) - 2.0 * w * velocity
+        out[i] = acc
+        position += velocity * dt + 0.5 * acc * dt * dt
+        velocity += acc * dt
+    return out
+
+
+@pytest.mark.parametrize("family, channels", [(FixedHeightEquality, (2,)), (FixedBodyAngleEquality, (3, 4))],
+                         ids=["height", "body angles"])
+def test_held_channel_rows_are_the_critically_damped_pd_law(family, channels) -> None:
+    cfg = NmpcConfig.finite_feet(strategies=Strategies(height=False, hip=False))
+    gait = GaitSchedule()
+    nmpc = Nmpc(cfg, gait)
+    walking = walking_state(cfg, gait, time=0.2, extra_velocity=(0.3, 0.1))
+    state = replace(walking, com_pos=walking.com_pos + [0.0, 0.0, 0.02], com_vel=walking.com_vel + [0.0, 0.0, -0.15],
+                    theta=[0.05, -0.03], theta_rate=[0.4, -0.3])
+    data = nmpc.build_data(state)
+    fam = next(f for f in nmpc.equalities if isinstance(f, family))
+    lay = nmpc.layout
+    c, b, b_upper = fam.rows(data, np.zeros(lay.size))
+    np.testing.assert_array_equal(b, b_upper)
+    x = np.zeros(lay.size)
+    for channel in channels:
+        reference = data.refs[2] if channel == 2 else np.zeros(lay.horizon_steps)
+        position, velocity = data.x_hat[channel]
+        x[lay.acc(channel)] = _pd_accelerations(position, velocity, reference, cfg.held_channel_frequency, cfg.dt)
+    scale = np.max(np.abs(b))
+    assert scale > 1.0  # off the reference: measured 3.0 m/s^2 (height), 9.8 rad/s^2 (body angles)
+    np.testing.assert_allclose(c @ x, b, rtol=0, atol=3e-15 * scale)  # measured 5.8e-16 of the largest target
