@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
@@ -18,6 +17,7 @@ from pathlib import Path
 from typing import TextIO
 
 from cli.outputs import OutputPlan, _check_writable, atomic_path, plan_outputs, write_json
+from cli.progress import write_line
 from scenarios.gate import CheckOutcome, CheckStatus
 from scenarios.gate_config import DEFAULT_GATE_CONFIG, GateConfig, load_gate_config
 from scenarios.gate_run import GateOutcome, ScenarioRunner, run_gate, scenario_run
@@ -158,11 +158,7 @@ class GateJob:
     def _tell(self, outcome: CheckOutcome) -> None:
         if self.quiet:
             return
-        stream = self.log or sys.stderr
-        isatty = getattr(stream, "isatty", None)
-        clear = "\r\x1b[2K" if isatty and isatty() else ""  # over the progress bar's line
-        stream.write(f"{clear}{check_line(outcome)}\n")
-        stream.flush()
+        write_line(self.log, check_line(outcome))
 
     def run(self, progress: Callable[[float], None], stop: Callable[[], bool]) -> GateOutcome:
         executor = self.runners.executor() if self.runners.executor is not None else None

@@ -194,6 +194,10 @@ def make_job(args: argparse.Namespace, command_line: str) -> Job:
         from cli.gate import gate_job
 
         return gate_job(args)
+    if args.command == "push-map":
+        from cli.push_map import push_map_job
+
+        return push_map_job(args, command_line)
     if args.command == "max-push":
         queries = max_push_queries(args)
         facts = robot_facts()

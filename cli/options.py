@@ -25,6 +25,8 @@ MAX_PUSH = "max-push"
 """The max-push search command."""
 GATE = "gate"
 """The push-gate command."""
+PUSH_MAP = "push-map"
+"""The push-recovery capability map command (cli/push_map.py)."""
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -220,13 +222,17 @@ def build_parser() -> OneLineParser:
         prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Run a versatile-locomotion experiment headless (default: the push demo, 150 N forward).",
         epilog=f"scenarios:\n{lines}\n  {MAX_PUSH:<18} largest recovered push (bisection)\n"
-               f"  {GATE:<18} the push gate (pass/fail, JUnit report)\n\n"
+               f"  {GATE:<18} the push gate (pass/fail, JUnit report)\n"
+               f"  {PUSH_MAP:<18} push-recovery capability map (directions x step phases)\n\n"
                f"{PROG} SCENARIO --help shows a scenario's options and defaults.")
     sub = parser.add_subparsers(dest="command", metavar="SCENARIO", parser_class=OneLineParser)
     for spec in SCENARIOS.values():
         _scenario_parser(sub, spec)
     _max_push_parser(sub)
     _gate_parser(sub)
+    from cli.push_map import add_push_map_parser
+
+    add_push_map_parser(sub)
     return parser
 
 

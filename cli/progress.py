@@ -93,3 +93,15 @@ class ProgressBar:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+CLEAR_LINE = "\r\x1b[2K"
+"""Carriage return and erase-line: a line written after it replaces the progress bar's line on a terminal."""
+
+
+def write_line(stream: IO[str] | None, line: str) -> None:
+    """Write ``line`` to ``stream`` (default stderr), over the progress bar's line on a terminal."""
+    stream = stream or sys.stderr
+    isatty = getattr(stream, "isatty", None)
+    stream.write(f"{CLEAR_LINE if isatty and isatty() else ''}{line}\n")
+    stream.flush()

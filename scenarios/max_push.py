@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor
+from concurrent.futures import CancelledError, Executor, wait
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -248,39 +248,103 @@ def _expected_runs(max_force: float, resolution: float, candidates: int) -> int:
     return 2 + rounds * candidates
 
 
-def _parallel_searches(
-    queries: Sequence[MaxPushQuery], run: TrialRunner, pool: Executor, max_force: float, resolution: float,
-    progress: Callable[[float], None], stop: Callable[[], bool],
+def bisect_side_by_side(
+    queries: Sequence[MaxPushQuery],
+    run: TrialRunner,
+    executor: Executor,
+    *,
+    max_force: float = DEFAULT_MAX_FORCE,
+    resolution: float = DEFAULT_RESOLUTION,
+    progress: Callable[[float], None] | None = None,
+    stop_requested: Callable[[], bool] | None = None,
+    on_finished: Callable[[int, MaxPushResult], None] | None = None,
+    poll_interval_s: float | None = None,
 ) -> list[MaxPushResult]:
-    """Bisection of several queries at once: every round evaluates the current midpoint of each open search."""
+    """Bisection of several queries at once, round by round: the first round evaluates both ends of the range of
+    every search, each later round the current midpoint (rounded to 0.1 N) of every open search.
+
+    Which forces a search tries depends only on its own verdicts, so the results do not depend on the executor.
+
+    Args:
+        queries: the searches.
+        run: runs one push and returns its trial (module-level for process pools).
+        executor: where the runs execute (all the round's runs are submitted at once).
+        max_force: upper end of the searched range [N].
+        resolution: final bracket width [N].
+        progress: called after every round with the completed fraction (a finished search counts whole).
+        stop_requested: checked before every round but the first (the ends always run); once True no further
+            round starts.
+        on_finished: called with (index, result) of each search as soon as its bracket is final.
+        poll_interval_s: also check ``stop_requested`` this often while a round runs [s]; once True, the runs not
+            yet started are cancelled and the searches whose round did not complete stay open (their trials of
+            that round are dropped). None: rounds always complete (the max-push behaviour).
+
+    Returns:
+        Every search's result: the final bracket of the finished ones, the bracket so far of the others.
+    """
+    _check_search(max_force, resolution, 1)
+    stop = stop_requested or (lambda: False)
+    report = progress or (lambda fraction: None)
+    tell = on_finished or (lambda index, result: None)
+    count = len(queries)
     trials: list[list[Trial]] = [[] for _ in queries]
-    ends = [pool.submit(run, query, force) for query in queries for force in (0.0, max_force)]
-    low = [0.0] * len(queries)
-    high: list[float | None] = [max_force] * len(queries)
-    open_searches = []
-    for index in range(len(queries)):
-        at_zero, at_max = ends[2 * index].result(), ends[2 * index + 1].result()
-        trials[index] += [at_zero, at_max]
-        if not at_zero.recovered:
-            high[index] = 0.0
-        elif at_max.recovered:
-            low[index], high[index] = max_force, None
-        else:
-            open_searches.append(index)
-    while open_searches and not stop():
-        forces = {index: round((low[index] + high[index]) / 2.0, 1) for index in open_searches}  # type: ignore[operator]
-        futures = {index: pool.submit(run, queries[index], force) for index, force in forces.items()}
-        for index, future in futures.items():
-            trial = future.result()
-            trials[index].append(trial)
-            if trial.recovered:
-                low[index] = forces[index]
+    low = [0.0] * count
+    high: list[float | None] = [max_force] * count
+    expected = _expected_runs(max_force, resolution, 1)
+    todo = {index: [0.0, max_force] for index in range(count)}
+    first_round = True  # the ends of the range always run (as the max-push searches always did)
+    while todo and (first_round or not stop()):
+        first_round = False
+        back = _run_round(executor, run, queries, todo, stop, poll_interval_s)
+        closed = []
+        for index, forces in todo.items():
+            if index not in back:
+                continue  # cut short by a stop request: the search stays open
+            new = back[index]
+            trials[index] += new
+            if len(new) == 2:  # the ends of the range
+                at_zero, at_max = new
+                if not at_zero.recovered:
+                    high[index] = 0.0
+                elif at_max.recovered:
+                    low[index], high[index] = max_force, None
+            elif new[0].recovered:
+                low[index] = forces[0]
             else:
-                high[index] = forces[index]
-        open_searches = [i for i in open_searches if high[i] - low[i] > resolution]  # type: ignore[operator]
-        done = sum(len(runs) for runs in trials)
-        progress(min(1.0, done / (len(queries) * _expected_runs(max_force, resolution, 1))))
+                high[index] = forces[0]
+            if high[index] is None or high[index] - low[index] <= resolution:  # type: ignore[operator]
+                closed.append(index)
+        for index in closed:
+            tell(index, MaxPushResult(queries[index], low[index], trials[index], fallen_above_N=high[index]))
+        if len(back) < len(todo):
+            break
+        todo = {index: [round((low[index] + high[index]) / 2.0, 1)]  # type: ignore[operator]
+                for index in todo if index not in closed}
+        done = sum(1.0 if index not in todo else min(1.0, len(trials[index]) / expected) for index in range(count))
+        report(done / max(1, count))
     return [MaxPushResult(query, low[i], trials[i], fallen_above_N=high[i]) for i, query in enumerate(queries)]
+
+
+def _run_round(executor: Executor, run: TrialRunner, queries: Sequence[MaxPushQuery], todo: dict[int, list[float]],
+               stop: Callable[[], bool], poll_interval_s: float | None) -> dict[int, list[Trial]]:
+    """The trials of one round, by search; a search whose runs did not all complete (cancelled) is left out."""
+    futures = {index: [executor.submit(run, queries[index], force) for force in forces]
+               for index, forces in todo.items()}
+    if poll_interval_s is not None:
+        pending = {future for group in futures.values() for future in group}
+        while pending:
+            _, pending = wait(pending, timeout=poll_interval_s)
+            if pending and stop():
+                for future in pending:
+                    future.cancel()
+                break
+    back: dict[int, list[Trial]] = {}
+    for index, group in futures.items():
+        try:
+            back[index] = [future.result() for future in group]
+        except CancelledError:
+            continue
+    return back
 
 
 def sweep_max_push(
@@ -317,8 +381,8 @@ def sweep_max_push(
                                      parallel_candidates=processes, executor=pool, progress=progress,
                                      stop_requested=stop)]
         else:  # several searches side by side, round by round
-            results = _parallel_searches(queries, run, pool, max_force, resolution, progress or (lambda f: None),
-                                         stop)
+            results = bisect_side_by_side(queries, run, pool, max_force=max_force, resolution=resolution,
+                                          progress=progress, stop_requested=stop)
     return results
 
 

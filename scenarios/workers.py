@@ -43,7 +43,7 @@ def _personality(persona: int) -> int:
 
 
 @contextlib.contextmanager
-def _without_address_randomisation() -> Iterator[bool]:
+def without_address_randomisation() -> Iterator[bool]:
     """Processes started inside the block run without address randomisation (Linux; elsewhere nothing changes).
     Yields whether it is off."""
     if not sys.platform.startswith("linux"):
@@ -66,7 +66,7 @@ def run_pool(processes: int) -> Iterator[ProcessPoolExecutor]:
     """A pool of ``processes`` workers, each running one task then exiting, started fresh (spawn) under the fixed
     hash seed and without address randomisation, deaf to Ctrl-C (the parent stops the work)."""
     os.environ.setdefault("PYTHONHASHSEED", HASH_SEED)
-    with _without_address_randomisation():
+    with without_address_randomisation():
         with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1,
                                  mp_context=multiprocessing.get_context("spawn"),
                                  initializer=_ignore_interrupts) as pool:

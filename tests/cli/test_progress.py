@@ -1,4 +1,4 @@
-"""The progress bar: redraw rate, silence when quiet or not on a terminal."""
+"""The progress bar: redraw rate, silence when quiet or not on a terminal; lines written over it."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from cli.progress import ProgressBar
+from cli.progress import ProgressBar, write_line
 
 
 class _Clock:
@@ -43,3 +43,16 @@ def test_progress_bar_silent_when_quiet_or_not_a_tty():
     assert not_tty.getvalue() == ""
     with pytest.raises(ValueError, match="finite"):
         ProgressBar(stream=not_tty)(float("nan"))
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_a_line_replaces_the_bar_on_a_terminal_and_is_plain_in_a_file() -> None:
+    terminal, file = _Terminal(), io.StringIO()
+    write_line(terminal, "cell 0 deg done")
+    write_line(file, "cell 0 deg done")
+    assert terminal.getvalue() == "\r\x1b[2Kcell 0 deg done\n"
+    assert file.getvalue() == "cell 0 deg done\n"
