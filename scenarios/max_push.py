@@ -233,11 +233,19 @@ def find_max_push(
     return MaxPushResult(query, low, trials, fallen_above_N=high)
 
 
-def _check_search(max_force: float, resolution: float, parallel_candidates: int) -> None:
+def check_search_range(max_force: float, resolution: float, names: tuple[str, str] = ("max_force", "resolution")
+                       ) -> None:
+    """Refuse a searched range [N] that is not a positive force, or a resolution [N] outside (0, max_force);
+    ``names`` are how the two are called in the message (the option names on the command line)."""
+    max_name, resolution_name = names
     if not (math.isfinite(max_force) and max_force > 0.0):
-        raise ConfigError(f"max_force must be a positive force, got {max_force!r} N")
+        raise ConfigError(f"{max_name} must be a positive force, got {max_force!r} N")
     if not (math.isfinite(resolution) and 0.0 < resolution < max_force):
-        raise ConfigError(f"resolution must be in (0, max_force), got {resolution!r} N")
+        raise ConfigError(f"{resolution_name} must be in (0, {max_name} {max_force:g}) N, got {resolution!r} N")
+
+
+def _check_search(max_force: float, resolution: float, parallel_candidates: int) -> None:
+    check_search_range(max_force, resolution)
     if parallel_candidates < 1:
         raise ConfigError(f"parallel_candidates must be >= 1, got {parallel_candidates!r}")
 

@@ -31,7 +31,7 @@ import numpy as np
 from planner import Strategies
 from scenarios.errors import ConfigError
 from scenarios.max_push import (DEFAULT_MAX_FORCE, DEFAULT_RESOLUTION, MaxPushQuery, MaxPushResult, Trial,
-                                TrialRunner, bisect_side_by_side)
+                                TrialRunner, bisect_side_by_side, check_search_range)
 from scenarios.push_map_store import CellStore, cell_configuration, code_version
 from scenarios.registry import PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S
 from scenarios.result import Verdict
@@ -130,11 +130,7 @@ class SearchRange:
     resolution_N: float = DEFAULT_RESOLUTION
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.max_force_N) and self.max_force_N > 0.0):
-            raise ConfigError(f"--max-force must be a positive force, got {self.max_force_N!r} N")
-        if not (math.isfinite(self.resolution_N) and 0.0 < self.resolution_N < self.max_force_N):
-            raise ConfigError(f"--resolution must be in (0, --max-force {self.max_force_N:g}) N, "
-                              f"got {self.resolution_N!r} N")
+        check_search_range(self.max_force_N, self.resolution_N, names=("--max-force", "--resolution"))
 
 
 def cell_json(result: MaxPushResult) -> dict[str, Any]:

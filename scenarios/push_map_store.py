@@ -49,11 +49,10 @@ def code_version() -> str:
     Outside git: the package version alone."""
     from scenarios.result import Provenance
 
-    version = Provenance.here().version
-    head = _git("rev-parse", "HEAD")
-    if head is None or head.returncode != 0:
-        return version
-    commit = head.stdout.decode().strip()
+    provenance = Provenance.here()
+    if provenance.git_commit is None:
+        return provenance.version
+    version, commit = provenance.version, provenance.git_commit.removesuffix("-dirty")
     digest = hashlib.sha256()
     diff = _git("diff", "HEAD", "--binary", "--", *VERDICT_PATHS)
     untracked = _git("ls-files", "--others", "--exclude-standard", "-z", "--", *VERDICT_PATHS)

@@ -68,6 +68,9 @@ def run_main(capsys, *args: str) -> tuple[int, str, str]:
         (("--scenario", "stairs"), "--scenario: invalid choice"),
         (("--push-time", "2.0"), "unrecognized arguments: --push-time"),
         (("--push-duration", "0"), "--push-duration: must be a positive time"),
+        (("--feet", "hand"), "--feet: invalid choice: 'hand'"),
+        (("--engine", "dask"), "--engine: invalid choice: 'dask'"),
+        (("--seed", "one"), "--seed: invalid int value: 'one'"),
     ],
 )
 def test_bad_options_are_refused_in_one_line_before_the_run(capsys, tmp_path, args, message):
@@ -166,3 +169,34 @@ def test_ctrl_c_keeps_the_finished_cells_and_exits_130(capsys, tmp_path, monkeyp
     RUNS.clear()
     status, _, _ = run_main(capsys, *grid, "--out", str(tmp_path), "--quiet")
     assert status == 0 and {direction for direction, _, _ in RUNS} == {180.0}  # only the missing cell
+
+
+def test_feet_scenario_seed_duration_and_engine_reach_every_trial_and_the_json(capsys, tmp_path, monkeypatch):
+    """Each option changes what the trials push (the queries they receive) and is read back from map.json."""
+    queries: list[MaxPushQuery] = []
+
+    def recording_trial(query: MaxPushQuery, force_N: float) -> Trial:
+        queries.append(query)
+        return fake_trial(query, force_N)
+
+    monkeypatch.setattr(cli.push_map, "TRIAL_RUNNER", recording_trial)
+    status, _, err = run_main(capsys, "--directions", "1", "--phases", "1", "--feet", "point", "--scenario", "walk",
+                              "--seed", "7", "--push-duration", "0.2", "--engine", "local", "--max-force", "200",
+                              "--resolution", "50", "--out", str(tmp_path), "--quiet")
+    assert status == 0, err
+    assert queries and {(q.feet, q.scenario, q.seed, q.push_duration_s) for q in queries} == {("point", "walk", 7, 0.2)}
+    document = json.loads((tmp_path / "map.json").read_text())
+    assert document["engine"] == "local"
+    push_map = document["maps"][0]
+    assert (push_map["feet"], push_map["scenario"], push_map["seed"], push_map["push_duration_s"]) == (
+        "point", "walk", 7, 0.2)
+    cell = push_map["cells"][0]
+    assert cell["push_duration_s"] == 0.2 and cell["options"] == {"scenario": "walk", "seed": 7}
+    # the velocity change uses the given duration: F T / m with T = 0.2 s
+    assert cell["max_delta_v_mps"] == pytest.approx(cell["max_push_N"] * 0.2 / document["mass_kg"])
+
+    queries.clear()
+    status, _, err = run_main(capsys, "--directions", "1", "--phases", "1", "--feet", "point", "--max-force", "200",
+                              "--resolution", "50", "--out", str(tmp_path / "point"), "--quiet")
+    assert status == 0, err
+    assert {q.scenario for q in queries} == {"point-feet"}  # --feet point alone pushes the point-feet scenario

@@ -71,6 +71,7 @@ def _push_map(engine: str, out: Path, env: dict[str, str], *extra: str) -> list[
                           "--quiet"], capture_output=True, text=True, cwd=ROOT, env=env, timeout=900)
     assert run.returncode == 0, run.stderr
     print(f"{engine}: {time.perf_counter() - start:.1f} s")
+    assert json.loads((out / "map.json").read_text())["engine"] == engine
     return _map_cells(out / "map.json")
 
 
