@@ -73,6 +73,13 @@ def test_help_lists_scenarios_and_a_scenarios_help_its_defaults():
         (("push", "--plot", "out.txt"), "--plot"),
         (("push", "--rrd", "out.mp4"), "must end in .rrd"),
         (("push", "--video", "out.avi"), "must end in .mp4"),
+        (("push", "--push-phase", "1.0"), "--push-phase: must be a fraction of the step in [0, 1)"),
+        (("push", "--push-phase", "0.5", "--push-time", "2.0"), "--push-time: not allowed with argument --push-phase"),
+        (("push", "--push-dv", "-0.2"), "--push-dv: must be >= 0"),
+        (("push", "--push-dv", "nan"), "--push-dv: must be finite"),
+        (("push", "--push-dv", "0.5", "--push-force", "10"), "--push-force: not allowed with argument --push-dv"),
+        (("max-push", "--push-phase", "1.5"), "--push-phase: must be a fraction of the step in [0, 1)"),
+        (("max-push", "--scenario", "stairs"), "--scenario: invalid choice: 'stairs'"),
     ],
 )
 def test_bad_input_is_refused_in_one_line_before_the_run(capsys, args, message):
@@ -183,3 +190,19 @@ def test_the_timing_strategy_reaches_the_nmpc(tmp_path):
     assert result["strategies"] == "ankle,hip,step,height,timing"
     nmpc = result["nmpc"]
     assert any(nmpc["timing_searched"]) and min(nmpc["touchdown_time"][25:]) < 3.0  # the step at 2.2-3.0 s shortened
+
+
+def test_max_push_phase_and_scenario_reach_every_search():
+    """``max-push --push-phase`` and ``--scenario`` set each direction's search (whose JSON carries them:
+    tests/scenarios/test_max_push.py); without them the paper's push at 2.4 s on the push scenario."""
+    from cli.requests import max_push_queries
+    from cli.options import build_parser
+
+    args = build_parser().parse_args(["max-push", "--push-direction", "90,270", "--push-phase", "0.5",
+                                      "--scenario", "walk"])
+    queries = max_push_queries(args)
+    assert [(q.direction_deg, q.push_phase, q.scenario) for q in queries] == [(90.0, 0.5, "walk"),
+                                                                              (270.0, 0.5, "walk")]
+    assert queries[0].push_start_s() == pytest.approx(2.6)  # phase 0.5 of the step in progress at 2.4 s
+    default = max_push_queries(build_parser().parse_args(["max-push"]))[0]
+    assert (default.push_phase, default.scenario, default.push_start_s()) == (None, "push", 2.4)
