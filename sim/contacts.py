@@ -80,17 +80,37 @@ def combine_cops(normal_forces, cops) -> np.ndarray | None:
     return weights @ np.array([cop for _, cop in active]) / weights.sum()
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (n, 3) arrays (numpy's ``np.cross`` costs ~30 us on small arrays)."""
-    out = np.empty_like(a)
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
+_OTHER = 2
+"""Pair code of a robot geom other than a sole touching the environment (0 and 1 are the soles' sides)."""
+_IGNORED = 3
+"""Pair code of any other geom pair (robot-robot, environment-environment)."""
+
+
+def _pair_codes(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """(code, sign) of every geom pair (geom1, geom2): code 0/1 a sole of that side on the environment,
+    :data:`_OTHER` another robot geom on it, :data:`_IGNORED` the rest; sign -1 when the robot geom is geom1
+    (MuJoCo's contact force acts on geom2, the normal pointing from geom1 to geom2), else +1."""
+    side = np.full(model.ngeom, _OTHER, dtype=np.intp)
+    for index, name in enumerate(SIDES):
+        side[model.geom(SOLE_GEOMS[name]).id] = index
+    environment = model.geom_bodyid == 0  # the world body's geoms: floor, stairs, ceiling
+    env1, env2 = environment[:, None], environment[None, :]
+    code = np.full((model.ngeom, model.ngeom), _IGNORED, dtype=np.intp)
+    robot_first = ~env1 & env2
+    robot_second = env1 & ~env2
+    code[robot_first] = np.broadcast_to(side[:, None], code.shape)[robot_first]
+    code[robot_second] = np.broadcast_to(side[None, :], code.shape)[robot_second]
+    sign = np.where(robot_first, -1.0, 1.0)
+    return code, sign
 
 
 class ContactSensor:
-    """Reads contact forces of the soles and reports CoPs and non-foot contacts (vectorised over contacts)."""
+    """Reads contact forces of the soles and reports CoPs and non-foot contacts.
+
+    The geom pairs are classified once, in a table; a tick then costs one lookup per contact, one
+    ``mj_contactForce`` per sole contact and a few floating-point operations per contact, done on Python floats
+    (on arrays of a handful of contacts, numpy's per-call cost is larger than the arithmetic).
+    """
 
     def __init__(self, model: mujoco.MjModel, min_normal_force: float = DEFAULT_MIN_NORMAL_FORCE) -> None:
         if not (np.isfinite(min_normal_force) and min_normal_force >= 0.0):
@@ -98,77 +118,74 @@ class ContactSensor:
         self.model = model
         self.min_normal_force = float(min_normal_force)
         self._sole_site = np.array([model.site(SOLE_SITES[side]).id for side in SIDES])
-        # Side index (0 left, 1 right) of every geom, -1 for geoms that are not soles.
-        self._geom_side = np.full(model.ngeom, -1, dtype=int)
-        for index, side in enumerate(SIDES):
-            self._geom_side[model.geom(SOLE_GEOMS[side]).id] = index
-        # Environment = geoms of the world body (floor, stairs, ceiling).
-        self._is_environment = model.geom_bodyid == 0
+        code, sign = _pair_codes(model)
+        self._pair_code, self._pair_sign = code.tolist(), sign.tolist()
         self._force6 = np.zeros(6)
+
+    def _sole_contacts(self, data: mujoco.MjData) -> tuple[list[tuple[int, int, float]], list[int]]:
+        """(contact index, side, sign) of the sole contacts, and the robot geoms other than the soles touching
+        the environment."""
+        feet: list[tuple[int, int, float]] = []
+        others: list[int] = []
+        codes, signs = self._pair_code, self._pair_sign
+        for index, (geom1, geom2) in enumerate(data.contact.geom[: data.ncon].tolist()):
+            code = codes[geom1][geom2]
+            if code < _OTHER:
+                feet.append((index, code, signs[geom1][geom2]))
+            elif code == _OTHER:
+                others.append(geom1 if signs[geom1][geom2] < 0.0 else geom2)
+        return feet, others
 
     def sole_wrenches(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
         """Per-foot contact force (2, 3) and moment about the sole site (2, 3) in the world frame, the number of
         contact points per foot (2,), and the names of non-foot robot geoms touching the environment."""
-        forces = np.zeros((2, 3))
-        moments = np.zeros((2, 3))
-        counts = np.zeros(2, dtype=int)
-        ncon = data.ncon
-        if ncon == 0:
-            return forces, moments, counts, ()
-        geoms = data.contact.geom[:ncon]
-        env = self._is_environment[geoms]
-        mixed = env[:, 0] != env[:, 1]
-        robot_is_first = ~env[:, 0]
-        robot_geom = np.where(robot_is_first, geoms[:, 0], geoms[:, 1])
-        side = np.where(mixed, self._geom_side[robot_geom], -2)
-        others = self._names(robot_geom[side == -1])
-        feet = np.flatnonzero(side >= 0)
-        if feet.size == 0:
-            return forces, moments, counts, others
-        local = np.empty((feet.size, 3))
-        for row, index in enumerate(feet):
-            mujoco.mj_contactForce(self.model, data, int(index), self._force6)
-            local[row] = self._force6[:3]
-        frames = data.contact.frame[feet].reshape(-1, 3, 3)
-        # Force on geom2 (the normal points from geom1 to geom2); the robot gets the opposite when it is geom1.
-        world = (frames.transpose(0, 2, 1) @ local[:, :, None])[:, :, 0]
-        world[robot_is_first[feet]] *= -1.0
-        foot_side = side[feet]
-        lever = data.contact.pos[feet] - data.site_xpos[self._sole_site[foot_side]]
-        torque = _cross(lever, world)
-        for index in range(2):
-            mask = foot_side == index
-            forces[index] = world[mask].sum(axis=0)
-            moments[index] = torque[mask].sum(axis=0)
-            counts[index] = int(mask.sum())
-        return forces, moments, counts, others
+        wrench = [[0.0] * 6, [0.0] * 6]  # per foot: force, then moment about the sole site
+        counts = [0, 0]
+        feet, others = self._sole_contacts(data) if data.ncon else ([], [])
+        if feet:
+            contact, force6 = data.contact, self._force6
+            frames, points = contact.frame.tolist(), contact.pos.tolist()
+            sites = data.site_xpos[self._sole_site].tolist()
+            for index, side, sign in feet:
+                mujoco.mj_contactForce(self.model, data, index, force6)
+                normal, tangent1, tangent2 = force6[0] * sign, force6[1] * sign, force6[2] * sign
+                frame, point, origin = frames[index], points[index], sites[side]
+                # world force on the robot = frame^T local (the frame's rows are the contact axes)
+                fx = frame[0] * normal + frame[3] * tangent1 + frame[6] * tangent2
+                fy = frame[1] * normal + frame[4] * tangent1 + frame[7] * tangent2
+                fz = frame[2] * normal + frame[5] * tangent1 + frame[8] * tangent2
+                lx, ly, lz = point[0] - origin[0], point[1] - origin[1], point[2] - origin[2]
+                total = wrench[side]
+                total[0] += fx
+                total[1] += fy
+                total[2] += fz
+                total[3] += ly * fz - lz * fy
+                total[4] += lz * fx - lx * fz
+                total[5] += lx * fy - ly * fx
+                counts[side] += 1
+        out = np.array(wrench)
+        return out[:, :3], out[:, 3:], np.array(counts), self._names(others)
 
-    def _names(self, geom_ids: np.ndarray) -> tuple[str, ...]:
+    def _names(self, geom_ids: list[int]) -> tuple[str, ...]:
+        """Names of the geoms (sorted by id, each once)."""
         return tuple(
-            mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, int(geom)) or str(int(geom))
-            for geom in np.unique(geom_ids)
+            mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, geom) or str(geom) for geom in sorted(set(geom_ids))
         )
 
     def non_foot_contacts(self, data: mujoco.MjData) -> tuple[str, ...]:
         """Names of robot geoms other than the soles touching the environment (for fall detection)."""
-        ncon = data.ncon
-        if ncon == 0:
-            return ()
-        geoms = data.contact.geom[:ncon]
-        env = self._is_environment[geoms]
-        robot_geom = np.where(env[:, 0], geoms[:, 1], geoms[:, 0])[env[:, 0] != env[:, 1]]
-        return self._names(robot_geom[self._geom_side[robot_geom] < 0])
+        return self._names(self._sole_contacts(data)[1]) if data.ncon else ()
 
     def _cops(self, data: mujoco.MjData, forces: np.ndarray, moments: np.ndarray) -> list[np.ndarray | None]:
         """CoP of each foot on its sole plane (see the module docstring), None below the contact threshold."""
-        cops: list[np.ndarray | None] = []
+        cops: list[np.ndarray | None] = [None, None]
         for index in range(2):
-            normal = forces[index, 2]
+            normal = float(forces[index, 2])
             if normal > self.min_normal_force:
-                origin = data.site_xpos[self._sole_site[index]]
-                cops.append(origin + np.array([-moments[index, 1] / normal, moments[index, 0] / normal, 0.0]))
-            else:
-                cops.append(None)
+                cop = data.site_xpos[self._sole_site[index]].copy()
+                cop[0] -= moments[index, 1] / normal
+                cop[1] += moments[index, 0] / normal
+                cops[index] = cop
         return cops
 
     def sole_cops(self, data: mujoco.MjData) -> tuple[np.ndarray, list[np.ndarray | None]]:

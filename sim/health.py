@@ -53,7 +53,8 @@ class HealthMonitor:
         self.model = model
         self.limits = limits
         self._max_jump = limits.max_base_speed_mps * float(model.opt.timestep)
-        self._counts = [int(data.warning[int(kind)].number) for kind in _WATCHED_WARNINGS]
+        self._watched = np.array([int(kind) for kind in _WATCHED_WARNINGS])
+        self._counts = data.warning.number[self._watched].copy()
         self._base = np.array(data.qpos[:3], dtype=float)
         self.messages: list[str] = []
 
@@ -72,12 +73,12 @@ class HealthMonitor:
 
     def check_step(self, data: mujoco.MjData) -> str | None:
         """After ``mj_step``: a reason when MuJoCo warned (and reset) or the base jumped, else None."""
-        for index, kind in enumerate(_WATCHED_WARNINGS):
-            count = int(data.warning[int(kind)].number)
-            if count != self._counts[index]:
-                self._counts[index] = count
-                detail = f": {self.messages[-1]}" if self.messages else ""
-                return f"MuJoCo warning {kind.name} at t = {data.time:.3f} s{detail}"
+        counts = data.warning.number[self._watched]
+        if not np.array_equal(counts, self._counts):
+            index = int(np.flatnonzero(counts != self._counts)[0])
+            self._counts = counts.copy()
+            detail = f": {self.messages[-1]}" if self.messages else ""
+            return f"MuJoCo warning {_WATCHED_WARNINGS[index].name} at t = {data.time:.3f} s{detail}"
         base = data.qpos[:3]
         jump = math.sqrt(float((base[0] - self._base[0]) ** 2 + (base[1] - self._base[1]) ** 2
                                + (base[2] - self._base[2]) ** 2))

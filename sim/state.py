@@ -13,6 +13,8 @@ Hence ``v_pin = T @ qvel`` with ``T = blockdiag(R^T, I_3, I_{n})`` (:func:`base_
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 BASE_NQ = 7
@@ -23,7 +25,9 @@ BASE_NV = 6
 
 def quat_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:
     """Rotation matrix (3, 3) of a unit quaternion given as (w, x, y, z)."""
-    w, x, y, z = np.asarray(quat_wxyz, dtype=float) / np.linalg.norm(quat_wxyz)
+    w, x, y, z = (float(c) for c in quat_wxyz)
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / norm, x / norm, y / norm, z / norm
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -39,7 +43,9 @@ def _check_sizes(qpos: np.ndarray, qvel: np.ndarray) -> None:
             f"expected a free-floating state with len(qvel) == len(qpos) - 1 >= 6, "
             f"got qpos shape {qpos.shape} and qvel shape {qvel.shape}"
         )
-    if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
+    # a finite sum is the cheap proof that every entry is finite; otherwise look entry by entry
+    if not (math.isfinite(float(qpos.sum()) + float(qvel.sum()))) and not (
+            np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
         raise ValueError("state contains NaN or inf values")
 
 
