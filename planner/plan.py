@@ -59,6 +59,21 @@ class PlanStats:
         """True when the termination value (12) reached epsilon."""
         return self.status is NmpcStatus.SOLVED
 
+    def channels_at(self, t: float) -> np.ndarray:
+        """(3, 5) plan state at one absolute time ``t``: rows value, rate, acceleration; columns the CoM (x, y, z)
+        and the body angles (roll, pitch). The same numbers as :meth:`state_at`, in one product (1 kHz path)."""
+        index, tau = self._interval(t)
+        if self._interval_channels is None:  # (Nh, 3, 5) state at the start of every interval, built on first use
+            p0 = np.vstack([self.com_pos0[None, :], self.com_pos[:-1]])
+            v0 = np.vstack([self.com_vel0[None, :], self.com_vel[:-1]])
+            a0 = np.vstack([self.theta0[None, :], self.theta[:-1]])
+            w0 = np.vstack([self.theta_rate0[None, :], self.theta_rate[:-1]])
+            self._interval_channels = np.stack([
+                np.hstack([p0, a0]), np.hstack([v0, w0]), np.hstack([self.com_acc, self.theta_acc])], axis=1)
+        # constant acceleration over the interval: value + rate tau + acc tau^2 / 2, rate + acc tau, acc
+        propagation = np.array([[1.0, tau, 0.5 * tau * tau], [0.0, 1.0, tau], [0.0, 0.0, 1.0]])
+        return propagation @ self._interval_channels[index]
+
     def to_dict(self) -> dict:
         """JSON-ready dictionary; ``status`` is the :attr:`label` string."""
         out = dict(self.__dict__)
@@ -132,6 +147,7 @@ class Plan:
     support_side: str
     stats: PlanStats
     _interval_starts: tuple[np.ndarray, ...] | None = field(default=None, repr=False, compare=False)
+    _interval_channels: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def horizon_end(self) -> float:
@@ -179,6 +195,21 @@ class Plan:
             theta_rate=w0[idx] + tacc * tau,
             theta_acc=tacc,
         )
+
+    def channels_at(self, t: float) -> np.ndarray:
+        """(3, 5) plan state at one absolute time ``t``: rows value, rate, acceleration; columns the CoM (x, y, z)
+        and the body angles (roll, pitch). The same numbers as :meth:`state_at`, in one product (1 kHz path)."""
+        index, tau = self._interval(t)
+        if self._interval_channels is None:  # (Nh, 3, 5) state at the start of every interval, built on first use
+            p0 = np.vstack([self.com_pos0[None, :], self.com_pos[:-1]])
+            v0 = np.vstack([self.com_vel0[None, :], self.com_vel[:-1]])
+            a0 = np.vstack([self.theta0[None, :], self.theta[:-1]])
+            w0 = np.vstack([self.theta_rate0[None, :], self.theta_rate[:-1]])
+            self._interval_channels = np.stack([
+                np.hstack([p0, a0]), np.hstack([v0, w0]), np.hstack([self.com_acc, self.theta_acc])], axis=1)
+        # constant acceleration over the interval: value + rate tau + acc tau^2 / 2, rate + acc tau, acc
+        propagation = np.array([[1.0, tau, 0.5 * tau * tau], [0.0, 1.0, tau], [0.0, 0.0, 1.0]])
+        return propagation @ self._interval_channels[index]
 
     def to_dict(self) -> dict:
         """JSON-ready dictionary."""

@@ -63,25 +63,37 @@ class NmpcLoopConfig:
                 raise ValueError(f"NmpcLoopConfig.{name} must be a positive time, got {value!r} s")
 
 
+def quintic_fade_matrix(tau: float, duration: float) -> np.ndarray:
+    """(3, 3) map from an offset's (value, rate, acceleration) at the start of a fade to the (value, rate,
+    acceleration) at ``tau`` [s] of the quintic that reaches zero with zero rate and acceleration at ``duration``.
+
+    With s = tau / d, delta(tau) = e0 (1 - 10 s^3 + 15 s^4 - 6 s^5) + e1 d (s - 6 s^3 + 8 s^4 - 3 s^5)
+    + e2 d^2 (s^2 - 3 s^3 + 3 s^4 - s^5) / 2; the rows below are it and its first two derivatives.
+    Zero after ``duration``.
+    """
+    if tau >= duration:
+        return np.zeros((3, 3))
+    d, s = duration, tau / duration
+    s2, s3, s4, s5 = s * s, s**3, s**4, s**5
+    return np.array([
+        [1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5, d * (s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5),
+         0.5 * d * d * (s2 - 3.0 * s3 + 3.0 * s4 - s5)],
+        [(-30.0 * s2 + 60.0 * s3 - 30.0 * s4) / d, 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
+         d * (s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4)],
+        [(-60.0 * s + 180.0 * s2 - 120.0 * s3) / (d * d), (-36.0 * s + 96.0 * s2 - 60.0 * s3) / d,
+         1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3],
+    ])
+
+
 def quintic_fade(
     offset: np.ndarray, offset_rate: np.ndarray, offset_acc: np.ndarray, tau: float, duration: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quintic that starts at (offset, rate, acceleration) and reaches zero with zero rate and acceleration.
 
-    Returns value, first and second derivative at ``tau`` (s) in [0, duration]; zero after ``duration``.
+    Returns value, first and second derivative at ``tau`` (s) in [0, duration]; zero after ``duration``
+    (:func:`quintic_fade_matrix`).
     """
-    if tau >= duration:
-        zero = np.zeros_like(offset)
-        return zero, zero.copy(), zero.copy()
-    d = duration
-    # delta(t) = e0 + e1 t + e2 t^2 / 2 + c3 t^3 + c4 t^4 + c5 t^5 with delta, delta', delta'' = 0 at t = d.
-    c3 = (-20.0 * offset - 12.0 * offset_rate * d - 3.0 * offset_acc * d * d) / (2.0 * d**3)
-    c4 = (30.0 * offset + 16.0 * offset_rate * d + 3.0 * offset_acc * d * d) / (2.0 * d**4)
-    c5 = (-12.0 * offset - 6.0 * offset_rate * d - offset_acc * d * d) / (2.0 * d**5)
-    t = tau
-    value = offset + offset_rate * t + 0.5 * offset_acc * t * t + c3 * t**3 + c4 * t**4 + c5 * t**5
-    rate = offset_rate + offset_acc * t + 3.0 * c3 * t * t + 4.0 * c4 * t**3 + 5.0 * c5 * t**4
-    acc = offset_acc + 6.0 * c3 * t + 12.0 * c4 * t * t + 20.0 * c5 * t**3
+    value, rate, acc = quintic_fade_matrix(tau, duration) @ np.array([offset, offset_rate, offset_acc], dtype=float)
     return value, rate, acc
 
 
@@ -111,10 +123,10 @@ class NmpcUpdateRecord:
 
 @dataclass
 class _Blend:
+    """The jump faded out after an update: (3, 5) rows value, rate, acceleration of the CoM and body angles."""
+
     start: float
-    value: np.ndarray = field(default_factory=lambda: np.zeros(5))
-    rate: np.ndarray = field(default_factory=lambda: np.zeros(5))
-    acc: np.ndarray = field(default_factory=lambda: np.zeros(5))
+    offsets: np.ndarray = field(default_factory=lambda: np.zeros((3, 5)))
 
 
 class NmpcReference:
@@ -208,21 +220,20 @@ class NmpcReference:
         )
 
     # -- plan sampling ------------------------------------------------------------------------------------------
-    def _plan_channels(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _plan_channels(self, t: float) -> np.ndarray:
+        """(3, 5) plan at ``t``: rows value, rate, acceleration; columns CoM (x, y, z), body roll and pitch."""
         assert self.plan is not None
-        sample = self.plan.state_at(min(max(t, self.plan.time), self.plan.horizon_end))
-        value = np.concatenate([sample.com_pos, sample.theta])
-        rate = np.concatenate([sample.com_vel, sample.theta_rate])
-        acc = np.concatenate([sample.com_acc, sample.theta_acc])
-        return value, rate, acc
+        return self.plan.channels_at(min(max(t, self.plan.time), self.plan.horizon_end))
 
-    def _channels(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        value, rate, acc = self._plan_channels(t)
-        fade = quintic_fade(self._blend.value, self._blend.rate, self._blend.acc, t - self._blend.start,
-                            self.loop.blend_time)
-        return value + fade[0], rate + fade[1], acc + fade[2]
+    def _channels(self, t: float) -> np.ndarray:
+        """(3, 5) reference at ``t``: the plan plus what is left of the last update's jump."""
+        channels = self._plan_channels(t)
+        tau = t - self._blend.start
+        if tau < self.loop.blend_time:
+            channels += quintic_fade_matrix(tau, self.loop.blend_time) @ self._blend.offsets
+        return channels
 
-    def _dcm_error(self, t: float, measured: MeasuredState, previous: tuple[np.ndarray, ...] | None) -> float:
+    def _dcm_error(self, t: float, measured: MeasuredState, previous: np.ndarray | None) -> float:
         """Horizontal distance between the measured DCM and the reference's at ``t`` [m] (0 before a plan)."""
         if previous is None:
             return 0.0
@@ -241,7 +252,7 @@ class NmpcReference:
         self.end_time = gait.step_end_time(self.num_steps - 1)
 
     def _plan(self, t: float, state: NmpcState, measured: MeasuredState,
-              previous: tuple[np.ndarray, ...] | None) -> tuple[Plan, float, float, bool, float]:
+              previous: np.ndarray | None) -> tuple[Plan, float, float, bool, float]:
         """(plan, touch-down of the current step, next step's duration, timing searched, update time [s])."""
         step = state.step_index
         if self.timing is None:
@@ -265,8 +276,7 @@ class NmpcReference:
         plan, touchdown, next_duration, searched, solve_time = self._plan(t, state, measured, previous)
         self.plan = plan
         if previous is not None:
-            new = self._plan_channels(t)
-            self._blend = _Blend(t, previous[0] - new[0], previous[1] - new[1], previous[2] - new[2])
+            self._blend = _Blend(t, previous - self._plan_channels(t))
         self.updates.append(
             NmpcUpdateRecord(
                 time=t,

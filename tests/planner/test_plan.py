@@ -53,6 +53,18 @@ def test_state_at_is_continuous_and_hits_the_samples(plan_and_config) -> None:
             np.testing.assert_allclose(getattr(one, name), getattr(vec, name)[i], rtol=0, atol=1e-15)  # measured 0
 
 
+def test_channels_at_is_state_at_in_one_array(plan_and_config) -> None:
+    plan, _ = plan_and_config
+    for t in plan.time + np.array([0.0, 0.0371, 0.5, 0.77, plan.horizon_end - plan.time]):
+        sample = plan.state_at(float(t))
+        expected = np.array([
+            np.concatenate([sample.com_pos, sample.theta]), np.concatenate([sample.com_vel, sample.theta_rate]),
+            np.concatenate([sample.com_acc, sample.theta_acc])])
+        np.testing.assert_allclose(plan.channels_at(float(t)), expected, rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="outside the plan"):
+        plan.channels_at(plan.horizon_end + 0.05)
+
+
 @pytest.mark.parametrize(
     "status, relaxed, label",
     [

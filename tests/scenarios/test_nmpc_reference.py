@@ -32,6 +32,23 @@ def test_quintic_fade_boundary_conditions():
     np.testing.assert_allclose((plus[1] - minus[1]) / (2 * h), middle[2], rtol=1e-5, atol=1e-5)
 
 
+def test_quintic_fade_is_the_quintic_through_its_boundary_conditions():
+    """The basis of :func:`quintic_fade_matrix` against the quintic's coefficients solved from its six
+    boundary conditions."""
+    rng = np.random.default_rng(7)
+    value, rate, acc = rng.normal(size=(3, 5))
+    d = 0.3
+    times = np.array([[d**3, d**4, d**5], [3 * d**2, 4 * d**3, 5 * d**4], [6 * d, 12 * d**2, 20 * d**3]])
+    start = np.array([value + rate * d + 0.5 * acc * d * d, rate + acc * d, acc])
+    c3, c4, c5 = np.linalg.solve(times, -start)  # delta, delta', delta'' = 0 at d
+    for tau in (0.0, 0.05, 0.17, 0.29):
+        expected = (value + rate * tau + 0.5 * acc * tau**2 + c3 * tau**3 + c4 * tau**4 + c5 * tau**5,
+                    rate + acc * tau + 3 * c3 * tau**2 + 4 * c4 * tau**3 + 5 * c5 * tau**4,
+                    acc + 6 * c3 * tau + 12 * c4 * tau**2 + 20 * c5 * tau**3)
+        for got, want in zip(quintic_fade(value, rate, acc, tau, d), expected):
+            np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+
+
 def make_source() -> NmpcReference:
     gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
                         first_support_foot="left", start_time=0.6)
