@@ -9,7 +9,8 @@ real-time factor is simulated time / wall time of the whole loop, MuJoCo include
 Usage: ``python benchmarks/wbc_timing.py [--duration 10] [--feet finite] [--repeat 1] [--json out.json]``.
 With ``--repeat N`` the run is repeated N times and the median over the runs of each figure is
 reported (the machine is shared: single runs vary by 10-20 %).
-Targets (issue 4): median tick <= 250 us, real-time factor >= 3.
+Targets (the speed issue): model update + build + solve <= 110 us (median); the closed loop with the NMPC
+(``benchmarks/loop_timing.py``) at a real-time factor >= 3.
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ from controller.lip_reference import LipSteppingReference  # noqa: E402
 from scenarios.run import build_loop, run_loop  # noqa: E402
 from scenarios.sources import LIP_POINT_FEET_GAIT  # noqa: E402
 
-TARGET_MEDIAN_TICK_US = 250.0
-"""Issue-4 target for the median controller tick [us]."""
+TARGET_MEDIAN_TICK_US = 110.0
+"""Speed-issue target for the median controller tick (model update + QP build + solve) [us]."""
 TARGET_REAL_TIME_FACTOR = 3.0
-"""Issue-4 target for the real-time factor [-]."""
+"""Speed-issue target for the real-time factor [-]."""
 
 
 def _median_of(values: list[float]) -> float:

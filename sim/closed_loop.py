@@ -129,6 +129,7 @@ class ClosedLoop:
         self._body = self._pelvis if body_frame is None else body_frame
         self._actuator_to_joint = _actuator_order(model, self.robot)
         self._tick = 0
+        self._previous_tick_s = math.nan
         self.record: TickRecord | None = None
 
     # ------------------------------------------------------------------ one tick
@@ -145,6 +146,7 @@ class ClosedLoop:
 
     def tick(self) -> Termination | None:
         """Advance one controller step; a :class:`Termination` when the run must stop."""
+        start_tick = time.perf_counter()
         data, health, t = self.data, self.sensing.health, self._tick * self.dt
         data.time = t
         problem = health.check_state(data)
@@ -155,6 +157,7 @@ class ClosedLoop:
         self.controller.update_model(q, v)
         model_update = time.perf_counter() - start
         measured, normal_forces, cops = self._measure(t, q, v)
+        start_reference = time.perf_counter()
         reference = self.source.reference(t, measured)
         start = time.perf_counter()
         output = self.controller.step(q, v, reference)
@@ -164,13 +167,15 @@ class ClosedLoop:
             return Termination(Ending.DIVERGED, t, problem)
         data.ctrl[:] = output.tau[self._actuator_to_joint]
         self.record = record = TickRecord(self._tick, t, measured, reference, output, output.tau, normal_forces, cops,
-                                          self.robot, data, model_update, controller_time)
+                                          self.robot, data, model_update, controller_time, start - start_reference,
+                                          self._previous_tick_s)
         for observer in self.observers:
             observer.on_tick(record)
         self.pushes.apply(data)
         mujoco.mj_step(self.model, data)
         self._tick += 1
         problem = health.check_step(data)
+        self._previous_tick_s = time.perf_counter() - start_tick
         if problem is not None:
             return Termination(Ending.DIVERGED, float(data.time), problem)
         return None

@@ -43,6 +43,8 @@ class TickRecord:
         data: the MuJoCo data of this tick (before the step).
         model_update_s: wall time of the model update (kinematics and dynamics) [s].
         controller_s: wall time of the controller step (QP build and solve) [s].
+        reference_s: wall time of the reference source (an NMPC update included when one falls due) [s].
+        previous_tick_s: wall time of the whole previous tick, MuJoCo step included (NaN on the first) [s].
     """
 
     index: int
@@ -57,6 +59,8 @@ class TickRecord:
     data: mujoco.MjData
     model_update_s: float = 0.0
     controller_s: float = 0.0
+    reference_s: float = 0.0
+    previous_tick_s: float = math.nan
 
 
 class Observer(Protocol):
@@ -281,33 +285,47 @@ class TimingFigures:
     Attributes:
         wbc_step_ms: model update + QP build + solve [ms].
         kinematics_dynamics_us, qp_build_us, qp_solve_us: its parts [us].
+        tick_us: the whole tick, MuJoCo step included [us].
+        reference_us: the reference source (NMPC updates included) [us].
+        outside_controller_us: the rest of the tick: state conversion, contact sensing, observers, pushes,
+            MuJoCo step and checks [us].
     """
 
     wbc_step_ms: Percentiles
     kinematics_dynamics_us: Percentiles
     qp_build_us: Percentiles
     qp_solve_us: Percentiles
+    tick_us: Percentiles = Percentiles(math.nan, math.nan)
+    reference_us: Percentiles = Percentiles(math.nan, math.nan)
+    outside_controller_us: Percentiles = Percentiles(math.nan, math.nan)
 
 
 class TimingObserver:
-    """Per-tick wall times of the controller: model update, QP build and QP solve."""
+    """Per-tick wall times: the controller's model update, QP build and QP solve, the reference source, and the
+    whole tick (read one tick later, when it is complete)."""
 
     def __init__(self, expected_ticks: int) -> None:
-        self._times = np.zeros((max(expected_ticks, 1), 3))
+        self._times = np.full((max(expected_ticks, 1) + 1, 5), math.nan)
         self._count = 0
 
     def on_tick(self, tick: TickRecord) -> None:
-        if self._count == self._times.shape[0]:
-            self._times = np.vstack([self._times, np.zeros_like(self._times)])
+        if self._count + 1 >= self._times.shape[0]:
+            self._times = np.vstack([self._times, np.full_like(self._times, math.nan)])
         solve = tick.output.solve_time_s
-        self._times[self._count] = (tick.model_update_s, tick.controller_s - solve, solve)
+        row = self._times[self._count]
+        row[0], row[1], row[2], row[3] = tick.model_update_s, tick.controller_s - solve, solve, tick.reference_s
+        if self._count:
+            self._times[self._count - 1, 4] = tick.previous_tick_s
         self._count += 1
 
     def report(self) -> TimingFigures:
         times = self._times[: self._count]
+        complete = times[np.isfinite(times[:, 4])]
+        outside = complete[:, 4] - complete[:, :4].sum(axis=1)
         return TimingFigures(
-            Percentiles.of(times.sum(axis=1), 1e3),
+            Percentiles.of(times[:, :3].sum(axis=1), 1e3),
             Percentiles.of(times[:, 0], 1e6), Percentiles.of(times[:, 1], 1e6), Percentiles.of(times[:, 2], 1e6),
+            Percentiles.of(complete[:, 4], 1e6), Percentiles.of(times[:, 3], 1e6), Percentiles.of(outside, 1e6),
         )
 
 

@@ -111,6 +111,21 @@ def test_timing_observer_splits_build_and_solve():
     assert figures.qp_solve_us.p99 == pytest.approx(100.0)
 
 
+def test_timing_observer_reads_each_tick_total_one_tick_later():
+    observer = TimingObserver(expected_ticks=2)
+    totals = (1e-3, 2e-3, 4e-3, 8e-3)  # the wall time of ticks 0..3, each known only at the next tick
+    for index in range(5):
+        record = _tick(index, output=SimpleNamespace(ok=True, status_text="solved", solve_time_s=1e-4))
+        record.model_update_s, record.controller_s, record.reference_s = 5e-5, 3e-4, 1.5e-4
+        record.previous_tick_s = totals[index - 1] if index else math.nan
+        observer.on_tick(record)
+    figures = observer.report()
+    assert figures.tick_us.median == pytest.approx(3000.0)  # median of the four complete ticks
+    assert figures.reference_us.median == pytest.approx(150.0)
+    # outside the controller: the tick minus model update, build, solve and reference (500 us)
+    assert figures.outside_controller_us.median == pytest.approx(2500.0)
+
+
 def test_stance_foot_is_the_only_contact_or_the_later_lift_off():
     assert stance_foot(_reference((True, False))) == 0
     assert stance_foot(_reference((False, True))) == 1
