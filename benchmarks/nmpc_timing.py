@@ -4,10 +4,18 @@ Runs the ``ipf-stairs-push`` IPF scenario per N_s and QP back-end (ProxQP and qu
 and reports, over all updates, the median achieved termination value (12) and the median (and p99) wall
 time of one NMPC update (state in, plan out: references, constraint building, all SQP iterations).
 
-As in Table I every update runs exactly N_s SQP iterations (epsilon = 0). ``eps`` is the value of (12)
-after the last iteration (min over the channel blocks of max |Delta X|, the paper's rule); ``delta_max``
-is the strict max over the blocks. A second set of columns (``*_eps1e-8``) uses the real-time setting
-epsilon = 1e-8, where the loop may stop before N_s.
+As in Table I every update runs exactly N_s SQP iterations (termination rule ``fixed_count``; epsilon = 0
+alone would still stop an update whose (12) is exactly 0), and each row reports the iterations actually run.
+``eps`` is the value of (12) after the last iteration (min over the channel blocks of max |Delta X|, the
+paper's rule); ``delta_max`` is the strict max over the blocks. A second set of columns (``*_eps1e-8``) uses
+the real-time setting epsilon = 1e-8, where the loop may stop before N_s.
+
+A last row times stepping in place (the same plant and weights, no step length, flat, no push) at
+N_s = 3 forced, the closed loop's setting. ``qp_us`` is the median time of one QP of the SQP (data update
+and solve, the back-end's own call).
+
+Targets (the speed issue): median update <= 0.5 ms and p99 <= 1.0 ms at N_s = 3, ProxQP at least as fast
+as quadprog.
 
     python benchmarks/nmpc_timing.py --json out.json
 """
@@ -19,13 +27,16 @@ import json
 import os
 import platform
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from scenarios.ipf import run_ipf_scenario  # noqa: E402
+from planner.gait import GaitSchedule  # noqa: E402
+from planner.qp_solvers import QP_SOLVERS  # noqa: E402
+from scenarios.ipf import ipf_scenario, run_ipf_scenario, simulate_ipf  # noqa: E402
 
 SOLVERS = ("proxqp", "quadprog")
 PAPER_TABLE_I = {  # N_s: (epsilon, t [ms]) on a 3.3 GHz CPU in C++ (QuadProg++)
@@ -56,17 +67,62 @@ def machine_info() -> dict:
     }
 
 
-def measure(ns: int, solver: str, repeats: int, duration_s: float | None, sqp_epsilon: float) -> dict:
+TARGET_MEDIAN_MS = 0.5
+"""Speed-issue target: median NMPC update at N_s = 3 [ms]."""
+TARGET_P99_MS = 1.0
+"""Speed-issue target: 99th percentile of the NMPC update at N_s = 3 [ms]."""
+
+
+class _QpTimes:
+    """Records the wall time of every QP the back-ends solve (their own ``solve`` call), while active."""
+
+    def __init__(self) -> None:
+        self.seconds: list[float] = []
+        self._originals = {name: cls.solve for name, cls in QP_SOLVERS.items()}
+
+    def __enter__(self) -> "_QpTimes":
+        for cls in QP_SOLVERS.values():
+            original = cls.solve
+
+            def timed(solver, problem, _original=original):
+                result = _original(solver, problem)
+                self.seconds.append(result.solve_time_s)
+                return result
+
+            cls.solve = timed
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for name, cls in QP_SOLVERS.items():
+            cls.solve = self._originals[name]
+
+
+def stepping_in_place_scenario():
+    """``ipf-stairs-push`` standing still: the same plant and weights, zero step length, flat, no push."""
+    base = ipf_scenario("ipf-stairs-push")
+    gait = GaitSchedule(step_period=0.8, step_length=0.0, step_width=0.145, first_support_foot="left")
+    return replace(base, name="ipf-step-in-place", description="stepping in place", gait=gait, push=None)
+
+
+def measure(ns: int, solver: str, repeats: int, duration_s: float | None, sqp_epsilon: float,
+            termination: str = "fixed_count", stepping_in_place: bool = False) -> dict:
     times: list[float] = []
     eps: list[float] = []
     dmax: list[float] = []
     iters: list[int] = []
     failures = 0
     diverged = False
+    qp = _QpTimes()
     for _ in range(repeats):
-        r = run_ipf_scenario(
-            "ipf-stairs-push", solver=solver, sqp_max_iterations=ns, duration_s=duration_s, sqp_epsilon=sqp_epsilon
-        )
+        with qp:
+            if stepping_in_place:
+                scenario = stepping_in_place_scenario()
+                config = scenario.config.with_(sqp_max_iterations=ns, sqp_epsilon=sqp_epsilon,
+                                               sqp_termination=termination)
+                r = simulate_ipf(replace(scenario, config=config), duration_s, solver)
+            else:
+                r = run_ipf_scenario("ipf-stairs-push", solver=solver, sqp_max_iterations=ns, duration_s=duration_s,
+                                     sqp_epsilon=sqp_epsilon, sqp_termination=termination)
         updates = r.updates
         times += updates.solve_ms[1:].tolist()  # the first update includes the one-off solver set-up
         eps += updates.epsilon[np.isfinite(updates.epsilon)].tolist()
@@ -80,6 +136,8 @@ def measure(ns: int, solver: str, repeats: int, duration_s: float | None, sqp_ep
         "eps_median": float(np.median(eps)) if eps else float("nan"),
         "delta_max_median": float(np.median(dmax)) if dmax else float("nan"),
         "sqp_iterations_median": float(np.median(iters)),
+        "sqp_iterations_min": int(np.min(iters)),
+        "qp_us_median": float(np.median(qp.seconds[1:]) * 1e6),
         "qp_failures": failures,
         "diverged": diverged,
     }
@@ -103,25 +161,36 @@ def main(argv: list[str] | None = None) -> int:
             row[f"sqp_iterations_{solver}"] = m["sqp_iterations_median"]
             row[f"qp_failures_{solver}"] = m["qp_failures"]
             row[f"diverged_{solver}"] = m["diverged"]
-            rt = measure(ns, solver, args.repeats, args.duration, 1e-8)
+            row[f"sqp_iterations_min_{solver}"] = m["sqp_iterations_min"]
+            row[f"qp_us_{solver}"] = m["qp_us_median"]
+            rt = measure(ns, solver, args.repeats, args.duration, 1e-8, termination="min_block")
             row[f"t_ms_{solver}_eps1e-8"] = rt["t_ms_median"]
             row[f"sqp_iterations_{solver}_eps1e-8"] = rt["sqp_iterations_median"]
         row["eps"] = row["eps_proxqp"]
         row["paper_eps"], row["paper_t_ms"] = PAPER_TABLE_I[ns]
         rows.append(row)
-    print("exactly N_s SQP iterations per update (Table I); last two columns: epsilon = 1e-8 early stop")
-    print(f"{'Ns':>3} {'eps px':>8} {'eps qp':>8} {'dmax px':>8} {'dmax qp':>8} {'ms px':>7} {'ms qp':>7} "
-          f"{'paper eps':>9} {'paper ms':>8} {'ms px e8':>9} {'ms qp e8':>9}")
+    stepping = {solver: measure(3, solver, args.repeats, args.duration, 0.0, stepping_in_place=True)
+                for solver in SOLVERS}
+    print("exactly N_s SQP iterations per update (Table I; 'it' = iterations run, median); "
+          "last two columns: epsilon = 1e-8 early stop")
+    print(f"{'Ns':>3} {'it':>3} {'eps px':>8} {'eps qp':>8} {'dmax px':>8} {'ms px':>7} {'p99 px':>7} {'ms qp':>7} "
+          f"{'QP us px':>8} {'QP us qp':>8} {'paper ms':>8} {'ms px e8':>9} {'ms qp e8':>9}")
     for r in rows:
-        print(f"{r['Ns']:>3} {r['eps_proxqp']:>8.1e} {r['eps_quadprog']:>8.1e} {r['delta_max_proxqp']:>8.1e} "
-              f"{r['delta_max_quadprog']:>8.1e} {r['t_ms_proxqp']:>7.3f} {r['t_ms_quadprog']:>7.3f} "
-              f"{r['paper_eps']:>9.0e} {r['paper_t_ms']:>8.2f} {r['t_ms_proxqp_eps1e-8']:>9.3f} "
-              f"{r['t_ms_quadprog_eps1e-8']:>9.3f}")
+        print(f"{r['Ns']:>3} {r['sqp_iterations_proxqp']:>3.0f} {r['eps_proxqp']:>8.1e} {r['eps_quadprog']:>8.1e} "
+              f"{r['delta_max_proxqp']:>8.1e} {r['t_ms_proxqp']:>7.3f} {r['t_ms_p99_proxqp']:>7.3f} "
+              f"{r['t_ms_quadprog']:>7.3f} {r['qp_us_proxqp']:>8.1f} {r['qp_us_quadprog']:>8.1f} "
+              f"{r['paper_t_ms']:>8.2f} {r['t_ms_proxqp_eps1e-8']:>9.3f} {r['t_ms_quadprog_eps1e-8']:>9.3f}")
+    for solver, m in stepping.items():
+        print(f"stepping in place, N_s = 3 forced, {solver}: median {m['t_ms_median']:.3f} ms, p99 "
+              f"{m['t_ms_p99']:.3f} ms, {m['sqp_iterations_median']:.0f} iterations, one QP {m['qp_us_median']:.1f} us "
+              f"(targets: median <= {TARGET_MEDIAN_MS} ms, p99 <= {TARGET_P99_MS} ms)")
     out = {
         "scenario": "ipf-stairs-push",
         "metric": "median over all NMPC updates (first update excluded from times) of the achieved termination "
         "value (12) and of the wall time per update",
         "rows": rows,
+        "stepping_in_place_ns3": stepping,
+        "targets_ms": {"median": TARGET_MEDIAN_MS, "p99": TARGET_P99_MS},
         "machine": machine_info(),
     }
     if args.json:

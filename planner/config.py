@@ -36,7 +36,7 @@ __all__ = [
 #: Motion channels of eq. (2)-(4), in the order of the decision vector (5).
 CHANNELS: tuple[str, ...] = ("cx", "cy", "cz", "theta_roll", "theta_pitch")
 #: Termination rules of the SQP loop (see NmpcConfig.sqp_termination).
-SQP_TERMINATIONS: tuple[str, ...] = ("min_block", "max_block")
+SQP_TERMINATIONS: tuple[str, ...] = ("min_block", "max_block", "fixed_count")
 #: Names accepted by :meth:`Strategies.from_names`.
 STRATEGY_NAMES: tuple[str, ...] = ("ankle", "hip", "step", "height", "timing")
 
@@ -355,7 +355,8 @@ class NmpcConfig:
         sqp_epsilon: epsilon of the termination rule (12) [m/s^2, rad/s^2 or m, per block].
         sqp_termination: 'min_block' = eq. (12) as in the paper (min over the channel blocks of max |Delta X|:
             the SQP stops as soon as ONE block has settled); 'max_block' = the stricter max over the blocks
-            (every block settled), for converged solutions in tests and analyses.
+            (every block settled), for converged solutions in tests and analyses; 'fixed_count' = exactly
+            N_s iterations whatever (12) reads (reported as 'min_block'), as Table I's timings are taken.
         weights: cost weights (4), Table II presets.
         limits: physical limits.
         strategies: enabled balance strategies.

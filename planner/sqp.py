@@ -125,6 +125,7 @@ class SqpLoop:
         self.assembler = assembler
         self.termination = termination
         self.step_solver = step_solver
+        self._fixed_count = config.sqp_termination == "fixed_count"
 
     def run(self, data: UpdateData, x0: np.ndarray, h_lin: np.ndarray) -> tuple[np.ndarray, PlanStats]:
         """(final iterate, statistics) from the warm start x0; ``h_lin`` is the linear term of the cost (4).
@@ -152,7 +153,7 @@ class SqpLoop:
             stats.iterations += 1
             stats.epsilon, stats.delta_max = self.termination.values(dx)
             stats.epsilon_history.append(stats.epsilon)
-            if stats.epsilon <= cfg.sqp_epsilon:
+            if stats.epsilon <= cfg.sqp_epsilon and not self._fixed_count:
                 stats.status = NmpcStatus.SOLVED
                 break
         return x, stats

@@ -55,6 +55,7 @@ __all__ = [
     "ipf_scenario",
     "ipf_scenarios",
     "run_ipf_scenario",
+    "simulate_ipf",
 ]
 
 PLANT_DT_S = 1e-3
@@ -295,6 +296,12 @@ def _simulate(scenario: IpfScenario, duration_s: float, solver: str, seed: int) 
     )
 
 
+def simulate_ipf(scenario: IpfScenario, duration_s: float | None = None, solver: str = "proxqp",
+                 seed: int = 0) -> IpfResult:
+    """Run an IPF scenario given as a value (a variant of a registered one, for benchmarks and analyses)."""
+    return _simulate(scenario, scenario.duration_s if duration_s is None else float(duration_s), solver, seed)
+
+
 def _hard_cop_comparison(scenario: IpfScenario, duration_s: float, solver: str, seed: int) -> HardCopComparison:
     """Hard CoP runs with ``solver`` and quadprog (the paper's solver family), without a backup solver, so each
     back-end reports on its own."""
@@ -313,6 +320,7 @@ def run_ipf_scenario(
     hard_cop: bool | None = None,
     seed: int = 0,
     sqp_epsilon: float | None = None,
+    sqp_termination: str | None = None,
 ) -> IpfResult:
     """Run an IPF scenario.
 
@@ -324,7 +332,9 @@ def run_ipf_scenario(
         hard_cop: force hard (True) or soft (False) CoP constraints. For ``ipf-point-feet`` the default (None)
             runs soft, then hard with ``solver`` and hard with quadprog, in ``result.comparison``.
         seed: seed of the random initial perturbation (scenarios without perturbation ignore it).
-        sqp_epsilon: override the epsilon of (12) (0 forces exactly N_s SQP iterations, as in Table I).
+        sqp_epsilon: override the epsilon of (12).
+        sqp_termination: override the termination rule (``fixed_count``: exactly N_s SQP iterations, as in
+            Table I; epsilon 0 alone still stops when (12) is exactly 0).
 
     Raises:
         ConfigError: unknown scenario or a duration shorter than one NMPC period.
@@ -338,6 +348,8 @@ def run_ipf_scenario(
         config = config.with_(sqp_max_iterations=int(sqp_max_iterations))
     if sqp_epsilon is not None:
         config = config.with_(sqp_epsilon=float(sqp_epsilon))
+    if sqp_termination is not None:
+        config = config.with_(sqp_termination=sqp_termination)
     if hard_cop is not None or not scenario.compare_hard_cop:
         run = replace(scenario, config=config.with_(hard_cop=bool(hard_cop)) if hard_cop is not None else config)
         return _simulate(run, duration, solver, seed)

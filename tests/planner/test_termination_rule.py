@@ -32,3 +32,15 @@ def test_backup_solver_named_in_a_config_file(backup: str, expected: str | None)
     cfg = NmpcConfig.finite_feet()
     nmpc = Nmpc(cfg.with_(qp=replace(cfg.qp, backup_solver=read)), GaitSchedule(), solver="proxqp")
     assert (None if nmpc.backup_solver is None else nmpc.backup_solver.name) == expected
+
+
+@pytest.mark.parametrize("rule, iterations", [("fixed_count", 4), ("min_block", 1)])
+def test_fixed_count_runs_every_iteration_whatever_the_termination_value(rule: str, iterations: int) -> None:
+    """With a huge epsilon (12) holds after the first QP: only 'fixed_count' goes on to N_s (Table I's timing)."""
+    from planner_testing import walking_state
+
+    config = NmpcConfig.finite_feet(sqp_termination=rule, sqp_max_iterations=4, sqp_epsilon=1e9)
+    gait = GaitSchedule()
+    plan = Nmpc(config, gait).update(walking_state(config, gait, time=0.3))
+    assert plan.stats.iterations == iterations
+    assert plan.stats.epsilon <= 1e9  # the value of (12) is still reported
