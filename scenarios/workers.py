@@ -14,6 +14,11 @@ and the workers fix both:
 Measured on a push run: with neither, every start differs; with the hash seed alone, about half do; with both,
 none (``tests/scenarios/test_reproducibility.py``). One run per worker also keeps a verdict independent of what the
 worker ran before. Elsewhere (another OS, an in-process run) runs agree to round-off only.
+
+The workers are forked from a fork server (Linux), itself started fresh under the same two settings, that has
+imported the simulation stack once (:data:`PRELOADED_MODULES`): a worker then starts in milliseconds instead of
+the second or so of a spawned interpreter importing MuJoCo, Pinocchio and ProxQP, and every worker starts from
+the same memory image, so runs stay repeatable to the last bit. Where there is no fork server, workers are spawned.
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ import sys
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 
+PRELOADED_MODULES = ("scenarios.run",)
+"""Modules the fork server imports once for all its workers (the closed loop and everything below it)."""
 HASH_SEED = "0"
 """The hash seed given to the workers."""
 ADDR_NO_RANDOMIZE = 0x0040000
@@ -67,10 +74,20 @@ def run_pool(processes: int) -> Iterator[ProcessPoolExecutor]:
     hash seed and without address randomisation, deaf to Ctrl-C (the parent stops the work)."""
     os.environ.setdefault("PYTHONHASHSEED", HASH_SEED)
     with without_address_randomisation():
-        with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1,
-                                 mp_context=multiprocessing.get_context("spawn"),
+        with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1, mp_context=worker_context(),
                                  initializer=_ignore_interrupts) as pool:
             yield pool
+
+
+def worker_context() -> multiprocessing.context.BaseContext:
+    """The start method of the workers: a fork server preloaded with :data:`PRELOADED_MODULES` where the
+    platform has one, else spawn. The fork server starts with the first worker, so it inherits the hash seed
+    and the personality in force then (:func:`run_pool` sets both)."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(list(PRELOADED_MODULES))
+    return context
 
 
 def address_randomisation_off() -> bool:

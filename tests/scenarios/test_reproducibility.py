@@ -34,6 +34,20 @@ def test_workers_start_under_the_fixed_hash_seed_without_address_randomisation()
     assert address_randomisation_off() == parent  # the parent's persona is restored
 
 
+def _parent_pid() -> int:
+    return os.getppid()
+
+
+def test_workers_are_forked_from_the_preloaded_fork_server():
+    import multiprocessing
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork server on this platform: the workers are spawned")
+    with run_pool(2) as pool:
+        parents = {pool.submit(_parent_pid).result() for _ in range(3)}
+    assert len(parents) == 1 and os.getpid() not in parents  # one server, not this process
+
+
 @pytest.mark.slow
 def test_the_same_run_in_fresh_workers_ends_bit_for_bit_equal():
     with run_pool(2) as pool:
