@@ -53,7 +53,7 @@ class NmpcLoopConfig:
     update_period: float = 0.1
     blend_time: float = 0.3
     rate_filter_time_constant: float = 0.01
-    solver: str = "proxqp"
+    solver: str = "quadprog"
     body_angle_feedback: bool = False
 
     def __post_init__(self) -> None:
