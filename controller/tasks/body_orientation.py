@@ -8,6 +8,7 @@ rates/accelerations) enters through (R_ref, w_ref, w_dot_ref), see :func:`rpy_re
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -20,16 +21,6 @@ from controller.tasks.base import Task
 if TYPE_CHECKING:
     from controller.wbc import WbcCommand
 
-_EX = np.array([1.0, 0.0, 0.0])
-_EY = np.array([0.0, 1.0, 0.0])
-_EZ = np.array([0.0, 0.0, 1.0])
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """3-D cross product (np.cross has a large per-call overhead for single vectors)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 def rpy_reference(
     rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -39,24 +30,33 @@ def rpy_reference(
         rpy: (roll, pitch, yaw) [rad]; rpy_rate [rad/s]; rpy_acc [rad/s^2].
 
     Returns:
-        (R, omega, omega_dot) with omega = yaw_dot e_z + pitch_dot Rz e_y + roll_dot Rz Ry e_x.
+        (R, omega, omega_dot) with omega = yaw_dot e_z + pitch_dot a_p + roll_dot a_r, the pitch axis
+        a_p = Rz e_y and the roll axis a_r = Rz Ry e_x, and omega_dot its time derivative (da_p/dt = w_yaw x a_p,
+        da_r/dt = (w_yaw + w_pitch) x a_r). In Python floats: this runs twice per tick on three-vectors.
     """
-    roll, pitch, yaw = rpy
-    rz = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
-    ry = pin.rpy.rpyToMatrix(0.0, pitch, 0.0)
-    rotation = pin.rpy.rpyToMatrix(roll, pitch, yaw)
-    axis_pitch = rz @ _EY
-    axis_roll = rz @ ry @ _EX
-    w_yaw = rpy_rate[2] * _EZ
-    w_pitch = rpy_rate[1] * axis_pitch
-    omega = w_yaw + w_pitch + rpy_rate[0] * axis_roll
-    omega_dot = (
-        rpy_acc[2] * _EZ
-        + rpy_acc[1] * axis_pitch
-        + rpy_rate[1] * _cross(w_yaw, axis_pitch)
-        + rpy_acc[0] * axis_roll
-        + rpy_rate[0] * _cross(w_yaw + w_pitch, axis_roll)
-    )
+    roll, pitch, yaw = (float(angle) for angle in rpy)
+    roll_d, pitch_d, yaw_d = (float(rate) for rate in rpy_rate)
+    roll_dd, pitch_dd, yaw_dd = (float(acc) for acc in rpy_acc)
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw),
+                              math.sin(yaw))
+    rotation = np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+    pitch_axis = (-sy, cy, 0.0)
+    roll_axis = (cy * cp, sy * cp, -sp)
+    # w_yaw + w_pitch, and its cross product with the roll axis
+    ux, uy, uz = pitch_d * pitch_axis[0], pitch_d * pitch_axis[1], yaw_d
+    u_cross_roll = (uy * roll_axis[2] - uz * roll_axis[1], uz * roll_axis[0] - ux * roll_axis[2],
+                    ux * roll_axis[1] - uy * roll_axis[0])
+    yaw_cross_pitch = (-yaw_d * cy, -yaw_d * sy, 0.0)  # (yaw_d e_z) x a_p
+    omega = np.array([ux + roll_d * roll_axis[0], uy + roll_d * roll_axis[1], uz + roll_d * roll_axis[2]])
+    omega_dot = np.array([
+        pitch_dd * pitch_axis[i] + pitch_d * yaw_cross_pitch[i] + roll_dd * roll_axis[i] + roll_d * u_cross_roll[i]
+        for i in range(3)
+    ])
+    omega_dot[2] += yaw_dd
     return rotation, omega, omega_dot
 
 

@@ -76,6 +76,13 @@ def test_rpy_reference_rates_match_finite_differences() -> None:
     np.testing.assert_allclose((w1 - w0) / h, wd0, atol=1e-4)
 
 
+def test_rpy_reference_rotation_is_pinocchios_rpy_matrix() -> None:
+    rng = np.random.default_rng(11)
+    for rpy in rng.normal(0.0, 1.0, (20, 3)):
+        rotation, _, _ = rpy_reference(rpy, np.zeros(3), np.zeros(3))
+        np.testing.assert_allclose(rotation, pin.rpy.rpyToMatrix(*rpy), rtol=0, atol=1e-15)
+
+
 def test_command_sets_the_body_angles_or_only_their_yaw_when_level(robot, stand_command) -> None:
     robot.update(robot.q_reference, np.zeros(robot.nv))
     fid = robot.frame_id("Waist")
