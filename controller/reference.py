@@ -47,6 +47,9 @@ class ControllerReference:
         body_rpy_rate: their rates [rad/s]; body_rpy_acceleration: [rad/s^2].
         feet: (left, right) foot references.
         angular_momentum_rate: feed-forward centroidal angular momentum rate [N m] (from the planner).
+        angular_momentum: planned centroidal angular momentum about the CoM, world axes [N m s]: the IPF
+            flywheel's (I_x theta_r_dot, I_y theta_p_dot, 0) of the NMPC with the hip strategy; None when the
+            source plans none (the whole-body QP then has no angular-momentum task).
     """
 
     time: float
@@ -58,6 +61,7 @@ class ControllerReference:
     body_rpy_acceleration: np.ndarray
     feet: tuple[FootReference, FootReference]
     angular_momentum_rate: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    angular_momentum: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

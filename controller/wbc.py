@@ -72,6 +72,7 @@ class WbcCommand:
         sole_rotations: (2, 3, 3) sole orientation targets.
         angular_momentum_rate: feed-forward centroidal angular momentum rate [N m].
         swing_weight_scale: per foot multiplier of the swing-task weights (lift-off blending) [-].
+        angular_momentum: planned centroidal angular momentum about the CoM [N m s] (None: none planned).
     """
 
     com_position: np.ndarray
@@ -88,6 +89,7 @@ class WbcCommand:
     sole_rotations: np.ndarray
     angular_momentum_rate: np.ndarray
     swing_weight_scale: tuple[float, float] = (1.0, 1.0)
+    angular_momentum: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

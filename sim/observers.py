@@ -8,7 +8,7 @@ run. An observer only reads the :class:`TickRecord`; none of them changes the ru
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import mujoco
@@ -18,6 +18,7 @@ from controller.reference import ControllerReference, MeasuredState
 from controller.robot_model import RobotModel
 from controller.wbc import WbcOutput
 from sim.contacts import combine_cops
+from sim.momentum import MOMENTUM_FIELDS, MomentumSampler
 from sim.push import PushSchedule
 
 SLIP_CONTACT_SETTLE_S = 0.02
@@ -352,6 +353,8 @@ class LoopSeries:
         qpos: (n, nq) MuJoCo configuration.
         tau: (n, nu) torques in MuJoCo's actuator order [N m].
         push_force: (n, 3) applied push force [N].
+        angular_momentum ... cmp_offset_ref: the angular-momentum chain, planned against measured
+            (:class:`sim.momentum.MomentumSample`, one row per sample; empty when not sampled).
     """
 
     t: np.ndarray
@@ -370,6 +373,13 @@ class LoopSeries:
     qpos: np.ndarray
     tau: np.ndarray
     push_force: np.ndarray
+    angular_momentum: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    angular_momentum_ref: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    angular_momentum_rate_ref: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    angular_momentum_rate_qp: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    angular_momentum_rate_contact: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    cmp_offset: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    cmp_offset_ref: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def to_json(self) -> dict[str, list]:
         """JSON-ready lists; a missing CoP is ``None``."""
@@ -401,6 +411,7 @@ class SeriesObserver:
         self.gravity = gravity
         self.decimation = decimation
         self._rows: dict[str, list] = {name: [] for name in LoopSeries.__dataclass_fields__}
+        self._momentum: MomentumSampler | None = None
 
     def on_tick(self, tick: TickRecord) -> None:
         if tick.index % self.decimation:
@@ -426,6 +437,11 @@ class SeriesObserver:
         rows["qpos"].append(tick.data.qpos.copy())
         rows["tau"].append(tick.data.ctrl.copy())
         rows["push_force"].append(self.pushes.active_force(tick.time))
+        if self._momentum is None:
+            self._momentum = MomentumSampler(self.pushes.model, tick.robot.model)
+        sample = self._momentum.sample(tick)
+        for name in MOMENTUM_FIELDS:
+            rows[name].append(getattr(sample, name))
 
     def report(self) -> LoopSeries:
         return LoopSeries(**{name: np.asarray(values, dtype=bool if name == "in_contact" else float)

@@ -16,6 +16,7 @@ from viz.closed_loop_view import SIDES, ClosedLoopView
 from viz.geometry import contact_intervals, last_of_each_step
 from viz.style import DEFAULT_PLOT_STYLE, PlotStyle
 
+
 def _plane(fig: Figure, grid, view: ClosedLoopView, style: PlotStyle) -> None:
     """x-y plane: footprints of every contact interval, the NMPC's footstep of every step and its planned final
     DCMs, CoM / CoP / DCM paths, push arrow."""
@@ -115,6 +116,27 @@ def _lower_panels(fig: Figure, grid, view: ClosedLoopView, torque_limits: np.nda
     _solver_panel(axes[1][2], view, style)
 
 
+def _angular_momentum_panels(fig: Figure, grid, view: ClosedLoopView, style: PlotStyle) -> None:
+    """The hip strategy's chain (:mod:`sim.momentum`): planned (the NMPC's flywheel) against measured centroidal
+    angular momentum, and the CoP - CMP offset it makes in x and y."""
+    s = view.series
+    sampled = s.angular_momentum.shape[0] == s.t.size
+    axes = [fig.add_subplot(grid[4, col]) for col in range(3)]
+    for ax in axes:
+        pc.shade(ax, view.push_interval, style)
+    if sampled:
+        for k, axis, ls in ((0, "x", ":"), (1, "y", "-")):
+            axes[0].plot(s.t, s.angular_momentum_ref[:, k], color=style.cop_planned, ls=ls, label=f"L_{axis} planned")
+            axes[0].plot(s.t, s.angular_momentum[:, k], color=style.com, ls=ls, lw=style.line_width,
+                         label=f"L_{axis} measured")
+            axes[1 + k].plot(s.t, s.cmp_offset_ref[:, k], color=style.cop_planned, label="planned (flywheel)")
+            axes[1 + k].plot(s.t, s.cmp_offset[:, k], color=style.cop, lw=style.line_width, alpha=0.8,
+                             label="measured (contact moment)")
+    pc.finish_time_axis(axes[0], "[N m s]", "centroidal angular momentum")
+    for k, axis in enumerate("xy"):
+        pc.finish_time_axis(axes[1 + k], f"{axis} [m]", f"CoP - CMP {axis}")
+
+
 def closed_loop_figure(result: RunResult, model_or_torque_limits: mujoco.MjModel | Sequence[float] | np.ndarray,
                        style: PlotStyle = DEFAULT_PLOT_STYLE) -> Figure:
     """The figure of ``plot_closed_loop``, not yet saved."""
@@ -125,11 +147,12 @@ def closed_loop_figure(result: RunResult, model_or_torque_limits: mujoco.MjModel
         model = load_model(feet=result.feet)  # the soles of the run's feet
         limits = np.asarray(model_or_torque_limits, dtype=float).ravel()
     view = ClosedLoopView.of(result, RobotFacts.from_model(model))
-    fig, grid = pc.new_figure(3, style)
+    fig, grid = pc.new_figure(4, style)
     fig.suptitle(f"{result.scenario} ({result.planner}, {result.feet} feet): {result.verdict.value}")
     _plane(fig, grid, view, style)
     _cop_dcm_panels(fig, grid, view, style)
     _lower_panels(fig, grid, view, limits, style)
+    _angular_momentum_panels(fig, grid, view, style)
     return fig
 
 
@@ -145,7 +168,8 @@ def plot_closed_loop(result: RunResult, path: Path | str,
     planned final DCMs, push arrow); CoP x and y measured vs planned vs the support bounds (axis-aligned box of
     the soles in contact); DCM and the NMPC final DCM offset vs its bounds; CoM height vs reference; body roll /
     pitch vs reference; CoP slacks (or normal forces without NMPC); max |tau| / limit; contact normal forces and
-    push; NMPC solve time and iterations. The push interval is shaded.
+    push; NMPC solve time and iterations; planned against measured centroidal angular momentum and CoP - CMP offset
+    in x and y (the hip strategy). The push interval is shaded.
 
     Raises:
         ValueError: unsupported suffix (checked before drawing), no series, or torque limits of the wrong width.

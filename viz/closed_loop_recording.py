@@ -3,7 +3,8 @@
 3-D: the robot's geoms posed from ``qpos`` (100 Hz), terrain, CoM and reference, measured CoP and DCM on the
 support height, the soles in contact, the NMPC's planned and reference footsteps, planned final DCM with its bound
 region and planned CoP (10 Hz), the push arrow. Time series: :data:`viz.entities.SCALAR_ENTITIES`, per-joint
-torques against the actuator limits, per-foot contact forces and loads. Open it with ``rerun PATH.rrd``.
+torques against the actuator limits, per-foot contact forces and loads, the hip strategy's angular momentum and
+CoP - CMP offset, planned against measured. Open it with ``rerun PATH.rrd``.
 """
 
 from __future__ import annotations
@@ -112,6 +113,28 @@ def _log_push_and_failures(rec: Recorder, view: ClosedLoopView) -> None:
                         ["WARN"] * failures.size)
 
 
+def _log_angular_momentum(rec: Recorder, view: ClosedLoopView) -> None:
+    """The hip strategy's chain (:mod:`sim.momentum`): planned against measured angular momentum, the rate the
+    plan asks for, the whole-body QP commands and the contact gives, and the CoP - CMP offset they make."""
+    s, style = view.series, rec.style
+    if s.angular_momentum.shape[0] != s.t.size:
+        return  # a series recorded without the momentum samples
+    for k, axis in enumerate("xy"):
+        rec.series(SCALAR_ENTITIES[f"angular_momentum_{axis}"], s.t, s.angular_momentum[:, k],
+                   name=f"L_{axis} measured", rgba=style.com)
+        rec.series(SCALAR_ENTITIES[f"angular_momentum_{axis}_ref"], s.t, s.angular_momentum_ref[:, k],
+                   name=f"L_{axis} planned", rgba=style.com_ref)
+        for suffix, values, label, color in (("_ref", s.angular_momentum_rate_ref, "planned", style.com_ref),
+                                             ("_qp", s.angular_momentum_rate_qp, "whole-body QP", style.dcm),
+                                             ("_contact", s.angular_momentum_rate_contact, "contact", style.com)):
+            rec.series(SCALAR_ENTITIES[f"angular_momentum_rate_{axis}{suffix}"], s.t, values[:, k],
+                       name=f"dL_{axis} {label}", rgba=color)
+        rec.series(SCALAR_ENTITIES[f"cmp_offset_{axis}"], s.t, s.cmp_offset[:, k], name=f"CoP - CMP {axis} measured",
+                   rgba=style.cop)
+        rec.series(SCALAR_ENTITIES[f"cmp_offset_{axis}_ref"], s.t, s.cmp_offset_ref[:, k],
+                   name=f"CoP - CMP {axis} planned", rgba=style.cop_planned)
+
+
 def _log_nmpc(rec: Recorder, view: ClosedLoopView) -> None:
     """The NMPC updates (10 Hz): footsteps, final DCM and its region (10), planned CoP, solver figures."""
     nmpc, style = view.nmpc, rec.style
@@ -156,6 +179,7 @@ def record_closed_loop(result: RunResult, path: Path | str, model: mujoco.MjMode
         _log_support(rec, view)
         _log_torques_and_contacts(rec, view, model)
         _log_push_and_failures(rec, view)
+        _log_angular_momentum(rec, view)
         if view.nmpc is not None:
             _log_nmpc(rec, view)
     return rec.path

@@ -72,8 +72,15 @@ SCALAR_ENTITIES: dict[str, str] = {
     "push_force": "plots/push/force_N",
     "torque_ratio_limit_max": "plots/torque_ratio/limit_max",
     "torque_ratio_limit_min": "plots/torque_ratio/limit_min",
+    **{f"angular_momentum_{axis}{suffix}": f"plots/angular_momentum/{axis}/{name}"
+       for axis in "xy" for suffix, name in (("", "measured"), ("_ref", "planned"))},
+    **{f"angular_momentum_rate_{axis}{suffix}": f"plots/angular_momentum_rate/{axis}/{name}"
+       for axis in "xy" for suffix, name in (("_ref", "planned"), ("_qp", "whole_body_qp"), ("_contact", "contact"))},
+    **{f"cmp_offset_{axis}{suffix}": f"plots/cmp_offset/{axis}/{name}"
+       for axis in "xy" for suffix, name in (("", "measured"), ("_ref", "planned"))},
 }
-"""Key -> entity path of the main time series (units: m, rad, ms, N; ``status_ok`` is 1 for a solved update).
+"""Key -> entity path of the main time series (units: m, rad, ms, N, N m s for the angular momentum, N m for its
+rate; ``status_ok`` is 1 for a solved update; ``cmp_offset`` is the CoP minus the CMP, :mod:`sim.momentum`).
 
 Per-joint series are ``plots/torque/<joint>`` [N m] and ``plots/torque_ratio/<joint>`` (tau / limit, within
 +-1 when the limit holds); per-foot ``plots/contact/<side>/normal_force_N`` and ``plots/contact/<side>/load``.

@@ -43,6 +43,19 @@ def _torque_tab() -> rrb.Grid:
     )
 
 
+def _hip_tab() -> rrb.Grid:
+    """The hip strategy's chain: planned against measured angular momentum, its rate and the CoP - CMP offset."""
+    return rrb.Grid(
+        _plot("angular momentum x [N m s]", "plots/angular_momentum/x"),
+        _plot("angular momentum y [N m s]", "plots/angular_momentum/y"),
+        _plot("angular momentum rate x [N m]", "plots/angular_momentum_rate/x"),
+        _plot("angular momentum rate y [N m]", "plots/angular_momentum_rate/y"),
+        _plot("CoP - CMP x [m]", "plots/cmp_offset/x"),
+        _plot("CoP - CMP y [m]", "plots/cmp_offset/y"),
+        name="hip strategy",
+    )
+
+
 def ipf_blueprint() -> rrb.Blueprint:
     """Layout of an IPF recording: 3-D view, the Fig. 3 plots, and a tab of NMPC figures."""
     return rrb.Blueprint(
@@ -53,9 +66,9 @@ def ipf_blueprint() -> rrb.Blueprint:
 
 
 def closed_loop_blueprint() -> rrb.Blueprint:
-    """Layout of a closed-loop recording: robot in 3-D, balance plots, NMPC and torque tabs."""
+    """Layout of a closed-loop recording: robot in 3-D, balance plots, NMPC, torque and hip-strategy tabs."""
     return rrb.Blueprint(
         rrb.Horizontal(rrb.Spatial3DView(name="robot", origin="world"),
-                       rrb.Tabs(_balance_tab(), _nmpc_tab(), _torque_tab()), column_shares=[2, 3]),
+                       rrb.Tabs(_balance_tab(), _nmpc_tab(), _torque_tab(), _hip_tab()), column_shares=[2, 3]),
         collapse_panels=True,
     )

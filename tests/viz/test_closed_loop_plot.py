@@ -11,7 +11,8 @@ from matplotlib.image import imread
 from viz.closed_loop_plot import closed_loop_figure, plot_closed_loop
 
 NMPC_PANELS = ["", "CoP x", "CoP y", "DCM and final DCM offset vs bounds", "CoM height", "body angles", "CoP slacks",
-               "joint torques vs limits", "contact normal forces and push", "NMPC solve time and iterations"]
+               "joint torques vs limits", "contact normal forces and push", "NMPC solve time and iterations",
+               "centroidal angular momentum", "CoP - CMP x", "CoP - CMP y"]
 """Titles of the panels of an NMPC run, x-y plane first."""
 
 
