@@ -34,6 +34,22 @@ class PdGains:
 
 
 @dataclass(frozen=True)
+class ArmSwingRatio:
+    """How one shoulder joint follows the planner's body angles (``controller.tasks.ArmSwingTask``).
+
+    Attributes:
+        joint: the joint's name.
+        pitch: joint angle per body pitch [rad/rad].
+        roll_positive, roll_negative: joint angle per positive / negative body roll [rad/rad].
+    """
+
+    joint: str
+    pitch: float = 0.0
+    roll_positive: float = 0.0
+    roll_negative: float = 0.0
+
+
+@dataclass(frozen=True)
 class TaskWeights:
     """Weights of the quadratic cost terms (dimensionless after normalisation).
 
@@ -50,6 +66,12 @@ class TaskWeights:
         leg_posture: posture weight of the leg joints (hip, knee, ankle) [1/(rad/s^2)^2]; None: ``posture``.
             Lower it where the CoM height must follow a reference (see docs/tuning.md).
         angular_momentum: centroidal angular momentum damping [1/(N m)^2].
+        angular_momentum_tracking: centroidal angular momentum task tracking the planned flywheel momentum and
+            its rate (the hip strategy realised by the whole body, docs/tuning.md) [1/(N m)^2]; 0: no such task
+            (the controller alone; the closed loop sets it, ``scenarios.config``).
+        angular_momentum_axes: share of ``angular_momentum_tracking`` on the world x (roll), y (pitch) and z (yaw)
+            rows of that task [-] (the closed loop tracks the pitch only, docs/tuning.md).
+        arm_swing: shoulder joints following the body angles (``WbcConfig.arm_swing``) [1/(rad/s^2)^2].
         acceleration_regularisation: generalized acceleration regularisation [1/(rad/s^2)^2].
         force_regularisation: contact force regularisation at full load [1/(m g)^2] per component.
         leaving_foot_force: largest extra force penalty of an unloading foot (weight = base / load,
@@ -64,6 +86,9 @@ class TaskWeights:
     posture: float = 0.05
     leg_posture: float | None = None
     angular_momentum: float = 0.01
+    angular_momentum_tracking: float = 0.0
+    angular_momentum_axes: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    arm_swing: float = 1.0
     acceleration_regularisation: float = 1.0e-4
     force_regularisation: float = 1.0e-3
     leaving_foot_force: float = 1.0
@@ -81,6 +106,8 @@ class TaskGains:
         swing_foot_orientation: swing-sole orientation feedback.
         posture: joint posture feedback.
         angular_momentum_damping: centroidal angular momentum damping rate [1/s].
+        angular_momentum_tracking: feedback rate of the angular momentum task on the planned momentum [1/s].
+        arm_swing: shoulder joints' feedback on their body-angle targets.
         contact_damping: Baumgarte velocity damping of the stance-sole acceleration constraint [1/s].
     """
 
@@ -91,6 +118,8 @@ class TaskGains:
     swing_foot_orientation: PdGains = field(default_factory=lambda: PdGains(kp=200.0, kd=28.0))
     posture: PdGains = field(default_factory=lambda: PdGains(kp=50.0, kd=14.0))
     angular_momentum_damping: float = 10.0
+    angular_momentum_tracking: float = 10.0
+    arm_swing: PdGains = field(default_factory=lambda: PdGains(kp=100.0, kd=20.0))
     contact_damping: float = 20.0
 
 
@@ -158,6 +187,8 @@ class WbcConfig:
             the waist joints, the pelvis stays level; what the closed loop runs, see docs/tuning.md) or ``pelvis``
             (pelvis and torso rotate together about the hips).
         leg_joint_keywords: a joint whose name contains one of these is a leg joint (``weights.leg_posture``).
+        arm_swing: shoulder joints that turn with the body angles, adding the arms to the flywheel (empty: the
+            arms hold their posture; the closed loop derives them from the model, ``scenarios.config``).
     """
 
     dt: float = 0.001
@@ -170,6 +201,7 @@ class WbcConfig:
     torso_frame: str | None = COMAN.torso
     body_rotation: str = "torso"
     leg_joint_keywords: tuple[str, ...] = ("Hip", "Knee", "Ank")
+    arm_swing: tuple[ArmSwingRatio, ...] = ()
 
     def __post_init__(self) -> None:
         if self.body_rotation not in BODY_ROTATION_MODES:

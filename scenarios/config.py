@@ -9,16 +9,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 from controller.config import TaskWeights, WbcConfig
 from planner import DYNAMIC_FINITE_FEET, DYNAMIC_POINT_FEET, NmpcConfig, NmpcLimits
 from scenarios.errors import ConfigError
+from scenarios.flywheel import FlywheelDerivation, upper_body_flywheel
 from scenarios.nmpc_reference import NmpcLoopConfig
 
 COM_HEIGHT_BAND_M = 0.05
 """Half width of the CoM height band about h_c in the closed loop [m] (straight legs: about 4 cm above)."""
 STAIRS_LEG_POSTURE_WEIGHT = 0.005
 """The whole-body QP's leg posture weight where the CoM height must follow the plan (stairs) [1/(rad/s^2)^2]."""
+ANGULAR_MOMENTUM_TRACKING_WEIGHT = 0.0
+"""Weight of the whole-body QP's task on the planned centroidal angular momentum [1/(N m)^2]: off. With 1.0
+(pitch row, K 10 /s) {ankle, hip} gained 9 N forward, but the default strategies lost 56 N forward and 6 N
+outward, the paper's mode 22 N forward (docs/tuning.md)."""
+FLYWHEEL_ACCELERATION_WEIGHT = 1000.0
+"""gamma of the body pitch in the closed loop's NMPC (Table II: 10) [cost / (rad/s^2)^2]: with the upper body's
+flywheel (``upper_body_flywheel``) Table II's value let the plan swing it between its bounds from one sample to
+the next (docs/tuning.md)."""
+FLYWHEEL_POSITION_WEIGHT = 2e3
+"""alpha of the body pitch in the closed loop's NMPC (Table II: 2e4) [cost / rad^2]: the upper body leans longer
+before it is brought back upright."""
+ANGULAR_MOMENTUM_AXES = (0.0, 1.0, 0.0)
+"""Rows of that task, when it is on: the pitch only (tracking the roll too cost the outward pushes half their
+force, docs/tuning.md)."""
+CLOSED_LOOP_TASK_WEIGHTS = TaskWeights(angular_momentum_tracking=ANGULAR_MOMENTUM_TRACKING_WEIGHT,
+                                       angular_momentum_axes=ANGULAR_MOMENTUM_AXES)
+"""The whole-body QP's task weights in the closed loop."""
 
 
 @dataclass(frozen=True)
@@ -41,8 +60,18 @@ class RecoveryCriteria:
                 raise ConfigError(f"RecoveryCriteria.{name} must be > 0, got {value!r}")
 
 
+def _closed_loop_wbc() -> WbcConfig:
+    """The whole-body QP of the closed loop: the angular momentum task and the arms swinging with the flywheel."""
+    return WbcConfig(weights=CLOSED_LOOP_TASK_WEIGHTS, arm_swing=upper_body_flywheel().arm_swing)
+
+
+@lru_cache(maxsize=1)
 def _finite_feet_nmpc() -> NmpcConfig:
-    return NmpcConfig.finite_feet(limits=NmpcLimits(com_height_band=COM_HEIGHT_BAND_M)).with_(weights=DYNAMIC_FINITE_FEET)
+    # the pitch flywheel is the upper body's (upper_body_flywheel); the roll keeps the paper's (docs/tuning.md)
+    weights = replace(DYNAMIC_FINITE_FEET, alpha=(*DYNAMIC_FINITE_FEET.alpha[:4], FLYWHEEL_POSITION_WEIGHT),
+                      gamma=(*DYNAMIC_FINITE_FEET.gamma[:4], FLYWHEEL_ACCELERATION_WEIGHT))
+    nmpc = NmpcConfig.finite_feet(limits=NmpcLimits(com_height_band=COM_HEIGHT_BAND_M)).with_(weights=weights)
+    return upper_body_flywheel(FlywheelDerivation()).applied_to(nmpc)
 
 
 def _point_feet_nmpc() -> NmpcConfig:
@@ -66,7 +95,7 @@ class ClosedLoopConfig:
 
     nmpc: NmpcConfig = field(default_factory=_finite_feet_nmpc)
     bridge: NmpcLoopConfig = field(default_factory=NmpcLoopConfig)
-    wbc: WbcConfig = field(default_factory=WbcConfig)
+    wbc: WbcConfig = field(default_factory=lambda: _closed_loop_wbc())
     double_support_fraction: float = 0.2
     stepping_start_time_s: float = 0.6
     recovery: RecoveryCriteria = field(default_factory=RecoveryCriteria)
@@ -87,7 +116,8 @@ class ClosedLoopConfig:
 
 
 def _stairs() -> ClosedLoopConfig:
-    return ClosedLoopConfig(wbc=WbcConfig(weights=TaskWeights(leg_posture=STAIRS_LEG_POSTURE_WEIGHT)))
+    return ClosedLoopConfig(wbc=replace(_closed_loop_wbc(), weights=replace(CLOSED_LOOP_TASK_WEIGHTS,
+                                                                            leg_posture=STAIRS_LEG_POSTURE_WEIGHT)))
 
 
 CLOSED_LOOP_PRESETS: dict[str, ClosedLoopConfig] = {

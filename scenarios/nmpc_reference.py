@@ -32,6 +32,8 @@ from planner.ipf_model import natural_frequency
 from planner.step_timing import StepTimingSearch
 
 SIDE_INDEX = {"left": LEFT, "right": RIGHT}
+PITCH_CHANNEL = 4
+"""The body pitch among the reference channels (c_x, c_y, c_z, theta_r, theta_p)."""
 _TIME_TOLERANCE = 1e-9
 """Tolerance (s) when comparing a tick time with an update time."""
 
@@ -48,6 +50,11 @@ class NmpcLoopConfig:
         body_angle_feedback: feed the measured roll/pitch of the body that realises the body angles (and their
             rates) to the NMPC (True), or the body angles of the current reference (False, what the closed loop
             runs: the flywheel state is the planner's own and the controller tracks it; docs/tuning.md).
+        blend_body_angles: fade the body pitch of a new plan in over ``blend_time`` like the CoM and the roll
+            (True), or take it as planned (False, what the closed loop runs). Without body-angle feedback a plan
+            starts from the reference's own flywheel angle and rate, so only the flywheel's acceleration steps;
+            fading it delays the hip strategy by the blend. The roll, the paper's flywheel, is always faded
+            (docs/tuning.md).
     """
 
     update_period: float = 0.1
@@ -55,6 +62,7 @@ class NmpcLoopConfig:
     rate_filter_time_constant: float = 0.01
     solver: str = "quadprog"
     body_angle_feedback: bool = False
+    blend_body_angles: bool = False
 
     def __post_init__(self) -> None:
         for name in ("update_period", "blend_time", "rate_filter_time_constant"):
@@ -277,6 +285,8 @@ class NmpcReference:
         self.plan = plan
         if previous is not None:
             self._blend = _Blend(t, previous - self._plan_channels(t))
+            if not (self.loop.blend_body_angles or self.loop.body_angle_feedback):
+                self._blend.offsets[:, PITCH_CHANNEL] = 0.0
         self.updates.append(
             NmpcUpdateRecord(
                 time=t,
@@ -330,9 +340,11 @@ class NmpcReference:
         body_rate = np.array([rate[3], rate[4], 0.0])
         body_acc = np.array([acc[3], acc[4], 0.0])
         momentum_rate = np.array([self.config.inertia_x * acc[3], self.config.inertia_y * acc[4], 0.0])
+        momentum = np.array([self.config.inertia_x * rate[3], self.config.inertia_y * rate[4], 0.0]) \
+            if self.config.strategies.hip else None
         return ControllerReference(
             t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
-            (feet[0], feet[1]), momentum_rate,
+            (feet[0], feet[1]), momentum_rate, momentum,
         )
 
     def steps_completed(self, t: float) -> int:

@@ -1,5 +1,7 @@
 """Whole-body QP tasks (one class per term) and their stacked assembly."""
 
+from controller.tasks.angular_momentum import CentroidalAngularMomentumTask
+from controller.tasks.arm_swing import ArmSwingJoint, ArmSwingTask
 from controller.tasks.base import InvalidTaskParameter, Task
 from controller.tasks.body_orientation import BodyOrientationTask, rpy_reference
 from controller.tasks.com import CoMTask
@@ -12,7 +14,10 @@ from controller.tasks.swing_foot import SolePoseTask
 __all__ = [
     "AccelerationRegularisation",
     "AngularMomentumDamping",
+    "ArmSwingJoint",
+    "ArmSwingTask",
     "BodyOrientationTask",
+    "CentroidalAngularMomentumTask",
     "CoMTask",
     "ForceRegularisation",
     "InvalidTaskParameter",

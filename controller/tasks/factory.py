@@ -6,6 +6,8 @@ import numpy as np
 
 from controller.config import WbcConfig
 from controller.robot_model import RobotModel
+from controller.tasks.angular_momentum import CentroidalAngularMomentumTask
+from controller.tasks.arm_swing import ArmSwingJoint, ArmSwingTask
 from controller.tasks.base import Task
 from controller.tasks.body_orientation import BodyOrientationTask
 from controller.tasks.com import CoMTask
@@ -26,7 +28,7 @@ def posture_joint_weights(config: WbcConfig, robot: RobotModel) -> np.ndarray | 
 
 def build_tasks(config: WbcConfig, robot: RobotModel, point_feet: bool = False) -> list[Task]:
     """The least-squares tasks of the QP, in row order: CoM, pelvis and torso orientation, both soles,
-    posture, angular momentum.
+    posture, angular momentum damping, then the angular momentum task and the arm swing when they are configured.
 
     With ``body_rotation == "torso"`` (and a torso frame) the torso tracks the body angles and the pelvis only
     their yaw; otherwise both track them. Point feet keep the stance sole's orientation task.
@@ -49,4 +51,11 @@ def build_tasks(config: WbcConfig, robot: RobotModel, point_feet: bool = False) 
     tasks.append(PostureTask(robot.nv, robot.q_reference, w.posture, gains.posture,
                              posture_joint_weights(config, robot)))
     tasks.append(AngularMomentumDamping(w.angular_momentum, gains.angular_momentum_damping))
+    if w.angular_momentum_tracking > 0.0:
+        tasks.append(CentroidalAngularMomentumTask(w.angular_momentum_tracking, gains.angular_momentum_tracking,
+                                                   robot, w.angular_momentum_axes))
+    if config.arm_swing and w.arm_swing > 0.0:
+        joints = tuple(ArmSwingJoint(6 + robot.actuated_joint_names.index(ratio.joint), ratio.pitch,
+                                     ratio.roll_positive, ratio.roll_negative) for ratio in config.arm_swing)
+        tasks.append(ArmSwingTask(robot.nv, robot.q_reference, joints, w.arm_swing, gains.arm_swing))
     return tasks

@@ -1,0 +1,96 @@
+"""Centroidal angular-momentum task: the whole body realises the planner's flywheel (the hip strategy).
+
+    A_g,ang v_dot + A_g,ang_dot v = L_dot_ref + K (L_ref - L)        [N m]
+
+with A_g,ang the angular rows of the centroidal momentum matrix (L = A_g,ang v about the CoM, world axes), the
+drift A_g,ang_dot v from Pinocchio's centroidal momentum time variation at zero acceleration, and the planned
+momentum L_ref and its rate L_dot_ref of the command (the IPF flywheel's I theta_dot and I theta_ddot). The task
+is active only while the command carries a planned momentum: with the hip strategy off (and with the LIP and
+standing references) no angular-momentum task acts on the body.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from controller.robot_model import RobotModel
+from controller.tasks.base import InvalidTaskParameter, Task
+
+if TYPE_CHECKING:
+    from controller.wbc import WbcCommand
+
+
+class CentroidalAngularMomentumTask(Task):
+    """Tracks a planned centroidal angular momentum and its rate (3 rows, world axes).
+
+    Args:
+        weight: [1/(N m)^2].
+        gain: K, the momentum feedback rate [1/s] (>= 0).
+        robot: the controller's model (a Pinocchio data of the task's own computes the drift).
+        axes: share of the weight on the x, y and z rows [-] (each >= 0).
+    """
+
+    def __init__(self, weight: float, gain: float, robot: RobotModel,
+                 axes: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> None:
+        super().__init__(weight)
+        if not gain >= 0.0:
+            raise InvalidTaskParameter(f"gain must be >= 0, got {gain}")
+        if len(axes) != 3 or not all(share >= 0.0 for share in axes):
+            raise InvalidTaskParameter(f"axes must be three shares >= 0, got {axes}")
+        self.axes = tuple(float(share) for share in axes)
+        self.gain = float(gain)
+        self.momentum_reference = np.zeros(3)
+        self.rate_reference = np.zeros(3)
+        self.planned = False
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self._zero_acceleration = np.zeros(robot.nv)
+
+    @property
+    def dim(self) -> int:
+        return 3
+
+    def set_target(self, momentum: np.ndarray, rate: np.ndarray) -> None:
+        """Planned angular momentum about the CoM [N m s] and its rate [N m] (world axes)."""
+        self.momentum_reference = np.asarray(momentum, dtype=float)
+        self.rate_reference = np.asarray(rate, dtype=float)
+        self.planned = True
+
+    def apply_command(self, cmd: WbcCommand) -> None:
+        if cmd.angular_momentum is None:
+            self.planned = False
+        else:
+            self.set_target(cmd.angular_momentum, cmd.angular_momentum_rate)
+
+    def is_active(self) -> bool:
+        """A weight and a planned momentum (the command's ``angular_momentum`` is not None)."""
+        return self.planned and self.weight > 0.0
+
+    def row_scales(self) -> np.ndarray:
+        """sqrt(weight * share) per row; the same array while the weight does not change."""
+        cached = self.__dict__.get("_axis_scales")
+        if cached is None or cached[0] != self.weight:
+            cached = (self.weight, np.sqrt(self.weight * np.asarray(self.axes)))
+            self.__dict__["_axis_scales"] = cached
+        return cached[1]
+
+    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
+        np.multiply(robot.centroidal_map[3:], self.row_scales()[:, None], out=out)
+
+    def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros(3), np.full(3, self.gain)  # b = L_dot_ref + K (L_ref - A v) - drift
+
+    def drift(self, robot: RobotModel) -> np.ndarray:
+        """A_g,ang_dot v at the model's state (3,) [N m]."""
+        rate = pin.computeCentroidalMomentumTimeVariation(self._model, self._data, robot.q, robot.v,
+                                                          self._zero_acceleration)
+        return rate.angular
+
+    def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
+                       velocity_reference: np.ndarray, drift: np.ndarray) -> None:
+        feedforward[:] = self.rate_reference
+        velocity_reference[:] = self.momentum_reference
+        drift[:] = self.drift(robot)

@@ -1,0 +1,134 @@
+"""The hip strategy (the IPF flywheel = the upper body turned through the waist) in the closed loop.
+
+Fast: the flywheel derived from the model lies between the upper body's own inertia and its inertia about the
+waist, its bounds inside the waist joints' ranges and torque limits; with ``hip`` off the NMPC keeps the flywheel
+at its reference (upright, at rest) under a push, and with it on it turns it. Slow (closed loop): with ``hip``
+off the planned flywheel and its momentum stay zero for the whole pushed run, and with it on and the
+angular-momentum task in the QP the measured centroidal angular momentum follows the planned flywheel momentum.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcLimits, NmpcState, Strategies
+from scenarios.config import ClosedLoopConfig
+from scenarios.flywheel import FlywheelDerivation, upper_body_flywheel
+
+PUSHED_VELOCITY = np.array([0.45, 0.0, 0.0])
+"""CoM velocity [m/s] right after a 0.1 s, 140 N forward push (delta-v 0.454 m/s)."""
+
+
+HELD_TOLERANCE = 1e-12
+"""A body angle [rad] (rate [rad/s], acceleration [rad/s^2], momentum [N m s]) this small is the held reference."""
+
+
+def _pushed_state(config, gait: GaitSchedule) -> NmpcState:
+    """Early in the first single support on the left foot, the CoM over the sole and moving forward."""
+    time = gait.liftoff_time(0) + 0.1
+    sole = np.array([0.0, 0.0726, 0.0])
+    com = np.array([0.0, 0.06, config.com_height])
+    return NmpcState(time=time, com_pos=com, com_vel=PUSHED_VELOCITY.copy(), theta=np.zeros(2),
+                     theta_rate=np.zeros(2), support_foot_pos=sole, support_side="left",
+                     step_index=int(gait.step_index(time)))
+
+
+def test_flywheel_is_the_upper_body_within_the_waist_limits(robot) -> None:
+    import pinocchio as pin
+
+    flywheel, derivation = upper_body_flywheel(), FlywheelDerivation()
+    model, data = robot.model, robot.model.createData()
+    pin.forwardKinematics(model, data, robot.q_reference)
+    pin.crba(model, data, robot.q_reference)
+    root = model.getJointId(derivation.roll_joint)
+    upper = data.oMi[root].act(data.Ycrb[root])
+    # the reduced-mass term lies between the upper body's own inertia and its inertia about the waist
+    lever = upper.lever - data.oMi[root].translation
+    about_waist_x = upper.inertia[0, 0] + upper.mass * (lever[1] ** 2 + lever[2] ** 2)
+    about_waist_y = upper.inertia[1, 1] + upper.mass * (lever[0] ** 2 + lever[2] ** 2)
+    assert upper.inertia[1, 1] < flywheel.inertia_y < about_waist_y
+    assert upper.inertia[0, 0] < flywheel.inertia_x < about_waist_x
+    for joint, (low, high), torque in ((derivation.roll_joint, flywheel.roll_range, flywheel.roll_torque),
+                                       (derivation.pitch_joint, flywheel.pitch_range, flywheel.pitch_torque)):
+        index = model.joints[model.getJointId(joint)].idx_q
+        assert model.lowerPositionLimit[index] < low < 0.0 < high < model.upperPositionLimit[index]
+        assert 0.0 < torque < robot.torque_limits[model.joints[model.getJointId(joint)].idx_v - 6]
+    nmpc = ClosedLoopConfig().nmpc  # the closed loop takes the pitch flywheel; the roll keeps the paper's
+    assert nmpc.inertia_y == flywheel.inertia_y and nmpc.inertia_x == NmpcConfig().inertia_x
+    assert nmpc.limits.pitch_range == flywheel.pitch_range
+    assert nmpc.limits.pitch_torque_range == (-flywheel.pitch_torque, flywheel.pitch_torque)
+    assert nmpc.limits.roll_range == NmpcLimits().roll_range
+
+
+@pytest.mark.parametrize("hip", [False, True])
+def test_planned_flywheel_stays_at_its_reference_with_hip_off(hip: bool) -> None:
+    gait = GaitSchedule()
+    config = ClosedLoopConfig().nmpc.with_(strategies=Strategies(hip=hip, step=False, height=False))
+    nmpc = Nmpc(config, gait, solver="quadprog")
+    plan = nmpc.update(_pushed_state(config, gait))
+    if not hip:  # the held channel is not optimised: only the QP's round-off (measured 7e-19 rad) is left
+        for values in (plan.theta, plan.theta_rate, plan.theta_acc):
+            np.testing.assert_allclose(values, 0.0, rtol=0, atol=HELD_TOLERANCE)
+    else:  # the push is answered by a forward pitch of the upper body (measured: 0.31 rad at the 3rd sample)
+        assert plan.theta[:, 1].max() > 0.1
+
+
+def _push_run(strategies: str, force_N: float, momentum_task_weight: float | None = None):
+    """The push scenario, 3.4 s, a forward push at 2.4 s; with ``momentum_task_weight``, the closed loop's QP with
+    the angular-momentum task of that weight on the pitch row."""
+    from dataclasses import replace
+
+    from scenarios.experiment import Experiment
+    from scenarios.run import _source, build_loop, robot_facts, run_experiment, run_loop
+    from sim.push import Push
+
+    experiment = Experiment("push", push=Push(force_N, 0.0, 2.4, 0.1), duration_s=3.4,
+                            strategies=Strategies.from_names(strategies))
+    if momentum_task_weight is None:
+        return run_experiment(experiment).loop
+    from scenarios.experiment import resolve
+
+    facts = robot_facts()
+    resolved = resolve(experiment, facts.mass_kg * facts.gravity, facts.mass_kg)
+    wbc = resolved.config.wbc
+    wbc = replace(wbc, weights=replace(wbc.weights, angular_momentum_tracking=momentum_task_weight))
+    resolved = replace(resolved, config=replace(resolved.config, wbc=wbc))
+    setup = build_loop(resolved.feet, None, wbc)
+    source, _ = _source(resolved, setup)
+    return run_loop(setup, source, resolved.duration_s, (resolved.push,))[0]
+
+
+@pytest.mark.slow
+def test_with_hip_off_no_angular_momentum_is_planned_in_a_pushed_run() -> None:
+    series = _push_run("ankle,step", 140.0).series
+    assert series.t.size > 300
+    for values in (series.angular_momentum_ref, series.angular_momentum_rate_ref, series.body_rpy_ref[:, :2],
+                   series.cmp_offset_ref):
+        np.testing.assert_allclose(values, 0.0, rtol=0, atol=HELD_TOLERANCE)
+
+
+REALISED_MOMENTUM_TOLERANCE = 0.3
+"""Root-mean-square error of the measured centroidal angular momentum about the pitch axis against the planned
+flywheel momentum, as a share of the planned one's root mean square, over the 0.4 s from when the plan leans the
+upper body (|L_ref| > 0.3 N m s) [-], with the angular-momentum task (weight 1): measured 0.22 at 150 N (0.46
+with the closed loop's QP, which has no such task: the torso's orientation task alone realises less)."""
+LEAN_START_MOMENTUM = 0.3
+"""Planned pitch momentum [N m s] that marks the start of the hip strategy's lean."""
+LEAN_WINDOW_S = 0.4
+"""Length of the compared window [s]."""
+
+
+@pytest.mark.slow
+def test_with_hip_on_the_momentum_task_realises_the_planned_flywheel_momentum() -> None:
+    """150 N forward (above what {ankle} alone recovers, 143.8 N): the plan leans the upper body and, with the
+    angular-momentum task, the measured momentum follows the planned one (the push's own 0.7 N m s, which the plan
+    does not know, is damped out by then)."""
+    series = _push_run("ankle,hip", 150.0, momentum_task_weight=1.0).series
+    planned_all = series.angular_momentum_ref[:, 1]
+    assert np.abs(planned_all).max() > 1.0  # the plan uses the flywheel [N m s]
+    start = series.t[np.argmax(np.abs(planned_all) > LEAN_START_MOMENTUM)]
+    window = (series.t >= start) & (series.t < start + LEAN_WINDOW_S)
+    planned, measured = planned_all[window], series.angular_momentum[window, 1]
+    error = np.sqrt(np.mean((measured - planned) ** 2)) / np.sqrt(np.mean(planned ** 2))
+    assert error < REALISED_MOMENTUM_TOLERANCE
