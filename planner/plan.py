@@ -59,21 +59,6 @@ class PlanStats:
         """True when the termination value (12) reached epsilon."""
         return self.status is NmpcStatus.SOLVED
 
-    def channels_at(self, t: float) -> np.ndarray:
-        """(3, 5) plan state at one absolute time ``t``: rows value, rate, acceleration; columns the CoM (x, y, z)
-        and the body angles (roll, pitch). The same numbers as :meth:`state_at`, in one product (1 kHz path)."""
-        index, tau = self._interval(t)
-        if self._interval_channels is None:  # (Nh, 3, 5) state at the start of every interval, built on first use
-            p0 = np.vstack([self.com_pos0[None, :], self.com_pos[:-1]])
-            v0 = np.vstack([self.com_vel0[None, :], self.com_vel[:-1]])
-            a0 = np.vstack([self.theta0[None, :], self.theta[:-1]])
-            w0 = np.vstack([self.theta_rate0[None, :], self.theta_rate[:-1]])
-            self._interval_channels = np.stack([
-                np.hstack([p0, a0]), np.hstack([v0, w0]), np.hstack([self.com_acc, self.theta_acc])], axis=1)
-        # constant acceleration over the interval: value + rate tau + acc tau^2 / 2, rate + acc tau, acc
-        propagation = np.array([[1.0, tau, 0.5 * tau * tau], [0.0, 1.0, tau], [0.0, 0.0, 1.0]])
-        return propagation @ self._interval_channels[index]
-
     def to_dict(self) -> dict:
         """JSON-ready dictionary; ``status`` is the :attr:`label` string."""
         out = dict(self.__dict__)
@@ -167,6 +152,17 @@ class Plan:
         idx = np.clip(np.floor(rel / self.dt + _TIME_TOLERANCE).astype(int), 0, self.times.size - 1)
         return idx, rel - idx * self.dt
 
+    def _starts(self) -> tuple[np.ndarray, ...]:
+        """CoM position, velocity, body angles and rates at the start of every interval (built on first use)."""
+        if self._interval_starts is None:
+            self._interval_starts = (
+                np.vstack([self.com_pos0[None, :], self.com_pos[:-1]]),
+                np.vstack([self.com_vel0[None, :], self.com_vel[:-1]]),
+                np.vstack([self.theta0[None, :], self.theta[:-1]]),
+                np.vstack([self.theta_rate0[None, :], self.theta_rate[:-1]]),
+            )
+        return self._interval_starts
+
     def state_at(self, t: float | np.ndarray) -> PlanSample:
         """Plan state at absolute time(s) t within the horizon.
 
@@ -177,14 +173,7 @@ class Plan:
         idx, tau = self._interval(t)
         if np.ndim(tau):
             tau = tau[..., None]
-        if self._interval_starts is None:  # states at the start of every interval, built on first use
-            self._interval_starts = (
-                np.vstack([self.com_pos0[None, :], self.com_pos[:-1]]),
-                np.vstack([self.com_vel0[None, :], self.com_vel[:-1]]),
-                np.vstack([self.theta0[None, :], self.theta[:-1]]),
-                np.vstack([self.theta_rate0[None, :], self.theta_rate[:-1]]),
-            )
-        p0, v0, a0, w0 = self._interval_starts
+        p0, v0, a0, w0 = self._starts()
         acc = self.com_acc[idx]
         tacc = self.theta_acc[idx]
         return PlanSample(
@@ -201,10 +190,7 @@ class Plan:
         and the body angles (roll, pitch). The same numbers as :meth:`state_at`, in one product (1 kHz path)."""
         index, tau = self._interval(t)
         if self._interval_channels is None:  # (Nh, 3, 5) state at the start of every interval, built on first use
-            p0 = np.vstack([self.com_pos0[None, :], self.com_pos[:-1]])
-            v0 = np.vstack([self.com_vel0[None, :], self.com_vel[:-1]])
-            a0 = np.vstack([self.theta0[None, :], self.theta[:-1]])
-            w0 = np.vstack([self.theta_rate0[None, :], self.theta_rate[:-1]])
+            p0, v0, a0, w0 = self._starts()
             self._interval_channels = np.stack([
                 np.hstack([p0, a0]), np.hstack([v0, w0]), np.hstack([self.com_acc, self.theta_acc])], axis=1)
         # constant acceleration over the interval: value + rate tau + acc tau^2 / 2, rate + acc tau, acc
