@@ -95,7 +95,7 @@ class ClosedLoopConfig:
 
     nmpc: NmpcConfig = field(default_factory=_finite_feet_nmpc)
     bridge: NmpcLoopConfig = field(default_factory=NmpcLoopConfig)
-    wbc: WbcConfig = field(default_factory=lambda: _closed_loop_wbc())
+    wbc: WbcConfig = field(default_factory=_closed_loop_wbc)
     double_support_fraction: float = 0.2
     stepping_start_time_s: float = 0.6
     recovery: RecoveryCriteria = field(default_factory=RecoveryCriteria)

@@ -29,6 +29,7 @@ from controller.reference import (
 )
 from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan
 from planner.ipf_model import natural_frequency
+from planner.qp_solvers import QP_SOLVERS
 from planner.step_timing import StepTimingSearch
 
 SIDE_INDEX = {"left": LEFT, "right": RIGHT}
@@ -50,7 +51,7 @@ class NmpcLoopConfig:
         body_angle_feedback: feed the measured roll/pitch of the body that realises the body angles (and their
             rates) to the NMPC (True), or the body angles of the current reference (False, what the closed loop
             runs: the flywheel state is the planner's own and the controller tracks it; docs/tuning.md).
-        blend_body_angles: fade the body pitch of a new plan in over ``blend_time`` like the CoM and the roll
+        blend_body_pitch: fade the body pitch of a new plan in over ``blend_time`` like the CoM and the roll
             (True), or take it as planned (False, what the closed loop runs). Without body-angle feedback a plan
             starts from the reference's own flywheel angle and rate, so only the flywheel's acceleration steps;
             fading it delays the hip strategy by the blend. The roll, the paper's flywheel, is always faded
@@ -62,13 +63,18 @@ class NmpcLoopConfig:
     rate_filter_time_constant: float = 0.01
     solver: str = "quadprog"
     body_angle_feedback: bool = False
-    blend_body_angles: bool = False
+    blend_body_pitch: bool = False
 
     def __post_init__(self) -> None:
         for name in ("update_period", "blend_time", "rate_filter_time_constant"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"NmpcLoopConfig.{name} must be a positive time, got {value!r} s")
+        if self.solver not in QP_SOLVERS:
+            raise ValueError(f"NmpcLoopConfig.solver must be one of {', '.join(QP_SOLVERS)}, got {self.solver!r}")
+        for name in ("body_angle_feedback", "blend_body_pitch"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"NmpcLoopConfig.{name} must be a bool, got {getattr(self, name)!r}")
 
 
 def quintic_fade_matrix(tau: float, duration: float) -> np.ndarray:
@@ -285,7 +291,7 @@ class NmpcReference:
         self.plan = plan
         if previous is not None:
             self._blend = _Blend(t, previous - self._plan_channels(t))
-            if not (self.loop.blend_body_angles or self.loop.body_angle_feedback):
+            if not (self.loop.blend_body_pitch or self.loop.body_angle_feedback):
                 self._blend.offsets[:, PITCH_CHANNEL] = 0.0
         self.updates.append(
             NmpcUpdateRecord(
@@ -353,7 +359,7 @@ class NmpcReference:
 
     def report(self) -> "NmpcReport":
         """The updates so far, as figures and a 10 Hz series."""
-        return NmpcReport.of(self.updates)
+        return NmpcReport.of(self.updates, self.nmpc.solver.name)
 
 
 @dataclass(frozen=True)
@@ -413,6 +419,7 @@ class NmpcReport:
         not_converged: updates that stopped at the iteration cap or on a failed QP (their labels' counts).
         max_cop_slack_m: largest CoP slack over the updates [m].
         series: the updates, row by row.
+        qp_solver: the QP back-end of the SQP (``NmpcLoopConfig.solver``).
     """
 
     updates: int
@@ -423,9 +430,10 @@ class NmpcReport:
     statuses: dict[str, int]
     max_cop_slack_m: float
     series: NmpcSeries
+    qp_solver: str = ""
 
     @classmethod
-    def of(cls, records: list[NmpcUpdateRecord]) -> "NmpcReport":
+    def of(cls, records: list[NmpcUpdateRecord], qp_solver: str = "") -> "NmpcReport":
         """Figures and series of the update records."""
         series = NmpcSeries(
             t=np.array([r.time for r in records]),
@@ -458,6 +466,7 @@ class NmpcReport:
             statuses=statuses,
             max_cop_slack_m=float(np.abs(series.slacks).max()) if records else 0.0,
             series=series,
+            qp_solver=qp_solver,
         )
 
     @property
@@ -468,9 +477,10 @@ class NmpcReport:
     def figures_json(self) -> dict:
         """The figures under the JSON names of the run result."""
         if not self.updates:
-            return {"nmpc_updates": 0}
+            return {"nmpc_updates": 0, "nmpc_qp_solver": self.qp_solver}
         return {
             "nmpc_updates": self.updates,
+            "nmpc_qp_solver": self.qp_solver,
             "nmpc_solve_ms": {"median": self.solve_ms_median, "p99": self.solve_ms_p99},
             "nmpc_iterations": {"median": self.iterations_median, "max": self.iterations_max},
             "nmpc_statuses": dict(self.statuses),

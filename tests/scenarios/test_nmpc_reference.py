@@ -107,6 +107,47 @@ def test_bad_loop_configuration_is_rejected():
         NmpcReference(NmpcConfig.finite_feet(dt=0.05), gait, SOLES, num_steps=2)
 
 
+@pytest.mark.parametrize("field, value", [("solver", "osqp"), ("body_angle_feedback", "yes"),
+                                          ("blend_body_pitch", 1)])
+def test_bad_bridge_choice_is_refused_naming_it(field, value):
+    with pytest.raises(ValueError, match=f"NmpcLoopConfig.{field}"):
+        NmpcLoopConfig(**{field: value})
+
+
+def _run_bridge(loop: NmpcLoopConfig, ticks: int = 250, pitch_push: float = 0.0) -> NmpcReference:
+    """The bridge over ``ticks`` ms of stepping in place; from 0.1 s the measured CoM moves forward at
+    ``pitch_push`` m/s, so the plans lean the flywheel."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2, loop=loop)
+    for tick in range(ticks):
+        t = tick * 0.001
+        velocity = np.array([pitch_push if t >= 0.1 else 0.0, 0.0, 0.0])
+        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES, np.array([150.0, 150.0]),
+                                 np.zeros(3))
+        source.reference(t, measured)
+    return source
+
+
+@pytest.mark.parametrize("solver, qp_status", [("quadprog", "solved"), ("proxqp", "PROXQP_SOLVED")])
+def test_the_bridge_solves_with_the_configured_qp_solver_and_reports_it(solver, qp_status):
+    source = _run_bridge(NmpcLoopConfig(solver=solver))
+    assert source.nmpc.solver.name == solver
+    assert source.plan.stats.qp_statuses[0].startswith(qp_status)
+    report = source.report()
+    assert report.qp_solver == solver and report.figures_json()["nmpc_qp_solver"] == solver
+
+
+def test_blend_body_pitch_fades_the_new_plans_pitch_or_takes_it_as_planned():
+    offsets = {}
+    for blend in (True, False):
+        source = _run_bridge(NmpcLoopConfig(blend_body_pitch=blend), ticks=301, pitch_push=0.4)
+        offsets[blend] = source._blend.offsets.copy()
+    assert np.abs(offsets[True][:, 4]).max() > 1e-6  # the pitch jump of the 0.3 s update is faded out
+    assert np.all(offsets[False][:, 4] == 0.0)  # taken as planned
+    assert np.abs(offsets[False][:, :3]).max() > 1e-6  # the CoM is faded either way
+
+
 @pytest.mark.parametrize("feedback", [True, False])
 def test_body_angle_feedback_switch(feedback):
     gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
