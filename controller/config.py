@@ -6,6 +6,8 @@ in the docstring of the field's dataclass.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 
 from controller.robot_description import COMAN
@@ -92,6 +94,16 @@ class TaskWeights:
     acceleration_regularisation: float = 1.0e-4
     force_regularisation: float = 1.0e-3
     leaving_foot_force: float = 1.0
+
+    def __post_init__(self) -> None:
+        # a weight that is NaN or negative would switch a task off ("> 0") or invert it without a word
+        for name, value in vars(self).items():
+            values = value if isinstance(value, tuple) else (value,)
+            if name == "angular_momentum_axes" and len(values) != 3:
+                raise ValueError(f"TaskWeights.angular_momentum_axes must be three shares, got {value!r}")
+            if value is not None and not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0
+                                             for v in values):
+                raise ValueError(f"TaskWeights.{name} must be finite and >= 0, got {value!r}")
 
 
 @dataclass(frozen=True)

@@ -44,3 +44,8 @@ def test_fixed_count_runs_every_iteration_whatever_the_termination_value(rule: s
     plan = Nmpc(config, gait).update(walking_state(config, gait, time=0.3))
     assert plan.stats.iterations == iterations
     assert plan.stats.epsilon <= 1e9  # the value of (12) is still reported
+
+
+def test_an_unknown_termination_rule_is_refused_naming_it() -> None:
+    with pytest.raises(ValueError, match="sqp_termination"):
+        NmpcConfig.finite_feet(sqp_termination="fixed")

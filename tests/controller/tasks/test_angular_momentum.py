@@ -166,3 +166,14 @@ def test_standing_qp_realises_a_commanded_momentum_rate(robot: RobotModel, rate:
     realised = model.centroidal_map[3:] @ output.v_dot
     commanded = np.array(rate)
     assert np.linalg.norm(realised - commanded) <= RATE_TOLERANCE * np.linalg.norm(commanded)
+
+
+@pytest.mark.parametrize("name, value", [("angular_momentum_tracking", float("nan")), ("angular_momentum_tracking", -1.0),
+                                         ("arm_swing", float("inf")), ("angular_momentum_axes", (0.0, float("nan"), 1.0)),
+                                         ("angular_momentum_axes", (1.0, 1.0))])
+def test_bad_task_weights_are_refused_naming_them(name, value):
+    """NaN would silently switch the task off (its factory builds it only for a weight > 0)."""
+    from controller.config import TaskWeights
+
+    with pytest.raises(ValueError, match=f"TaskWeights.{name}"):
+        TaskWeights(**{name: value})
