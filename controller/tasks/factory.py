@@ -55,6 +55,9 @@ def build_tasks(config: WbcConfig, robot: RobotModel, point_feet: bool = False) 
         tasks.append(CentroidalAngularMomentumTask(w.angular_momentum_tracking, gains.angular_momentum_tracking,
                                                    robot, w.angular_momentum_axes))
     if config.arm_swing and w.arm_swing > 0.0:
+        unknown = [ratio.joint for ratio in config.arm_swing if ratio.joint not in robot.actuated_joint_names]
+        if unknown:
+            raise ValueError(f"WbcConfig.arm_swing names joints the robot does not have: {', '.join(unknown)}")
         joints = tuple(ArmSwingJoint(6 + robot.actuated_joint_names.index(ratio.joint), ratio.pitch,
                                      ratio.roll_positive, ratio.roll_negative) for ratio in config.arm_swing)
         tasks.append(ArmSwingTask(robot.nv, robot.q_reference, joints, w.arm_swing, gains.arm_swing))

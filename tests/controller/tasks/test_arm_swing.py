@@ -71,3 +71,9 @@ def test_flywheel_with_arms_adds_their_inertia_within_their_ranges(robot: RobotM
         for angle in with_arms.roll_range:
             turn = (ratio.roll_positive if angle >= 0.0 else ratio.roll_negative) * angle
             assert model.lowerPositionLimit[index] < rest + turn < model.upperPositionLimit[index]
+
+
+def test_an_arm_swing_joint_the_robot_lacks_is_refused_naming_it(robot: RobotModel) -> None:
+    config = WbcConfig(arm_swing=(ArmSwingRatio("LShSag", pitch=1.0), ArmSwingRatio("LElbowTwist", pitch=1.0)))
+    with pytest.raises(ValueError, match="WbcConfig.arm_swing .*LElbowTwist"):
+        build_tasks(config, robot)
