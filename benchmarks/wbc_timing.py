@@ -1,7 +1,7 @@
 """Whole-body controller timing: per-tick time and the real-time factor of a 10 s stepping run.
 
 Per tick (1 kHz): kinematics + dynamics (Pinocchio ``computeAllTerms`` + drift pass), QP build
-(reference -> command, tasks, constraints) and QP solve (ProxQP update + solve), measured inside
+(reference -> command, tasks, constraints) and QP solve (the configured back-end, DAQP by default), measured inside
 the closed loop of ``scenarios.run.run_loop`` (MuJoCo, the LIP/DCM stepping baseline). The
 real-time factor is simulated time / wall time of the whole loop, MuJoCo included, on one core
 .

@@ -1,10 +1,11 @@
-"""Whole-body controller: Pinocchio inverse-dynamics QP (ProxQP) for the COMAN-like humanoid.
+"""Whole-body controller: Pinocchio inverse-dynamics QP (DAQP or ProxQP) for the COMAN-like humanoid.
 
 Layers (each in its own module):
 
 * :mod:`controller.robot_model` - :class:`RobotModel`, Pinocchio wrapper (MJCF or URDF), one update per tick.
 * :mod:`controller.tasks` / :mod:`controller.constraints` - one class per QP term.
-* :mod:`controller.wbc` - :class:`WholeBodyController`, assembles the terms, one reused ProxQP dense solver.
+* :mod:`controller.wbc` - :class:`WholeBodyController`, assembles the terms, one reused QP workspace
+  (:mod:`controller.qp_workspace`).
 * :mod:`controller.contact_schedule`, :mod:`controller.swing_trajectory` - contact phases with smooth force
   hand-over; C2 swing trajectories with mid-swing re-targeting.
 * :mod:`controller.reference` - the per-tick :class:`ControllerReference` and the :class:`ReferenceSource`

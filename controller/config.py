@@ -159,27 +159,46 @@ class ContactConfig:
     torsional_friction_radius: float = 0.05
 
 
+WBC_QP_BACKENDS = ("daqp", "proxqp")
+"""The whole-body QP's solvers (``SolverConfig.backend``)."""
+
+
 @dataclass(frozen=True)
 class SolverConfig:
-    """ProxQP settings and failure handling.
+    """The whole-body QP's solver and failure handling.
 
     Attributes:
-        eps_abs: absolute primal/dual tolerance [-].
+        backend: ``daqp`` (DAQP's dual active set, what the closed loop runs: the same solutions as ProxQP's at
+            0.7 of its time in the loop, docs/tuning.md) or ``proxqp`` (ProxQP dense).
+        eps_abs: absolute primal tolerance (ProxQP: primal and dual) [-].
         eps_infeasibility: ProxQP's primal and dual infeasibility tolerances [-]. ProxQP's default (1e-4)
             declares feasible but tight QPs infeasible: at a touch-down the landing foot's force bound starts near
             zero (docs/tuning.md).
-        max_iter: maximum ProxQP iterations per tick [-].
-        warm_start: use the previous solution as initial guess [-].
+        max_iter: maximum solver iterations per tick (DAQP: active-set changes) [-].
+        warm_start: start from the previous solution (DAQP: its dual solution, i.e. its active set) [-].
         fallback_torque_decay: factor applied to the previous torques on a QP failure (damped hold) [-].
         fallback_joint_damping: joint damping added to the held torques on a QP failure [N m s/rad].
     """
 
+    backend: str = "daqp"
     eps_abs: float = 1.0e-5
     eps_infeasibility: float = 1.0e-10
     max_iter: int = 200
     warm_start: bool = True
     fallback_torque_decay: float = 0.98
     fallback_joint_damping: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.backend not in WBC_QP_BACKENDS:
+            raise ValueError(f"SolverConfig.backend must be one of {', '.join(WBC_QP_BACKENDS)}, got {self.backend!r}")
+        for name in ("eps_abs", "eps_infeasibility"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise ValueError(f"SolverConfig.{name} must be a finite tolerance > 0, got {value!r}")
+        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) or self.max_iter < 1:
+            raise ValueError(f"SolverConfig.max_iter must be an integer >= 1, got {self.max_iter!r}")
+        if not isinstance(self.warm_start, bool):
+            raise ValueError(f"SolverConfig.warm_start must be a bool, got {self.warm_start!r}")
 
 
 @dataclass(frozen=True)

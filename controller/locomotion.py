@@ -26,7 +26,8 @@ class LocomotionController:
     Args:
         robot: robot model.
         config: QP configuration; swing: swing-foot parameters; point_feet: point-foot contact model.
-        qp: the whole-body QP's workspace (None: ProxQP with ``config.solver``), see :class:`WholeBodyController`.
+        qp: the whole-body QP's workspace (None: the one of ``config.solver.backend``), see
+            :class:`WholeBodyController`.
     """
 
     def __init__(

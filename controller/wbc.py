@@ -2,8 +2,8 @@
 
 Decision variables x = [v_dot (nv); f_hat (n_f)], f = m g f_hat: per finite foot the 4 sole-corner
 normal forces plus the tangential force and yaw moment, per point foot one 3-D force (see
-:mod:`controller.constraints.layout`), always present (fixed dimension, so the dense ProxQP
-object is initialised once and only updated afterwards).
+:mod:`controller.constraints.layout`), always present (fixed dimension: the solver's workspace and the
+stacked rows are allocated once).
 
     minimise    sum_tasks w ||A v_dot - b||^2 + f_hat^T W_f f_hat
     subject to  M_u v_dot + h_u = J_c,u^T f                        (floating base, 6)
@@ -41,7 +41,7 @@ from controller.constraints import (
     InequalityConstraint,
     TorqueLimits,
 )
-from controller.qp_workspace import ProxQpWorkspace, QpResult, QpWorkspace
+from controller.qp_workspace import QpResult, QpWorkspace, make_workspace
 from controller.robot_model import RobotModel
 from controller.tasks import AccelerationRegularisation, ForceRegularisation, TaskStack, build_tasks
 
@@ -106,7 +106,7 @@ class WbcOutput:
         iterations: solver iterations (retries included).
         solve_time_s: wall time of the QP update + solve (retries included) [s].
         build_time_s: wall time of the QP assembly (targets, tasks, constraints) [s].
-        failure_reason: why the tick fell back, e.g. ``"solver status PROXQP_PRIMAL_INFEASIBLE"``,
+        failure_reason: why the tick fell back, e.g. ``"solver status primal_infeasible (daqp exit flag -1)"``,
             ``"non-finite state"`` ("" when solved).
     """
 
@@ -165,8 +165,8 @@ class WholeBodyController:
         robot: robot model (updated by :meth:`step`).
         config: controller configuration.
         point_feet: one 3-D force per foot at the sole site instead of 4 corner forces.
-        qp: the QP workspace (default: a :class:`~controller.qp_workspace.ProxQpWorkspace` with
-            ``config.solver``); tests inject failing ones.
+        qp: the QP workspace (default: the one of ``config.solver.backend``,
+            :func:`~controller.qp_workspace.make_workspace`); tests inject failing ones.
     """
 
     def __init__(self, robot: RobotModel, config: WbcConfig = WbcConfig(), point_feet: bool = False,
@@ -190,7 +190,7 @@ class WholeBodyController:
         self.cop = CopSupportConstraint(layout, contact.max_normal_force_factor, contact.min_normal_force)
         self.friction = FrictionPyramid(layout, contact.friction_coefficient, contact.torsional_friction_radius)
         self.wrench_map = ContactWrenchMap(robot, layout, contact.cop_margin)
-        self.qp: QpWorkspace = qp if qp is not None else ProxQpWorkspace(config.solver)
+        self.qp: QpWorkspace = qp if qp is not None else make_workspace(config.solver)
         self._allocate_qp()
         self.previous_tau = np.zeros(robot.na)
         self.failures = 0
@@ -242,7 +242,7 @@ class WholeBodyController:
         result = qp.solve(self._h, self._g, self._a, self._b, self._c, self._l, self._u)
         iterations, solve_time = result.iterations, result.solve_time_s
         if not result.solved and solver.warm_start:
-            # a warm start across a contact change can trip ProxQP's infeasibility test: retry cold
+            # a warm start across a contact change can trip the solver (ProxQP's infeasibility test): retry cold
             result = qp.solve_cold()
             iterations, solve_time = iterations + result.iterations, solve_time + result.solve_time_s
         return result, iterations, solve_time
@@ -270,7 +270,8 @@ class WholeBodyController:
         result, iterations, solve_time = self._solve()
         x = result.x
         if not result.solved or not math.isfinite(float(x.sum())):
-            return self._fallback(v, f"solver status {result.status.name}", iterations, solve_time, build_time)
+            return self._fallback(v, f"solver status {result.status.value} ({result.detail})", iterations, solve_time,
+                                  build_time)
         v_dot = x[: robot.nv].copy()
         f_hat = x[robot.nv :]
         tau = self._torque_rows @ x  # M_a v_dot - J_c,a^T f_hat

@@ -68,7 +68,7 @@ class LoopSetup:
 def build_loop(feet: str = "finite", terrain: Terrain | None = None, wbc: WbcConfig = WbcConfig(), seed: int = 0,
                qp: object | None = None) -> LoopSetup:
     """The scene of ``feet`` and ``terrain`` with the robot at the stand keyframe (perturbed by ``seed``), and a
-    controller with ``wbc`` (``qp``: a QP workspace to use instead of ProxQP's, for tests)."""
+    controller with ``wbc`` (``qp``: a QP workspace to use instead of the configured one, for tests)."""
     model = load_model(feet=feet, terrain=terrain)
     data = mujoco.MjData(model)
     reset_to_keyframe(model, data, seed)

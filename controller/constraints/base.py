@@ -18,7 +18,7 @@ from controller.constraints.layout import ContactLayout, ContactWrenchMap
 from controller.robot_model import RobotModel
 
 INF = 1.0e20
-"""ProxQP's representation of an absent bound."""
+"""An absent bound (ProxQP's convention; a bound no solution reaches for DAQP too)."""
 
 
 @dataclass

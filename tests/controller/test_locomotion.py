@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controller.config import WbcConfig
+from controller.config import SolverConfig, WbcConfig
 from controller.locomotion import LocomotionController
-from controller.qp_workspace import FaultInjectingQp, ProxQpWorkspace
+from controller.qp_workspace import DaqpWorkspace, FaultInjectingQp, ProxQpWorkspace
 from controller.reference import ControllerReference, FootReference
 from controller.wbc import WbcStatus
 
@@ -33,5 +33,7 @@ def test_injected_workspace_reaches_the_whole_body_qp(robot) -> None:
     assert out.foot_forces[:, 2].sum() == pytest.approx(robot.mass * 9.81, rel=1e-6)
 
 
-def test_default_workspace_is_proxqp(robot) -> None:
-    assert isinstance(LocomotionController(robot, WbcConfig()).wbc.qp, ProxQpWorkspace)
+def test_the_workspace_is_the_configured_backend(robot) -> None:
+    assert isinstance(LocomotionController(robot, WbcConfig()).wbc.qp, DaqpWorkspace)
+    config = WbcConfig(solver=SolverConfig(backend="proxqp"))
+    assert isinstance(LocomotionController(robot, config).wbc.qp, ProxQpWorkspace)

@@ -39,7 +39,7 @@ class WarmStartFails(RecordingQp):
 
     def solve(self, *data: np.ndarray) -> QpResult:
         result = super().solve(*data)
-        return result._replace(status=QpStatus.PROXQP_MAX_ITER_REACHED)
+        return result._replace(status=QpStatus.MAX_ITER_REACHED, detail="PROXQP_MAX_ITER_REACHED")
 
 
 def _robot(torque_scale: float = 1.0) -> RobotModel:
@@ -127,7 +127,8 @@ def test_without_warm_start_a_failed_solve_is_not_retried(stand_command) -> None
     qp = WarmStartFails(config.solver)
     out = WholeBodyController(robot, config, qp=qp).step(q, v, stand_command(model=robot))
     assert qp.calls == ["solve"]
-    assert out.status is WbcStatus.FALLBACK and out.failure_reason == "solver status PROXQP_MAX_ITER_REACHED"
+    assert out.status is WbcStatus.FALLBACK
+    assert out.failure_reason == "solver status max_iter_reached (PROXQP_MAX_ITER_REACHED)"
 
 
 def test_failing_solver_holds_the_previous_torques_damped(stand_command) -> None:
@@ -146,8 +147,8 @@ def test_failing_solver_holds_the_previous_torques_damped(stand_command) -> None
         bad = wbc.step(q, moving, stand_command(model=robot))
         expected = s.fallback_torque_decay * expected - s.fallback_joint_damping * 0.5
         assert bad.status is WbcStatus.FALLBACK and not bad.ok
-        assert bad.failure_reason == "solver status PROXQP_NOT_RUN"
-        assert bad.status_text == "fallback: solver status PROXQP_NOT_RUN"
+        assert bad.failure_reason == "solver status not_run (fault injected)"
+        assert bad.status_text == "fallback: solver status not_run (fault injected)"
         np.testing.assert_allclose(bad.tau, expected, rtol=1e-15)
         assert not bad.v_dot.any() and not bad.foot_forces.any()
     assert wbc.failures == 2
@@ -155,13 +156,17 @@ def test_failing_solver_holds_the_previous_torques_damped(stand_command) -> None
     assert wbc.step(q, v, stand_command(model=robot)).ok
 
 
-def test_infeasible_qp_is_reported_not_raised(stand_command) -> None:
+@pytest.mark.parametrize("backend, reason", [("daqp", "solver status primal_infeasible (daqp exit flag -1)"),
+                                             ("proxqp", "solver status max_iter_reached (PROXQP_MAX_ITER_REACHED)")])
+def test_infeasible_qp_is_reported_not_raised(stand_command, backend, reason) -> None:
     # stance feet that may not push (zero load) and almost no joint torque: the stance feet cannot
     # stay still while the robot falls, so the QP is infeasible
     robot = _robot(torque_scale=1e-3)
     q, v = _state(robot)
-    out = WholeBodyController(robot, WbcConfig()).step(q, v, stand_command(loads=(0.0, 0.0), model=robot))
-    assert out.status is WbcStatus.FALLBACK and out.failure_reason.startswith("solver status PROXQP_")
+    config = WbcConfig(solver=SolverConfig(backend=backend))
+    out = WholeBodyController(robot, config).step(q, v, stand_command(loads=(0.0, 0.0), model=robot))
+    assert out.status is WbcStatus.FALLBACK
+    assert out.failure_reason == reason  # ProxQP stops at its iteration limit on this one
     assert np.all(np.isfinite(out.tau))
 
 

@@ -108,7 +108,7 @@ class TimedColdRetry:
 
     def solve(self, *data: np.ndarray) -> QpResult:
         result = self.inner.solve(*data)
-        return result._replace(status=QpStatus.PROXQP_MAX_ITER_REACHED, iterations=self.WARM[0],
+        return result._replace(status=QpStatus.MAX_ITER_REACHED, iterations=self.WARM[0],
                                solve_time_s=self.WARM[1])
 
     def solve_cold(self) -> QpResult:
