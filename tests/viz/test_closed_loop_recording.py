@@ -1,10 +1,9 @@
 """The recording of a real closed-loop run, read back: 100 Hz CoP / DCM, 10 Hz NMPC series and the push match the
-result; sizes and limits come from the MuJoCo model; recording costs little."""
+result; sizes and limits come from the MuJoCo model (its cost is measured by benchmarks/recording_cost.py)."""
 
 from __future__ import annotations
 
 import dataclasses
-import time
 
 import mujoco
 import numpy as np
@@ -35,10 +34,6 @@ from viz.read import (
     recording_entities,
 )
 from viz_testing import CLOSED_LOOP_DURATION_S, NMPC_PERIOD_S, SERIES_PERIOD_S
-
-MAX_RECORDING_SHARE = 0.1
-"""Recording may cost at most this share of the simulated time (measured: 0.08 s for a 2.5 s run, 3 %)."""
-
 
 @pytest.fixture(scope="module")
 def recording(closed_loop_result, mj_model, tmp_path_factory):
@@ -133,16 +128,6 @@ def test_bad_results_are_refused(closed_loop_result, mj_model, tmp_path):
     without = dataclasses.replace(closed_loop_result, loop=dataclasses.replace(closed_loop_result.loop, series=None))
     with pytest.raises(ValueError, match="record_series"):
         record_closed_loop(without, tmp_path / "none.rrd", mj_model)
-
-
-def test_recording_costs_a_small_share_of_the_run(closed_loop_result, mj_model, tmp_path):
-    record_closed_loop(closed_loop_result, tmp_path / "warm.rrd", mj_model)  # rerun's one-off start-up
-    elapsed = float("inf")
-    for attempt in range(2):  # the faster of two: another worker on the machine may interrupt one
-        start = time.perf_counter()
-        record_closed_loop(closed_loop_result, tmp_path / f"timed{attempt}.rrd", mj_model)
-        elapsed = min(elapsed, time.perf_counter() - start)
-    assert elapsed < MAX_RECORDING_SHARE * CLOSED_LOOP_DURATION_S, f"recording took {elapsed:.2f} s"
 
 
 def test_whole_body_qp_failures_are_marked(closed_loop_result, mj_model, tmp_path):
