@@ -146,7 +146,9 @@ class ProxQpSolver(QpSolver):
 
 
 class QuadprogSolver(QpSolver):
-    """quadprog (Goldfarb-Idnani dual active set). The Cholesky factor of an unchanged Hessian is reused."""
+    """quadprog (Goldfarb-Idnani dual active set). The Cholesky factor of an unchanged Hessian is reused, and so
+    are the row selection of the finite bounds and the buffers of quadprog's constraint matrix (C^T x >= b) while
+    the pattern of finite bounds and the dimensions do not change."""
 
     name = "quadprog"
 
@@ -157,6 +159,26 @@ class QuadprogSolver(QpSolver):
         self._quadprog = quadprog
         self._hessian_id: int | None = None
         self._r_inv: np.ndarray | None = None
+        self._pattern: tuple[bytes, int] | None = None
+        self._rows = np.zeros(0, dtype=np.intp)
+        self._c_rows = np.zeros(0, dtype=np.intp)
+        self._signs = np.zeros(0)
+        self._n_lower = 0
+        self._cmat = np.zeros((0, 0))
+        self._bvec = np.zeros(0)
+
+    def _select_rows(self, finite: np.ndarray, n_eq: int, n_in: int, n: int) -> None:
+        """Rows of [C; C] (lower, upper) with a finite bound, their signs, and quadprog's buffers for them."""
+        key = (finite.tobytes(), n_eq)
+        if key == self._pattern and self._cmat.shape[1] == n:
+            return
+        self._rows = np.flatnonzero(finite)
+        self._c_rows = self._rows % max(n_in, 1)
+        self._signs = np.where(self._rows < n_in, 1.0, -1.0)
+        self._n_lower = int(np.count_nonzero(self._rows < n_in))
+        self._cmat = np.zeros((n_eq + self._rows.size, n))  # C-order (m, n): its transpose is quadprog's (n, m)
+        self._bvec = np.zeros(n_eq + self._rows.size)
+        self._pattern = key
 
     def solve(self, problem: QpProblem) -> QpResult:
         t0 = time.perf_counter()
@@ -166,20 +188,24 @@ class QuadprogSolver(QpSolver):
                 chol = np.linalg.cholesky(problem.H)  # H = L L^T, R = L^T
             except np.linalg.LinAlgError:
                 return self._failure(n, "hessian_not_positive_definite", t0)
-            self._r_inv = np.linalg.inv(chol.T)
+            self._r_inv = np.asfortranarray(np.linalg.inv(chol.T))  # quadprog copies it into Fortran order
             self._hessian_id = problem.hessian_id
-        lo = np.isfinite(problem.l)
-        hi = np.isfinite(problem.u)
-        cmat = np.vstack([problem.A, problem.C[lo], -problem.C[hi]])
-        bvec = np.concatenate([problem.b, problem.l[lo], -problem.u[hi]])
+        n_eq, n_in = problem.A.shape[0], problem.C.shape[0]
+        bounds = np.concatenate((problem.l, problem.u))
+        self._select_rows(np.isfinite(bounds), n_eq, n_in, n)
+        cmat, bvec, n_lo = self._cmat, self._bvec, self._n_lower
+        # rows: A x = b, then C x >= l, then -C x >= -u
+        cmat[:n_eq] = problem.A
+        np.take(problem.C, self._c_rows, axis=0, out=cmat[n_eq:])
+        np.negative(cmat[n_eq + n_lo:], out=cmat[n_eq + n_lo:])
+        bvec[:n_eq] = problem.b
+        np.multiply(bounds[self._rows], self._signs, out=bvec[n_eq:])
         try:
-            out = self._quadprog.solve_qp(
-                self._r_inv, -problem.g, np.ascontiguousarray(cmat.T), bvec, problem.A.shape[0], factorized=True
-            )
+            out = self._quadprog.solve_qp(self._r_inv, -problem.g, cmat.T, bvec, n_eq, factorized=True)
         except ValueError as exc:
             return self._failure(n, f"infeasible: {exc}", t0)
         x = np.asarray(out[0], dtype=float)
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             return self._failure(n, "non_finite", t0)
         return QpResult(x, True, "solved", int(out[3][0]), time.perf_counter() - t0)
 

@@ -46,3 +46,31 @@ def test_proxqp_object_is_reused_and_reinitialised_only_on_new_dimensions() -> N
     # a reused (dual warm-started) object gives the same answer as a fresh one: measured 0, ProxQP eps_abs 1e-9
     p = problem(5, 4)
     np.testing.assert_allclose(solver.solve(p).x, ProxQpSolver(QpSettings()).solve(p).x, rtol=0, atol=1e-9)
+
+
+def _quadprog_reference(problem: QpProblem) -> np.ndarray:
+    """quadprog called directly on the stacked rows [A; C[l finite]; -C[u finite]] (C^T x >= b form)."""
+    import quadprog
+
+    lo, hi = np.isfinite(problem.l), np.isfinite(problem.u)
+    cmat = np.vstack([problem.A, problem.C[lo], -problem.C[hi]])
+    bvec = np.concatenate([problem.b, problem.l[lo], -problem.u[hi]])
+    return quadprog.solve_qp(problem.H, -problem.g, np.ascontiguousarray(cmat.T), bvec, problem.A.shape[0])[0]
+
+
+def test_quadprog_reused_row_selection_follows_the_pattern_of_finite_bounds() -> None:
+    """One solver object over problems whose finite bounds, equality count and size change gives what quadprog
+    gives on the rows stacked afresh (the row selection and buffers are rebuilt when the pattern changes)."""
+    rng = np.random.default_rng(5)
+    solver = QuadprogSolver(QpSettings())
+    for index, (n, n_eq, lower, upper) in enumerate([(5, 1, [-1.0, -np.inf, -1.0], [1.0, 1.0, np.inf]),
+                                  (5, 1, [-1.0, -np.inf, -1.0], [1.0, 1.0, np.inf]),
+                                  (5, 0, [-np.inf, -1.0, -1.0], [1.0, np.inf, 1.0]),
+                                  (6, 2, [-1.0, -1.0, -1.0, -np.inf], [1.0, 1.0, 1.0, 0.5])]):
+        m = rng.normal(size=(n, n))
+        problem = QpProblem(m @ m.T + n * np.eye(n), rng.normal(size=n), rng.normal(size=(n_eq, n)),
+                            0.1 * rng.normal(size=n_eq), rng.normal(size=(len(lower), n)), np.array(lower),
+                            np.array(upper), hessian_id=index)
+        result = solver.solve(problem)
+        assert result.success
+        np.testing.assert_allclose(result.x, _quadprog_reference(problem), rtol=0, atol=1e-12)  # measured 6e-17
