@@ -117,11 +117,13 @@ class QpAssembler:
 
     def _scale_rows(self, sl: slice) -> None:
         """Scaled copy (C D, rows divided by their infinity norm) of the inequality rows ``sl``."""
-        c_d = self._c[sl] * self._var_scale
-        norm = np.max(np.abs(c_d), axis=1)
+        c_d = self._c_scaled[sl]
+        np.multiply(self._c[sl], self._var_scale, out=c_d)
+        norm = np.abs(c_d).max(axis=1)
         norm[norm == 0.0] = 1.0
-        self._c_inv_norm[sl] = 1.0 / norm
-        self._c_scaled[sl] = c_d * self._c_inv_norm[sl, None]
+        inv_norm = self._c_inv_norm[sl]
+        np.divide(1.0, norm, out=inv_norm)
+        np.multiply(c_d, inv_norm[:, None], out=c_d)
 
     def step_problem(self, x0: np.ndarray, gradient: np.ndarray) -> QpProblem:
         """Scaled QP for the SQP step at iterate x0 (``gradient`` = H x0 + h of the cost), after the row assembly.

@@ -31,7 +31,6 @@ class CopConstraint(ConstraintFamily):
     def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
         super().__init__(layout, prediction, config)
         n = layout.horizon_steps
-        nf = layout.num_future_steps
         nt = layout.size
         self._jac = np.zeros((4 * n, nt))
         eye = np.eye(n)
@@ -47,37 +46,36 @@ class CopConstraint(ConstraintFamily):
         self._kx, self._ky = kx, ky
         self._bounds = np.array([self._pxmax, self._pxmin, self._pymax, self._pymin])[:, None]
         self._sign = np.array([1.0, -1.0, 1.0, -1.0])[:, None]
-        # flat indices of the iterate-dependent Jacobian entries, in the order values are produced below
-        rows4 = np.arange(4 * n).reshape(4, n)  # row blocks: x upper, x lower, y upper, y lower
-
-        def block(per_block_cols: list[slice]) -> np.ndarray:
-            out = []
-            for r, cs in zip(rows4, per_block_cols):
-                cidx = np.arange(cs.start, cs.stop)
-                out.append((r[:, None] * nt + cidx[None, :]).ravel())
-            return np.concatenate(out)
-
-        own = [layout.acc(0), layout.acc(0), layout.acc(1), layout.acc(1)]
-        vert = [layout.acc(2)] * 4
-        horiz = [layout.step(0), layout.step(0), layout.step(1), layout.step(1)]
-        height = [layout.step(2)] * 4
+        self._sign_pair = np.array([1.0, -1.0])[:, None, None]  # (upper, lower) rows of one axis
+        #: moment arms of the body angles in m_x, m_y: (I_y / m) theta_pitch_dd, -(I_x / m) theta_roll_dd
+        self._angle_gain = np.array([[ky], [-kx]])
+        self._angle_rows = np.array([4, 3])  # pitch enters the x rows, roll the y rows
         s0 = layout.slacks.start
-        slack_cols = np.array([s0 + 1, s0 + 0, s0 + 3, s0 + 2])  # xu, xl, yu, yl
-        self._flat = np.concatenate(
-            [block(own), block(vert), block(horiz), block(height), (rows4 * nt + slack_cols[:, None]).ravel()]
-        )
-        self._diag = np.arange(n)
-        self._nf = nf
-        self._jac_flat = self._jac.reshape(-1)  # view
-        sizes = [4 * n * n, 4 * n * n, 4 * n * nf, 4 * n * nf, 4 * n]
-        self._vals = np.zeros(sum(sizes))
-        offs = np.cumsum([0] + sizes)
-        self._v_own = self._vals[offs[0] : offs[1]].reshape(4, n, n)
-        self._v_vert = self._vals[offs[1] : offs[2]].reshape(4, n, n)
-        self._v_horiz = self._vals[offs[2] : offs[3]].reshape(4, n, nf)
-        self._v_height = self._vals[offs[3] : offs[4]].reshape(4, n, nf)
-        self._v_slack = self._vals[offs[4] : offs[5]].reshape(4, n)
-        self._neg_sign = -self._sign
+        self._slack_cols = np.array([s0 + 1, s0 + 0, s0 + 3, s0 + 2])  # xu, xl, yu, yl: the slack of each row block
+        self._lower = np.full(4 * n, -np.inf)
+        self._lower.setflags(write=False)
+        self._views(layout)
+
+    def _views(self, layout: DecisionLayout) -> None:
+        """Views of the iterate-dependent Jacobian entries, written in place by :meth:`_evaluate`.
+
+        ``blocks[axis, side]`` are the rows of one axis (x, y) and side (upper, lower), N_h each."""
+        n = layout.horizon_steps
+        nt = layout.size
+        blocks = self._jac.reshape(2, 2, n, nt)
+        self._own = (blocks[0, :, :, layout.acc(0)], blocks[1, :, :, layout.acc(1)])  # d/d(c_x_dd), d/d(c_y_dd)
+        self._vert = blocks[:, :, :, layout.acc(2)]  # d/d(c_z_dd)
+        c0 = layout.acc(2).start
+        self._vert_diag = self._jac.reshape(4, n * nt)[:, c0 :: nt + 1][:, :n]  # entries (i, c_z_dd(i)) of each block
+        self._horiz = (blocks[0, :, :, layout.step(0)], blocks[1, :, :, layout.step(1)])  # d/d(d_x), d/d(d_y)
+        self._height = blocks[:, :, :, layout.step(2)]  # d/d(d_z)
+        rows = np.arange(4 * n).reshape(4, n)
+        self._slack_flat = (rows * nt + self._slack_cols[:, None]).ravel()  # entries (i, xi of the block)
+        self._base = np.zeros((n, n))  # (g + c_z_dd) P_pu - diag(c_z - d_z): d/d(c_dd) of an upper row
+        self._base_diag = self._base.reshape(-1)[:: n + 1]
+        self._slack_vals = np.zeros((4, n))
+        self._vert_sign = -self._sign.reshape(2, 2, 1, 1)[:1]  # d/d(c_z_dd) of -e c_dd: -c_dd P_pu, upper rows
+        self._height_sign = self._sign.reshape(2, 2, 1, 1)[:1]  # d/d(d_z) of -e c_dd: +c_dd E_c, upper rows
 
     @property
     def num_rows(self) -> int:
@@ -88,53 +86,39 @@ class CopConstraint(ConstraintFamily):
         return True
 
     def _evaluate(self, data: UpdateData, x: np.ndarray, with_jacobian: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        lay = self.layout
-        n = lay.horizon_steps
-        nf = self._nf
+        n = self.layout.horizon_steps
+        nf = self.layout.num_future_steps
         p = self.prediction
         ec = data.schedule.E_c
         acc = x[: 5 * n].reshape(5, n)
         steps = x[5 * n : 5 * n + 3 * nf].reshape(3, nf)
-        xl, xu, yl, yu = x[lay.slacks]
         pos = p.pps @ data.x_hat[:3].T + p.ppu @ acc[:3].T  # (N, 3): c_x, c_y, c_z
-        sup = ec @ steps.T  # (N, 3): support of each sample (current support = origin)
-        ax, ay, az = acc[0], acc[1], acc[2]
-        w = self.config.gravity + az
-        e = pos[:, 2] - sup[:, 2]
-        rx = pos[:, 0] - sup[:, 0]
-        ry = pos[:, 1] - sup[:, 1]
-        # u for the four row blocks: x upper, x lower, y upper, y lower
+        rel = (pos - ec @ steps.T).T  # (3, N): CoM minus the support of each sample (current support = origin)
+        w = self.config.gravity + acc[2]
+        e = rel[2]
+        acc_xy = acc[:2]
+        # u = c - d - (p_bound + xi) for the four row blocks: x upper, x lower, y upper, y lower
         bounds = self._bounds if data.cop_bounds is None else data.cop_bounds
-        u = np.stack([rx - xu, rx - xl, ry - yu, ry - yl]) - bounds
-        m = np.stack([e * ax + self._ky * acc[4], e * ay - self._kx * acc[3]])
+        u = rel[[0, 0, 1, 1]] - x[self._slack_cols][:, None] - bounds
+        m = e * acc_xy + self._angle_gain * acc[self._angle_rows]  # (2, N): m_x, m_y
         value = (self._sign * (u * w - m[[0, 0, 1, 1]])).ravel()
         if not with_jacobian:
             return value, None
         ppu = p.ppu
-        d = self._diag
-        own, vert, horiz, height = self._v_own, self._v_vert, self._v_horiz, self._v_height
-        np.multiply(w[:, None], ppu, out=own[0])
-        own[0, d, d] -= e  # d/d(c_dd) of u w - e c_dd
-        np.negative(own[0], out=own[1])
-        own[2] = own[0]
-        own[3] = own[1]
-        np.multiply(ax[:, None], ppu, out=vert[1])
-        np.negative(vert[1], out=vert[0])
-        np.multiply(ay[:, None], ppu, out=vert[3])
-        np.negative(vert[3], out=vert[2])
-        vert[:, d, d] += self._sign * u  # d(u w)/d(c_z_dd) = u on the diagonal
-        np.multiply(w[:, None], ec, out=horiz[1])
-        np.negative(horiz[1], out=horiz[0])
-        horiz[2] = horiz[0]
-        horiz[3] = horiz[1]
-        np.multiply(ax[:, None], ec, out=height[0])
-        np.negative(height[0], out=height[1])
-        np.multiply(ay[:, None], ec, out=height[2])
-        np.negative(height[2], out=height[3])
-        np.multiply(self._neg_sign, w, out=self._v_slack)
-        jac = self._jac
-        self._jac_flat[self._flat] = self._vals
-        return value, jac
+        base = self._base
+        np.multiply(w[:, None], ppu, out=base)
+        np.subtract(self._base_diag, e, out=self._base_diag)  # d/d(c_dd) of u w - e c_dd
+        for own in self._own:  # upper rows +base, lower rows -base
+            np.multiply(self._sign_pair, base, out=own)
+        np.multiply(self._vert_sign, (acc_xy[:, :, None] * ppu)[:, None], out=self._vert)
+        np.add(self._vert_diag, self._sign * u, out=self._vert_diag)  # d(u w)/d(c_z_dd) = u on the diagonal
+        w_ec = w[:, None] * ec
+        for horiz in self._horiz:  # d(u w)/d(d) = -w E_c on the upper rows
+            np.multiply(-self._sign_pair, w_ec, out=horiz)
+        np.multiply(self._height_sign, (acc_xy[:, :, None] * ec)[:, None], out=self._height)
+        np.multiply(-self._sign, w, out=self._slack_vals)
+        self._jac.put(self._slack_flat, self._slack_vals)
+        return value, self._jac
 
     def value(self, data: UpdateData, x: np.ndarray) -> np.ndarray:
         """g(X) (4 N_h,), the exact (nonlinear) constraint value; feasible where <= 0."""
@@ -148,4 +132,4 @@ class CopConstraint(ConstraintFamily):
         value, jac = self._evaluate(data, x0, with_jacobian=True)
         assert jac is not None
         upper = jac @ x0 - value
-        return jac, np.full(value.size, -np.inf), upper
+        return jac, self._lower, upper

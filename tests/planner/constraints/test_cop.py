@@ -128,3 +128,31 @@ def test_cop_jacobian_matches_finite_differences_on_another_layout() -> None:
         np.testing.assert_allclose(jac, _central_difference_jacobian(fam, data, x), rtol=0, atol=5e-9)  # 1.2e-9
         c, _, upper = fam.rows(data, x)
         np.testing.assert_allclose(c @ x - upper, fam.value(data, x), rtol=0, atol=5e-15)  # measured 8.9e-16
+
+
+def test_cop_rows_with_a_per_sample_region_match_eq1_and_finite_differences(setup) -> None:
+    """A per-sample CoP region (double support, ``UpdateData.cop_bounds``): the value against eq. (1) with each
+    sample's bounds, the Jacobian (whose c_z_dd diagonal carries the bounds) against central differences."""
+    from dataclasses import replace
+
+    nmpc, data, fam = setup
+    cfg, lay, p = nmpc.config, nmpc.layout, nmpc.prediction
+    rng = np.random.default_rng(13)
+    n = lay.horizon_steps
+    bounds = np.vstack([0.1 + 0.05 * rng.random(n), -0.1 - 0.05 * rng.random(n),
+                        0.05 + 0.05 * rng.random(n), -0.05 - 0.05 * rng.random(n)])
+    data = replace(data, cop_bounds=bounds)
+    x = _random_iterate(nmpc, rng)
+    acc = x[lay.all_acc].reshape(5, -1)
+    pos = p.pps @ data.x_hat.T + p.ppu @ acc.T
+    support = data.schedule.E_c @ x[lay.all_steps].reshape(3, -1).T
+    pc = cop(pos[:, :3], acc[:3].T, acc[3:].T, support[:, 2], mass=cfg.mass, inertia_x=cfg.inertia_x,
+             inertia_y=cfg.inertia_y, gravity=cfg.gravity)
+    rel = pc - support[:, :2]
+    xl, xu, yl, yu = x[lay.slacks]
+    normal = cfg.gravity + acc[2]
+    expected = np.concatenate([(rel[:, 0] - bounds[0] - xu) * normal, (bounds[1] + xl - rel[:, 0]) * normal,
+                               (rel[:, 1] - bounds[2] - yu) * normal, (bounds[3] + yl - rel[:, 1]) * normal])
+    np.testing.assert_allclose(fam.value(data, x), expected, rtol=0, atol=1e-14)  # measured 8.9e-16
+    np.testing.assert_allclose(fam.jacobian(data, x), _central_difference_jacobian(fam, data, x), rtol=0,
+                               atol=5e-9)  # measured 7.6e-10 (central differences, h = 1e-6)
