@@ -183,7 +183,7 @@ class GaitSchedule:
             vals = np.array([float(self.terrain_heights(int(k))) for k in j_arr.ravel()]).reshape(j_arr.shape)
         else:
             terrain = self._terrain  # type: ignore[attr-defined]
-            vals = terrain[np.clip(j_arr, 0, terrain.size - 1)]
+            vals = terrain[np.minimum(np.maximum(j_arr, 0), terrain.size - 1)]
         return float(vals) if vals.ndim == 0 else vals
 
     def com_height(self, t: float | np.ndarray, default: float) -> float | np.ndarray:
@@ -339,13 +339,17 @@ def _blend_handover(E_c: np.ndarray, gait: GaitSchedule, current: int, sample_ti
                     step_offset: np.ndarray, foot: np.ndarray, handover_s: float) -> None:
     """Blend the rows of E_c in each future step's double support between the previous foot and the new one
     (in place; the current foot is the origin, so its share needs no column)."""
-    for i in np.flatnonzero((foot > 0) & (step_offset == foot)):
-        k = int(foot[i])
-        share = float(handover_weights(sample_times[i] - gait.step_start_time(current + k), handover_s))
-        if share < 1.0:
-            E_c[i, k - 1] = share
-            if k >= 2:
-                E_c[i, k - 2] = 1.0 - share
+    rows = np.flatnonzero((foot > 0) & (step_offset == foot))
+    if rows.size == 0:
+        return
+    k = foot[rows]  # future step of each sample, 1..N_f
+    starts = np.array([gait.step_start_time(current + j) for j in range(1, int(k.max()) + 1)])  # per step
+    share = handover_weights(sample_times[rows] - starts[k - 1], handover_s)
+    blended = share < 1.0
+    rows, k, share = rows[blended], k[blended], share[blended]
+    E_c[rows, k - 1] = share
+    previous = k >= 2
+    E_c[rows[previous], k[previous] - 2] = 1.0 - share[previous]
 
 
 def lip_reference(

@@ -110,3 +110,28 @@ def test_the_double_support_hand_over_blends_the_support():
     np.testing.assert_allclose(sched.E_c[4:, 0], 1.0)
     np.testing.assert_array_equal(instant.E_c[3:, 0], 1.0)
     np.testing.assert_array_equal(sched.E_c[:3], instant.E_c[:3])  # the current step is untouched
+
+
+def test_the_hand_over_of_every_future_step_matches_a_per_sample_computation():
+    """Short steps, so the horizon holds the double support of two future steps: each sample's row of E_c against
+    the share written out sample by sample (new foot smoothstep, previous future foot the rest)."""
+    gait = GaitSchedule(step_period=0.4, start_time=0.0).with_step_timing(4, 1.95, 0.45)
+    handover, dt, n, nf = 0.16, 0.05, 20, 2
+    sched = horizon_schedule(gait, 1.72, 4, "left", 0.0, dt, n, nf, 0.47, handover_s=handover)
+    blended = 0
+    for i in range(n):
+        t = 1.72 + (i + 1) * dt
+        offset = int(gait.step_index(t - 0.5 * dt)) - 4
+        expected = np.zeros(nf)
+        if offset >= 1:
+            foot = min(offset, nf)
+            expected[foot - 1] = 1.0
+            x = min(max((t - gait.step_start_time(4 + foot)) / handover, 0.0), 1.0)
+            share = x * x * (3.0 - 2.0 * x)
+            if offset == foot and share < 1.0:
+                blended += 1
+                expected[foot - 1] = share
+                if foot >= 2:
+                    expected[foot - 2] = 1.0 - share
+        np.testing.assert_array_equal(sched.E_c[i], expected)
+    assert blended == 4  # two samples in the double support of step 5, two in that of step 6
