@@ -60,6 +60,10 @@ class QpAssembler:
         self._hessian_token = next(_HESSIAN_TOKENS)
         self._eq_slices = _row_slices(self.equalities)
         self._in_slices = _row_slices(self.inequalities)
+        self._eq_rows = list(zip(self.equalities, self._eq_slices))
+        in_rows = list(zip(self.inequalities, self._in_slices))
+        self._iterate_in_rows = [(fam, sl) for fam, sl in in_rows if fam.depends_on_iterate]
+        self._constant_in_rows = [(fam, sl) for fam, sl in in_rows if not fam.depends_on_iterate]
         relax = [sl for fam, sl in zip(self.inequalities, self._in_slices) if isinstance(fam, relaxable)]
         self._relaxable_rows = np.concatenate([np.arange(sl.start, sl.stop) for sl in relax]) if relax else None
         self._n_eq = sum(f.num_rows for f in self.equalities)
@@ -67,8 +71,8 @@ class QpAssembler:
         self._a = np.zeros((self._n_eq, nt))
         self._b = np.zeros(self._n_eq)
         self._c = np.zeros((self._n_in, nt))
-        self._l = np.zeros(self._n_in)
-        self._u = np.zeros(self._n_in)
+        self._bounds = np.zeros((2, self._n_in))  # lower, upper
+        self._l, self._u = self._bounds
         self._c_scaled = np.zeros((self._n_in, nt))
         self._c_inv_norm = np.ones(self._n_in)
         self._a_scaled = np.zeros((self._n_eq, nt))
@@ -82,21 +86,20 @@ class QpAssembler:
 
     def assemble_constant_rows(self, data: UpdateData, x0: np.ndarray) -> None:
         """Rows that stay fixed during the SQP loop of this update (matrices copied once if constant)."""
-        for fam, sl in zip(self.equalities, self._eq_slices):
+        ready = self._constant_rows_ready
+        for fam, sl in self._eq_rows:
             c, lo, _ = fam.rows(data, x0)
-            if not (fam.constant_matrix and self._constant_rows_ready):
+            if not (ready and fam.constant_matrix):
                 self._a[sl] = c
             self._b[sl] = lo
-        for fam, sl in zip(self.inequalities, self._in_slices):
-            if fam.depends_on_iterate:
-                continue
+        for fam, sl in self._constant_in_rows:
             c, lo, hi = fam.rows(data, x0)
-            if not (fam.constant_matrix and self._constant_rows_ready):
+            if not (ready and fam.constant_matrix):
                 self._c[sl] = c
                 self._scale_rows(sl)
             self._l[sl] = lo
             self._u[sl] = hi
-        if not self._constant_rows_ready:
+        if not ready:
             a_d = self._a * self._var_scale
             norm = np.max(np.abs(a_d), axis=1) if self._n_eq else np.ones(0)
             norm[norm == 0.0] = 1.0
@@ -106,9 +109,7 @@ class QpAssembler:
 
     def assemble_iterate_rows(self, data: UpdateData, x0: np.ndarray) -> None:
         """Rows linearised at the iterate x0 (the CoP rows (17))."""
-        for fam, sl in zip(self.inequalities, self._in_slices):
-            if not fam.depends_on_iterate:
-                continue
+        for fam, sl in self._iterate_in_rows:
             c, lo, hi = fam.rows(data, x0)
             self._c[sl] = c
             self._l[sl] = lo
@@ -130,15 +131,14 @@ class QpAssembler:
 
         The unknown is Y with Delta X = D Y; :meth:`unscale` maps the QP solution back to Delta X.
         """
-        cx0 = self._c @ x0
-        inv_c = self._c_inv_norm
+        lower, upper = (self._bounds - self._c @ x0) * self._c_inv_norm
         if self._n_eq:
             b_s = (self._b - self._a @ x0) * self._a_inv_norm
         else:
             b_s = self._b
         return QpProblem(
             H=self._hessian_scaled, g=gradient * self._var_scale, A=self._a_scaled, b=b_s, C=self._c_scaled,
-            l=(self._l - cx0) * inv_c, u=(self._u - cx0) * inv_c, hessian_id=self._hessian_token,
+            l=lower, u=upper, hessian_id=self._hessian_token,
         )
 
     def relaxed(self, problem: QpProblem) -> QpProblem:

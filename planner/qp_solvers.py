@@ -34,10 +34,10 @@ class QpProblem:
         """Largest violation of the equality and inequality rows at x (0 when feasible)."""
         viol = 0.0
         if self.A.shape[0]:
-            viol = float(np.max(np.abs(self.A @ x - self.b)))
+            viol = float(np.abs(self.A @ x - self.b).max())
         if self.C.shape[0]:
             cx = self.C @ x
-            viol = max(viol, float(np.max(np.maximum(self.l - cx, 0.0))), float(np.max(np.maximum(cx - self.u, 0.0))))
+            viol = max(viol, float((self.l - cx).max()), float((cx - self.u).max()))  # viol >= 0 bounds them below
         return viol
 
 
