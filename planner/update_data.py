@@ -30,6 +30,11 @@ class UpdateDataBuilder:
         self.gait = gait
         self.layout = layout
         self.prediction = prediction
+        (px_min, px_max), (py_min, py_max) = config.effective_cop_bounds
+        #: (4, N_h) the single-support CoP region of every sample (x upper, x lower, y upper, y lower) [m]
+        self._single_support_bounds = np.repeat(np.array([[px_max], [px_min], [py_max], [py_min]]),
+                                                layout.horizon_steps, axis=1)
+        self._single_support_bounds.setflags(write=False)
 
     def build(self, state: NmpcState, warm: WarmStart, gait: GaitSchedule | None = None) -> UpdateData:
         """Re-based problem data (references, mapping, bounds) for ``state`` with ``gait`` (default the
@@ -99,8 +104,8 @@ class UpdateDataBuilder:
         """
         if state.trailing_foot_pos is None:
             return None
-        (px_min, px_max), (py_min, py_max) = self.config.effective_cop_bounds
-        bounds = np.repeat(np.array([[px_max], [px_min], [py_max], [py_min]]), self.layout.horizon_steps, axis=1)
+        bounds = self._single_support_bounds.copy()
+        px_max, px_min, py_max, py_min = bounds[:, 0].tolist()
         liftoff = gait.liftoff_time(gait.step_index(state.time))
         in_double_support = (sched.sample_times < liftoff - 1e-9) & (sched.e_c > 0.0)
         offset = state.trailing_foot_pos[:2] - origin[:2]

@@ -3,6 +3,8 @@ vertical acceleration, body angles, flywheel torques, and the slack signs of (9)
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 from ..config import NmpcConfig
@@ -33,19 +35,23 @@ class FootstepRangeConstraint(ConstraintFamily):
         self._c[:nf, layout.step(0)] = diff
         self._c[nf:, layout.step(1)] = diff
         self._c.setflags(write=False)
+        self._bounds_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
     @property
     def num_rows(self) -> int:
         return 2 * self.layout.num_future_steps
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        prev_left = data.schedule.step_sides_left[: self.layout.num_future_steps]
+        return (self._c,) + _cached_bounds(self._bounds_cache, prev_left, self._bounds)
+
+    def _bounds(self, prev_left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         nf = self.layout.num_future_steps
         lim = self.config.limits
-        prev_left = data.schedule.step_sides_left[:nf]
         w_min, w_max = lim.step_width_range
         lower = np.concatenate([np.full(nf, lim.step_x_range[0]), np.where(prev_left, -w_max, w_min)])
         upper = np.concatenate([np.full(nf, lim.step_x_range[1]), np.where(prev_left, -w_min, w_max)])
-        return self._c, lower, upper
+        return lower, upper
 
 
 class FootstepRateConstraint(ConstraintFamily):
@@ -112,6 +118,26 @@ class VerticalAccelerationConstraint(ConstraintFamily):
         return self._c, self._lower, self._upper
 
 
+_MAX_CACHED_PATTERNS = 256
+"""Side patterns a bounds cache keeps before it starts afresh (a run sees a few dozen)."""
+
+
+def _cached_bounds(cache: dict[bytes, tuple[np.ndarray, np.ndarray]], pattern: np.ndarray,
+                   build: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Read-only (lower, upper) of a family whose bounds depend only on a side pattern (the support feet), built
+    once per pattern: a horizon sees a handful of them."""
+    key = pattern.tobytes()
+    bounds = cache.get(key)
+    if bounds is None:
+        if len(cache) >= _MAX_CACHED_PATTERNS:
+            cache.clear()
+        bounds = build(pattern)
+        for b in bounds:
+            b.setflags(write=False)
+        cache[key] = bounds
+    return bounds
+
+
 def side_bounds(bounds: tuple[float, float], left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Bounds given for the left support foot, mirrored (-max, -min) on the right foot."""
     lo, hi = bounds
@@ -142,21 +168,26 @@ class BodyAngleConstraint(ConstraintFamily):
         self._c[: 2 * n, layout.acc(3)] = rows
         self._c[2 * n :, layout.acc(4)] = rows
         self._c.setflags(write=False)
+        self._bounds_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
     @property
     def num_rows(self) -> int:
         return 4 * self.layout.horizon_steps
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        lower, upper = _cached_bounds(self._bounds_cache, data.schedule.sample_left, self._bounds)
+        free = np.concatenate([self._pps_all @ data.x_hat[3], self._pps_all @ data.x_hat[4]])  # roll, pitch
+        return self._c, lower - free, upper - free
+
+    def _bounds(self, sample_left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Angle bounds of the rows before the free response is subtracted."""
         lim = self.config.limits
-        left = data.schedule.sample_left
-        left2 = np.concatenate([left, left])  # a midpoint belongs to the interval of its sample
-        roll_lo, roll_hi = side_bounds(lim.roll_range, left2)
-        free_r = self._pps_all @ data.x_hat[3]
-        free_p = self._pps_all @ data.x_hat[4]
-        lower = np.concatenate([roll_lo - free_r, lim.pitch_range[0] - free_p])
-        upper = np.concatenate([roll_hi - free_r, lim.pitch_range[1] - free_p])
-        return self._c, lower, upper
+        n2 = 2 * self.layout.horizon_steps
+        roll_lo, roll_hi = side_bounds(lim.roll_range, np.concatenate([sample_left, sample_left]))  # a midpoint
+        # belongs to the interval of its sample
+        lower = np.concatenate([roll_lo, np.full(n2, float(lim.pitch_range[0]))])
+        upper = np.concatenate([roll_hi, np.full(n2, float(lim.pitch_range[1]))])
+        return lower, upper
 
 
 class FlywheelTorqueConstraint(ConstraintFamily):
@@ -169,19 +200,23 @@ class FlywheelTorqueConstraint(ConstraintFamily):
         self._c[:n, layout.acc(3)] = np.eye(n)
         self._c[n:, layout.acc(4)] = np.eye(n)
         self._c.setflags(write=False)
+        self._bounds_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
     @property
     def num_rows(self) -> int:
         return 2 * self.layout.horizon_steps
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        return (self._c,) + _cached_bounds(self._bounds_cache, data.schedule.sample_left, self._bounds)
+
+    def _bounds(self, sample_left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lim = self.config.limits
         n = self.layout.horizon_steps
-        roll_lo, roll_hi = side_bounds(lim.roll_torque_range, data.schedule.sample_left)
+        roll_lo, roll_hi = side_bounds(lim.roll_torque_range, sample_left)
         ix, iy = self.config.inertia_x, self.config.inertia_y
         lower = np.concatenate([roll_lo / ix, np.full(n, lim.pitch_torque_range[0] / iy)])
         upper = np.concatenate([roll_hi / ix, np.full(n, lim.pitch_torque_range[1] / iy)])
-        return self._c, lower, upper
+        return lower, upper
 
 
 class SlackSignConstraint(ConstraintFamily):

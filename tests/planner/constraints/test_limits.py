@@ -3,10 +3,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from planner import DYNAMIC_FINITE_FEET, GaitSchedule, Nmpc, NmpcConfig, NmpcLimits, NmpcStatus, Plan
+from planner.constraints import BodyAngleConstraint, FlywheelTorqueConstraint, FootstepRangeConstraint
 
 from planner_testing import limit_violations, walking_state
 
@@ -128,3 +131,31 @@ def test_roll_angle_bound_depends_on_the_support_side() -> None:
     assert np.max(mid) <= 0.05 + 5e-16  # measured excess 0 to 1e-17 rad (one ulp, by machine)
     _, mirror = _hip_plan(limits, "right", 0.4)
     np.testing.assert_allclose(mirror.theta[:, 0], -roll, rtol=0, atol=1e-14)  # measured 2.5e-15 rad
+
+
+def test_side_dependent_bounds_are_those_of_each_samples_foot_whatever_came_before() -> None:
+    """The footstep-range, flywheel-torque and body-angle bounds (kept per pattern of support sides) against the
+    side bounds written out sample by sample, over updates whose patterns alternate and repeat."""
+    limits = NmpcLimits(roll_torque_range=(-2.0, 4.0), roll_range=(-0.1, 0.3), step_width_range=(0.1, 0.3))
+    cfg = NmpcConfig(limits=limits)
+    nmpc = Nmpc(cfg, GaitSchedule(), solver="quadprog")
+    families = {type(f): f for f in nmpc.inequalities}
+    data = nmpc.build_data(walking_state(cfg, nmpc.gait, time=0.2))
+    n, nf = cfg.horizon_steps, cfg.num_future_steps
+    rng = np.random.default_rng(8)
+    patterns = [np.arange(n) < 6, np.arange(n) >= 6, np.arange(n) < 6, np.ones(n, bool), np.arange(n) >= 6]
+    for left in patterns:
+        sides = np.array([left[0], not left[0], left[0]])
+        x_hat = rng.normal(size=(5, 2))
+        d = replace(data, x_hat=x_hat, schedule=replace(data.schedule, sample_left=left, step_sides_left=sides))
+        _, lo, hi = families[FlywheelTorqueConstraint].rows(d, np.zeros(nmpc.layout.size))
+        tau_lo, tau_hi = np.where(left, -2.0, -4.0), np.where(left, 4.0, 2.0)
+        np.testing.assert_allclose(lo[:n] * cfg.inertia_x, tau_lo, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(hi[:n] * cfg.inertia_x, tau_hi, rtol=0, atol=1e-14)
+        _, lo, hi = families[BodyAngleConstraint].rows(d, np.zeros(nmpc.layout.size))
+        free = families[BodyAngleConstraint]._pps_all @ x_hat[3]
+        np.testing.assert_allclose(lo[: 2 * n] + free, np.tile(np.where(left, -0.1, -0.3), 2), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(hi[: 2 * n] + free, np.tile(np.where(left, 0.3, 0.1), 2), rtol=0, atol=1e-15)
+        _, lo, hi = families[FootstepRangeConstraint].rows(d, np.zeros(nmpc.layout.size))
+        np.testing.assert_array_equal(lo[nf:], np.where(sides[:nf], -0.3, 0.1))  # the foot before each step
+        np.testing.assert_array_equal(hi[nf:], np.where(sides[:nf], -0.1, 0.3))
