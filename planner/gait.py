@@ -375,11 +375,11 @@ def lip_reference(
         raise ValueError(f"lip_reference needs {n_steps + 1} footholds, got {footholds_xy.shape[0]}")
     f = footholds_xy[: n_steps + 1]
     mids = 0.5 * (f[:-1] + f[1:])  # end point of each step o = 0..n_steps-1
-    starts = np.vstack([com_xy[None, :], mids[:-1]])
+    starts = np.concatenate((com_xy[None, :], mids[:-1]))
     durations = schedule.step_durations[:n_steps].copy()
     durations[0] = max(schedule.time_remaining, dt * _TIME_TOLERANCE)
     later = durations[1:-1]
-    if later.size and np.all(later == later[0]):  # k T, as the fixed timing always computed it
+    if later.size and (later == later[0]).all():  # k T, as the fixed timing always computed it
         elapsed = later[0] * np.arange(n_steps - 1)
     else:
         elapsed = np.concatenate([[0.0], np.cumsum(later)])
