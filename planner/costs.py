@@ -82,7 +82,7 @@ class PositionTrackingCost(CostTerm):
 
     def constant(self, data: UpdateData) -> float:
         residual = self.prediction.pps @ data.x_hat.T - data.refs.T
-        return float(0.5 * np.sum(self.weights * residual * residual))
+        return float(0.5 * (self.weights * residual * residual).sum())
 
 
 class VelocityRegularisationCost(CostTerm):
@@ -108,7 +108,7 @@ class VelocityRegularisationCost(CostTerm):
 
     def constant(self, data: UpdateData) -> float:
         velocity = self.prediction.pvs @ data.x_hat.T
-        return float(0.5 * np.sum(self.weights * velocity * velocity))
+        return float(0.5 * (self.weights * velocity * velocity).sum())
 
 
 class AccelerationRegularisationCost(CostTerm):
@@ -145,7 +145,7 @@ class FootstepTrackingCost(CostTerm):
         return g
 
     def constant(self, data: UpdateData) -> float:
-        return float(0.5 * np.sum(self.weights * data.step_ref * data.step_ref))
+        return float(0.5 * (self.weights * data.step_ref * data.step_ref).sum())
 
 
 class SlackCost(CostTerm):

@@ -331,7 +331,7 @@ def horizon_schedule(
 def handover_weights(elapsed_s: np.ndarray, handover_s: float) -> np.ndarray:
     """Share of the support on the new foot ``elapsed_s`` [s] into a double support of ``handover_s`` [s]: the
     smoothstep 3x^2 - 2x^3 of the controller's load ramp."""
-    x = np.clip(np.asarray(elapsed_s, dtype=float) / handover_s, 0.0, 1.0)
+    x = np.minimum(np.maximum(np.asarray(elapsed_s, dtype=float) / handover_s, 0.0), 1.0)  # np.clip, faster
     return x * x * (3.0 - 2.0 * x)
 
 

@@ -65,9 +65,17 @@ class PredictionMatrices:
 
     def dcm_rows_at(self, tau: float, omega0: float) -> tuple[np.ndarray, np.ndarray]:
         """Rows (state (2,), input (N_h,)) of the DCM x + x_dot / omega0 at time ``tau`` (see :meth:`rows_at`):
-        dcm = state @ x_hat + input @ x_dd for one channel."""
+        dcm = state @ x_hat + input @ x_dd for one channel. Read-only; the last ones are kept (an update asks for
+        them twice: the DCM constraint (10) and the plan's final DCM offset)."""
+        last = self.__dict__.get("_last_dcm_rows")
+        if last is not None and last[0] == (tau, omega0):
+            return last[1]
         pps, ppu, pvs, pvu = self.rows_at(tau)
-        return pps + pvs / omega0, ppu + pvu / omega0
+        rows = (pps + pvs / omega0, ppu + pvu / omega0)
+        for row in rows:
+            row.setflags(write=False)
+        object.__setattr__(self, "_last_dcm_rows", ((tau, omega0), rows))  # a cache, not a field: frozen holds
+        return rows
 
 
 def prediction_matrices(dt: float, horizon_steps: int) -> PredictionMatrices:

@@ -57,3 +57,22 @@ def test_rows_between_samples_integrate_the_piecewise_constant_accelerations() -
         np.testing.assert_allclose([pps @ x0 + ppu @ u, pvs @ x0 + pvu @ u], [pos, vel], rtol=0, atol=1e-11)
     with pytest.raises(ValueError, match="tau"):
         p.rows_at(0.0)
+
+
+def test_dcm_rows_kept_from_the_last_call_are_those_of_the_times_asked() -> None:
+    """dcm_rows_at keeps its last rows: alternating times and frequencies give each one's own rows (against the
+    DCM of a double integrator driven through the horizon), read-only."""
+    dt, n = 0.1, 10
+    p = prediction_matrices(dt, n)
+    rng = np.random.default_rng(4)
+    x_hat, x_dd = rng.normal(size=2), rng.normal(size=n)
+    for tau, omega0 in [(0.35, 4.5), (0.35, 4.5), (0.8, 4.5), (0.35, 3.0), (0.35, 4.5)]:
+        state_row, input_row = p.dcm_rows_at(tau, omega0)
+        j = int(np.ceil(tau / dt)) - 1  # interval containing tau
+        pos, vel = x_hat
+        for i in range(j):  # exact integration of the piecewise-constant accelerations up to the interval
+            pos, vel = pos + vel * dt + 0.5 * x_dd[i] * dt * dt, vel + x_dd[i] * dt
+        s = tau - j * dt
+        pos, vel = pos + vel * s + 0.5 * x_dd[j] * s * s, vel + x_dd[j] * s
+        assert state_row @ x_hat + input_row @ x_dd == pytest.approx(pos + vel / omega0, abs=1e-12)
+        assert not state_row.flags.writeable and not input_row.flags.writeable
