@@ -196,7 +196,7 @@ class QuadprogSolver(QpSolver):
         cmat, bvec, n_lo = self._cmat, self._bvec, self._n_lower
         # rows: A x = b, then C x >= l, then -C x >= -u
         cmat[:n_eq] = problem.A
-        np.take(problem.C, self._c_rows, axis=0, out=cmat[n_eq:])
+        np.take(problem.C, self._c_rows, axis=0, out=cmat[n_eq:], mode="clip")  # valid rows: no buffered copy
         np.negative(cmat[n_eq + n_lo:], out=cmat[n_eq + n_lo:])
         bvec[:n_eq] = problem.b
         np.multiply(bounds[self._rows], self._signs, out=bvec[n_eq:])
