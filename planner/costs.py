@@ -53,6 +53,11 @@ class CostTerm(ABC):
         """The term's value at X = 0 (what ``value`` leaves out); zero unless the term tracks a reference."""
         return 0.0
 
+    def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
+        """(:meth:`gradient`, :meth:`constant`) in one call: the tracking terms share their residual. The
+        gradient may be a shared read-only array."""
+        return self.gradient(data), self.constant(data)
+
     def value(self, data: UpdateData, x: np.ndarray) -> float:
         """Cost value (up to the constant) at X, for tests and diagnostics."""
         return float(0.5 * x @ self._hessian @ x + self.gradient(data) @ x)
@@ -74,15 +79,17 @@ class PositionTrackingCost(CostTerm):
             out[s, s] = w * block
 
     def gradient(self, data: UpdateData) -> np.ndarray:
+        return self.gradient_and_constant(data)[0]
+
+    def constant(self, data: UpdateData) -> float:
+        return self.gradient_and_constant(data)[1]
+
+    def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
         p = self.prediction
         residual = p.pps @ data.x_hat.T - data.refs.T  # (Nh, 5)
         g = np.zeros(self.layout.size)
         g[self.layout.all_acc] = (p.ppu.T @ (residual * self.weights)).T.ravel()
-        return g
-
-    def constant(self, data: UpdateData) -> float:
-        residual = self.prediction.pps @ data.x_hat.T - data.refs.T
-        return float(0.5 * (self.weights * residual * residual).sum())
+        return g, float(0.5 * (self.weights * residual * residual).sum())
 
 
 class VelocityRegularisationCost(CostTerm):
@@ -101,17 +108,35 @@ class VelocityRegularisationCost(CostTerm):
             out[s, s] = w * block
 
     def gradient(self, data: UpdateData) -> np.ndarray:
-        p = self.prediction
-        g = np.zeros(self.layout.size)
-        g[self.layout.all_acc] = (p.pvu.T @ ((p.pvs @ data.x_hat.T) * self.weights)).T.ravel()
-        return g
+        return self.gradient_and_constant(data)[0]
 
     def constant(self, data: UpdateData) -> float:
-        velocity = self.prediction.pvs @ data.x_hat.T
-        return float(0.5 * (self.weights * velocity * velocity).sum())
+        return self.gradient_and_constant(data)[1]
+
+    def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
+        p = self.prediction
+        velocity = p.pvs @ data.x_hat.T  # (Nh, 5) free velocity response
+        g = np.zeros(self.layout.size)
+        g[self.layout.all_acc] = (p.pvu.T @ (velocity * self.weights)).T.ravel()
+        return g, float(0.5 * (self.weights * velocity * velocity).sum())
 
 
-class AccelerationRegularisationCost(CostTerm):
+class _QuadraticOnlyCost(CostTerm):
+    """A term without linear part or constant (regularisation of X itself)."""
+
+    def __init__(self, layout: DecisionLayout) -> None:
+        super().__init__(layout)
+        self._zero_gradient = np.zeros(layout.size)
+        self._zero_gradient.setflags(write=False)
+
+    def gradient(self, data: UpdateData) -> np.ndarray:
+        return np.zeros(self.layout.size)
+
+    def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
+        return self._zero_gradient, 0.0
+
+
+class AccelerationRegularisationCost(_QuadraticOnlyCost):
     """sum_x gamma_x / 2 ||x_dd||^2 over the five channels."""
 
     def __init__(self, layout: DecisionLayout, weights: NmpcWeights) -> None:
@@ -122,9 +147,6 @@ class AccelerationRegularisationCost(CostTerm):
         diag = np.repeat(self.weights, self.layout.horizon_steps)
         idx = np.arange(self.layout.all_acc.start, self.layout.all_acc.stop)
         out[idx, idx] = diag
-
-    def gradient(self, data: UpdateData) -> np.ndarray:
-        return np.zeros(self.layout.size)
 
 
 class FootstepTrackingCost(CostTerm):
@@ -148,7 +170,7 @@ class FootstepTrackingCost(CostTerm):
         return float(0.5 * (self.weights * data.step_ref * data.step_ref).sum())
 
 
-class SlackCost(CostTerm):
+class SlackCost(_QuadraticOnlyCost):
     """sum_xi lambda_xi / 2 xi^2 over the four CoP slacks."""
 
     def __init__(self, layout: DecisionLayout, weights: NmpcWeights) -> None:
@@ -158,9 +180,6 @@ class SlackCost(CostTerm):
     def _build_hessian(self, out: np.ndarray) -> None:
         idx = np.arange(self.layout.slacks.start, self.layout.slacks.stop)
         out[idx, idx] = self.weight
-
-    def gradient(self, data: UpdateData) -> np.ndarray:
-        return np.zeros(self.layout.size)
 
 
 def default_cost_terms(

@@ -109,7 +109,7 @@ class GaitSchedule:
     def step_index(self, t: float | np.ndarray) -> int | np.ndarray:
         """Index of the step that is active at time t (vectorised); a time on a boundary is in the later step."""
         ends, period = self.step_ends, self.step_period
-        if np.ndim(t) == 0:
+        if isinstance(t, float) or np.ndim(t) == 0:  # the isinstance test spares np.ndim on the common float
             if ends:
                 done = bisect.bisect_right(ends, float(t) + _TIME_TOLERANCE)
                 if done < len(ends):
@@ -190,6 +190,8 @@ class GaitSchedule:
         """Scheduled h_c at time t [m] (vectorised); ``default`` when no schedule is set."""
         sched = self.com_height_schedule
         if sched is None:
+            if isinstance(t, np.ndarray):
+                return np.full(t.shape, float(default)) if t.ndim else float(default)
             return float(default) if np.ndim(t) == 0 else np.full(np.shape(t), float(default))
         t_arr = np.asarray(t, dtype=float)
         if callable(sched):
@@ -345,8 +347,7 @@ def _blend_handover(E_c: np.ndarray, gait: GaitSchedule, current: int, sample_ti
     k = foot[rows]  # future step of each sample, 1..N_f
     starts = np.array([gait.step_start_time(current + j) for j in range(1, int(k.max()) + 1)])  # per step
     share = handover_weights(sample_times[rows] - starts[k - 1], handover_s)
-    blended = share < 1.0
-    rows, k, share = rows[blended], k[blended], share[blended]
+    # a share of 1 (past the hand-over) writes the 1 and 0 the rows already hold
     E_c[rows, k - 1] = share
     previous = k >= 2
     E_c[rows[previous], k[previous] - 2] = 1.0 - share[previous]

@@ -193,11 +193,11 @@ class Nmpc:
         data = self.build_data(state, gait)
         x0 = self._warm.initial_iterate(state.time, data)
         self._assembler.assemble_constant_rows(data, x0)
-        h_lin = sum(term.gradient(data) for term in self.cost_terms)
+        linear = [term.gradient_and_constant(data) for term in self.cost_terms]
+        h_lin = sum(gradient for gradient, _ in linear)
         x, stats = self._sqp.run(data, x0, h_lin)
         plan = make_plan(self.config, self.layout, state, data, x, stats)
-        cost = float(0.5 * x @ self._assembler.hessian @ x + h_lin @ x
-                     + sum(term.constant(data) for term in self.cost_terms))
+        cost = float(0.5 * x @ self._assembler.hessian @ x + h_lin @ x + sum(constant for _, constant in linear))
         stats.solve_time_s = _time.perf_counter() - t_start
         return NmpcCandidate(state, gait, data, x, plan, cost)
 

@@ -35,6 +35,7 @@ class UpdateDataBuilder:
         self._single_support_bounds = np.repeat(np.array([[px_max], [px_min], [py_max], [py_min]]),
                                                 layout.horizon_steps, axis=1)
         self._single_support_bounds.setflags(write=False)
+        self._single_support_corners = (px_max, px_min, py_max, py_min)
 
     def build(self, state: NmpcState, warm: WarmStart, gait: GaitSchedule | None = None) -> UpdateData:
         """Re-based problem data (references, mapping, bounds) for ``state`` with ``gait`` (default the
@@ -104,13 +105,11 @@ class UpdateDataBuilder:
         """
         if state.trailing_foot_pos is None:
             return None
-        bounds = self._single_support_bounds.copy()
-        px_max, px_min, py_max, py_min = bounds[:, 0].tolist()
+        single = self._single_support_bounds
+        px_max, px_min, py_max, py_min = self._single_support_corners
         liftoff = gait.liftoff_time(gait.step_index(state.time))
         in_double_support = (sched.sample_times < liftoff - 1e-9) & (sched.e_c > 0.0)
-        offset = state.trailing_foot_pos[:2] - origin[:2]
-        bounds[0, in_double_support] = max(px_max, offset[0] + px_max)
-        bounds[1, in_double_support] = min(px_min, offset[0] + px_min)
-        bounds[2, in_double_support] = max(py_max, offset[1] + py_max)
-        bounds[3, in_double_support] = min(py_min, offset[1] + py_min)
-        return bounds
+        offset_x, offset_y = (state.trailing_foot_pos[:2] - origin[:2]).tolist()
+        double = np.array([[max(px_max, offset_x + px_max)], [min(px_min, offset_x + px_min)],
+                           [max(py_max, offset_y + py_max)], [min(py_min, offset_y + py_min)]])
+        return np.where(in_double_support, double, single)
