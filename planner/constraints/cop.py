@@ -47,9 +47,9 @@ class CopConstraint(ConstraintFamily):
         self._bounds = np.array([self._pxmax, self._pxmin, self._pymax, self._pymin])[:, None]
         self._sign = np.array([1.0, -1.0, 1.0, -1.0])[:, None]
         self._sign_pair = np.array([1.0, -1.0])[:, None, None]  # (upper, lower) rows of one axis
+        self._side_sign = self._sign_pair.reshape(1, 2, 1)  # the same over (axis, side, sample)
         #: moment arms of the body angles in m_x, m_y: (I_y / m) theta_pitch_dd, -(I_x / m) theta_roll_dd
         self._angle_gain = np.array([[ky], [-kx]])
-        self._angle_rows = np.array([4, 3])  # pitch enters the x rows, roll the y rows
         s0 = layout.slacks.start
         self._slack_cols = np.array([s0 + 1, s0 + 0, s0 + 3, s0 + 2])  # xu, xl, yu, yl: the slack of each row block
         self._lower = np.full(4 * n, -np.inf)
@@ -97,13 +97,15 @@ class CopConstraint(ConstraintFamily):
         w = self.config.gravity + acc[2]
         e = rel[2]
         acc_xy = acc[:2]
-        # u = c - d - (p_bound + xi) for the four row blocks: x upper, x lower, y upper, y lower
+        # u = c - d - (p_bound + xi) for the four row blocks: (x, y) x (upper, lower)
         bounds = self._bounds if data.cop_bounds is None else data.cop_bounds
-        u = rel[[0, 0, 1, 1]] - x[self._slack_cols][:, None] - bounds
-        m = e * acc_xy + self._angle_gain * acc[self._angle_rows]  # (2, N): m_x, m_y
-        value = (self._sign * (u * w - m[[0, 0, 1, 1]])).ravel()
+        slack = x[self.layout.slacks].reshape(2, 2)[:, ::-1]  # (xu, xl), (yu, yl)
+        u = rel[:2, None, :] - slack[:, :, None] - bounds.reshape(2, 2, -1)
+        m = e * acc_xy + self._angle_gain * acc[4:2:-1]  # (2, N): m_x, m_y (pitch in x, roll in y)
+        value = (self._side_sign * (u * w - m[:, None, :])).ravel()
         if not with_jacobian:
             return value, None
+        u = u.reshape(4, -1)
         ppu = p.ppu
         base = self._base
         np.multiply(w[:, None], ppu, out=base)
