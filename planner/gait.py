@@ -109,7 +109,7 @@ class GaitSchedule:
     def step_index(self, t: float | np.ndarray) -> int | np.ndarray:
         """Index of the step that is active at time t (vectorised); a time on a boundary is in the later step."""
         ends, period = self.step_ends, self.step_period
-        if np.ndim(t) == 0:
+        if isinstance(t, float) or np.ndim(t) == 0:  # the isinstance test spares np.ndim on the common float
             if ends:
                 done = bisect.bisect_right(ends, float(t) + _TIME_TOLERANCE)
                 if done < len(ends):
@@ -183,13 +183,15 @@ class GaitSchedule:
             vals = np.array([float(self.terrain_heights(int(k))) for k in j_arr.ravel()]).reshape(j_arr.shape)
         else:
             terrain = self._terrain  # type: ignore[attr-defined]
-            vals = terrain[np.clip(j_arr, 0, terrain.size - 1)]
+            vals = terrain[np.minimum(np.maximum(j_arr, 0), terrain.size - 1)]
         return float(vals) if vals.ndim == 0 else vals
 
     def com_height(self, t: float | np.ndarray, default: float) -> float | np.ndarray:
         """Scheduled h_c at time t [m] (vectorised); ``default`` when no schedule is set."""
         sched = self.com_height_schedule
         if sched is None:
+            if isinstance(t, np.ndarray):
+                return np.full(t.shape, float(default)) if t.ndim else float(default)
             return float(default) if np.ndim(t) == 0 else np.full(np.shape(t), float(default))
         t_arr = np.asarray(t, dtype=float)
         if callable(sched):
@@ -331,7 +333,7 @@ def horizon_schedule(
 def handover_weights(elapsed_s: np.ndarray, handover_s: float) -> np.ndarray:
     """Share of the support on the new foot ``elapsed_s`` [s] into a double support of ``handover_s`` [s]: the
     smoothstep 3x^2 - 2x^3 of the controller's load ramp."""
-    x = np.clip(np.asarray(elapsed_s, dtype=float) / handover_s, 0.0, 1.0)
+    x = np.minimum(np.maximum(np.asarray(elapsed_s, dtype=float) / handover_s, 0.0), 1.0)  # np.clip, faster
     return x * x * (3.0 - 2.0 * x)
 
 
@@ -339,13 +341,16 @@ def _blend_handover(E_c: np.ndarray, gait: GaitSchedule, current: int, sample_ti
                     step_offset: np.ndarray, foot: np.ndarray, handover_s: float) -> None:
     """Blend the rows of E_c in each future step's double support between the previous foot and the new one
     (in place; the current foot is the origin, so its share needs no column)."""
-    for i in np.flatnonzero((foot > 0) & (step_offset == foot)):
-        k = int(foot[i])
-        share = float(handover_weights(sample_times[i] - gait.step_start_time(current + k), handover_s))
-        if share < 1.0:
-            E_c[i, k - 1] = share
-            if k >= 2:
-                E_c[i, k - 2] = 1.0 - share
+    rows = np.flatnonzero((foot > 0) & (step_offset == foot))
+    if rows.size == 0:
+        return
+    k = foot[rows]  # future step of each sample, 1..N_f
+    starts = np.array([gait.step_start_time(current + j) for j in range(1, int(k.max()) + 1)])  # per step
+    share = handover_weights(sample_times[rows] - starts[k - 1], handover_s)
+    # a share of 1 (past the hand-over) writes the 1 and 0 the rows already hold
+    E_c[rows, k - 1] = share
+    previous = k >= 2
+    E_c[rows[previous], k[previous] - 2] = 1.0 - share[previous]
 
 
 def lip_reference(
@@ -371,11 +376,11 @@ def lip_reference(
         raise ValueError(f"lip_reference needs {n_steps + 1} footholds, got {footholds_xy.shape[0]}")
     f = footholds_xy[: n_steps + 1]
     mids = 0.5 * (f[:-1] + f[1:])  # end point of each step o = 0..n_steps-1
-    starts = np.vstack([com_xy[None, :], mids[:-1]])
+    starts = np.concatenate((com_xy[None, :], mids[:-1]))
     durations = schedule.step_durations[:n_steps].copy()
     durations[0] = max(schedule.time_remaining, dt * _TIME_TOLERANCE)
     later = durations[1:-1]
-    if later.size and np.all(later == later[0]):  # k T, as the fixed timing always computed it
+    if later.size and (later == later[0]).all():  # k T, as the fixed timing always computed it
         elapsed = later[0] * np.arange(n_steps - 1)
     else:
         elapsed = np.concatenate([[0.0], np.cumsum(later)])
