@@ -21,10 +21,12 @@ COM_HEIGHT_BAND_M = 0.05
 """Half width of the CoM height band about h_c in the closed loop [m] (straight legs: about 4 cm above)."""
 STAIRS_LEG_POSTURE_WEIGHT = 0.005
 """The whole-body QP's leg posture weight where the CoM height must follow the plan (stairs) [1/(rad/s^2)^2]."""
-ANGULAR_MOMENTUM_TRACKING_WEIGHT = 0.0
-"""Weight of the whole-body QP's task on the planned centroidal angular momentum [1/(N m)^2]: off. With 1.0
-(pitch row, K 10 /s) {ankle, hip} gained 9 N forward, but the default strategies lost 56 N forward and 6 N
-outward, the paper's mode 22 N forward (docs/tuning.md)."""
+ANGULAR_MOMENTUM_TRACKING_WEIGHT = 1.0
+"""Weight of the whole-body QP's task on the planned centroidal angular momentum [1/(N m)^2] (pitch row, K 10 /s).
+The bridge hands the plan's flywheel momentum to it only with the hip strategy on and the step strategy off
+(``NmpcLoopConfig.momentum_task_with_step``): {ankle, hip} 150.0 -> 156.2 N forward; handed over with stepping
+too it cost the default strategies 56 N forward and, gated on the plan's footstep adjustment, 9-12 N outward
+(docs/tuning.md)."""
 FLYWHEEL_ACCELERATION_WEIGHT = 1000.0
 """gamma of the body pitch in the closed loop's NMPC (Table II: 10) [cost / (rad/s^2)^2]: with the upper body's
 flywheel (``upper_body_flywheel``) Table II's value let the plan swing it between its bounds from one sample to

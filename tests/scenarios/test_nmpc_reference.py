@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from controller.reference import MeasuredState
-from planner import GaitSchedule, NmpcConfig
+from planner import GaitSchedule, NmpcConfig, Strategies
 from scenarios.nmpc_reference import NmpcLoopConfig, NmpcReference, quintic_fade
 
 COM_HEIGHT = 0.508
@@ -108,7 +108,7 @@ def test_bad_loop_configuration_is_rejected():
 
 
 @pytest.mark.parametrize("field, value", [("solver", "osqp"), ("body_angle_feedback", "yes"),
-                                          ("blend_body_pitch", 1)])
+                                          ("blend_body_pitch", 1), ("momentum_task_with_step", "no")])
 def test_bad_bridge_choice_is_refused_naming_it(field, value):
     with pytest.raises(ValueError, match=f"NmpcLoopConfig.{field}"):
         NmpcLoopConfig(**{field: value})
@@ -146,6 +146,31 @@ def test_blend_body_pitch_fades_the_new_plans_pitch_or_takes_it_as_planned():
     assert np.abs(offsets[True][:, 4]).max() > 1e-6  # the pitch jump of the 0.3 s update is faded out
     assert np.all(offsets[False][:, 4] == 0.0)  # taken as planned
     assert np.abs(offsets[False][:, :3]).max() > 1e-6  # the CoM is faded either way
+
+
+@pytest.mark.parametrize("strategies, with_step, handed_over", [
+    ("ankle,hip", False, True), ("ankle,hip", True, True),
+    ("ankle,hip,step,height", False, False), ("ankle,hip,step,height", True, True),
+    ("ankle,step", True, False), ("ankle", False, False)])
+def test_the_planned_momentum_goes_to_the_qp_with_hip_and_without_step_unless_asked(strategies, with_step,
+                                                                                      handed_over):
+    """The reference carries the flywheel's momentum (I theta_dot, what the QP's angular-momentum task tracks)
+    only with the hip strategy, and with the step strategy only if ``momentum_task_with_step``."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names(strategies))
+    source = NmpcReference(config, gait, SOLES, num_steps=2, loop=NmpcLoopConfig(momentum_task_with_step=with_step))
+    for tick in range(301):  # from 0.1 s the CoM moves forward at 0.4 m/s: the plans turn the flywheel
+        t = tick * 0.001
+        velocity = np.array([0.4 if t >= 0.1 else 0.0, 0.0, 0.0])
+        reference = source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
+                                                      np.array([150.0, 150.0]), np.zeros(3)))
+    if not handed_over:
+        assert reference.angular_momentum is None
+        return
+    assert abs(reference.body_rpy_rate[1]) > 0.01  # the flywheel turns [rad/s]
+    np.testing.assert_allclose(reference.angular_momentum, [config.inertia_x * reference.body_rpy_rate[0],
+                                                            config.inertia_y * reference.body_rpy_rate[1], 0.0])
 
 
 @pytest.mark.parametrize("feedback", [True, False])
