@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 from controller.config import TaskWeights, WbcConfig
-from planner import DYNAMIC_FINITE_FEET, DYNAMIC_POINT_FEET, NmpcConfig, NmpcLimits
+from planner import DYNAMIC_FINITE_FEET, DYNAMIC_POINT_FEET, NmpcConfig, NmpcLimits, Strategies
 from scenarios.errors import ConfigError
 from scenarios.flywheel import FlywheelDerivation, upper_body_flywheel
 from scenarios.nmpc_reference import NmpcLoopConfig
@@ -107,6 +107,16 @@ class ClosedLoopConfig:
             raise ConfigError(f"double_support_fraction must be in (0, 1), got {self.double_support_fraction!r}")
         if not (math.isfinite(self.stepping_start_time_s) and self.stepping_start_time_s >= 0.0):
             raise ConfigError(f"stepping_start_time_s must be >= 0, got {self.stepping_start_time_s!r} s")
+
+    def for_strategies(self, strategies: Strategies | None) -> "ClosedLoopConfig":
+        """A copy for a run with ``strategies`` (None: no NMPC): the whole-body QP keeps its angular-momentum task
+        only where the bridge hands it the plan's momentum (``NmpcLoopConfig.hands_momentum``). A task that cannot
+        act is not built: its zero rows alone change the QP's round-off, which near a limit moves a max-push search
+        by a bisection step (docs/tuning.md)."""
+        if self.bridge.hands_momentum(strategies) or self.wbc.weights.angular_momentum_tracking == 0.0:
+            return self
+        weights = replace(self.wbc.weights, angular_momentum_tracking=0.0)
+        return replace(self, wbc=replace(self.wbc, weights=weights))
 
     def with_weights(self, preset: str) -> "ClosedLoopConfig":
         """A copy whose NMPC uses the named weights (``planner.WEIGHT_PRESETS``)."""

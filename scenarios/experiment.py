@@ -167,7 +167,8 @@ def _stepping(experiment: Experiment, spec: SteppingScenario, feet: str, weight_
                                    config.recovery.time_after_push_s)
     num_steps = math.ceil((duration - config.stepping_start_time_s) / spec.step_period) + 1
     strategies = (experiment.strategies or spec.strategies) if planner == "nmpc" else None
-    return ResolvedExperiment(experiment, spec, planner, feet, strategies, duration, push, config, num_steps)
+    return ResolvedExperiment(experiment, spec, planner, feet, strategies, duration, push,
+                              config.for_strategies(strategies), num_steps)
 
 
 def _standing(experiment: Experiment, spec: StandingScenario, feet: str, weight_N: float,
@@ -182,7 +183,8 @@ def _standing(experiment: Experiment, spec: StandingScenario, feet: str, weight_
         raise ConfigError(f"scenario {spec.name!r} stands on finite feet; point feet cannot stand still")
     push, duration = _resolve_push(_requested_push(experiment, spec, mass_kg, None), spec, experiment.duration_s,
                                    weight_N, ClosedLoopConfig().recovery.time_after_push_s)
-    return ResolvedExperiment(experiment, spec, "standing", feet, None, duration, push)
+    return ResolvedExperiment(experiment, spec, "standing", feet, None, duration, push,
+                              ClosedLoopConfig().for_strategies(None))
 
 
 def resolve(experiment: Experiment, weight_N: float, mass_kg: float | None = None) -> ResolvedExperiment:

@@ -27,7 +27,7 @@ from controller.reference import (
     MeasuredState,
     scheduled_touchdowns,
 )
-from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan
+from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan, Strategies
 from planner.ipf_model import natural_frequency
 from planner.qp_solvers import QP_SOLVERS
 from planner.step_timing import StepTimingSearch
@@ -82,6 +82,11 @@ class NmpcLoopConfig:
         for name in ("body_angle_feedback", "blend_body_pitch", "momentum_task_with_step"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"NmpcLoopConfig.{name} must be a bool, got {getattr(self, name)!r}")
+
+    def hands_momentum(self, strategies: Strategies | None) -> bool:
+        """Whether the bridge hands the plan's flywheel momentum to the whole-body QP under ``strategies`` (None:
+        no NMPC): the hip strategy on and, unless ``momentum_task_with_step``, the step strategy off."""
+        return strategies is not None and strategies.hip and (self.momentum_task_with_step or not strategies.step)
 
 
 def quintic_fade_matrix(tau: float, duration: float) -> np.ndarray:
@@ -354,17 +359,11 @@ class NmpcReference:
         body_acc = np.array([acc[3], acc[4], 0.0])
         momentum_rate = np.array([self.config.inertia_x * acc[3], self.config.inertia_y * acc[4], 0.0])
         momentum = np.array([self.config.inertia_x * rate[3], self.config.inertia_y * rate[4], 0.0]) \
-            if self._momentum_handed_over() else None
+            if self.loop.hands_momentum(self.config.strategies) else None
         return ControllerReference(
             t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
             (feet[0], feet[1]), momentum_rate, momentum,
         )
-
-    def _momentum_handed_over(self) -> bool:
-        """The plan's flywheel momentum goes to the whole-body QP: the hip strategy on and, unless
-        ``loop.momentum_task_with_step``, the step strategy off."""
-        strategies = self.config.strategies
-        return strategies.hip and (self.loop.momentum_task_with_step or not strategies.step)
 
     def steps_completed(self, t: float) -> int:
         """Steps whose scheduled touch-down is at or before ``t`` [s]."""

@@ -225,3 +225,25 @@ def test_the_bridge_hands_over_the_right_feet_and_sides_over_two_steps():
         else:
             assert state.trailing_foot_pos is None, t
             assert ref.feet[support].in_contact and not ref.feet[1 - support].in_contact, t
+
+
+@pytest.mark.parametrize("strategies, built", [("ankle,hip", True), ("ankle", False), ("ankle,hip,step,height", False),
+                                               ("ankle,hip,step,height,timing", False), (None, False)])
+def test_the_closed_loop_builds_the_momentum_task_only_where_it_gets_a_momentum(strategies, built):
+    """The resolved run's whole-body QP has the angular-momentum task exactly when the bridge hands it the plan's
+    momentum (an idle task's zero rows would still change the QP's round-off)."""
+    from controller.tasks import CentroidalAngularMomentumTask, build_tasks
+    from controller.robot_model import RobotModel
+    from scenarios.config import ANGULAR_MOMENTUM_TRACKING_WEIGHT
+    from scenarios.experiment import Experiment, resolve
+    from sim.scene import ROBOT_XML
+
+    assert ANGULAR_MOMENTUM_TRACKING_WEIGHT > 0.0
+    planner = "lip" if strategies is None else "nmpc"
+    experiment = Experiment("push", planner=planner,
+                            strategies=None if strategies is None else Strategies.from_names(strategies))
+    config = resolve(experiment, 300.0, 30.0).config
+    tasks = build_tasks(config.wbc, RobotModel.from_mjcf(ROBOT_XML))
+    assert any(isinstance(task, CentroidalAngularMomentumTask) for task in tasks) is built
+    expected = ANGULAR_MOMENTUM_TRACKING_WEIGHT if built else 0.0
+    assert config.wbc.weights.angular_momentum_tracking == expected
