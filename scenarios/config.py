@@ -21,12 +21,12 @@ COM_HEIGHT_BAND_M = 0.05
 """Half width of the CoM height band about h_c in the closed loop [m] (straight legs: about 4 cm above)."""
 STAIRS_LEG_POSTURE_WEIGHT = 0.005
 """The whole-body QP's leg posture weight where the CoM height must follow the plan (stairs) [1/(rad/s^2)^2]."""
-ANGULAR_MOMENTUM_TRACKING_WEIGHT = 1.0
-"""Weight of the whole-body QP's task on the planned centroidal angular momentum [1/(N m)^2] (pitch row, K 10 /s).
-The bridge hands the plan's flywheel momentum to it only with the hip strategy on and the step strategy off
-(``NmpcLoopConfig.momentum_task_with_step``): {ankle, hip} 150.0 -> 156.2 N forward; handed over with stepping
-too it cost the default strategies 56 N forward and, gated on the plan's footstep adjustment, 9-12 N outward
-(docs/tuning.md)."""
+ANGULAR_MOMENTUM_TRACKING_WEIGHT = 0.0
+"""Weight of the whole-body QP's task on the planned centroidal angular momentum [1/(N m)^2]: off. With 1.0 (pitch
+row, K 10 /s), built only with the hip strategy on and the step strategy off (``ClosedLoopConfig
+.momentum_task_with_step``), {ankle, hip} gained 6.2 N forward (150.0 -> 156.2 N) but lost 6.2 N inward (90 deg,
+75.0 -> 68.8 N); with stepping too it cost the default strategies 56 N forward and, gated on the plan's footstep
+adjustment, 9-12 N outward (docs/tuning.md)."""
 FLYWHEEL_ACCELERATION_WEIGHT = 1000.0
 """gamma of the body pitch in the closed loop's NMPC (Table II: 10) [cost / (rad/s^2)^2]: with the upper body's
 flywheel (``upper_body_flywheel``) Table II's value let the plan swing it between its bounds from one sample to
@@ -93,6 +93,12 @@ class ClosedLoopConfig:
         stepping_start_time_s: double support before the first step, while the CoM shifts over the first stance
             foot [s].
         recovery: when a run counts as recovered.
+        momentum_task_with_step: the whole-body QP's angular-momentum task (when its weight is set,
+            ``ANGULAR_MOMENTUM_TRACKING_WEIGHT``) tracks the plan's flywheel momentum also when the step strategy
+            is on (True), or only when it is off (False): the task damps the centroidal momentum towards the
+            flywheel's, and the recovery steps need that momentum; gated on the plan's footstep adjustment instead
+            it still cost the default strategies 9-12 N outward (docs/tuning.md). With the hip strategy off the
+            task is never built.
     """
 
     nmpc: NmpcConfig = field(default_factory=_finite_feet_nmpc)
@@ -101,19 +107,28 @@ class ClosedLoopConfig:
     double_support_fraction: float = 0.2
     stepping_start_time_s: float = 0.6
     recovery: RecoveryCriteria = field(default_factory=RecoveryCriteria)
+    momentum_task_with_step: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.momentum_task_with_step, bool):
+            raise ConfigError(f"ClosedLoopConfig.momentum_task_with_step must be a bool, "
+                              f"got {self.momentum_task_with_step!r}")
         if not 0.0 < self.double_support_fraction < 1.0:
             raise ConfigError(f"double_support_fraction must be in (0, 1), got {self.double_support_fraction!r}")
         if not (math.isfinite(self.stepping_start_time_s) and self.stepping_start_time_s >= 0.0):
             raise ConfigError(f"stepping_start_time_s must be >= 0, got {self.stepping_start_time_s!r} s")
 
+    def tracks_momentum(self, strategies: Strategies | None) -> bool:
+        """Whether the angular-momentum task tracks the plan's flywheel momentum under ``strategies`` (None: no
+        NMPC): the hip strategy on and, unless ``momentum_task_with_step``, the step strategy off."""
+        return strategies is not None and strategies.hip and (self.momentum_task_with_step or not strategies.step)
+
     def for_strategies(self, strategies: Strategies | None) -> "ClosedLoopConfig":
         """A copy for a run with ``strategies`` (None: no NMPC): the whole-body QP keeps its angular-momentum task
-        only where the bridge hands it the plan's momentum (``NmpcLoopConfig.hands_momentum``). A task that cannot
-        act is not built: its zero rows alone change the QP's round-off, which near a limit moves a max-push search
-        by a bisection step (docs/tuning.md)."""
-        if self.bridge.hands_momentum(strategies) or self.wbc.weights.angular_momentum_tracking == 0.0:
+        only where it tracks the plan's momentum (:meth:`tracks_momentum`). A task that must not act is not built:
+        its zero rows alone would change the QP's round-off, which near a limit moves a max-push search by a
+        bisection step (docs/tuning.md)."""
+        if self.tracks_momentum(strategies) or self.wbc.weights.angular_momentum_tracking == 0.0:
             return self
         weights = replace(self.wbc.weights, angular_momentum_tracking=0.0)
         return replace(self, wbc=replace(self.wbc, weights=weights))

@@ -27,7 +27,7 @@ from controller.reference import (
     MeasuredState,
     scheduled_touchdowns,
 )
-from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan, Strategies
+from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan
 from planner.ipf_model import natural_frequency
 from planner.qp_solvers import QP_SOLVERS
 from planner.step_timing import StepTimingSearch
@@ -54,14 +54,8 @@ class NmpcLoopConfig:
         blend_body_pitch: fade the body pitch of a new plan in over ``blend_time`` like the CoM and the roll
             (True), or take it as planned (False, what the closed loop runs). Without body-angle feedback a plan
             starts from the reference's own flywheel angle and rate, so only the flywheel's acceleration steps;
-            fading it delays the hip strategy by the blend. The roll is always faded (taken as planned it
-            measured the same, docs/tuning.md).
-        momentum_task_with_step: hand the plan's flywheel momentum to the whole-body QP's angular-momentum task
-            (``ControllerReference.angular_momentum``) also when the step strategy is on (True), or only when it
-            is off (False, what the closed loop runs): the task damps the centroidal momentum towards the
-            flywheel's, and the stepping strategies' recovery steps need that momentum; gated on the plan's
-            footstep adjustment instead it still cost the default strategies 9-12 N outward (docs/tuning.md).
-            With the hip strategy off no momentum is handed over either way.
+            fading it delays the hip strategy by the blend. The roll is always faded (taken as planned, with the
+            model's roll flywheel, it measured the same, docs/tuning.md).
     """
 
     update_period: float = 0.1
@@ -70,7 +64,6 @@ class NmpcLoopConfig:
     solver: str = "quadprog"
     body_angle_feedback: bool = False
     blend_body_pitch: bool = False
-    momentum_task_with_step: bool = False
 
     def __post_init__(self) -> None:
         for name in ("update_period", "blend_time", "rate_filter_time_constant"):
@@ -79,14 +72,9 @@ class NmpcLoopConfig:
                 raise ValueError(f"NmpcLoopConfig.{name} must be a positive time, got {value!r} s")
         if self.solver not in QP_SOLVERS:
             raise ValueError(f"NmpcLoopConfig.solver must be one of {', '.join(QP_SOLVERS)}, got {self.solver!r}")
-        for name in ("body_angle_feedback", "blend_body_pitch", "momentum_task_with_step"):
+        for name in ("body_angle_feedback", "blend_body_pitch"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"NmpcLoopConfig.{name} must be a bool, got {getattr(self, name)!r}")
-
-    def hands_momentum(self, strategies: Strategies | None) -> bool:
-        """Whether the bridge hands the plan's flywheel momentum to the whole-body QP under ``strategies`` (None:
-        no NMPC): the hip strategy on and, unless ``momentum_task_with_step``, the step strategy off."""
-        return strategies is not None and strategies.hip and (self.momentum_task_with_step or not strategies.step)
 
 
 def quintic_fade_matrix(tau: float, duration: float) -> np.ndarray:
@@ -359,7 +347,7 @@ class NmpcReference:
         body_acc = np.array([acc[3], acc[4], 0.0])
         momentum_rate = np.array([self.config.inertia_x * acc[3], self.config.inertia_y * acc[4], 0.0])
         momentum = np.array([self.config.inertia_x * rate[3], self.config.inertia_y * rate[4], 0.0]) \
-            if self.loop.hands_momentum(self.config.strategies) else None
+            if self.config.strategies.hip else None
         return ControllerReference(
             t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
             (feet[0], feet[1]), momentum_rate, momentum,

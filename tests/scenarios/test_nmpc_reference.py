@@ -108,7 +108,7 @@ def test_bad_loop_configuration_is_rejected():
 
 
 @pytest.mark.parametrize("field, value", [("solver", "osqp"), ("body_angle_feedback", "yes"),
-                                          ("blend_body_pitch", 1), ("momentum_task_with_step", "no")])
+                                          ("blend_body_pitch", 1)])
 def test_bad_bridge_choice_is_refused_naming_it(field, value):
     with pytest.raises(ValueError, match=f"NmpcLoopConfig.{field}"):
         NmpcLoopConfig(**{field: value})
@@ -148,24 +148,20 @@ def test_blend_body_pitch_fades_the_new_plans_pitch_or_takes_it_as_planned():
     assert np.abs(offsets[False][:, :3]).max() > 1e-6  # the CoM is faded either way
 
 
-@pytest.mark.parametrize("strategies, with_step, handed_over", [
-    ("ankle,hip", False, True), ("ankle,hip", True, True),
-    ("ankle,hip,step,height", False, False), ("ankle,hip,step,height", True, True),
-    ("ankle,step", True, False), ("ankle", False, False)])
-def test_the_planned_momentum_goes_to_the_qp_with_hip_and_without_step_unless_asked(strategies, with_step,
-                                                                                      handed_over):
-    """The reference carries the flywheel's momentum (I theta_dot, what the QP's angular-momentum task tracks)
-    only with the hip strategy, and with the step strategy only if ``momentum_task_with_step``."""
+@pytest.mark.parametrize("strategies", ["ankle,hip", "ankle,hip,step,height", "ankle,step"])
+def test_the_reference_carries_the_planned_flywheel_momentum_with_hip(strategies):
+    """I theta_dot of the reference's flywheel (what the QP's angular-momentum task tracks, and the recording's
+    planned momentum) with the hip strategy on, None with it off."""
     gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
                         first_support_foot="left", start_time=0.6)
     config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names(strategies))
-    source = NmpcReference(config, gait, SOLES, num_steps=2, loop=NmpcLoopConfig(momentum_task_with_step=with_step))
+    source = NmpcReference(config, gait, SOLES, num_steps=2)
     for tick in range(301):  # from 0.1 s the CoM moves forward at 0.4 m/s: the plans turn the flywheel
         t = tick * 0.001
         velocity = np.array([0.4 if t >= 0.1 else 0.0, 0.0, 0.0])
         reference = source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
                                                       np.array([150.0, 150.0]), np.zeros(3)))
-    if not handed_over:
+    if not config.strategies.hip:
         assert reference.angular_momentum is None
         return
     assert abs(reference.body_rpy_rate[1]) > 0.01  # the flywheel turns [rad/s]
@@ -227,23 +223,53 @@ def test_the_bridge_hands_over_the_right_feet_and_sides_over_two_steps():
             assert ref.feet[support].in_contact and not ref.feet[1 - support].in_contact, t
 
 
-@pytest.mark.parametrize("strategies, built", [("ankle,hip", True), ("ankle", False), ("ankle,hip,step,height", False),
-                                               ("ankle,hip,step,height,timing", False), (None, False)])
-def test_the_closed_loop_builds_the_momentum_task_only_where_it_gets_a_momentum(strategies, built):
-    """The resolved run's whole-body QP has the angular-momentum task exactly when the bridge hands it the plan's
-    momentum (an idle task's zero rows would still change the QP's round-off)."""
-    from controller.tasks import CentroidalAngularMomentumTask, build_tasks
+@pytest.mark.parametrize("strategies, with_step, built", [
+    ("ankle,hip", False, True), ("ankle", False, False), ("ankle,hip,step,height", False, False),
+    ("ankle,hip,step,height,timing", False, False), (None, False, False),
+    ("ankle,hip,step,height", True, True), ("ankle,step", True, False)])
+def test_the_closed_loop_builds_the_momentum_task_with_hip_and_without_step_unless_asked(strategies, with_step,
+                                                                                         built):
+    """The resolved run's whole-body QP has the angular-momentum task exactly for hip on and step off, or with
+    ``momentum_task_with_step`` for hip on (a task that must not act is not built: its zero rows would still
+    change the QP's round-off)."""
+    from dataclasses import replace
+
     from controller.robot_model import RobotModel
-    from scenarios.config import ANGULAR_MOMENTUM_TRACKING_WEIGHT
-    from scenarios.experiment import Experiment, resolve
+    from controller.tasks import CentroidalAngularMomentumTask, build_tasks
+    from scenarios.config import ClosedLoopConfig
     from sim.scene import ROBOT_XML
 
-    assert ANGULAR_MOMENTUM_TRACKING_WEIGHT > 0.0
-    planner = "lip" if strategies is None else "nmpc"
-    experiment = Experiment("push", planner=planner,
-                            strategies=None if strategies is None else Strategies.from_names(strategies))
-    config = resolve(experiment, 300.0, 30.0).config
+    weight = 1.0  # the measured candidate (the closed loop runs without the task: weight 0)
+    closed_loop = ClosedLoopConfig()
+    wbc = replace(closed_loop.wbc, weights=replace(closed_loop.wbc.weights, angular_momentum_tracking=weight))
+    closed_loop = replace(closed_loop, wbc=wbc, momentum_task_with_step=with_step)
+    config = closed_loop.for_strategies(None if strategies is None else Strategies.from_names(strategies))
     tasks = build_tasks(config.wbc, RobotModel.from_mjcf(ROBOT_XML))
     assert any(isinstance(task, CentroidalAngularMomentumTask) for task in tasks) is built
-    expected = ANGULAR_MOMENTUM_TRACKING_WEIGHT if built else 0.0
-    assert config.wbc.weights.angular_momentum_tracking == expected
+    assert config.wbc.weights.angular_momentum_tracking == (weight if built else 0.0)
+    assert ClosedLoopConfig().for_strategies(Strategies.from_names("ankle,hip")) == ClosedLoopConfig()
+
+
+def test_resolve_gives_the_run_the_closed_loop_for_its_strategies(monkeypatch):
+    from dataclasses import replace
+
+    import scenarios.experiment as experiment_module
+    from scenarios.config import ClosedLoopConfig
+    from scenarios.experiment import Experiment, resolve
+
+    closed_loop = ClosedLoopConfig()
+    with_task = replace(closed_loop, wbc=replace(closed_loop.wbc, weights=replace(
+        closed_loop.wbc.weights, angular_momentum_tracking=1.0)))
+    monkeypatch.setattr(experiment_module, "_closed_loop_config", lambda *args: with_task)
+    for strategies, built in (("ankle,hip", True), ("ankle,hip,step,height,timing", False), ("ankle", False)):
+        config = resolve(Experiment("push", strategies=Strategies.from_names(strategies)), 300.0, 30.0).config
+        assert (config.wbc.weights.angular_momentum_tracking > 0.0) is built
+    assert resolve(Experiment("stand"), 300.0).config.wbc.weights.angular_momentum_tracking == 0.0
+
+
+def test_a_non_bool_momentum_task_switch_is_refused_by_name():
+    from scenarios.config import ClosedLoopConfig
+    from scenarios.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="ClosedLoopConfig.momentum_task_with_step"):
+        ClosedLoopConfig(momentum_task_with_step="no")
