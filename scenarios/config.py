@@ -21,12 +21,13 @@ COM_HEIGHT_BAND_M = 0.05
 """Half width of the CoM height band about h_c in the closed loop [m] (straight legs: about 4 cm above)."""
 STAIRS_LEG_POSTURE_WEIGHT = 0.005
 """The whole-body QP's leg posture weight where the CoM height must follow the plan (stairs) [1/(rad/s^2)^2]."""
-ANGULAR_MOMENTUM_TRACKING_WEIGHT = 0.0
-"""Weight of the whole-body QP's task on the planned centroidal angular momentum [1/(N m)^2]: off. With 1.0 (pitch
-row, K 10 /s), built only with the hip strategy on and the step strategy off (``ClosedLoopConfig
-.momentum_task_with_step``), {ankle, hip} gained 6.2 N forward (150.0 -> 156.2 N) but lost 6.2 N inward (90 deg,
-75.0 -> 68.8 N); with stepping too it cost the default strategies 56 N forward and, gated on the plan's footstep
-adjustment, 9-12 N outward (docs/tuning.md)."""
+ANGULAR_MOMENTUM_TRACKING_WEIGHT = 1.0
+"""Weight of the whole-body QP's task on the planned centroidal angular momentum [1/(N m)^2] (pitch row, K 10 /s).
+Built only with the hip strategy on and the step strategy off (``ClosedLoopConfig.momentum_task_with_step``), and
+handed the plan's momentum only while the plan's CoP needs slack on x (``NmpcLoopConfig
+.momentum_with_sagittal_slack_only``): {ankle, hip} 146.9 -> 156.2 N forward. Handed the momentum whenever the
+hip strategy is on, it cost {ankle, hip} 6.2 N inward; with stepping too the default strategies lost 56 N forward
+and, gated on the plan's footstep adjustment, 9-12 N outward (docs/tuning.md)."""
 FLYWHEEL_ACCELERATION_WEIGHT = 1000.0
 """gamma of the body pitch in the closed loop's NMPC (Table II: 10) [cost / (rad/s^2)^2]: with the upper body's
 flywheel (``upper_body_flywheel``) Table II's value let the plan swing it between its bounds from one sample to
@@ -93,9 +94,9 @@ class ClosedLoopConfig:
         stepping_start_time_s: double support before the first step, while the CoM shifts over the first stance
             foot [s].
         recovery: when a run counts as recovered.
-        momentum_task_with_step: the whole-body QP's angular-momentum task (when its weight is set,
-            ``ANGULAR_MOMENTUM_TRACKING_WEIGHT``) tracks the plan's flywheel momentum also when the step strategy
-            is on (True), or only when it is off (False): the task damps the centroidal momentum towards the
+        momentum_task_with_step: the whole-body QP's angular-momentum task (``ANGULAR_MOMENTUM_TRACKING_WEIGHT``)
+            tracks the plan's flywheel momentum also when the step strategy is on (True), or only when it is off
+            (False, what production runs): the task damps the centroidal momentum towards the
             flywheel's, and the recovery steps need that momentum; gated on the plan's footstep adjustment instead
             it still cost the default strategies 9-12 N outward (docs/tuning.md). With the hip strategy off the
             task is never built.
@@ -125,11 +126,15 @@ class ClosedLoopConfig:
 
     def for_strategies(self, strategies: Strategies | None) -> "ClosedLoopConfig":
         """A copy for a run with ``strategies`` (None: no NMPC): the whole-body QP keeps its angular-momentum task
-        only where it tracks the plan's momentum (:meth:`tracks_momentum`). A task that must not act is not built:
+        only where it tracks the plan's momentum (:meth:`tracks_momentum`), and there the bridge hands the momentum
+        over only while the plan's CoP needs slack on x (``NmpcLoopConfig.momentum_with_sagittal_slack_only``).
+        A task that must not act is not built:
         its zero rows alone would change the QP's round-off, which near a limit moves a max-push search by a
         bisection step (docs/tuning.md)."""
-        if self.tracks_momentum(strategies) or self.wbc.weights.angular_momentum_tracking == 0.0:
+        if self.wbc.weights.angular_momentum_tracking == 0.0:
             return self
+        if self.tracks_momentum(strategies):
+            return replace(self, bridge=replace(self.bridge, momentum_with_sagittal_slack_only=True))
         weights = replace(self.wbc.weights, angular_momentum_tracking=0.0)
         return replace(self, wbc=replace(self.wbc, weights=weights))
 

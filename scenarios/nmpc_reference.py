@@ -56,6 +56,11 @@ class NmpcLoopConfig:
             starts from the reference's own flywheel angle and rate, so only the flywheel's acceleration steps;
             fading it delays the hip strategy by the blend. The roll is always faded (taken as planned, with the
             model's roll flywheel, it measured the same, docs/tuning.md).
+        momentum_with_sagittal_slack_only: the reference carries the plan's flywheel momentum
+            (``ControllerReference.angular_momentum``, which the whole-body QP's angular-momentum task tracks) only
+            while the plan puts its CoP beyond the sole on x (a non-zero x slack: the ankle alone cannot hold the
+            plan, the pitch flywheel must help) (True: set by ``ClosedLoopConfig.for_strategies`` where it builds
+            the task), or whenever the hip strategy is on (False).
     """
 
     update_period: float = 0.1
@@ -64,6 +69,7 @@ class NmpcLoopConfig:
     solver: str = "quadprog"
     body_angle_feedback: bool = False
     blend_body_pitch: bool = False
+    momentum_with_sagittal_slack_only: bool = False
 
     def __post_init__(self) -> None:
         for name in ("update_period", "blend_time", "rate_filter_time_constant"):
@@ -72,7 +78,7 @@ class NmpcLoopConfig:
                 raise ValueError(f"NmpcLoopConfig.{name} must be a positive time, got {value!r} s")
         if self.solver not in QP_SOLVERS:
             raise ValueError(f"NmpcLoopConfig.solver must be one of {', '.join(QP_SOLVERS)}, got {self.solver!r}")
-        for name in ("body_angle_feedback", "blend_body_pitch"):
+        for name in ("body_angle_feedback", "blend_body_pitch", "momentum_with_sagittal_slack_only"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"NmpcLoopConfig.{name} must be a bool, got {getattr(self, name)!r}")
 
@@ -347,11 +353,19 @@ class NmpcReference:
         body_acc = np.array([acc[3], acc[4], 0.0])
         momentum_rate = np.array([self.config.inertia_x * acc[3], self.config.inertia_y * acc[4], 0.0])
         momentum = np.array([self.config.inertia_x * rate[3], self.config.inertia_y * rate[4], 0.0]) \
-            if self.config.strategies.hip else None
+            if self._carries_momentum() else None
         return ControllerReference(
             t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
             (feet[0], feet[1]), momentum_rate, momentum,
         )
+
+    def _carries_momentum(self) -> bool:
+        """The reference carries the plan's flywheel momentum: the hip strategy on and, with
+        ``loop.momentum_with_sagittal_slack_only``, a non-zero CoP slack on x in the current plan."""
+        if not self.config.strategies.hip:
+            return False
+        assert self.plan is not None
+        return not self.loop.momentum_with_sagittal_slack_only or float(np.abs(self.plan.slacks[:2]).max()) > 0.0
 
     def steps_completed(self, t: float) -> int:
         """Steps whose scheduled touch-down is at or before ``t`` [s]."""

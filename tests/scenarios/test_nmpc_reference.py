@@ -108,7 +108,7 @@ def test_bad_loop_configuration_is_rejected():
 
 
 @pytest.mark.parametrize("field, value", [("solver", "osqp"), ("body_angle_feedback", "yes"),
-                                          ("blend_body_pitch", 1)])
+                                          ("blend_body_pitch", 1), ("momentum_with_sagittal_slack_only", "yes")])
 def test_bad_bridge_choice_is_refused_naming_it(field, value):
     with pytest.raises(ValueError, match=f"NmpcLoopConfig.{field}"):
         NmpcLoopConfig(**{field: value})
@@ -236,10 +236,10 @@ def test_the_closed_loop_builds_the_momentum_task_with_hip_and_without_step_unle
 
     from controller.robot_model import RobotModel
     from controller.tasks import CentroidalAngularMomentumTask, build_tasks
-    from scenarios.config import ClosedLoopConfig
+    from scenarios.config import ANGULAR_MOMENTUM_TRACKING_WEIGHT, ClosedLoopConfig
     from sim.scene import ROBOT_XML
 
-    weight = 1.0  # the measured candidate (the closed loop runs without the task: weight 0)
+    weight = 2.0  # any weight: the switches, not the value, decide where the task is built
     closed_loop = ClosedLoopConfig()
     wbc = replace(closed_loop.wbc, weights=replace(closed_loop.wbc.weights, angular_momentum_tracking=weight))
     closed_loop = replace(closed_loop, wbc=wbc, momentum_task_with_step=with_step)
@@ -247,7 +247,10 @@ def test_the_closed_loop_builds_the_momentum_task_with_hip_and_without_step_unle
     tasks = build_tasks(config.wbc, RobotModel.from_mjcf(ROBOT_XML))
     assert any(isinstance(task, CentroidalAngularMomentumTask) for task in tasks) is built
     assert config.wbc.weights.angular_momentum_tracking == (weight if built else 0.0)
-    assert ClosedLoopConfig().for_strategies(Strategies.from_names("ankle,hip")) == ClosedLoopConfig()
+    assert config.bridge.momentum_with_sagittal_slack_only is built
+    production = ClosedLoopConfig().for_strategies(Strategies.from_names("ankle,hip"))
+    assert production.bridge.momentum_with_sagittal_slack_only
+    assert production.wbc.weights.angular_momentum_tracking == ANGULAR_MOMENTUM_TRACKING_WEIGHT > 0.0
 
 
 def test_resolve_gives_the_run_the_closed_loop_for_its_strategies(monkeypatch):
@@ -265,6 +268,29 @@ def test_resolve_gives_the_run_the_closed_loop_for_its_strategies(monkeypatch):
         config = resolve(Experiment("push", strategies=Strategies.from_names(strategies)), 300.0, 30.0).config
         assert (config.wbc.weights.angular_momentum_tracking > 0.0) is built
     assert resolve(Experiment("stand"), 300.0).config.wbc.weights.angular_momentum_tracking == 0.0
+
+
+@pytest.mark.parametrize("velocity, slack_only, carried", [(0.0, True, False), (0.8, True, True), (0.0, False, True)])
+def test_with_the_slack_switch_the_momentum_is_carried_only_while_the_plan_needs_x_slack(velocity, slack_only,
+                                                                                       carried):
+    """Standing, the plan needs no CoP slack; after 0.2 s of a measured 0.8 m/s forward CoM velocity it does
+    (19 mm at 0.3 s) and turns the pitch flywheel."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names("ankle,hip"))
+    source = NmpcReference(config, gait, SOLES, num_steps=2,
+                           loop=NmpcLoopConfig(momentum_with_sagittal_slack_only=slack_only))
+    for tick in range(301):
+        t = tick * 0.001
+        com_velocity = np.array([velocity if t >= 0.1 else 0.0, 0.0, 0.0])
+        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), com_velocity, SOLES, np.array([150.0, 150.0]),
+                                 np.zeros(3))
+        reference = source.reference(t, measured)
+    assert bool(np.abs(source.plan.slacks[:2]).max() > 0.0) == (velocity > 0.0)
+    if not carried:
+        assert reference.angular_momentum is None
+        return
+    np.testing.assert_allclose(reference.angular_momentum[1], config.inertia_y * reference.body_rpy_rate[1])
 
 
 def test_a_non_bool_momentum_task_switch_is_refused_by_name():
