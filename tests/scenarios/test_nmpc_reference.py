@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from controller.reference import MeasuredState
-from planner import GaitSchedule, NmpcConfig
+from planner import GaitSchedule, NmpcConfig, Strategies
 from scenarios.nmpc_reference import NmpcLoopConfig, NmpcReference, quintic_fade
 
 COM_HEIGHT = 0.508
@@ -108,7 +108,7 @@ def test_bad_loop_configuration_is_rejected():
 
 
 @pytest.mark.parametrize("field, value", [("solver", "osqp"), ("body_angle_feedback", "yes"),
-                                          ("blend_body_pitch", 1)])
+                                          ("blend_body_pitch", 1), ("momentum_with_sagittal_slack_only", "yes")])
 def test_bad_bridge_choice_is_refused_naming_it(field, value):
     with pytest.raises(ValueError, match=f"NmpcLoopConfig.{field}"):
         NmpcLoopConfig(**{field: value})
@@ -146,6 +146,27 @@ def test_blend_body_pitch_fades_the_new_plans_pitch_or_takes_it_as_planned():
     assert np.abs(offsets[True][:, 4]).max() > 1e-6  # the pitch jump of the 0.3 s update is faded out
     assert np.all(offsets[False][:, 4] == 0.0)  # taken as planned
     assert np.abs(offsets[False][:, :3]).max() > 1e-6  # the CoM is faded either way
+
+
+@pytest.mark.parametrize("strategies", ["ankle,hip", "ankle,hip,step,height", "ankle,step"])
+def test_the_reference_carries_the_planned_flywheel_momentum_with_hip(strategies):
+    """I theta_dot of the reference's flywheel (what the QP's angular-momentum task tracks, and the recording's
+    planned momentum) with the hip strategy on, None with it off."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names(strategies))
+    source = NmpcReference(config, gait, SOLES, num_steps=2)
+    for tick in range(301):  # from 0.1 s the CoM moves forward at 0.4 m/s: the plans turn the flywheel
+        t = tick * 0.001
+        velocity = np.array([0.4 if t >= 0.1 else 0.0, 0.0, 0.0])
+        reference = source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
+                                                      np.array([150.0, 150.0]), np.zeros(3)))
+    if not config.strategies.hip:
+        assert reference.angular_momentum is None
+        return
+    assert abs(reference.body_rpy_rate[1]) > 0.01  # the flywheel turns [rad/s]
+    np.testing.assert_allclose(reference.angular_momentum, [config.inertia_x * reference.body_rpy_rate[0],
+                                                            config.inertia_y * reference.body_rpy_rate[1], 0.0])
 
 
 @pytest.mark.parametrize("feedback", [True, False])
@@ -200,3 +221,81 @@ def test_the_bridge_hands_over_the_right_feet_and_sides_over_two_steps():
         else:
             assert state.trailing_foot_pos is None, t
             assert ref.feet[support].in_contact and not ref.feet[1 - support].in_contact, t
+
+
+@pytest.mark.parametrize("strategies, with_step, built", [
+    ("ankle,hip", False, True), ("ankle", False, False), ("ankle,hip,step,height", False, False),
+    ("ankle,hip,step,height,timing", False, False), (None, False, False),
+    ("ankle,hip,step,height", True, True), ("ankle,step", True, False)])
+def test_the_closed_loop_builds_the_momentum_task_with_hip_and_without_step_unless_asked(strategies, with_step,
+                                                                                         built):
+    """The resolved run's whole-body QP has the angular-momentum task exactly for hip on and step off, or with
+    ``momentum_task_with_step`` for hip on (a task that must not act is not built: its zero rows would still
+    change the QP's round-off)."""
+    from dataclasses import replace
+
+    from controller.robot_model import RobotModel
+    from controller.tasks import CentroidalAngularMomentumTask, build_tasks
+    from scenarios.config import ANGULAR_MOMENTUM_TRACKING_WEIGHT, ClosedLoopConfig
+    from sim.scene import ROBOT_XML
+
+    weight = 2.0  # any weight: the switches, not the value, decide where the task is built
+    closed_loop = ClosedLoopConfig()
+    wbc = replace(closed_loop.wbc, weights=replace(closed_loop.wbc.weights, angular_momentum_tracking=weight))
+    closed_loop = replace(closed_loop, wbc=wbc, momentum_task_with_step=with_step)
+    config = closed_loop.for_strategies(None if strategies is None else Strategies.from_names(strategies))
+    tasks = build_tasks(config.wbc, RobotModel.from_mjcf(ROBOT_XML))
+    assert any(isinstance(task, CentroidalAngularMomentumTask) for task in tasks) is built
+    assert config.wbc.weights.angular_momentum_tracking == (weight if built else 0.0)
+    assert config.bridge.momentum_with_sagittal_slack_only is built
+    production = ClosedLoopConfig().for_strategies(Strategies.from_names("ankle,hip"))
+    assert production.bridge.momentum_with_sagittal_slack_only
+    assert production.wbc.weights.angular_momentum_tracking == ANGULAR_MOMENTUM_TRACKING_WEIGHT > 0.0
+
+
+def test_resolve_gives_the_run_the_closed_loop_for_its_strategies(monkeypatch):
+    from dataclasses import replace
+
+    import scenarios.experiment as experiment_module
+    from scenarios.config import ClosedLoopConfig
+    from scenarios.experiment import Experiment, resolve
+
+    closed_loop = ClosedLoopConfig()
+    with_task = replace(closed_loop, wbc=replace(closed_loop.wbc, weights=replace(
+        closed_loop.wbc.weights, angular_momentum_tracking=1.0)))
+    monkeypatch.setattr(experiment_module, "_closed_loop_config", lambda *args: with_task)
+    for strategies, built in (("ankle,hip", True), ("ankle,hip,step,height,timing", False), ("ankle", False)):
+        config = resolve(Experiment("push", strategies=Strategies.from_names(strategies)), 300.0, 30.0).config
+        assert (config.wbc.weights.angular_momentum_tracking > 0.0) is built
+    assert resolve(Experiment("stand"), 300.0).config.wbc.weights.angular_momentum_tracking == 0.0
+
+
+@pytest.mark.parametrize("velocity, slack_only, carried", [(0.0, True, False), (0.8, True, True), (0.0, False, True)])
+def test_with_the_slack_switch_the_momentum_is_carried_only_while_the_plan_needs_x_slack(velocity, slack_only,
+                                                                                       carried):
+    """Standing, the plan needs no CoP slack; after 0.2 s of a measured 0.8 m/s forward CoM velocity it does
+    (19 mm at 0.3 s) and turns the pitch flywheel."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names("ankle,hip"))
+    source = NmpcReference(config, gait, SOLES, num_steps=2,
+                           loop=NmpcLoopConfig(momentum_with_sagittal_slack_only=slack_only))
+    for tick in range(301):
+        t = tick * 0.001
+        com_velocity = np.array([velocity if t >= 0.1 else 0.0, 0.0, 0.0])
+        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), com_velocity, SOLES, np.array([150.0, 150.0]),
+                                 np.zeros(3))
+        reference = source.reference(t, measured)
+    assert bool(np.abs(source.plan.slacks[:2]).max() > 0.0) == (velocity > 0.0)
+    if not carried:
+        assert reference.angular_momentum is None
+        return
+    np.testing.assert_allclose(reference.angular_momentum[1], config.inertia_y * reference.body_rpy_rate[1])
+
+
+def test_a_non_bool_momentum_task_switch_is_refused_by_name():
+    from scenarios.config import ClosedLoopConfig
+    from scenarios.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="ClosedLoopConfig.momentum_task_with_step"):
+        ClosedLoopConfig(momentum_task_with_step="no")
