@@ -195,6 +195,7 @@ class NmpcReference:
         )
         self.end_time = gait.step_end_time(num_steps - 1)
         self.plan: Plan | None = None
+        self._momentum_carried = False
         self.updates: list[NmpcUpdateRecord] = []
         self._next_update = 0.0
         self._blend = _Blend(start=-math.inf)
@@ -295,6 +296,7 @@ class NmpcReference:
             state.theta_rate = previous[1][3:5].copy() if previous is not None else np.zeros(2)
         plan, touchdown, next_duration, searched, solve_time = self._plan(t, state, measured, previous)
         self.plan = plan
+        self._momentum_carried = self._carries_momentum(plan)
         if previous is not None:
             self._blend = _Blend(t, previous - self._plan_channels(t))
             if not (self.loop.blend_body_pitch or self.loop.body_angle_feedback):
@@ -353,19 +355,18 @@ class NmpcReference:
         body_acc = np.array([acc[3], acc[4], 0.0])
         momentum_rate = np.array([self.config.inertia_x * acc[3], self.config.inertia_y * acc[4], 0.0])
         momentum = np.array([self.config.inertia_x * rate[3], self.config.inertia_y * rate[4], 0.0]) \
-            if self._carries_momentum() else None
+            if self._momentum_carried else None
         return ControllerReference(
             t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
             (feet[0], feet[1]), momentum_rate, momentum,
         )
 
-    def _carries_momentum(self) -> bool:
-        """The reference carries the plan's flywheel momentum: the hip strategy on and, with
-        ``loop.momentum_with_sagittal_slack_only``, a non-zero CoP slack on x in the current plan."""
+    def _carries_momentum(self, plan: Plan) -> bool:
+        """The references of ``plan`` carry its flywheel momentum: the hip strategy on and, with
+        ``loop.momentum_with_sagittal_slack_only``, a non-zero CoP slack on x in the plan (decided at each update)."""
         if not self.config.strategies.hip:
             return False
-        assert self.plan is not None
-        return not self.loop.momentum_with_sagittal_slack_only or float(np.abs(self.plan.slacks[:2]).max()) > 0.0
+        return not self.loop.momentum_with_sagittal_slack_only or float(np.abs(plan.slacks[:2]).max()) > 0.0
 
     def steps_completed(self, t: float) -> int:
         """Steps whose scheduled touch-down is at or before ``t`` [s]."""
