@@ -117,6 +117,7 @@ class RobotModel:
         self._frame_rotation: dict[int, np.ndarray] = {}
         self._frame_drift: dict[int, np.ndarray] = {}
         self._com_drift = np.zeros(3)
+        self._centroidal_angular_drift: np.ndarray | None = None
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -208,6 +209,7 @@ class RobotModel:
             self._frame_drift[fid] = pin.getFrameClassicalAcceleration(model, data, fid, LWA).angular.copy()
         pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, False)
         self._com_drift = data.acom[0].copy()
+        self._centroidal_angular_drift = None
 
     # ------------------------------------------------------------------ accessors
     @property
@@ -244,6 +246,14 @@ class RobotModel:
     def centroidal_map(self) -> np.ndarray:
         """Centroidal momentum matrix A_g (6, nv): h_g = A_g v = [linear; angular] about the CoM."""
         return self.data.Ag
+
+    def centroidal_angular_drift(self) -> np.ndarray:
+        """A_g,ang_dot v: the rate of the angular momentum about the CoM at zero generalized acceleration (3,)
+        [N m], at the state of the last :meth:`update` (from its zero-acceleration pass, on first use after it)."""
+        if self._centroidal_angular_drift is None:
+            rate = pin.computeCentroidalMomentumTimeVariation(self.model, self.data)
+            self._centroidal_angular_drift = rate.angular.copy()
+        return self._centroidal_angular_drift
 
     @property
     def centroidal_momentum(self) -> np.ndarray:

@@ -3,8 +3,8 @@
     A_g,ang v_dot + A_g,ang_dot v = L_dot_ref + K (L_ref - L)        [N m]
 
 with A_g,ang the angular rows of the centroidal momentum matrix (L = A_g,ang v about the CoM, world axes), the
-drift A_g,ang_dot v from Pinocchio's centroidal momentum time variation at zero acceleration, and the planned
-momentum L_ref and its rate L_dot_ref of the command (the IPF flywheel's I theta_dot and I theta_ddot). The task
+drift A_g,ang_dot v from the robot model's zero-acceleration pass (``RobotModel.centroidal_angular_drift``), and
+the planned momentum L_ref and its rate L_dot_ref of the command (the IPF flywheel's I theta_dot and I theta_ddot). The task
 is active only while the command carries a planned momentum: with the hip strategy off (and with the LIP and
 standing references) no angular-momentum task acts on the body.
 """
@@ -14,7 +14,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 
 from controller.robot_model import RobotModel
 from controller.tasks.base import InvalidTaskParameter, Task
@@ -29,12 +28,10 @@ class CentroidalAngularMomentumTask(Task):
     Args:
         weight: [1/(N m)^2].
         gain: K, the momentum feedback rate [1/s] (>= 0).
-        robot: the controller's model (a Pinocchio data of the task's own computes the drift).
         axes: share of the weight on the x, y and z rows [-] (each >= 0).
     """
 
-    def __init__(self, weight: float, gain: float, robot: RobotModel,
-                 axes: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> None:
+    def __init__(self, weight: float, gain: float, axes: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> None:
         super().__init__(weight)
         if not gain >= 0.0:
             raise InvalidTaskParameter(f"gain must be >= 0, got {gain}")
@@ -45,9 +42,6 @@ class CentroidalAngularMomentumTask(Task):
         self.momentum_reference = np.zeros(3)
         self.rate_reference = np.zeros(3)
         self.planned = False
-        self._model = robot.model
-        self._data = robot.model.createData()
-        self._zero_acceleration = np.zeros(robot.nv)
 
     @property
     def dim(self) -> int:
@@ -83,14 +77,8 @@ class CentroidalAngularMomentumTask(Task):
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros(3), np.full(3, self.gain)  # b = L_dot_ref + K (L_ref - A v) - drift
 
-    def drift(self, robot: RobotModel) -> np.ndarray:
-        """A_g,ang_dot v at the model's state (3,) [N m]."""
-        rate = pin.computeCentroidalMomentumTimeVariation(self._model, self._data, robot.q, robot.v,
-                                                          self._zero_acceleration)
-        return rate.angular
-
     def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
         feedforward[:] = self.rate_reference
         velocity_reference[:] = self.momentum_reference
-        drift[:] = self.drift(robot)
+        drift[:] = robot.centroidal_angular_drift()

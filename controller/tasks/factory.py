@@ -53,7 +53,7 @@ def build_tasks(config: WbcConfig, robot: RobotModel, point_feet: bool = False) 
     tasks.append(AngularMomentumDamping(w.angular_momentum, gains.angular_momentum_damping))
     if w.angular_momentum_tracking > 0.0:
         tasks.append(CentroidalAngularMomentumTask(w.angular_momentum_tracking, gains.angular_momentum_tracking,
-                                                   robot, w.angular_momentum_axes))
+                                                   w.angular_momentum_axes))
     if config.arm_swing and w.arm_swing > 0.0:
         unknown = [ratio.joint for ratio in config.arm_swing if ratio.joint not in robot.actuated_joint_names]
         if unknown:

@@ -57,7 +57,7 @@ def test_jacobian_is_the_angular_centroidal_map(robot: RobotModel) -> None:
     q, v = _state(robot, 3)
     robot.update(q, v)
     weight = 0.7
-    task = CentroidalAngularMomentumTask(weight, 5.0, robot)
+    task = CentroidalAngularMomentumTask(weight, 5.0)
     task.set_target(np.zeros(3), np.zeros(3))
     h, _ = task.compute_qp_objective(robot)
     angular_map = pin.computeCentroidalMap(robot.model, robot.model.createData(), q)[3:]
@@ -66,16 +66,17 @@ def test_jacobian_is_the_angular_centroidal_map(robot: RobotModel) -> None:
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_drift_and_jacobian_against_finite_differences(robot: RobotModel, seed: int) -> None:
-    """A_g v_dot + drift equals the time derivative of L along a motion with acceleration v_dot."""
+    """A_g v_dot + drift (the robot model's, which the task uses) equals the time derivative of L along a motion
+    with acceleration v_dot."""
     q, v = _state(robot, seed)
     robot.update(q, v)
-    task = CentroidalAngularMomentumTask(1.0, 0.0, robot)
     acceleration = np.random.default_rng(seed + 10).normal(0.0, 1.0, robot.nv)
-    predicted = robot.centroidal_map[3:] @ acceleration + task.drift(robot)
+    predicted = robot.centroidal_map[3:] @ acceleration + robot.centroidal_angular_drift()
     expected = _momentum_rate_fd(robot, q, v, acceleration)
     # central differences with a 1e-6 s step: agreement to about 1e-6 of the rate (a few N m here)
     np.testing.assert_allclose(predicted, expected, rtol=0, atol=1e-5 * max(1.0, np.abs(expected).max()))
-    np.testing.assert_allclose(task.drift(robot), _momentum_rate_fd(robot, q, v, np.zeros(robot.nv)), rtol=0,
+    np.testing.assert_allclose(robot.centroidal_angular_drift(), _momentum_rate_fd(robot, q, v, np.zeros(robot.nv)),
+                               rtol=0,
                                atol=1e-5)
 
 
@@ -84,12 +85,12 @@ def test_target_is_rate_plus_momentum_feedback_minus_drift(robot: RobotModel) ->
     robot.update(q, v)
     weight, gain = 0.5, 8.0
     rate, momentum = np.array([1.0, -3.0, 0.2]), np.array([0.4, 0.1, -0.2])
-    task = CentroidalAngularMomentumTask(weight, gain, robot)
+    task = CentroidalAngularMomentumTask(weight, gain)
     task.apply_command(_stand_command(robot, rate, momentum))
     _, g = task.compute_qp_objective(robot)
     angular_map = robot.centroidal_map[3:]
     target = np.linalg.lstsq(angular_map.T, -g, rcond=None)[0] / weight
-    expected = rate + gain * (momentum - robot.centroidal_momentum[3:]) - task.drift(robot)
+    expected = rate + gain * (momentum - robot.centroidal_momentum[3:]) - robot.centroidal_angular_drift()
     np.testing.assert_allclose(target, expected, rtol=0, atol=1e-10)
 
 
@@ -97,7 +98,7 @@ def test_no_planned_momentum_no_task(robot: RobotModel) -> None:
     """A command without a planned momentum (hip off, LIP, standing) leaves the task inactive: zero objective."""
     q, v = _state(robot, 5)
     robot.update(q, v)
-    task = CentroidalAngularMomentumTask(1.0, 10.0, robot)
+    task = CentroidalAngularMomentumTask(1.0, 10.0)
     assert not task.is_active()
     task.apply_command(_stand_command(robot, np.zeros(3), np.zeros(3)))
     assert task.is_active()
@@ -109,15 +110,15 @@ def test_no_planned_momentum_no_task(robot: RobotModel) -> None:
 
 def test_negative_gain_or_axis_share_is_refused(robot: RobotModel) -> None:
     with pytest.raises(InvalidTaskParameter, match="gain"):
-        CentroidalAngularMomentumTask(1.0, -1.0, robot)
+        CentroidalAngularMomentumTask(1.0, -1.0)
     with pytest.raises(InvalidTaskParameter, match="axes"):
-        CentroidalAngularMomentumTask(1.0, 1.0, robot, (0.0, -1.0, 0.0))
+        CentroidalAngularMomentumTask(1.0, 1.0, (0.0, -1.0, 0.0))
 
 
 def test_axis_shares_weight_the_rows(robot: RobotModel) -> None:
     q, v = _state(robot, 6)
     robot.update(q, v)
-    task = CentroidalAngularMomentumTask(2.0, 1.0, robot, (0.0, 1.0, 0.5))
+    task = CentroidalAngularMomentumTask(2.0, 1.0, (0.0, 1.0, 0.5))
     task.set_target(np.zeros(3), np.zeros(3))
     h, _ = task.compute_qp_objective(robot)
     angular_map = robot.centroidal_map[3:]
