@@ -153,6 +153,7 @@ class LoopRun:
         controller_rate_hz: controller ticks per simulated second [Hz].
         steps_completed: steps whose scheduled touch-down was reached.
         mass_kg: the simulated robot's mass [kg].
+        wbc_qp_backend: the whole-body QP's solver (``SolverConfig.backend``; "" when not known).
     """
 
     outcome: LoopOutcome
@@ -167,6 +168,7 @@ class LoopRun:
     controller_rate_hz: float
     steps_completed: int
     mass_kg: float
+    wbc_qp_backend: str = ""
 
     @property
     def fell(self) -> bool:

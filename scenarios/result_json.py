@@ -44,6 +44,7 @@ def _loop_json(result: "RunResult") -> dict[str, Any]:
                           "outside_controller": _percentiles(timing.outside_controller_us)},
         "max_foot_slip_m": loop.slip.max_foot_slip_m,
         "max_foot_slip_per_step_m": list(loop.slip.max_foot_slip_per_step_m),
+        "wbc_qp_backend": loop.wbc_qp_backend,
         "qp_failures": loop.solver.qp_failures,
         "first_failure_status": loop.solver.first_failure_status,
         "qp_failure_times_s": list(loop.solver.qp_failure_times_s),

@@ -128,7 +128,7 @@ def run_loop(
         series=observers["series"].report() if record_series else None,
         com_initial=setup.initial.com.copy(), com_final=robot.com_pos.copy(),
         controller_rate_hz=1.0 / float(model.opt.timestep), steps_completed=source.steps_completed(outcome.sim_time_s),
-        mass_kg=setup.facts.mass_kg,
+        mass_kg=setup.facts.mass_kg, wbc_qp_backend=wbc.config.solver.backend,
     )
     return run, observers["push"]
 
