@@ -18,14 +18,13 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass, field
-from typing import Any
 
 from scenarios.errors import ConfigError
 from scenarios.experiment import Experiment
 from scenarios.gate import CheckOutcome, CheckStatus, ScenarioRun, evaluate_check
 from scenarios.gate_config import Check, GateConfig, SearchSpec, check_experiments, check_searches
 from scenarios.max_push import MaxPushResult, Trial, TrialRunner, push_trial
-from scenarios.workers import run_pool
+from scenarios.push_branches import timed, trial_pool
 
 POLL_INTERVAL_S = 0.25
 """How often the scheduler looks at a stop request while the workers run [s]."""
@@ -40,13 +39,6 @@ def scenario_run(experiment: Experiment) -> ScenarioRun:
 
     result = run_experiment(experiment)
     return ScenarioRun(experiment, result.verdict, result.verdict_reason, result.loop.outcome.sim_time_s)
-
-
-def _timed(function: Callable[..., Any], *args: Any) -> tuple[Any, float]:
-    """``function(*args)`` and its wall time [s] (in the worker)."""
-    start = time.perf_counter()
-    value = function(*args)
-    return value, time.perf_counter() - start
 
 
 @dataclass
@@ -175,11 +167,11 @@ class _Scheduler:
             if self.trial_queue:
                 spec, force = self.trial_queue.popleft()
                 self.searches[spec].outstanding += 1
-                future = pool.submit(_timed, self.trial, spec.query(), force)
+                future = pool.submit(timed, self.trial, spec.query(), force)
                 self.out[future] = (spec, force)
             else:
                 experiment = self.run_queue.popleft()
-                self.out[pool.submit(_timed, self.scenario, experiment)] = experiment
+                self.out[pool.submit(timed, self.scenario, experiment)] = experiment
 
     def _failed(self, task: tuple[SearchSpec, float] | Experiment, error: BaseException) -> None:
         """Keep the error of a trial or run (its one-line message and traceback); its search stops."""
@@ -242,7 +234,7 @@ def _pool(executor: Executor | None, processes: int) -> Iterator[Executor]:
     if executor is not None:
         yield executor
         return
-    with run_pool(processes) as pool:
+    with trial_pool(processes) as pool:
         yield pool
 
 

@@ -20,7 +20,6 @@ from scenarios.errors import ConfigError
 from scenarios.experiment import Experiment
 from scenarios.registry import PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S, scenario
 from scenarios.result import Verdict
-from scenarios.workers import run_pool
 from sim.push import Push
 
 MAX_PUSH_SCENARIOS = ("push", "step-in-place", "walk", "point-feet")
@@ -374,9 +373,12 @@ def sweep_max_push(
     if processes < 1:
         raise ConfigError(f"processes must be >= 1, got {processes!r}")
     _check_search(max_force, resolution, 1)
-    # A fresh process per run under a fixed hash seed: the search is repeatable (scenarios/workers.py).
+    # Trials fork from one run paused at the push, itself a fresh process under a fixed hash seed; other runners
+    # run whole in fresh processes: the search is repeatable (scenarios/workers.py, scenarios/push_branches.py).
+    from scenarios.push_branches import trial_pool
+
     stop = stop_requested or (lambda: False)
-    with run_pool(processes) as pool:
+    with trial_pool(processes) as pool:
         if processes == 1:
             results = [
                 find_max_push(query, run, max_force=max_force, resolution=resolution, executor=pool,

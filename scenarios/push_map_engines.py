@@ -1,7 +1,8 @@
 """Where a push map's trials run: an :class:`concurrent.futures.Executor` per engine.
 
-* ``local``: :func:`scenarios.workers.run_pool`, one fresh spawned process per trial under the fixed hash seed and
-  without address randomisation (what makes a verdict repeatable to the last bit);
+* ``local``: :func:`scenarios.push_branches.trial_pool`: each search's trials forked from one run paused at its
+  push, itself a fresh process under the fixed hash seed and without address randomisation (what makes a verdict
+  repeatable to the last bit), other calls in such fresh processes;
 * ``ray``: Ray tasks, each in a fresh worker (``max_calls=1``) under the same hash seed (``runtime_env``); a local
   Ray (the default) is started without address randomisation, so its workers inherit it. An existing cluster
   (``ray_address``) should be started the same way (``setarch -R ray start ...``, docs/push_map.md).
@@ -18,7 +19,7 @@ from concurrent.futures import CancelledError, Executor, Future
 from typing import Any
 
 from scenarios.errors import ConfigError
-from scenarios.workers import HASH_SEED, run_pool, without_address_randomisation
+from scenarios.workers import HASH_SEED, without_address_randomisation
 
 ENGINES = ("local", "ray")
 """The engines a push map runs on."""
@@ -134,7 +135,9 @@ def open_engine(engine: str, processes: int, ray_address: str | None = None) -> 
     if processes < 1:
         raise ConfigError(f"processes must be >= 1, got {processes!r}")
     if engine == "local":
-        with run_pool(processes) as pool:
+        from scenarios.push_branches import trial_pool
+
+        with trial_pool(processes) as pool:
             yield pool
     else:
         with ray_executor(processes, ray_address) as executor:

@@ -28,7 +28,7 @@ from scenarios.result import AppliedPush, LoopRun, Provenance, RunResult, push_s
 from scenarios.sources import InitialState, lip_source, nmpc_source, standing_source
 from scenarios.step_geometry import lateral_step_limits
 from scenarios.verdict import judge
-from sim.closed_loop import ClosedLoop
+from sim.closed_loop import ClosedLoop, LoopPause
 from sim.observers import (
     Observer,
     PushObserver,
@@ -101,9 +101,12 @@ def run_loop(
     progress: Callable[[float], None] | None = None,
     stop_requested: Callable[[], bool] | None = None,
     extra_observers: Sequence[Observer] = (),
+    at_push: Callable[[], Push] | None = None,
 ) -> tuple[LoopRun, PushObserver]:
     """Run the closed loop of ``setup`` with ``source`` for ``duration_s`` and return what it measured, and
-    the stance foot at each push. ``extra_observers`` watch every tick too (tests, analyses)."""
+    the stance foot at each push. ``extra_observers`` watch every tick too (tests, analyses). ``at_push``:
+    called once just before the first push acts; the push it returns is applied instead of ``pushes[0]``
+    (which must be the only push), and must not act earlier."""
     model, data, controller = setup.model, setup.data, setup.controller
     robot, wbc = controller.robot, controller.wbc
     schedule = PushSchedule(model, pushes)
@@ -118,7 +121,14 @@ def run_loop(
     torso = wbc.config.body_rotation == "torso" and wbc.torso_id is not None
     loop = ClosedLoop(model, data, controller, source, schedule, (*observers.values(), *extra_observers),
                       body_frame=wbc.torso_id if torso else wbc.pelvis_id)
-    outcome = loop.run(duration_s, progress, stop_requested)
+    pause = None
+    if at_push is not None:
+        if len(pushes) != 1:
+            raise ValueError(f"a run branched at its push needs exactly one push, got {len(pushes)}")
+        first = schedule.first_active_step()
+        assert first is not None
+        pause = LoopPause(first, lambda: schedule.replace_push(0, at_push(), first))
+    outcome = loop.run(duration_s, progress, stop_requested, pause)
     q, v = mujoco_to_pinocchio(data.qpos, data.qvel) if np.isfinite(data.qpos).all() else (robot.q, robot.v)
     robot.update(q, v)
     run = LoopRun(
@@ -174,8 +184,13 @@ def run_experiment(
     progress: Callable[[float], None] | None = None,
     stop_requested: Callable[[], bool] | None = None,
     command_line: str | None = None,
+    at_push: Callable[[], Push] | None = None,
 ) -> RunResult:
     """Run ``experiment`` in closed loop and judge it.
+
+    ``at_push`` (an experiment with a push): called once, when the run reaches the first tick of its push;
+    the push it returns is applied, judged and reported instead (it must not start earlier). This is how
+    the trials of a max-push search share the run up to their push (:mod:`scenarios.push_branches`).
 
     Raises:
         ConfigError: the experiment cannot run as asked (before anything runs).
@@ -187,7 +202,10 @@ def run_experiment(
     setup = build_loop(resolved.feet, terrain, resolved.config.wbc, experiment.seed)
     source, step_period = _source(resolved, setup)
     pushes = () if resolved.push is None else (resolved.push,)
-    loop, push_observer = run_loop(setup, source, resolved.duration_s, pushes, True, progress, stop_requested)
+    loop, push_observer = run_loop(setup, source, resolved.duration_s, pushes, True, progress, stop_requested,
+                                   at_push=at_push)
+    if pushes:  # the push applied (another one after ``at_push``)
+        resolved = replace(resolved, push=push_observer.pushes.pushes[0])
     stepping = isinstance(spec, SteppingScenario)
     window = spec.step_period if stepping else STANDING_SPEED_WINDOW_S
     nominal_speed = spec.mean_step_length / spec.step_period if stepping else 0.0

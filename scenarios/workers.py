@@ -13,7 +13,9 @@ and the workers fix both:
 
 Measured on a push run: with neither, every start differs; with the hash seed alone, about half do; with both,
 none (``tests/scenarios/test_reproducibility.py``). One run per worker also keeps a verdict independent of what the
-worker ran before. Elsewhere (another OS, an in-process run) runs agree to round-off only.
+worker ran before. Elsewhere (another OS, an in-process run) runs agree to round-off only. The trials of a max-push
+search fork from one such worker paused at their push (:mod:`scenarios.push_branches`): each starts from the same
+memory image, and ends bit for bit as the whole run in a fresh worker does.
 
 The workers are forked from a fork server (Linux), itself started fresh under the same two settings, that has
 imported the simulation stack once (:data:`PRELOADED_MODULES`): a worker then starts in milliseconds instead of

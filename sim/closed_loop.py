@@ -7,8 +7,9 @@ torques over the 1 ms step). Every tenth tick it checks for a fall; every tick i
 
 Reproducibility: the loop itself is deterministic, but numpy's, Eigen's and BLAS's vectorised loops round
 differently on differently aligned data, and stepping on contacts amplifies those 1e-15 differences to about
-0.1 mm within a second. A run in a worker of ``scenarios.workers.run_pool`` (the max-push search, the gate) is
-repeatable to the last bit on one machine; an in-process run agrees to round-off. A force within a few newtons
+0.1 mm within a second. A run in a worker of ``scenarios.workers.run_pool`` (the gate's runs, the max-push trials
+forked from such a worker paused at their push, ``scenarios.push_branches``) is repeatable to the last bit on one
+machine; an in-process run agrees to round-off. A force within a few newtons
 of a threshold can still flip between machines.
 """
 
@@ -62,6 +63,23 @@ class Termination:
     time_s: float
     reason: str
     non_foot_geoms: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class LoopPause:
+    """A point of a run where the loop hands over control before a tick and goes on when it gets it back.
+
+    The max-push trials of one search share everything before their push: the loop pauses just before the
+    push's first tick, and ``resume`` forks the process, once per trial, each child going on with its own push
+    (:mod:`scenarios.push_branches`). The time spent in ``resume`` is not counted as the loop's wall time.
+
+    Attributes:
+        tick: the index of the tick before which ``resume`` is called (0 = before the first).
+        resume: called once, at that point.
+    """
+
+    tick: int
+    resume: Callable[[], None]
 
 
 @dataclass
@@ -195,15 +213,22 @@ class ClosedLoop:
         duration_s: float,
         progress: Callable[[float], None] | None = None,
         stop_requested: Callable[[], bool] | None = None,
+        pause: LoopPause | None = None,
     ) -> LoopOutcome:
         """Tick until ``duration_s`` [s], a fall, a numerical blow-up, or ``stop_requested()`` (checked with the
-        falls: a Ctrl-C ends the run cleanly between ticks)."""
+        falls: a Ctrl-C ends the run cleanly between ticks); call ``pause.resume`` before tick ``pause.tick`` if
+        the run gets there."""
         n_ticks = int(round(duration_s / self.dt))
         report_every = max(1, n_ticks // PROGRESS_UPDATES)
         termination: Termination | None = None
         start = time.perf_counter()
+        paused_s = 0.0
         with self.sensing.health.capture_warnings():
             for index in range(n_ticks):
+                if pause is not None and index == pause.tick:
+                    pause_start = time.perf_counter()
+                    pause.resume()
+                    paused_s += time.perf_counter() - pause_start
                 termination = self.tick()
                 if termination is not None:
                     break
@@ -215,7 +240,7 @@ class ClosedLoop:
                         termination = Termination(Ending.INTERRUPTED, float(self.data.time), "interrupted by the user")
                     if termination is not None:
                         break
-        wall = time.perf_counter() - start
+        wall = time.perf_counter() - start - paused_s
         return LoopOutcome(float(self.data.time), wall, termination, self._tick)
 
 
@@ -228,4 +253,4 @@ def _actuator_order(model: mujoco.MjModel, robot: RobotModel) -> np.ndarray:
     ])
 
 
-__all__ = ["ClosedLoop", "Ending", "LoopOutcome", "Termination", "FALL_CHECK_PERIOD"]
+__all__ = ["ClosedLoop", "Ending", "LoopOutcome", "LoopPause", "Termination", "FALL_CHECK_PERIOD"]

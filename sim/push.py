@@ -80,6 +80,16 @@ class Push:
         """Velocity change the push gives a body of ``mass_kg`` [m/s]: impulse over mass."""
         return self.impulse_Ns / mass_kg
 
+    def first_active_step(self, timestep: float) -> int:
+        """Index of the first step of length ``timestep`` [s] (from t = 0) during which the push acts (a push
+        that falls between two steps: an index after its end)."""
+        # the first t = k dt >= time_s - dt / 2; the neighbours absorb round-off in the division
+        guess = max(0, math.ceil(self.time_s / timestep - 0.5))
+        for step in range(max(0, guess - 1), guess + 2):
+            if self.is_active(step * timestep, timestep):
+                return step
+        return guess + 2  # shorter than a step and between two: it never acts, nothing before it does either
+
     def is_active(self, time: float, timestep: float = 0.0) -> bool:
         """Whether the push acts during the step starting at ``time``; half a step of tolerance absorbs round-off."""
         tolerance = 0.5 * timestep
@@ -102,6 +112,29 @@ class PushSchedule:
         self._forces = [push.force for push in self.pushes]
         self.applied_steps = [0] * len(self.pushes)
         self._zero = np.zeros(3)
+
+    def first_active_step(self) -> int | None:
+        """Index of the first MuJoCo step during which a push acts (None without pushes)."""
+        timestep = float(self.model.opt.timestep)
+        return min((push.first_active_step(timestep) for push in self.pushes), default=None)
+
+    def replace_push(self, index: int, push: Push, from_step: int) -> None:
+        """Apply ``push`` instead of push ``index`` from step ``from_step`` on (a run branched before its
+        pushes). Refused once the push being replaced has acted, or when ``push`` would have acted earlier."""
+        if self.applied_steps[index]:
+            raise ValueError(f"push {index} has already acted for {self.applied_steps[index]} steps")
+        first = push.first_active_step(float(self.model.opt.timestep))
+        if first < from_step:
+            raise ValueError(f"the push at {push.time_s:g} s acts from step {first}, before step {from_step}")
+        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, push.body)
+        if body_id < 0:
+            raise ValueError(f"push body {push.body!r} is not a body of the model")
+        pushes = list(self.pushes)
+        pushes[index] = push
+        self.pushes = tuple(pushes)
+        self._body_ids[index] = body_id
+        self._managed = sorted(set(self._body_ids) | set(self._managed))
+        self._forces[index] = push.force
 
     def active_force(self, time: float) -> np.ndarray:
         """Sum of the active push forces (N, world) at ``time``."""
