@@ -12,8 +12,9 @@ directions at one phase).
 
 :class:`PushBranchExecutor` is the executor of the max-push searches and of the gate: it sends the calls of
 :func:`scenarios.max_push.push_trial` (also wrapped in :func:`timed`) to branch servers, one or more per search
-(as many as its trials run at once), and every other call to the process pool it wraps. Where ``os.fork`` is
-missing it sends everything to the pool.
+(as many as its trials run at once), and every other call to the process pool it wraps; a trial without a push
+(0 N) runs whole there, once for all searches whose runs differ only in the push. Where ``os.fork`` is missing it
+sends everything to the pool.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import time
 import traceback
 from collections import OrderedDict
 from collections.abc import Callable, Iterator
-from concurrent.futures import Executor, ThreadPoolExecutor
+from concurrent.futures import Executor, Future, ThreadPoolExecutor
 from dataclasses import replace
 from multiprocessing.connection import Connection
 from typing import Any
@@ -189,6 +190,7 @@ class PushBranchExecutor(Executor):
         self._lock = threading.Lock()
         self._idle: OrderedDict[int, tuple[Any, BranchServer]] = OrderedDict()
         self._max_idle = MAX_IDLE_SERVERS
+        self._without_push: dict[Any, Future] = {}
 
     def submit(self, fn, /, *args, **kwargs):  # type: ignore[override]
         wrapped = fn is timed and args and args[0] is push_trial
@@ -204,8 +206,13 @@ class PushBranchExecutor(Executor):
     def _trial(self, query: MaxPushQuery, force_N: float) -> Trial:
         experiment = query.experiment(force_N)
         resolved = _resolve(experiment)  # a force the run would refuse is refused here, the same way
-        if resolved.push is None:  # no push (0 N): nothing to branch, the run is another one
-            return self.inner.submit(push_trial, query, force_N).result()
+        if resolved.push is None:  # no push (0 N): nothing to branch; searches that differ only in the push share it
+            key = replace(resolved, experiment=replace(experiment, push=None))
+            with self._lock:
+                future = self._without_push.get(key)
+                if future is None:
+                    future = self._without_push[key] = self.inner.submit(push_trial, query, force_N)
+            return future.result()
         # what the run is up to its push: everything but the push (force, direction, body), and when it starts
         before_push = (replace(resolved, push=None, experiment=replace(experiment, push=None)), resolved.push.time_s)
         server = self._take(before_push, experiment)

@@ -170,11 +170,13 @@ def test_a_trial_without_a_push_runs_whole_and_a_force_the_run_refuses_is_refuse
     query = MaxPushQuery()
     try:
         assert executor.submit(push_trial, query, 0.0).result() == "inner"  # 0 N: no push, another run
+        assert executor.submit(push_trial, replace(query, direction_deg=90.0), 0.0).result() == "inner"  # the same
+        assert executor.submit(push_trial, replace(query, seed=1), 0.0).result() == "inner"  # another run
         with pytest.raises(ConfigError, match="beyond"):
             executor.submit(push_trial, query, 7000.0).result()  # 20 weights: 6.05 kN
     finally:
         executor.shutdown()
-    assert inner.calls == [(push_trial, (query, 0.0))]
+    assert inner.calls == [(push_trial, (query, 0.0)), (push_trial, (replace(query, seed=1), 0.0))]
 
 
 def _final_state(result, push) -> list:
