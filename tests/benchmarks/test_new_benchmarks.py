@@ -42,3 +42,18 @@ def test_g1_tick_runs_every_backend_and_support(tmp_path) -> None:
         (backend, support) for backend in WBC_QP_BACKENDS for support in ("double", "single")}
     for row in rows:
         assert row["failures"] == 0 and row["tick_us"] > row["qp_solve_us"] > 0.0
+
+
+def test_search_wall_time_exports_the_baseline_and_reads_each_commands_figures(tmp_path) -> None:
+    bench = _load("search_wall_time")
+    tree = bench.export("HEAD", tmp_path)
+    assert (tree / "run_sim.py").is_file() and (tree / "scenarios" / "push_branches.py").is_file()
+    max_push = tmp_path / "max_push.json"
+    max_push.write_text(json.dumps({"results": [{"max_push_N": 256.2}, {"max_push_N": 87.5}]}))
+    assert bench._figures("max-push", max_push) == [256.2, 87.5]
+    gate = tmp_path / "gate.json"
+    gate.write_text(json.dumps({"checks": [{"name": "forward", "measured": 256.2}, {"name": "stairs", "measured": None}]}))
+    assert bench._figures("gate", gate) == {"forward": 256.2, "stairs": None}
+    assert bench._figures("gate", tmp_path / "missing.json") is None  # a run that wrote nothing
+    with pytest.raises(SystemExit):
+        bench.main(["--rounds", "0"])
