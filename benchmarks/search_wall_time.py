@@ -32,6 +32,8 @@ COMMANDS = {
     "gate": ["gate", "--processes", "1", "--no-output"],
 }
 """The run_sim.py command lines timed (one worker process each)."""
+POLL_INTERVAL_S = 0.05
+"""How often the runs are looked at [s] (the resolution of their wall times)."""
 TARGET_RATIO = 0.5
 """Speed-issue target: this tree's wall time over the baseline's (halved)."""
 
@@ -67,10 +69,13 @@ def run_pair(command: str, trees: dict[str, Path], cores: dict[str, int], scratc
         started[name] = time.perf_counter()
         processes[name] = (subprocess.Popen(argv, cwd=tree, stdout=log, stderr=subprocess.STDOUT), log)
     wall, codes = {}, {}
-    for name, (process, log) in processes.items():
-        codes[name] = process.wait()
-        wall[name] = time.perf_counter() - started[name]
-        log.close()
+    while len(codes) < len(processes):  # each run's own end, whichever ends first
+        for name, (process, log) in processes.items():
+            if name not in codes and process.poll() is not None:
+                wall[name] = time.perf_counter() - started[name]
+                codes[name] = process.returncode
+                log.close()
+        time.sleep(POLL_INTERVAL_S)
     return {"wall_s": wall, "cores": dict(cores), "exit_codes": codes,
             "figures": {name: _figures(command, outputs[name]) for name in trees}}
 
