@@ -14,11 +14,11 @@ from cli.outputs import OutputPlan, atomic_path, plan_outputs, write_json
 from cli.requests import closed_loop_experiment, max_push_queries, read_config
 from cli.summary import max_push_summary, run_summary
 from scenarios.errors import ConfigError
-from scenarios.experiment import Experiment, resolve
+from scenarios.experiment import Experiment
 from scenarios.max_push import MaxPushQuery, MaxPushResult, push_trial, sweep_max_push, with_mass
 from scenarios.registry import SCENARIOS, StandingScenario, SteppingScenario
 from scenarios.result import RunResult
-from scenarios.run import robot_facts, run_experiment
+from scenarios.run import resolve_for_robot, robot_facts, run_experiment
 
 Files = list[tuple[str, Path]]
 
@@ -200,15 +200,13 @@ def make_job(args: argparse.Namespace, command_line: str) -> Job:
         return push_map_job(args, command_line)
     if args.command == "max-push":
         queries = max_push_queries(args)
-        facts = robot_facts()
         for query in queries:  # refuse now what the search would refuse at its first run
-            resolve(query.experiment(1.0), facts.mass_kg * facts.gravity, facts.mass_kg)
+            resolve_for_robot(query.experiment(1.0))
         return MaxPushJob(queries, args.processes or 2, plan_outputs(args, "max-push", recording=False))
     spec = SCENARIOS[args.command]
     if isinstance(spec, (SteppingScenario, StandingScenario)):
         experiment = closed_loop_experiment(args, spec, read_config(args))
-        facts = robot_facts()
-        resolve(experiment, facts.mass_kg * facts.gravity, facts.mass_kg)  # refuse before the run starts
+        resolve_for_robot(experiment)  # refuse before the run starts
         return ClosedLoopJob(experiment, plan_outputs(args, spec.name), command_line, label=spec.name)
     if args.duration is not None and args.duration <= 0.0:
         raise ConfigError(f"--duration {args.duration!r} must be a positive time")

@@ -153,15 +153,12 @@ def _output_folder(args: argparse.Namespace) -> tuple[Path, CellStore]:
 
 def _check_runnable(sets: list[MapSet], grid: PushMapGrid, search: SearchRange) -> float:
     """Refuse now what the first trial of a cell would refuse; returns the robot's mass [kg]."""
-    from scenarios.experiment import resolve
-    from scenarios.run import robot_facts
+    from scenarios.run import resolve_for_robot, robot_facts
 
-    facts = robot_facts()
     for map_set in sets:
         for phase in grid.phase_values:
-            resolve(map_set.query(0.0, phase).experiment(search.max_force_N), facts.mass_kg * facts.gravity,
-                    facts.mass_kg)
-    return facts.mass_kg
+            resolve_for_robot(map_set.query(0.0, phase).experiment(search.max_force_N))
+    return robot_facts().mass_kg
 
 
 def push_map_job(args: argparse.Namespace, command_line: str = "") -> "PushMapJob":

@@ -81,11 +81,9 @@ class MaxPushQuery:
         """When the push starts [s]: ``push_time_s``, or the time of ``push_phase`` in the scenario's schedule."""
         if self.push_phase is None:
             return self.push_time_s
-        from scenarios.experiment import resolve
-        from scenarios.run import robot_facts
+        from scenarios.run import resolve_for_robot
 
-        facts = robot_facts()
-        resolved = resolve(self.experiment(1.0), facts.mass_kg * facts.gravity, facts.mass_kg)
+        resolved = resolve_for_robot(self.experiment(1.0))
         assert resolved.push is not None
         return resolved.push.time_s
 

@@ -33,9 +33,9 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from scenarios.errors import ConfigError
-from scenarios.experiment import Experiment, resolve
+from scenarios.experiment import Experiment
 from scenarios.max_push import MaxPushQuery, Trial, push_trial
-from scenarios.workers import HASH_SEED, run_pool, without_address_randomisation, worker_context
+from scenarios.workers import repeatable_starts, run_pool, worker_context
 from sim.push import Push
 
 CAN_FORK = hasattr(os, "fork")
@@ -55,14 +55,6 @@ def timed(function: Callable[..., Any], *args: Any) -> tuple[Any, float]:
     start = time.perf_counter()
     value = function(*args)
     return value, time.perf_counter() - start
-
-
-def _resolve(experiment: Experiment) -> Any:
-    """The experiment as the run resolves it (refusing what it would refuse)."""
-    from scenarios.run import robot_facts
-
-    facts = robot_facts()
-    return resolve(experiment, facts.mass_kg * facts.gravity, facts.mass_kg)
 
 
 def _trial_of(result: Any, push: Push) -> Trial:
@@ -148,8 +140,7 @@ class BranchServer:
             raise ConfigError("a branch server needs an experiment with a push")
         context = worker_context()
         self.connection, theirs = context.Pipe()
-        os.environ.setdefault("PYTHONHASHSEED", HASH_SEED)
-        with _START_LOCK, without_address_randomisation():  # the persona is per process: one start at a time
+        with _START_LOCK, repeatable_starts():  # the persona is per process: one start at a time
             self.process = context.Process(target=serve, args=(experiment, theirs, summarise), daemon=True)
             self.process.start()
         theirs.close()
@@ -204,17 +195,19 @@ class PushBranchExecutor(Executor):
         return timed(self._trial, query, force_N)
 
     def _trial(self, query: MaxPushQuery, force_N: float) -> Trial:
+        from scenarios.run import resolve_for_robot
+
         experiment = query.experiment(force_N)
-        resolved = _resolve(experiment)  # a force the run would refuse is refused here, the same way
-        if resolved.push is None:  # no push (0 N): nothing to branch; searches that differ only in the push share it
-            key = replace(resolved, experiment=replace(experiment, push=None))
+        resolved = resolve_for_robot(experiment)  # a force the run would refuse is refused here, the same way
+        # the run but for its push (force, direction, body): what searches that differ only in the push share
+        without_push = replace(resolved, push=None, experiment=replace(experiment, push=None))
+        if resolved.push is None:  # no push (0 N): nothing to branch, the whole run is shared
             with self._lock:
-                future = self._without_push.get(key)
+                future = self._without_push.get(without_push)
                 if future is None:
-                    future = self._without_push[key] = self.inner.submit(push_trial, query, force_N)
+                    future = self._without_push[without_push] = self.inner.submit(push_trial, query, force_N)
             return future.result()
-        # what the run is up to its push: everything but the push (force, direction, body), and when it starts
-        before_push = (replace(resolved, push=None, experiment=replace(experiment, push=None)), resolved.push.time_s)
+        before_push = (without_push, resolved.push.time_s)  # the run up to its push, and when the push starts
         server = self._take(before_push, experiment)
         try:
             trial = server.run(resolved.push)

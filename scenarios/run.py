@@ -165,6 +165,16 @@ def robot_facts() -> RobotFacts:
     return RobotFacts.from_model(load_model())
 
 
+def resolve_for_robot(experiment: Experiment) -> ResolvedExperiment:
+    """``experiment`` resolved against the robot's weight and mass, as its run resolves it.
+
+    Raises:
+        ConfigError: what the run would refuse.
+    """
+    facts = robot_facts()
+    return resolve(experiment, facts.mass_kg * facts.gravity, facts.mass_kg)
+
+
 def _applied_push(resolved: ResolvedExperiment, observer: PushObserver, loop: LoopRun) -> AppliedPush | None:
     push = resolved.push
     contact = observer.report()[0] if push is not None else None
@@ -195,8 +205,7 @@ def run_experiment(
     Raises:
         ConfigError: the experiment cannot run as asked (before anything runs).
     """
-    facts = robot_facts()
-    resolved = resolve(experiment, facts.mass_kg * facts.gravity, facts.mass_kg)
+    resolved = resolve_for_robot(experiment)
     spec = resolved.spec
     terrain = spec.terrain if isinstance(spec, SteppingScenario) else None
     setup = build_loop(resolved.feet, terrain, resolved.config.wbc, experiment.seed)
@@ -204,7 +213,7 @@ def run_experiment(
     pushes = () if resolved.push is None else (resolved.push,)
     loop, push_observer = run_loop(setup, source, resolved.duration_s, pushes, True, progress, stop_requested,
                                    at_push=at_push)
-    if pushes:  # the push applied (another one after ``at_push``)
+    if at_push is not None and pushes:  # the push applied: the one ``at_push`` returned
         resolved = replace(resolved, push=push_observer.pushes.pushes[0])
     stepping = isinstance(spec, SteppingScenario)
     window = spec.step_period if stepping else STANDING_SPEED_WINDOW_S

@@ -71,11 +71,19 @@ def without_address_randomisation() -> Iterator[bool]:
 
 
 @contextlib.contextmanager
+def repeatable_starts() -> Iterator[None]:
+    """Worker processes started inside the block (and the fork server, if it starts then) get the fixed hash seed
+    (unless the user set one) and no address randomisation."""
+    os.environ.setdefault("PYTHONHASHSEED", HASH_SEED)
+    with without_address_randomisation():
+        yield
+
+
+@contextlib.contextmanager
 def run_pool(processes: int) -> Iterator[ProcessPoolExecutor]:
     """A pool of ``processes`` workers, each running one task then exiting, started fresh (spawn) under the fixed
     hash seed and without address randomisation, deaf to Ctrl-C (the parent stops the work)."""
-    os.environ.setdefault("PYTHONHASHSEED", HASH_SEED)
-    with without_address_randomisation():
+    with repeatable_starts():
         with ProcessPoolExecutor(max_workers=processes, max_tasks_per_child=1, mp_context=worker_context(),
                                  initializer=_ignore_interrupts) as pool:
             yield pool

@@ -102,16 +102,17 @@ class PushSchedule:
     def __init__(self, model: mujoco.MjModel, pushes: Sequence[Push] = ()) -> None:
         self.model = model
         self.pushes = tuple(pushes)
-        self._body_ids: list[int] = []
-        for push in self.pushes:
-            body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, push.body)
-            if body_id < 0:
-                raise ValueError(f"push body {push.body!r} is not a body of the model")
-            self._body_ids.append(body_id)
+        self._body_ids = [self._body_id(push) for push in self.pushes]
         self._managed = sorted(set(self._body_ids))
         self._forces = [push.force for push in self.pushes]
         self.applied_steps = [0] * len(self.pushes)
         self._zero = np.zeros(3)
+
+    def _body_id(self, push: Push) -> int:
+        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, push.body)
+        if body_id < 0:
+            raise ValueError(f"push body {push.body!r} is not a body of the model")
+        return body_id
 
     def first_active_step(self) -> int | None:
         """Index of the first MuJoCo step during which a push acts (None without pushes)."""
@@ -126,9 +127,7 @@ class PushSchedule:
         first = push.first_active_step(float(self.model.opt.timestep))
         if first < from_step:
             raise ValueError(f"the push at {push.time_s:g} s acts from step {first}, before step {from_step}")
-        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, push.body)
-        if body_id < 0:
-            raise ValueError(f"push body {push.body!r} is not a body of the model")
+        body_id = self._body_id(push)
         pushes = list(self.pushes)
         pushes[index] = push
         self.pushes = tuple(pushes)
