@@ -63,21 +63,28 @@ class CostTerm(ABC):
         return float(0.5 * x @ self._hessian @ x + self.gradient(data) @ x)
 
 
-class PositionTrackingCost(CostTerm):
-    """sum_x alpha_x / 2 ||P_ps x_hat + P_pu x_dd - x_ref||^2 over the five channels."""
+class _PredictedChannelCost(CostTerm):
+    """sum_x w_x / 2 ||P_s x_hat + P_u x_dd - r_x||^2 over the five channels: a prediction of the state (P_s, P_u)
+    tracking the reference of :meth:`_reference` (zero unless a subclass gives one). Gradient and constant share
+    the residual."""
 
-    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, weights: NmpcWeights) -> None:
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, from_state: np.ndarray,
+                 from_input: np.ndarray, weights: tuple[float, ...]) -> None:
         self.prediction = prediction
-        self.weights = np.asarray(weights.alpha, dtype=float)
+        self.weights = np.asarray(weights, dtype=float)
+        self._from_state, self._from_input = from_state, from_input
         super().__init__(layout)
 
     def _build_hessian(self, out: np.ndarray) -> None:
-        ppu = self.prediction.ppu
-        block = ppu.T @ ppu
+        block = self._from_input.T @ self._from_input
         for c, w in enumerate(self.weights):  # five channels, not horizon samples
             s = self.layout.acc(c)
             out[s, s] = w * block
 
+    def _reference(self, data: UpdateData) -> np.ndarray | None:
+        """The tracked reference (5, Nh), None for zero."""
+        return None
+
     def gradient(self, data: UpdateData) -> np.ndarray:
         return self.gradient_and_constant(data)[0]
 
@@ -85,40 +92,30 @@ class PositionTrackingCost(CostTerm):
         return self.gradient_and_constant(data)[1]
 
     def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
-        p = self.prediction
-        residual = p.pps @ data.x_hat.T - data.refs.T  # (Nh, 5)
+        residual = self._from_state @ data.x_hat.T  # (Nh, 5) free response
+        reference = self._reference(data)
+        if reference is not None:
+            residual = residual - reference.T
         g = np.zeros(self.layout.size)
-        g[self.layout.all_acc] = (p.ppu.T @ (residual * self.weights)).T.ravel()
+        g[self.layout.all_acc] = (self._from_input.T @ (residual * self.weights)).T.ravel()
         return g, float(0.5 * (self.weights * residual * residual).sum())
 
 
-class VelocityRegularisationCost(CostTerm):
+class PositionTrackingCost(_PredictedChannelCost):
+    """sum_x alpha_x / 2 ||P_ps x_hat + P_pu x_dd - x_ref||^2 over the five channels."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, weights: NmpcWeights) -> None:
+        super().__init__(layout, prediction, prediction.pps, prediction.ppu, weights.alpha)
+
+    def _reference(self, data: UpdateData) -> np.ndarray:
+        return data.refs
+
+
+class VelocityRegularisationCost(_PredictedChannelCost):
     """sum_x beta_x / 2 ||P_vs x_hat + P_vu x_dd||^2 over the five channels."""
 
     def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, weights: NmpcWeights) -> None:
-        self.prediction = prediction
-        self.weights = np.asarray(weights.beta, dtype=float)
-        super().__init__(layout)
-
-    def _build_hessian(self, out: np.ndarray) -> None:
-        pvu = self.prediction.pvu
-        block = pvu.T @ pvu
-        for c, w in enumerate(self.weights):
-            s = self.layout.acc(c)
-            out[s, s] = w * block
-
-    def gradient(self, data: UpdateData) -> np.ndarray:
-        return self.gradient_and_constant(data)[0]
-
-    def constant(self, data: UpdateData) -> float:
-        return self.gradient_and_constant(data)[1]
-
-    def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
-        p = self.prediction
-        velocity = p.pvs @ data.x_hat.T  # (Nh, 5) free velocity response
-        g = np.zeros(self.layout.size)
-        g[self.layout.all_acc] = (p.pvu.T @ (velocity * self.weights)).T.ravel()
-        return g, float(0.5 * (self.weights * velocity * velocity).sum())
+        super().__init__(layout, prediction, prediction.pvs, prediction.pvu, weights.beta)
 
 
 class _QuadraticOnlyCost(CostTerm):
