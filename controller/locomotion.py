@@ -95,7 +95,7 @@ class LocomotionController:
             ref.com_position, ref.com_velocity, ref.com_acceleration,
             ref.body_rpy, ref.body_rpy_rate, ref.body_rpy_acceleration,
             (ref.feet[0].in_contact, ref.feet[1].in_contact), loads, pva[0], pva[1], pva[2], rot,
-            ref.angular_momentum_rate, (scales[0], scales[1]), ref.angular_momentum,
+            ref.angular_momentum_rate, (scales[0], scales[1]), ref.angular_momentum, ref.angular_momentum_axes,
         )
 
     def step(self, q: np.ndarray, v: np.ndarray, ref: ControllerReference) -> WbcOutput:

@@ -50,6 +50,8 @@ class ControllerReference:
         angular_momentum: planned centroidal angular momentum about the CoM, world axes [N m s]: the IPF
             flywheel's (I_x theta_r_dot, I_y theta_p_dot, 0) of the NMPC with the hip strategy; None when the
             source plans none (the whole-body QP then has no angular-momentum task).
+        angular_momentum_axes: the axes (x, y, z) of ``angular_momentum`` handed to the whole-body QP's
+            angular-momentum task; an axis not handed over reads zero and has no row this tick.
     """
 
     time: float
@@ -62,6 +64,7 @@ class ControllerReference:
     feet: tuple[FootReference, FootReference]
     angular_momentum_rate: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_momentum: np.ndarray | None = None
+    angular_momentum_axes: tuple[bool, bool, bool] = (True, True, True)
 
 
 @dataclass(frozen=True)

@@ -73,6 +73,7 @@ class WbcCommand:
         angular_momentum_rate: feed-forward centroidal angular momentum rate [N m].
         swing_weight_scale: per foot multiplier of the swing-task weights (lift-off blending) [-].
         angular_momentum: planned centroidal angular momentum about the CoM [N m s] (None: none planned).
+        angular_momentum_axes: the axes of ``angular_momentum`` the angular-momentum task tracks this tick.
     """
 
     com_position: np.ndarray
@@ -90,6 +91,7 @@ class WbcCommand:
     angular_momentum_rate: np.ndarray
     swing_weight_scale: tuple[float, float] = (1.0, 1.0)
     angular_momentum: np.ndarray | None = None
+    angular_momentum_axes: tuple[bool, bool, bool] = (True, True, True)
 
 
 @dataclass(frozen=True)

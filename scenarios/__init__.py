@@ -4,7 +4,7 @@ bridge, closed-loop runs and their verdicts, the max-push search and the paper's
 Run one with :func:`run_experiment` (``Experiment("push")``); the command line is ``run_sim.py``.
 """
 
-from scenarios.config import CLOSED_LOOP_PRESETS, ClosedLoopConfig, RecoveryCriteria
+from scenarios.config import CLOSED_LOOP_PRESETS, ClosedLoopConfig, HipAlone, RecoveryCriteria
 from scenarios.errors import ConfigError
 from scenarios.experiment import Experiment, ResolvedExperiment, resolve
 from scenarios.registry import DEFAULT_PUSH, DEFAULT_SCENARIO, SCENARIOS, Scenario, StandingScenario, SteppingScenario
@@ -19,6 +19,7 @@ __all__ = [
     "DEFAULT_PUSH",
     "DEFAULT_SCENARIO",
     "Experiment",
+    "HipAlone",
     "PushSide",
     "RecoveryCriteria",
     "ResolvedExperiment",

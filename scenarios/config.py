@@ -22,12 +22,13 @@ COM_HEIGHT_BAND_M = 0.05
 STAIRS_LEG_POSTURE_WEIGHT = 0.005
 """The whole-body QP's leg posture weight where the CoM height must follow the plan (stairs) [1/(rad/s^2)^2]."""
 ANGULAR_MOMENTUM_TRACKING_WEIGHT = 1.0
-"""Weight of the whole-body QP's task on the planned centroidal angular momentum [1/(N m)^2] (pitch row, K 10 /s).
-Built only with the hip strategy on and the step strategy off (``ClosedLoopConfig.momentum_task_with_step``), and
-handed the plan's momentum only while the plan's CoP needs slack on x (``NmpcLoopConfig
-.momentum_with_sagittal_slack_only``): {ankle, hip} 146.9 -> 156.2 N forward. Handed the momentum whenever the
-hip strategy is on, it cost {ankle, hip} 6.2 N inward; with stepping too the default strategies lost 56 N forward
-and, gated on the plan's footstep adjustment, 9-12 N outward (docs/tuning.md)."""
+"""Weight of the whole-body QP's task on the planned centroidal angular momentum [1/(N m)^2] (K 10 /s; the rows'
+shares are ``ANGULAR_MOMENTUM_AXES``). Built only with the hip strategy on and the step strategy off
+(``ClosedLoopConfig.momentum_task_with_step``), and handed each axis of the plan's momentum only while the plan's
+CoP needs slack across it (``NmpcLoopConfig.momentum_only_with_slack``): {ankle, hip} 146.9 -> 156.2 N forward.
+Handed the momentum whenever the hip strategy is on, it cost {ankle, hip} 6.2 N inward; with stepping too the
+default strategies lost 56 N forward and, gated on the plan's footstep adjustment, 9-12 N outward
+(docs/tuning.md)."""
 FLYWHEEL_ACCELERATION_WEIGHT = 1000.0
 """gamma of the body pitch in the closed loop's NMPC (Table II: 10) [cost / (rad/s^2)^2]: with the upper body's
 flywheel (``upper_body_flywheel``) Table II's value let the plan swing it between its bounds from one sample to
@@ -35,9 +36,10 @@ the next (docs/tuning.md)."""
 FLYWHEEL_POSITION_WEIGHT = 2e3
 """alpha of the body pitch in the closed loop's NMPC (Table II: 2e4) [cost / rad^2]: the upper body leans longer
 before it is brought back upright."""
-ANGULAR_MOMENTUM_AXES = (0.0, 1.0, 0.0)
-"""Rows of that task, when it is on: the pitch only (tracking the roll too cost the outward pushes half their
-force, docs/tuning.md)."""
+ANGULAR_MOMENTUM_AXES = (0.05, 1.0, 0.0)
+"""Shares of that task's weight on its roll, pitch and yaw rows: the roll at a twentieth of the pitch ({ankle, hip}
+at 90 deg 71.9 -> 78.1 N, at 270 deg unchanged; at the pitch's share it reached 90.7 N inward but cost 25 N
+outward, docs/tuning.md)."""
 CLOSED_LOOP_TASK_WEIGHTS = TaskWeights(angular_momentum_tracking=ANGULAR_MOMENTUM_TRACKING_WEIGHT,
                                        angular_momentum_axes=ANGULAR_MOMENTUM_AXES)
 """The whole-body QP's task weights in the closed loop."""
@@ -61,6 +63,37 @@ class RecoveryCriteria:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"RecoveryCriteria.{name} must be > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class HipAlone:
+    """What the closed loop adds where the hip strategy holds a push without stepping (hip on, step off). With
+    stepping on, each of these cost recoveries (docs/tuning.md), so those runs go without them.
+
+    Attributes:
+        body_angle_feedback: each NMPC update starts from the measured upper-body roll and pitch and their rates
+            (``NmpcLoopConfig.body_angle_feedback``) instead of the reference's own flywheel state: after a push
+            the upper body lags, and the plan starts from where it is.
+        model_roll_flywheel: the NMPC's roll flywheel is the upper body's of the robot model
+            (:func:`~scenarios.flywheel.upper_body_flywheel`: its inertia, angle and torque bounds) instead of the
+            paper's (0.31 kg m^2, -5..10 deg).
+    """
+
+    body_angle_feedback: bool = True
+    model_roll_flywheel: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("body_angle_feedback", "model_roll_flywheel"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"HipAlone.{name} must be a bool, got {getattr(self, name)!r}")
+
+    def applied_to(self, config: "ClosedLoopConfig") -> "ClosedLoopConfig":
+        """``config`` with these additions."""
+        if self.body_angle_feedback:
+            config = replace(config, bridge=replace(config.bridge, body_angle_feedback=True))
+        if self.model_roll_flywheel:
+            config = replace(config, nmpc=upper_body_flywheel().applied_to(config.nmpc, roll=True))
+        return config
 
 
 def _closed_loop_wbc() -> WbcConfig:
@@ -100,6 +133,8 @@ class ClosedLoopConfig:
             flywheel's, and the recovery steps need that momentum; gated on the plan's footstep adjustment instead
             it still cost the default strategies 9-12 N outward (docs/tuning.md). With the hip strategy off the
             task is never built.
+        hip_alone: what the closed loop adds where the hip strategy holds a push without stepping (hip on, step
+            off): body-angle feedback to the NMPC and the model's roll flywheel (:class:`HipAlone`).
     """
 
     nmpc: NmpcConfig = field(default_factory=_finite_feet_nmpc)
@@ -109,11 +144,14 @@ class ClosedLoopConfig:
     stepping_start_time_s: float = 0.6
     recovery: RecoveryCriteria = field(default_factory=RecoveryCriteria)
     momentum_task_with_step: bool = False
+    hip_alone: HipAlone = field(default_factory=HipAlone)
 
     def __post_init__(self) -> None:
         if not isinstance(self.momentum_task_with_step, bool):
             raise ConfigError(f"ClosedLoopConfig.momentum_task_with_step must be a bool, "
                               f"got {self.momentum_task_with_step!r}")
+        if not isinstance(self.hip_alone, HipAlone):
+            raise ConfigError(f"ClosedLoopConfig.hip_alone must be a HipAlone, got {self.hip_alone!r}")
         if not 0.0 < self.double_support_fraction < 1.0:
             raise ConfigError(f"double_support_fraction must be in (0, 1), got {self.double_support_fraction!r}")
         if not (math.isfinite(self.stepping_start_time_s) and self.stepping_start_time_s >= 0.0):
@@ -126,17 +164,21 @@ class ClosedLoopConfig:
 
     def for_strategies(self, strategies: Strategies | None) -> "ClosedLoopConfig":
         """A copy for a run with ``strategies`` (None: no NMPC): the whole-body QP keeps its angular-momentum task
-        only where it tracks the plan's momentum (:meth:`tracks_momentum`), and there the bridge hands the momentum
-        over only while the plan's CoP needs slack on x (``NmpcLoopConfig.momentum_with_sagittal_slack_only``).
+        only where it tracks the plan's momentum (:meth:`tracks_momentum`), and there the bridge hands each axis of
+        the momentum over only while the plan's CoP needs slack across it (``NmpcLoopConfig
+        .momentum_only_with_slack``).
         A task that must not act is not built:
         its zero rows alone would change the QP's round-off, which near a limit moves a max-push search by a
-        bisection step (docs/tuning.md)."""
-        if self.wbc.weights.angular_momentum_tracking == 0.0:
-            return self
-        if self.tracks_momentum(strategies):
-            return replace(self, bridge=replace(self.bridge, momentum_with_sagittal_slack_only=True))
-        weights = replace(self.wbc.weights, angular_momentum_tracking=0.0)
-        return replace(self, wbc=replace(self.wbc, weights=weights))
+        bisection step (docs/tuning.md). With the hip on and the step off it also adds :attr:`hip_alone`."""
+        config = self
+        if strategies is not None and strategies.hip and not strategies.step:
+            config = self.hip_alone.applied_to(config)
+        if config.wbc.weights.angular_momentum_tracking == 0.0:
+            return config
+        if config.tracks_momentum(strategies):
+            return replace(config, bridge=replace(config.bridge, momentum_only_with_slack=True))
+        weights = replace(config.wbc.weights, angular_momentum_tracking=0.0)
+        return replace(config, wbc=replace(config.wbc, weights=weights))
 
     def with_weights(self, preset: str) -> "ClosedLoopConfig":
         """A copy whose NMPC uses the named weights (``planner.WEIGHT_PRESETS``)."""
@@ -154,7 +196,9 @@ def _stairs() -> ClosedLoopConfig:
 
 CLOSED_LOOP_PRESETS: dict[str, ClosedLoopConfig] = {
     "finite-feet": ClosedLoopConfig(),
-    "point-feet": ClosedLoopConfig(nmpc=_point_feet_nmpc()),
+    "point-feet": ClosedLoopConfig(nmpc=_point_feet_nmpc(), hip_alone=HipAlone(False, False)),
     "stairs": _stairs(),
 }
-"""Named closed-loop configurations: the production default, point feet, and the stairs' soft leg posture."""
+"""Named closed-loop configurations: the production default, point feet, and the stairs' soft leg posture. Point
+feet keep the paper's roll flywheel and the reference's own flywheel state where the hip holds alone
+(:class:`HipAlone` was measured on finite feet)."""

@@ -56,11 +56,12 @@ class NmpcLoopConfig:
             starts from the reference's own flywheel angle and rate, so only the flywheel's acceleration steps;
             fading it delays the hip strategy by the blend. The roll is always faded (taken as planned, with the
             model's roll flywheel, it measured the same, docs/tuning.md).
-        momentum_with_sagittal_slack_only: the reference carries the plan's flywheel momentum
-            (``ControllerReference.angular_momentum``, which the whole-body QP's angular-momentum task tracks) only
-            while the plan puts its CoP beyond the sole on x (a non-zero x slack: the ankle alone cannot hold the
-            plan, the pitch flywheel must help) (True: set by ``ClosedLoopConfig.for_strategies`` where it builds
-            the task), or whenever the hip strategy is on (False).
+        momentum_only_with_slack: the reference hands each axis of the plan's flywheel momentum
+            (``ControllerReference.angular_momentum``, which the whole-body QP's angular-momentum task tracks) over
+            only while the plan puts its CoP beyond the sole across it: the pitch while the CoP needs slack on x,
+            the roll while it needs slack on y (the ankle alone cannot hold the plan, the flywheel must help)
+            (True: set by ``ClosedLoopConfig.for_strategies`` where it builds the task), or both whenever the hip
+            strategy is on (False).
     """
 
     update_period: float = 0.1
@@ -69,7 +70,7 @@ class NmpcLoopConfig:
     solver: str = "quadprog"
     body_angle_feedback: bool = False
     blend_body_pitch: bool = False
-    momentum_with_sagittal_slack_only: bool = False
+    momentum_only_with_slack: bool = False
 
     def __post_init__(self) -> None:
         for name in ("update_period", "blend_time", "rate_filter_time_constant"):
@@ -78,7 +79,7 @@ class NmpcLoopConfig:
                 raise ValueError(f"NmpcLoopConfig.{name} must be a positive time, got {value!r} s")
         if self.solver not in QP_SOLVERS:
             raise ValueError(f"NmpcLoopConfig.solver must be one of {', '.join(QP_SOLVERS)}, got {self.solver!r}")
-        for name in ("body_angle_feedback", "blend_body_pitch", "momentum_with_sagittal_slack_only"):
+        for name in ("body_angle_feedback", "blend_body_pitch", "momentum_only_with_slack"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"NmpcLoopConfig.{name} must be a bool, got {getattr(self, name)!r}")
 
@@ -195,7 +196,7 @@ class NmpcReference:
         )
         self.end_time = gait.step_end_time(num_steps - 1)
         self.plan: Plan | None = None
-        self._momentum_carried = False
+        self._momentum_axes: tuple[bool, bool, bool] | None = None
         self.updates: list[NmpcUpdateRecord] = []
         self._next_update = 0.0
         self._blend = _Blend(start=-math.inf)
@@ -296,7 +297,7 @@ class NmpcReference:
             state.theta_rate = previous[1][3:5].copy() if previous is not None else np.zeros(2)
         plan, touchdown, next_duration, searched, solve_time = self._plan(t, state, measured, previous)
         self.plan = plan
-        self._momentum_carried = self._carries_momentum(plan)
+        self._momentum_axes = self._handed_axes(plan)
         if previous is not None:
             self._blend = _Blend(t, previous - self._plan_channels(t))
             if not (self.loop.blend_body_pitch or self.loop.body_angle_feedback):
@@ -354,19 +355,25 @@ class NmpcReference:
         body_rate = np.array([rate[3], rate[4], 0.0])
         body_acc = np.array([acc[3], acc[4], 0.0])
         momentum_rate = np.array([self.config.inertia_x * acc[3], self.config.inertia_y * acc[4], 0.0])
-        momentum = np.array([self.config.inertia_x * rate[3], self.config.inertia_y * rate[4], 0.0]) \
-            if self._momentum_carried else None
+        axes = self._momentum_axes
+        momentum = None if axes is None else np.array([self.config.inertia_x * rate[3] if axes[0] else 0.0,
+                                                       self.config.inertia_y * rate[4] if axes[1] else 0.0, 0.0])
         return ControllerReference(
             t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
-            (feet[0], feet[1]), momentum_rate, momentum,
+            (feet[0], feet[1]), momentum_rate, momentum, axes if axes is not None else (True, True, True),
         )
 
-    def _carries_momentum(self, plan: Plan) -> bool:
-        """The references of ``plan`` carry its flywheel momentum: the hip strategy on and, with
-        ``loop.momentum_with_sagittal_slack_only``, a non-zero CoP slack on x in the plan (decided at each update)."""
+    def _handed_axes(self, plan: Plan) -> tuple[bool, bool, bool] | None:
+        """The axes of ``plan``'s flywheel momentum its references hand over (None: none), decided at each update:
+        none with the hip strategy off; with ``loop.momentum_only_with_slack`` the roll while the plan's CoP has
+        a non-zero slack on y, the pitch while it has one on x (and the yaw, planned zero, with either); else all."""
         if not self.config.strategies.hip:
-            return False
-        return not self.loop.momentum_with_sagittal_slack_only or float(np.abs(plan.slacks[:2]).max()) > 0.0
+            return None
+        if not self.loop.momentum_only_with_slack:
+            return True, True, True
+        slack = np.abs(plan.slacks)
+        roll, pitch = bool(slack[2:].max() > 0.0), bool(slack[:2].max() > 0.0)
+        return (roll, pitch, True) if roll or pitch else None
 
     def steps_completed(self, t: float) -> int:
         """Steps whose scheduled touch-down is at or before ``t`` [s]."""

@@ -6,7 +6,8 @@ with A_g,ang the angular rows of the centroidal momentum matrix (L = A_g,ang v a
 drift A_g,ang_dot v from the robot model's zero-acceleration pass (``RobotModel.centroidal_angular_drift``), and
 the planned momentum L_ref and its rate L_dot_ref of the command (the IPF flywheel's I theta_dot and I theta_ddot). The task
 is active only while the command carries a planned momentum: with the hip strategy off (and with the LIP and
-standing references) no angular-momentum task acts on the body.
+standing references) no angular-momentum task acts on the body. Of a planned momentum, only the rows of the
+command's ``angular_momentum_axes`` are tracked (the others are weighted zero that tick).
 """
 
 from __future__ import annotations
@@ -42,32 +43,38 @@ class CentroidalAngularMomentumTask(Task):
         self.momentum_reference = np.zeros(3)
         self.rate_reference = np.zeros(3)
         self.planned = False
+        self.tracked_axes: tuple[bool, bool, bool] = (True, True, True)
 
     @property
     def dim(self) -> int:
         return 3
 
-    def set_target(self, momentum: np.ndarray, rate: np.ndarray) -> None:
-        """Planned angular momentum about the CoM [N m s] and its rate [N m] (world axes)."""
+    def set_target(self, momentum: np.ndarray, rate: np.ndarray,
+                   axes: tuple[bool, bool, bool] = (True, True, True)) -> None:
+        """Planned angular momentum about the CoM [N m s] and its rate [N m] (world axes), tracked on ``axes``."""
         self.momentum_reference = np.asarray(momentum, dtype=float)
         self.rate_reference = np.asarray(rate, dtype=float)
+        self.tracked_axes = axes
         self.planned = True
 
     def apply_command(self, cmd: WbcCommand) -> None:
         if cmd.angular_momentum is None:
             self.planned = False
         else:
-            self.set_target(cmd.angular_momentum, cmd.angular_momentum_rate)
+            self.set_target(cmd.angular_momentum, cmd.angular_momentum_rate, cmd.angular_momentum_axes)
 
     def is_active(self) -> bool:
         """A weight and a planned momentum (the command's ``angular_momentum`` is not None)."""
         return self.planned and self.weight > 0.0
 
     def row_scales(self) -> np.ndarray:
-        """sqrt(weight * share) per row; the same array while the weight does not change."""
+        """sqrt(weight * share) per tracked row, 0 on the others; the same array while the weight and the tracked
+        axes do not change."""
+        key = (self.weight, self.tracked_axes)
         cached = self.__dict__.get("_axis_scales")
-        if cached is None or cached[0] != self.weight:
-            cached = (self.weight, np.sqrt(self.weight * np.asarray(self.axes)))
+        if cached is None or cached[0] != key:
+            shares = np.asarray(self.axes) * np.asarray(self.tracked_axes, dtype=float)
+            cached = (key, np.sqrt(self.weight * shares))
             self.__dict__["_axis_scales"] = cached
         return cached[1]
 

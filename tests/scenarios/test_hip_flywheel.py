@@ -61,6 +61,53 @@ def test_flywheel_is_the_upper_body_within_the_waist_limits(robot) -> None:
     assert nmpc.limits.roll_range == NmpcLimits().roll_range
 
 
+@pytest.mark.parametrize("strategies, hip_alone", [
+    ("ankle,hip", True), ("hip", True), ("ankle,hip,height", True), ("ankle", False), ("ankle,step", False),
+    ("ankle,hip,step", False), ("ankle,hip,step,height,timing", False), (None, False)])
+def test_where_the_hip_holds_alone_the_plan_starts_from_the_measured_upper_body_with_the_models_roll(
+        strategies: str | None, hip_alone: bool) -> None:
+    """Hip on and step off: the bridge feeds the measured upper-body angles to the NMPC and the roll flywheel is the
+    model's; everywhere else (and with ``HipAlone`` switched off, and on point feet) neither."""
+    from dataclasses import replace
+
+    from scenarios.config import CLOSED_LOOP_PRESETS, HipAlone
+
+    flywheel = upper_body_flywheel()
+    chosen = None if strategies is None else Strategies.from_names(strategies)
+    for closed_loop, applies in ((ClosedLoopConfig(), hip_alone),
+                                 (replace(ClosedLoopConfig(), hip_alone=HipAlone(False, False)), False),
+                                 (CLOSED_LOOP_PRESETS["point-feet"], False)):
+        config = closed_loop.for_strategies(chosen)
+        assert config.bridge.body_angle_feedback is applies
+        if applies:
+            assert config.nmpc.inertia_x == flywheel.inertia_x
+            assert config.nmpc.limits.roll_range == flywheel.roll_range
+            assert config.nmpc.limits.roll_torque_range == (-flywheel.roll_torque, flywheel.roll_torque)
+        else:
+            assert config.nmpc.inertia_x == closed_loop.nmpc.inertia_x
+            assert config.nmpc.limits.roll_range == closed_loop.nmpc.limits.roll_range
+        # the pitch flywheel is the closed loop's either way
+        assert config.nmpc.inertia_y == closed_loop.nmpc.inertia_y
+    each = replace(ClosedLoopConfig(), hip_alone=HipAlone(model_roll_flywheel=False)).for_strategies(
+        Strategies.from_names("ankle,hip"))
+    assert each.bridge.body_angle_feedback and each.nmpc.inertia_x == ClosedLoopConfig().nmpc.inertia_x
+    each = replace(ClosedLoopConfig(), hip_alone=HipAlone(body_angle_feedback=False)).for_strategies(
+        Strategies.from_names("ankle,hip"))
+    assert not each.bridge.body_angle_feedback and each.nmpc.inertia_x == flywheel.inertia_x
+
+
+def test_hip_alone_switches_that_are_not_bools_are_refused_by_name() -> None:
+    from scenarios.config import HipAlone
+    from scenarios.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="HipAlone.body_angle_feedback"):
+        HipAlone(body_angle_feedback="yes")
+    with pytest.raises(ConfigError, match="HipAlone.model_roll_flywheel"):
+        HipAlone(model_roll_flywheel=1)
+    with pytest.raises(ConfigError, match="ClosedLoopConfig.hip_alone"):
+        ClosedLoopConfig(hip_alone=True)
+
+
 @pytest.mark.parametrize("hip", [False, True])
 def test_planned_flywheel_stays_at_its_reference_with_hip_off(hip: bool) -> None:
     gait = GaitSchedule()
@@ -74,9 +121,10 @@ def test_planned_flywheel_stays_at_its_reference_with_hip_off(hip: bool) -> None
         assert plan.theta[:, 1].max() > 0.1
 
 
-def _push_run(strategies: str, force_N: float, momentum_task_weight: float | None = None):
+def _push_run(strategies: str, force_N: float, momentum_task_weight: float | None = None,
+              body_angle_feedback: bool | None = None):
     """The push scenario, 3.4 s, a forward push at 2.4 s; with ``momentum_task_weight``, the closed loop's QP with
-    the angular-momentum task of that weight on the pitch row."""
+    the angular-momentum task of that weight, and with ``body_angle_feedback`` that bridge setting."""
     from dataclasses import replace
 
     from scenarios.experiment import Experiment
@@ -93,7 +141,10 @@ def _push_run(strategies: str, force_N: float, momentum_task_weight: float | Non
     resolved = resolve(experiment, facts.mass_kg * facts.gravity, facts.mass_kg)
     wbc = resolved.config.wbc
     wbc = replace(wbc, weights=replace(wbc.weights, angular_momentum_tracking=momentum_task_weight))
-    resolved = replace(resolved, config=replace(resolved.config, wbc=wbc))
+    bridge = resolved.config.bridge
+    if body_angle_feedback is not None:
+        bridge = replace(bridge, body_angle_feedback=body_angle_feedback)
+    resolved = replace(resolved, config=replace(resolved.config, wbc=wbc, bridge=bridge))
     setup = build_loop(resolved.feet, None, wbc)
     source, _ = _source(resolved, setup)
     return run_loop(setup, source, resolved.duration_s, (resolved.push,))[0]
@@ -111,8 +162,10 @@ def test_with_hip_off_no_angular_momentum_is_planned_in_a_pushed_run() -> None:
 REALISED_MOMENTUM_TOLERANCE = 0.3
 """Root-mean-square error of the measured centroidal angular momentum about the pitch axis against the planned
 flywheel momentum, as a share of the planned one's root mean square, over the 0.4 s from when the plan leans the
-upper body (|L_ref| > 0.3 N m s) [-], with the angular-momentum task (weight 1): measured 0.22 at 150 N (0.46
-with the closed loop's QP, which has no such task: the torso's orientation task alone realises less)."""
+upper body (|L_ref| > 0.3 N m s) [-], with the angular-momentum task (weight 1) and the plan starting from its own
+flywheel state: measured 0.22 at 150 N (0.46 without the task: the torso's orientation task alone realises
+less). With body-angle feedback (what runs with the hip alone, ``HipAlone``) the plan leans 0.1 s earlier, while
+the push's own momentum (about 0.9 N m s, the legs turning forward about the feet) is still in the robot: 1.36."""
 LEAN_START_MOMENTUM = 0.3
 """Planned pitch momentum [N m s] that marks the start of the hip strategy's lean."""
 LEAN_WINDOW_S = 0.4
@@ -124,7 +177,7 @@ def test_with_hip_on_the_momentum_task_realises_the_planned_flywheel_momentum() 
     """150 N forward (above what {ankle} alone recovers, 143.8 N): the plan leans the upper body and, with the
     angular-momentum task, the measured momentum follows the planned one (the push's own 0.7 N m s, which the plan
     does not know, is damped out by then)."""
-    series = _push_run("ankle,hip", 150.0, momentum_task_weight=1.0).series
+    series = _push_run("ankle,hip", 150.0, momentum_task_weight=1.0, body_angle_feedback=False).series
     planned_all = series.angular_momentum_ref[:, 1]
     assert np.abs(planned_all).max() > 1.0  # the plan uses the flywheel [N m s]
     start = series.t[np.argmax(np.abs(planned_all) > LEAN_START_MOMENTUM)]

@@ -108,7 +108,7 @@ def test_bad_loop_configuration_is_rejected():
 
 
 @pytest.mark.parametrize("field, value", [("solver", "osqp"), ("body_angle_feedback", "yes"),
-                                          ("blend_body_pitch", 1), ("momentum_with_sagittal_slack_only", "yes")])
+                                          ("blend_body_pitch", 1), ("momentum_only_with_slack", "yes")])
 def test_bad_bridge_choice_is_refused_naming_it(field, value):
     with pytest.raises(ValueError, match=f"NmpcLoopConfig.{field}"):
         NmpcLoopConfig(**{field: value})
@@ -247,9 +247,9 @@ def test_the_closed_loop_builds_the_momentum_task_with_hip_and_without_step_unle
     tasks = build_tasks(config.wbc, RobotModel.from_mjcf(ROBOT_XML))
     assert any(isinstance(task, CentroidalAngularMomentumTask) for task in tasks) is built
     assert config.wbc.weights.angular_momentum_tracking == (weight if built else 0.0)
-    assert config.bridge.momentum_with_sagittal_slack_only is built
+    assert config.bridge.momentum_only_with_slack is built
     production = ClosedLoopConfig().for_strategies(Strategies.from_names("ankle,hip"))
-    assert production.bridge.momentum_with_sagittal_slack_only
+    assert production.bridge.momentum_only_with_slack
     assert production.wbc.weights.angular_momentum_tracking == ANGULAR_MOMENTUM_TRACKING_WEIGHT > 0.0
 
 
@@ -274,12 +274,12 @@ def test_resolve_gives_the_run_the_closed_loop_for_its_strategies(monkeypatch):
 def test_with_the_slack_switch_the_momentum_is_carried_only_while_the_plan_needs_x_slack(velocity, slack_only,
                                                                                        carried):
     """Standing, the plan needs no CoP slack; after 0.2 s of a measured 0.8 m/s forward CoM velocity it does
-    (19 mm at 0.3 s) and turns the pitch flywheel."""
+    (19 mm at 0.3 s) and turns the pitch flywheel; the roll, which needs no slack on y, is not handed over."""
     gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
                         first_support_foot="left", start_time=0.6)
     config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names("ankle,hip"))
     source = NmpcReference(config, gait, SOLES, num_steps=2,
-                           loop=NmpcLoopConfig(momentum_with_sagittal_slack_only=slack_only))
+                           loop=NmpcLoopConfig(momentum_only_with_slack=slack_only))
     for tick in range(301):
         t = tick * 0.001
         com_velocity = np.array([velocity if t >= 0.1 else 0.0, 0.0, 0.0])
@@ -291,6 +291,31 @@ def test_with_the_slack_switch_the_momentum_is_carried_only_while_the_plan_needs
         assert reference.angular_momentum is None
         return
     np.testing.assert_allclose(reference.angular_momentum[1], config.inertia_y * reference.body_rpy_rate[1])
+    if slack_only:
+        assert not np.abs(source.plan.slacks[2:]).max() > 0.0
+        assert reference.angular_momentum_axes == (False, True, True) and reference.angular_momentum[0] == 0.0
+    else:
+        assert reference.angular_momentum_axes == (True, True, True)
+        np.testing.assert_allclose(reference.angular_momentum[0], config.inertia_x * reference.body_rpy_rate[0])
+
+
+def test_with_the_slack_switch_a_lateral_push_hands_over_the_roll_only():
+    """After 0.2 s of a measured 0.5 m/s lateral CoM velocity the plan needs CoP slack on y, not on x: the roll of
+    its flywheel momentum is handed over, the pitch is not (it reads zero)."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names("ankle,hip"))
+    source = NmpcReference(config, gait, SOLES, num_steps=2, loop=NmpcLoopConfig(momentum_only_with_slack=True))
+    for tick in range(301):
+        t = tick * 0.001
+        com_velocity = np.array([0.0, 0.5 if t >= 0.1 else 0.0, 0.0])
+        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), com_velocity, SOLES, np.array([150.0, 150.0]),
+                                 np.zeros(3))
+        reference = source.reference(t, measured)
+    assert np.abs(source.plan.slacks[2:]).max() > 0.0 and not np.abs(source.plan.slacks[:2]).max() > 0.0
+    assert reference.angular_momentum_axes == (True, False, True)
+    assert reference.angular_momentum[1] == 0.0 and abs(reference.body_rpy_rate[0]) > 0.01
+    np.testing.assert_allclose(reference.angular_momentum[0], config.inertia_x * reference.body_rpy_rate[0])
 
 
 def test_a_non_bool_momentum_task_switch_is_refused_by_name():

@@ -126,6 +126,26 @@ def test_axis_shares_weight_the_rows(robot: RobotModel) -> None:
     np.testing.assert_allclose(h, expected, rtol=0, atol=1e-12)
 
 
+def test_only_the_commanded_axes_are_tracked(robot: RobotModel) -> None:
+    """The command's ``angular_momentum_axes`` drop the rows of the axes not handed over (objective and target),
+    and a later command with all axes brings them back."""
+    q, v = _state(robot, 7)
+    robot.update(q, v)
+    task = CentroidalAngularMomentumTask(2.0, 10.0, (0.5, 1.0, 1.0))
+    momentum, rate = np.array([0.4, -0.3, 0.0]), np.array([2.0, 1.0, 0.0])
+    command = replace(_stand_command(robot, rate, momentum), angular_momentum_axes=(False, True, True))
+    task.apply_command(command)
+    h, g = task.compute_qp_objective(robot)
+    rows = robot.centroidal_map[3:][1:]
+    target = rate[1:] + 10.0 * (momentum[1:] - rows @ v) - robot.centroidal_angular_drift()[1:]
+    np.testing.assert_allclose(h, 2.0 * rows.T @ rows, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(g, -2.0 * rows.T @ target, rtol=1e-12, atol=1e-12)
+    task.apply_command(replace(command, angular_momentum_axes=(True, True, True)))
+    h_all, _ = task.compute_qp_objective(robot)
+    roll = robot.centroidal_map[3:4]
+    np.testing.assert_allclose(h_all - h, 2.0 * 0.5 * roll.T @ roll, rtol=0, atol=1e-12)
+
+
 def test_factory_builds_the_task_only_with_a_tracking_weight(robot: RobotModel) -> None:
     assert not any(isinstance(t, CentroidalAngularMomentumTask) for t in build_tasks(WbcConfig(), robot))
     tasks = build_tasks(WbcConfig(weights=TaskWeights(angular_momentum_tracking=2.0)), robot)
