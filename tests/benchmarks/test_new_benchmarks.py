@@ -57,3 +57,67 @@ def test_search_wall_time_exports_the_baseline_and_reads_each_commands_figures(t
     assert bench._figures("gate", tmp_path / "missing.json") is None  # a run that wrote nothing
     with pytest.raises(SystemExit):
         bench.main(["--rounds", "0"])
+
+
+CALLGRIND_SAMPLE = """events: Ir
+ob=(1) /usr/lib/libpython3.11.so
+fl=(1) ceval.c
+fn=(1) eval
+10 500
+cob=(2) /site-packages/numpy/_core/_multiarray_umath.so
+cfi=(2) umath.c
+cfn=(2) add
+calls=3 0
+11 9000
++1 20
+ob=(2)
+fl=(2)
+fn=(2)
+5 700
+ob=(3) /site-packages/daqp.cpython-311-x86_64-linux-gnu.so
+fn=(3) daqp_solve
+* 40
+"""
+
+
+def test_controller_instructions_counts_each_librarys_own_instructions(tmp_path) -> None:
+    bench = _load("controller_instructions")
+    out = tmp_path / "callgrind.out"
+    out.write_text(CALLGRIND_SAMPLE)
+    own = bench.self_instructions(out)
+    # a call's inclusive cost (9000) is the callee's, counted where the callee's own lines are
+    assert own == {"/usr/lib/libpython3.11.so": 520, "/site-packages/numpy/_core/_multiarray_umath.so": 700,
+                   "/site-packages/daqp.cpython-311-x86_64-linux-gnu.so": 40}
+    assert [bench.group_of(name) for name in own] == ["python interpreter", "numpy", "daqp"]
+    assert bench.group_of("/x/numpy.libs/libscipy_openblas64_-1.so") == "blas"
+    assert bench.group_of("/opt/lib/libfoo.so.2") == "libfoo.so.2"
+    from collections import Counter
+
+    longer = own + Counter({"/site-packages/daqp.cpython-311-x86_64-linux-gnu.so": 400})
+    assert bench.per_tick(own, longer, 4) == {"daqp": 100.0}
+
+
+def test_controller_instructions_refuses_without_valgrind_or_with_no_ticks(monkeypatch) -> None:
+    bench = _load("controller_instructions")
+    with pytest.raises(SystemExit):
+        bench.main(["--ticks", "0"])
+    monkeypatch.setattr(bench.shutil, "which", lambda name: None)
+    with pytest.raises(SystemExit, match="valgrind"):
+        bench.main(["--ticks", "5"])
+
+
+@pytest.mark.slow
+def test_controller_instructions_replays_the_controller_under_callgrind(tmp_path) -> None:
+    import shutil
+
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed")
+    bench = _load("controller_instructions")
+    result = bench.main(["--ticks", "10", "--warmup", "2", "--json", str(tmp_path / "instructions.json")])
+    counted = result["instructions_per_tick"]["this tree"]
+    assert json.loads((tmp_path / "instructions.json").read_text()) == json.loads(json.dumps(result))
+    # the controller's tick runs the interpreter, numpy, Pinocchio and the QP solver, each for thousands of
+    # instructions
+    for group in ("python interpreter", "numpy", "pinocchio", "daqp"):
+        assert counted["by_group"][group] > 1e4
+    assert counted["total"] == pytest.approx(sum(counted["by_group"].values()))

@@ -1,0 +1,203 @@
+"""Instructions per whole-body controller tick, by library: where a compiled tick would pay, counted, not timed.
+
+Timing the tick on this shared machine moves by 2x between runs, and inside the closed loop every part runs 2-7
+times slower than alone (cold caches). Instruction counts do not move: ``valgrind --tool=callgrind`` counts the
+same total for the same code and inputs whatever else the machine does. This benchmark records the controller's
+inputs over a stretch of the ``push`` scenario without a push (stepping in place: the model update, the command,
+the QP build and the solve each tick), replays them under callgrind twice, ``--warmup`` ticks and ``--warmup``
++ ``--ticks`` ticks, and divides the difference of each library's own instructions by ``--ticks`` (imports and
+set-up cancel). The libraries are grouped: the Python interpreter, numpy, BLAS, Pinocchio, the QP solvers, libc.
+MuJoCo is not in the replay: valgrind 3.19 cannot decode an instruction of MuJoCo 4.2's collision code.
+
+    python benchmarks/controller_instructions.py [--ticks 400] [--baseline REV] [--json out.json]
+
+With ``--baseline REV`` the same is counted for a revision of this repository (exported with ``git archive``,
+recorded and replayed with its own code), both at once on the two cores. Needs valgrind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CAPTURE_START_TICK = 1000
+"""First recorded tick (1.0 s: stepping in place has begun at 0.6 s)."""
+GROUPS: tuple[tuple[str, str], ...] = (
+    ("libpython", "python interpreter"), ("/bin/python", "python interpreter"), ("openblas", "blas"),
+    ("_flapack", "blas"), ("numpy", "numpy"), ("eigenpy", "pinocchio"), ("boost_python", "pinocchio"),
+    ("pinocchio", "pinocchio"), ("coal", "pinocchio"), ("daqp", "daqp"), ("quadprog", "quadprog"),
+    ("proxsuite", "proxsuite"), ("mujoco", "mujoco"), ("libc.so", "libc and libm"), ("libm.so", "libc and libm"),
+    ("libstdc++", "libc and libm"),
+)
+"""Object-file name fragments and the group they count to (first match; the rest keep their file name)."""
+REPLAY_SCRIPT = '''
+import pickle, sys
+tree, mode, path, ticks = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+sys.path.insert(0, tree)
+import controller.locomotion as locomotion
+if mode == "capture":
+    import sim.closed_loop as closed_loop
+    from scenarios import Experiment, run_experiment
+    start = int(sys.argv[5])
+    states, references, configs = [], [], []
+    update = locomotion.LocomotionController.update_model
+    def update_model(self, q, v):
+        states.append((q.copy(), v.copy()))
+        return update(self, q, v)
+    tick = closed_loop.ClosedLoop.tick
+    def recorded_tick(self):
+        ending = tick(self)
+        if self.record is not None and start <= self.record.index < start + ticks:
+            references.append(self.record.reference)
+            configs[:] = [self.controller.wbc.config]
+        return ending
+    locomotion.LocomotionController.update_model = update_model
+    closed_loop.ClosedLoop.tick = recorded_tick
+    experiment = Experiment("push", push=None, duration_s=(start + ticks + 10) / 1000.0, record_series=False)
+    run_experiment(experiment)
+    states = states[1 + start: 1 + start + ticks]  # the first update is the loop's set-up
+    pickle.dump({"wbc": configs[0], "states": states, "references": references}, open(path, "wb"))
+else:
+    from controller.robot_model import RobotModel
+    from sim.scene import ROBOT_XML
+    recorded = pickle.load(open(path, "rb"))
+    controller = locomotion.LocomotionController(RobotModel.from_mjcf(ROBOT_XML), recorded["wbc"])
+    for (q, v), reference in list(zip(recorded["states"], recorded["references"]))[:ticks]:
+        controller.update_model(q, v)
+        controller.step(q, v, reference)
+'''
+"""Records the controller's inputs (``capture``) or replays them (``replay``), with the code of the tree given."""
+
+
+def self_instructions(callgrind_out: Path) -> Counter:
+    """Instructions each object file spent in its own code (calls to other objects excluded)."""
+    names: dict[str, str] = {}
+    cost: Counter = Counter()
+    current, after_call = "", False
+    for line in callgrind_out.read_text(errors="replace").splitlines():
+        if line.startswith(("ob=", "cob=")):
+            key, _, rest = line.partition("=")
+            match = re.match(r"\((\d+)\)\s*(.*)", rest.strip())
+            ident = match.group(1) if match else rest.strip()
+            if match and match.group(2):
+                names[ident] = match.group(2)
+            if key == "ob":
+                current = ident
+        elif line.startswith("calls="):
+            after_call = True  # the next cost line is the call's inclusive cost, counted in the callee
+        elif line[:1].isdigit() or line[:1] in "+-*":
+            if after_call:
+                after_call = False
+                continue
+            fields = line.split()
+            if len(fields) >= 2:
+                cost[names.get(current, current)] += int(fields[-1])
+    return cost
+
+
+def group_of(object_file: str) -> str:
+    """The library group of an object file's path (:data:`GROUPS`)."""
+    lowered = object_file.lower()
+    return next((group for fragment, group in GROUPS if fragment in lowered), Path(object_file).name or "unknown")
+
+
+def per_tick(short: Counter, long: Counter, ticks: int) -> dict[str, float]:
+    """Instructions per tick of each group: the difference of two replays over the ticks between them."""
+    groups: Counter = Counter()
+    for name in set(short) | set(long):
+        groups[group_of(name)] += long.get(name, 0) - short.get(name, 0)
+    return {group: count / ticks for group, count in groups.most_common() if abs(count) / ticks >= 1.0}
+
+
+def _run(what: str, command: list[str], env: dict[str, str]) -> None:
+    done = subprocess.run(command, env=env, capture_output=True, text=True)
+    if done.returncode != 0:
+        tail = (done.stderr or done.stdout).strip().splitlines()[-3:]
+        raise SystemExit(f"controller_instructions: {what} failed: {' | '.join(tail)}")
+
+
+def count(tree: Path, work: Path, ticks: int, warmup: int, core: int | None) -> dict[str, float]:
+    """Per-tick instructions by group of the controller of ``tree`` (recorded and replayed with its own code)."""
+    script = work / "replay.py"
+    script.write_text(REPLAY_SCRIPT)
+    recording = work / "inputs.pkl"
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}  # no BLAS threads spinning
+    pin = ["taskset", "-c", str(core)] if core is not None and shutil.which("taskset") else []
+    _run(f"recording the inputs with {tree}", [*pin, sys.executable, str(script), str(tree), "capture",
+                                                str(recording), str(warmup + ticks), str(CAPTURE_START_TICK)], env)
+    counts = []
+    for replayed in (warmup, warmup + ticks):
+        out = work / f"callgrind.{replayed}.out"
+        _run(f"replaying {replayed} ticks with {tree} under valgrind",
+             [*pin, "valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, str(script),
+              str(tree), "replay", str(recording), str(replayed)], env)
+        counts.append(self_instructions(out))
+    return per_tick(counts[0], counts[1], ticks)
+
+
+def export(revision: str, into: Path) -> Path:
+    """The tree of ``revision`` written under ``into``."""
+    tree = into / "baseline"
+    tree.mkdir()
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision], check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+    return tree
+
+
+def _print(label: str, groups: dict[str, float]) -> None:
+    total = sum(groups.values())
+    print(f"{label}: {total / 1e3:.0f} k instructions per controller tick")
+    for group, value in groups.items():
+        print(f"  {group:24s} {value / 1e3:8.1f} k  {100.0 * value / total:5.1f} %")
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--ticks", type=int, default=400, help="ticks counted (the difference of two replays)")
+    parser.add_argument("--warmup", type=int, default=50, help="ticks of the shorter replay")
+    parser.add_argument("--baseline", default=None, help="also count this git revision, at the same time")
+    parser.add_argument("--json", type=Path, default=None, help="write the figures here")
+    args = parser.parse_args(argv)
+    if args.ticks < 1 or args.warmup < 1:
+        parser.error(f"--ticks and --warmup must be >= 1, got {args.ticks} and {args.warmup}")
+    if shutil.which("valgrind") is None:
+        raise SystemExit("controller_instructions: valgrind not found (Debian: apt install valgrind)")
+    with tempfile.TemporaryDirectory(prefix="controller-instructions-") as scratch:
+        scratch_dir = Path(scratch)
+        trees = {"this tree": ROOT}
+        if args.baseline is not None:
+            trees[args.baseline] = export(args.baseline, scratch_dir)
+        works = {label: scratch_dir / f"work{index}" for index, label in enumerate(trees)}
+        for work in works.values():
+            work.mkdir()
+        with ThreadPoolExecutor(max_workers=len(trees)) as pool:
+            futures = {label: pool.submit(count, tree, works[label], args.ticks, args.warmup,
+                                          index % max(os.cpu_count() or 1, 1))
+                       for index, (label, tree) in enumerate(trees.items())}
+            results = {label: future.result() for label, future in futures.items()}
+    for label, groups in results.items():
+        _print(label, groups)
+    result = {"ticks": args.ticks, "warmup": args.warmup, "scenario": "push without a push (stepping in place)",
+              "instructions_per_tick": {label: {"total": sum(groups.values()), "by_group": groups}
+                                        for label, groups in results.items()}}
+    if args.baseline is not None:
+        ratio = sum(results["this tree"].values()) / sum(results[args.baseline].values())
+        result["ratio_to_baseline"] = ratio
+        print(f"this tree / {args.baseline}: {ratio:.3f}")
+    if args.json is not None:
+        args.json.write_text(json.dumps(result, indent=2))
+    return result
+
+
+if __name__ == "__main__":
+    main()
