@@ -126,23 +126,26 @@ def _run(what: str, command: list[str], env: dict[str, str]) -> None:
         raise SystemExit(f"controller_instructions: {what} failed: {' | '.join(tail)}")
 
 
-def count(tree: Path, work: Path, ticks: int, warmup: int, core: int | None) -> dict[str, float]:
-    """Per-tick instructions by group of the controller of ``tree`` (recorded and replayed with its own code)."""
+def count(tree: Path, work: Path, ticks: int, warmup: int) -> dict[str, float]:
+    """Per-tick instructions by group of the controller of ``tree`` (recorded and replayed with its own code; the
+    two replays run at once: instruction counts do not depend on the machine's load)."""
     script = work / "replay.py"
     script.write_text(REPLAY_SCRIPT)
     recording = work / "inputs.pkl"
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}  # no BLAS threads spinning
-    pin = ["taskset", "-c", str(core)] if core is not None and shutil.which("taskset") else []
-    _run(f"recording the inputs with {tree}", [*pin, sys.executable, str(script), str(tree), "capture",
-                                                str(recording), str(warmup + ticks), str(CAPTURE_START_TICK)], env)
-    counts = []
-    for replayed in (warmup, warmup + ticks):
+    _run(f"recording the inputs with {tree}", [sys.executable, str(script), str(tree), "capture", str(recording),
+                                                str(warmup + ticks), str(CAPTURE_START_TICK)], env)
+
+    def replay(replayed: int) -> Counter:
         out = work / f"callgrind.{replayed}.out"
         _run(f"replaying {replayed} ticks with {tree} under valgrind",
-             [*pin, "valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, str(script),
-              str(tree), "replay", str(recording), str(replayed)], env)
-        counts.append(self_instructions(out))
-    return per_tick(counts[0], counts[1], ticks)
+             ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, str(script), str(tree),
+              "replay", str(recording), str(replayed)], env)
+        return self_instructions(out)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        short, long = pool.map(replay, (warmup, warmup + ticks))
+    return per_tick(short, long, ticks)
 
 
 def export(revision: str, into: Path) -> Path:
@@ -181,9 +184,8 @@ def main(argv: list[str] | None = None) -> dict:
         for work in works.values():
             work.mkdir()
         with ThreadPoolExecutor(max_workers=len(trees)) as pool:
-            futures = {label: pool.submit(count, tree, works[label], args.ticks, args.warmup,
-                                          index % max(os.cpu_count() or 1, 1))
-                       for index, (label, tree) in enumerate(trees.items())}
+            futures = {label: pool.submit(count, tree, works[label], args.ticks, args.warmup)
+                       for label, tree in trees.items()}
             results = {label: future.result() for label, future in futures.items()}
     for label, groups in results.items():
         _print(label, groups)
