@@ -96,6 +96,21 @@ def test_where_the_hip_holds_alone_the_plan_starts_from_the_measured_upper_body_
     assert not each.bridge.body_angle_feedback and each.nmpc.inertia_x == flywheel.inertia_x
 
 
+@pytest.mark.parametrize("scenario, feet, applies", [("push", "finite", True), ("push", "point", False),
+                                                     ("point-feet", "point", False), ("point-feet", "finite", True)])
+def test_a_run_takes_hip_alone_with_the_nmpc_of_its_feet(scenario: str, feet: str, applies: bool) -> None:
+    """A run on the other foot type than its scenario's gets that foot type's NMPC and what it adds where the hip
+    holds alone: on point feet nothing (the paper's roll, the reference's own flywheel state)."""
+    from scenarios.experiment import Experiment, resolve
+    from scenarios.run import robot_facts
+
+    facts = robot_facts()
+    resolved = resolve(Experiment(scenario, feet=feet, strategies=Strategies.from_names("hip,height")),
+                       facts.mass_kg * facts.gravity, facts.mass_kg)
+    assert resolved.config.bridge.body_angle_feedback is applies
+    assert (resolved.config.nmpc.inertia_x == upper_body_flywheel().inertia_x) is applies
+
+
 def test_hip_alone_switches_that_are_not_bools_are_refused_by_name() -> None:
     from scenarios.config import HipAlone
     from scenarios.errors import ConfigError
