@@ -49,8 +49,9 @@ class NmpcLoopConfig:
         rate_filter_time_constant: first-order filter (s) on the finite-difference rates of the measured body angles.
         solver: QP solver of the SQP (``proxqp`` or ``quadprog``).
         body_angle_feedback: feed the measured roll/pitch of the body that realises the body angles (and their
-            rates) to the NMPC (True), or the body angles of the current reference (False, what the closed loop
-            runs: the flywheel state is the planner's own and the controller tracks it; docs/tuning.md).
+            rates) to the NMPC (True: what the closed loop runs where the hip holds a push alone,
+            ``scenarios.config.HipAlone``), or the body angles of the current reference (False, what it runs
+            elsewhere: the flywheel state is the planner's own and the controller tracks it; docs/tuning.md).
         blend_body_pitch: fade the body pitch of a new plan in over ``blend_time`` like the CoM and the roll
             (True), or take it as planned (False, what the closed loop runs). Without body-angle feedback a plan
             starts from the reference's own flywheel angle and rate, so only the flywheel's acceleration steps;
