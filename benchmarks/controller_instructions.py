@@ -30,6 +30,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from benchmark_revisions import check_revision, export  # noqa: E402
 CAPTURE_START_TICK = 1000
 """First recorded tick (1.0 s: stepping in place has begun at 0.6 s)."""
 GROUPS: tuple[tuple[str, str], ...] = (
@@ -148,15 +150,6 @@ def count(tree: Path, work: Path, ticks: int, warmup: int) -> dict[str, float]:
     return per_tick(short, long, ticks)
 
 
-def export(revision: str, into: Path) -> Path:
-    """The tree of ``revision`` written under ``into``."""
-    tree = into / "baseline"
-    tree.mkdir()
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision], check=True, capture_output=True).stdout
-    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
-    return tree
-
-
 def _print(label: str, groups: dict[str, float]) -> None:
     total = sum(groups.values())
     print(f"{label}: {total / 1e3:.0f} k instructions per controller tick")
@@ -173,6 +166,8 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     if args.ticks < 1 or args.warmup < 1:
         parser.error(f"--ticks and --warmup must be >= 1, got {args.ticks} and {args.warmup}")
+    if args.baseline is not None:
+        check_revision(args.baseline)
     if shutil.which("valgrind") is None:
         raise SystemExit("controller_instructions: valgrind not found (Debian: apt install valgrind)")
     with tempfile.TemporaryDirectory(prefix="controller-instructions-") as scratch:

@@ -27,6 +27,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from benchmark_revisions import check_revision, export  # noqa: E402
 COMMANDS = {
     "max-push": ["max-push", "--push-direction", "0", "--processes", "1", "--no-output"],
     "gate": ["gate", "--processes", "1", "--no-output"],
@@ -36,15 +38,6 @@ POLL_INTERVAL_S = 0.05
 """How often the runs are looked at [s] (the resolution of their wall times)."""
 TARGET_RATIO = 0.5
 """Speed-issue target: this tree's wall time over the baseline's (halved)."""
-
-
-def export(revision: str, into: Path) -> Path:
-    """The tree of ``revision`` (a git revision of this repository) written under ``into``."""
-    tree = into / revision.replace("/", "_")
-    tree.mkdir()
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision], check=True, capture_output=True).stdout
-    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
-    return tree
 
 
 def _figures(command: str, path: Path) -> object:
@@ -90,6 +83,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     if args.rounds < 1:
         parser.error(f"--rounds must be >= 1, got {args.rounds}")
+    check_revision(args.baseline)
     if not sys.platform.startswith("linux") or shutil.which("taskset") is None:
         parser.error("needs Linux and taskset (each tree is pinned to its own core)")
     if len(os.sched_getaffinity(0)) < 2:

@@ -57,6 +57,8 @@ def test_search_wall_time_exports_the_baseline_and_reads_each_commands_figures(t
     assert bench._figures("gate", tmp_path / "missing.json") is None  # a run that wrote nothing
     with pytest.raises(SystemExit):
         bench.main(["--rounds", "0"])
+    with pytest.raises(SystemExit, match="--baseline 'no-such-revision' is not a commit"):
+        bench.main(["--baseline", "no-such-revision"])
 
 
 CALLGRIND_SAMPLE = """events: Ir
@@ -99,11 +101,40 @@ def test_controller_instructions_counts_each_librarys_own_instructions(tmp_path)
 
 def test_controller_instructions_refuses_without_valgrind_or_with_no_ticks(monkeypatch) -> None:
     bench = _load("controller_instructions")
-    with pytest.raises(SystemExit):
-        bench.main(["--ticks", "0"])
+    for bad in (["--ticks", "0"], ["--warmup", "0"]):
+        with pytest.raises(SystemExit):
+            bench.main(bad)
+    with pytest.raises(SystemExit, match="--baseline 'no-such-revision' is not a commit"):
+        bench.main(["--baseline", "no-such-revision"])
     monkeypatch.setattr(bench.shutil, "which", lambda name: None)
     with pytest.raises(SystemExit, match="valgrind"):
         bench.main(["--ticks", "5"])
+
+
+def test_controller_instructions_options_reach_the_counts_and_the_json(monkeypatch, tmp_path) -> None:
+    """--ticks and --warmup go to each tree's count, --baseline adds an exported revision and the ratio; all of it
+    is in the JSON (the counting itself replaced: it needs valgrind and a minute)."""
+    bench = _load("controller_instructions")
+    calls = []
+
+    def fake_count(tree, work, ticks, warmup):
+        calls.append((tree, ticks, warmup, (tree / "run_sim.py").is_file()))
+        return {"daqp": 200.0 if tree == bench.ROOT else 100.0, "numpy": 50.0}
+
+    monkeypatch.setattr(bench, "count", fake_count)
+    monkeypatch.setattr(bench.shutil, "which", lambda name: "/usr/bin/" + name)
+    out = tmp_path / "instructions.json"
+    bench.main(["--ticks", "7", "--warmup", "3", "--baseline", "HEAD", "--json", str(out)])
+    written = json.loads(out.read_text())
+    assert (written["ticks"], written["warmup"]) == (7, 3)
+    assert {(ticks, warmup) for _, ticks, warmup, _ in calls} == {(7, 3)}
+    assert sorted(written["instructions_per_tick"]) == ["HEAD", "this tree"]
+    exported = [call for call in calls if call[0] != bench.ROOT]
+    assert len(exported) == 1 and exported[0][3]  # the revision, exported with its files
+    assert written["instructions_per_tick"]["this tree"]["total"] == 250.0
+    assert written["ratio_to_baseline"] == pytest.approx(250.0 / 150.0)
+    bench.main(["--ticks", "7", "--json", str(out)])
+    assert "ratio_to_baseline" not in json.loads(out.read_text())
 
 
 @pytest.mark.slow
@@ -116,6 +147,7 @@ def test_controller_instructions_replays_the_controller_under_callgrind(tmp_path
     result = bench.main(["--ticks", "10", "--warmup", "2", "--json", str(tmp_path / "instructions.json")])
     counted = result["instructions_per_tick"]["this tree"]
     assert json.loads((tmp_path / "instructions.json").read_text()) == json.loads(json.dumps(result))
+    assert (result["ticks"], result["warmup"]) == (10, 2)
     # the controller's tick runs the interpreter, numpy, Pinocchio and the QP solver, each for thousands of
     # instructions
     for group in ("python interpreter", "numpy", "pinocchio", "daqp"):
