@@ -13,6 +13,8 @@ import numpy as np
 
 LEFT, RIGHT = 0, 1
 """Foot indices used throughout the controller."""
+ALL_AXES: tuple[bool, bool, bool] = (True, True, True)
+"""Every axis (x, y, z) of a planned angular momentum handed to the whole-body QP."""
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,7 @@ class ControllerReference:
     feet: tuple[FootReference, FootReference]
     angular_momentum_rate: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_momentum: np.ndarray | None = None
-    angular_momentum_axes: tuple[bool, bool, bool] = (True, True, True)
+    angular_momentum_axes: tuple[bool, bool, bool] = ALL_AXES
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,7 @@ from controller.constraints import (
     TorqueLimits,
 )
 from controller.qp_workspace import QpResult, QpWorkspace, make_workspace
+from controller.reference import ALL_AXES
 from controller.robot_model import RobotModel
 from controller.tasks import AccelerationRegularisation, ForceRegularisation, TaskStack, build_tasks
 
@@ -91,7 +92,7 @@ class WbcCommand:
     angular_momentum_rate: np.ndarray
     swing_weight_scale: tuple[float, float] = (1.0, 1.0)
     angular_momentum: np.ndarray | None = None
-    angular_momentum_axes: tuple[bool, bool, bool] = (True, True, True)
+    angular_momentum_axes: tuple[bool, bool, bool] = ALL_AXES
 
 
 @dataclass(frozen=True)

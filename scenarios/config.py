@@ -65,6 +65,12 @@ class RecoveryCriteria:
                 raise ConfigError(f"RecoveryCriteria.{name} must be > 0, got {value!r}")
 
 
+def holds_with_hip_alone(strategies: Strategies | None) -> bool:
+    """Whether the hip strategy holds a push without stepping under ``strategies`` (hip on, step off; None: no
+    NMPC)."""
+    return strategies is not None and strategies.hip and not strategies.step
+
+
 @dataclass(frozen=True)
 class HipAlone:
     """What the closed loop adds where the hip strategy holds a push without stepping (hip on, step off). With
@@ -160,7 +166,8 @@ class ClosedLoopConfig:
     def tracks_momentum(self, strategies: Strategies | None) -> bool:
         """Whether the angular-momentum task tracks the plan's flywheel momentum under ``strategies`` (None: no
         NMPC): the hip strategy on and, unless ``momentum_task_with_step``, the step strategy off."""
-        return strategies is not None and strategies.hip and (self.momentum_task_with_step or not strategies.step)
+        return holds_with_hip_alone(strategies) or (strategies is not None and strategies.hip
+                                                     and self.momentum_task_with_step)
 
     def for_strategies(self, strategies: Strategies | None) -> "ClosedLoopConfig":
         """A copy for a run with ``strategies`` (None: no NMPC): the whole-body QP keeps its angular-momentum task
@@ -170,9 +177,7 @@ class ClosedLoopConfig:
         A task that must not act is not built:
         its zero rows alone would change the QP's round-off, which near a limit moves a max-push search by a
         bisection step (docs/tuning.md). With the hip on and the step off it also adds :attr:`hip_alone`."""
-        config = self
-        if strategies is not None and strategies.hip and not strategies.step:
-            config = self.hip_alone.applied_to(config)
+        config = self.hip_alone.applied_to(self) if holds_with_hip_alone(strategies) else self
         if config.wbc.weights.angular_momentum_tracking == 0.0:
             return config
         if config.tracks_momentum(strategies):

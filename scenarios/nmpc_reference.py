@@ -20,6 +20,7 @@ import numpy as np
 from controller.config import ContactConfig
 from controller.contact_schedule import ContactSchedule, StepTiming
 from controller.reference import (
+    ALL_AXES,
     LEFT,
     RIGHT,
     ControllerReference,
@@ -361,7 +362,7 @@ class NmpcReference:
                                                        self.config.inertia_y * rate[4] if axes[1] else 0.0, 0.0])
         return ControllerReference(
             t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
-            (feet[0], feet[1]), momentum_rate, momentum, axes if axes is not None else (True, True, True),
+            (feet[0], feet[1]), momentum_rate, momentum, axes or ALL_AXES,
         )
 
     def _handed_axes(self, plan: Plan) -> tuple[bool, bool, bool] | None:

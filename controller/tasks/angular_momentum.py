@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from controller.reference import ALL_AXES
 from controller.robot_model import RobotModel
 from controller.tasks.base import InvalidTaskParameter, Task
 
@@ -43,14 +44,14 @@ class CentroidalAngularMomentumTask(Task):
         self.momentum_reference = np.zeros(3)
         self.rate_reference = np.zeros(3)
         self.planned = False
-        self.tracked_axes: tuple[bool, bool, bool] = (True, True, True)
+        self.tracked_axes: tuple[bool, bool, bool] = ALL_AXES
 
     @property
     def dim(self) -> int:
         return 3
 
     def set_target(self, momentum: np.ndarray, rate: np.ndarray,
-                   axes: tuple[bool, bool, bool] = (True, True, True)) -> None:
+                   axes: tuple[bool, bool, bool] = ALL_AXES) -> None:
         """Planned angular momentum about the CoM [N m s] and its rate [N m] (world axes), tracked on ``axes``."""
         self.momentum_reference = np.asarray(momentum, dtype=float)
         self.rate_reference = np.asarray(rate, dtype=float)
