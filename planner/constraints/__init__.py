@@ -12,6 +12,8 @@ Where each equation lives:
 
 from __future__ import annotations
 
+import math
+
 from ..config import NmpcConfig
 from ..prediction import PredictionMatrices
 from ..problem import DecisionLayout
@@ -27,6 +29,7 @@ from .equalities import (
 )
 from .limits import (
     BodyAngleConstraint,
+    BodyPitchRateConstraint,
     ComHeightBandConstraint,
     FlywheelTorqueConstraint,
     FootstepRangeConstraint,
@@ -44,6 +47,7 @@ __all__ = [
     "ComHeightBandConstraint",
     "VerticalAccelerationConstraint",
     "BodyAngleConstraint",
+    "BodyPitchRateConstraint",
     "FlywheelTorqueConstraint",
     "SlackSignConstraint",
     "TerrainHeightEquality",
@@ -60,8 +64,11 @@ __all__ = [
 def build_constraint_families(
     layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig
 ) -> list[ConstraintFamily]:
-    """All families active for ``config`` (strategy switches and hard-CoP mode add equalities)."""
+    """All families active for ``config`` (strategy switches and hard-CoP mode add equalities; a finite pitch-rate
+    bound adds its rows while the hip strategy is on)."""
     args = (layout, prediction, config)
+    s = config.strategies
+    pitch_rate = (BodyPitchRateConstraint(*args),) if s.hip and math.isfinite(config.limits.pitch_rate_bound) else ()
     families: list[ConstraintFamily] = [
         CopConstraint(*args),
         DcmOffsetConstraint(*args),
@@ -70,11 +77,11 @@ def build_constraint_families(
         ComHeightBandConstraint(*args),
         VerticalAccelerationConstraint(*args),
         BodyAngleConstraint(*args),
+        *pitch_rate,
         FlywheelTorqueConstraint(*args),
         SlackSignConstraint(*args),
         TerrainHeightEquality(*args),
     ]
-    s = config.strategies
     if not s.step:
         families.append(FixedFootstepEquality(*args))
     if not s.height:

@@ -1,5 +1,6 @@
 """Physical limits ("other physical limitations", Section III-D-3): footstep range and rate, CoM height band,
-vertical acceleration, body angles, flywheel torques, and the slack signs of (9)."""
+vertical acceleration, body angles (and, where bounded, the body pitch rate), flywheel torques, and the slack signs
+of (9)."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ __all__ = [
     "ComHeightBandConstraint",
     "VerticalAccelerationConstraint",
     "BodyAngleConstraint",
+    "BodyPitchRateConstraint",
     "FlywheelTorqueConstraint",
     "SlackSignConstraint",
     "side_bounds",
@@ -188,6 +190,27 @@ class BodyAngleConstraint(ConstraintFamily):
         lower = np.concatenate([roll_lo, np.full(n2, float(lim.pitch_range[0]))])
         upper = np.concatenate([roll_hi, np.full(n2, float(lim.pitch_range[1]))])
         return lower, upper
+
+
+class BodyPitchRateConstraint(ConstraintFamily):
+    """|body pitch rate| <= ``NmpcLimits.pitch_rate_bound`` at every sample. With piecewise-constant accelerations
+    the rate is piecewise linear, so the samples bound it everywhere in the horizon."""
+
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
+        super().__init__(layout, prediction, config)
+        n = layout.horizon_steps
+        self._c = self._zeros()
+        self._c[:, layout.acc(4)] = prediction.pvu
+        self._c.setflags(write=False)
+        self._bound = np.full(n, float(config.limits.pitch_rate_bound))
+
+    @property
+    def num_rows(self) -> int:
+        return self.layout.horizon_steps
+
+    def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        free = self.prediction.pvs @ data.x_hat[4]
+        return self._c, -self._bound - free, self._bound - free
 
 
 class FlywheelTorqueConstraint(ConstraintFamily):
