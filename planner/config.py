@@ -173,7 +173,8 @@ class NmpcLimits:
         roll_torque_range: flywheel roll torque bounds on the LEFT foot [N m]; mirrored on the right foot.
             Enforced as angular-acceleration bounds torque / I_x.
         pitch_torque_range: flywheel pitch torque bounds [N m], enforced as torque / I_y.
-        pitch_rate_bound: largest |body pitch rate| at every sample [rad/s]; inf: none (the paper's).
+        forward_pitch_rate_max: largest body pitch rate leaning forward (the upper body turning towards +x) at every
+            sample [rad/s]; inf: none (the paper's). Backward rates are not bounded.
         min_vertical_acc_margin: c_z_dd >= -g + margin [m/s^2] keeps g + c_z_dd (the normal force / m)
             strictly positive so the CoP (1) stays defined (the authors' code used margin 0).
     """
@@ -187,7 +188,7 @@ class NmpcLimits:
     pitch_range: tuple[float, float] = (math.radians(-10.0), math.radians(10.0))
     roll_torque_range: tuple[float, float] = (-60.0, 80.0)
     pitch_torque_range: tuple[float, float] = (-80.0, 80.0)
-    pitch_rate_bound: float = math.inf
+    forward_pitch_rate_max: float = math.inf
     min_vertical_acc_margin: float = 1.0
 
     def __post_init__(self) -> None:
@@ -205,8 +206,9 @@ class NmpcLimits:
         if self.step_width_range[0] < 0.0:
             raise ValueError(f"NmpcLimits.step_width_range min must be >= 0, got {self.step_width_range[0]!r}")
         _check_positive("NmpcLimits.com_height_band", self.com_height_band)
-        if not (self.pitch_rate_bound > 0.0):  # inf allowed, NaN refused
-            raise ValueError(f"NmpcLimits.pitch_rate_bound must be > 0 (inf: none), got {self.pitch_rate_bound!r}")
+        if not (self.forward_pitch_rate_max > 0.0):  # inf allowed, NaN refused
+            raise ValueError(f"NmpcLimits.forward_pitch_rate_max must be > 0 (inf: none), "
+                             f"got {self.forward_pitch_rate_max!r}")
         _check_non_negative("NmpcLimits.min_vertical_acc_margin", self.min_vertical_acc_margin)
 
 

@@ -36,11 +36,10 @@ the next (docs/tuning.md)."""
 FLYWHEEL_POSITION_WEIGHT = 2e3
 """alpha of the body pitch in the closed loop's NMPC (Table II: 2e4) [cost / rad^2]: the upper body leans longer
 before it is brought back upright."""
-PITCH_RATE_BOUND_WITH_STEP = 1.0
-"""Largest body pitch rate the NMPC may plan where the hip and the step strategy are both on [rad/s]
-(``ClosedLoopConfig.pitch_rate_bound_with_step``): unbounded, the plan swings the upper body to its bound and brakes
-it at full torque in the recovery step's double support; forward, over 8 push phases, {ankle, hip, step} held a
-mean 0.598 m/s against {ankle, step}'s 0.625, bounded at 1 rad/s 0.622 (docs/tuning.md)."""
+FORWARD_PITCH_RATE_WITH_STEP = 1.0
+"""Largest rate at which the NMPC may plan the upper body to lean forward where the hip and the step strategy are
+both on [rad/s] (``ClosedLoopConfig.forward_pitch_rate_with_step``): unbounded, the plan leans it at full speed and
+brakes it at full torque in the recovery step's double support (docs/tuning.md, "Fourth pass")."""
 ANGULAR_MOMENTUM_AXES = (0.05, 1.0, 0.0)
 """Shares of that task's weight on its roll, pitch and yaw rows: the roll at a twentieth of the pitch ({ankle, hip}
 at 90 deg 71.9 -> 78.1 N, at 270 deg unchanged; at the pitch's share it reached 90.7 N inward but cost 25 N
@@ -146,9 +145,9 @@ class ClosedLoopConfig:
             task is never built.
         hip_alone: what the closed loop adds where the hip strategy holds a push without stepping (hip on, step
             off): body-angle feedback to the NMPC and the model's roll flywheel (:class:`HipAlone`).
-        pitch_rate_bound_with_step: the NMPC's ``NmpcLimits.pitch_rate_bound`` where the hip and the step strategy
-            are both on [rad/s] (inf: none): with stepping, a fast lean of the upper body costs more in the
-            recovery steps than it buys before them.
+        forward_pitch_rate_with_step: the NMPC's ``NmpcLimits.forward_pitch_rate_max`` where the hip and the step
+            strategy are both on [rad/s] (inf: none): with stepping, a fast forward lean of the upper body costs
+            more in the recovery steps than it buys before them.
     """
 
     nmpc: NmpcConfig = field(default_factory=_finite_feet_nmpc)
@@ -159,12 +158,12 @@ class ClosedLoopConfig:
     recovery: RecoveryCriteria = field(default_factory=RecoveryCriteria)
     momentum_task_with_step: bool = False
     hip_alone: HipAlone = field(default_factory=HipAlone)
-    pitch_rate_bound_with_step: float = PITCH_RATE_BOUND_WITH_STEP
+    forward_pitch_rate_with_step: float = FORWARD_PITCH_RATE_WITH_STEP
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.pitch_rate_bound_with_step, (int, float)) and self.pitch_rate_bound_with_step > 0.0):
-            raise ConfigError(f"ClosedLoopConfig.pitch_rate_bound_with_step must be > 0 rad/s (inf: none), "
-                              f"got {self.pitch_rate_bound_with_step!r}")
+        if not (isinstance(self.forward_pitch_rate_with_step, (int, float)) and self.forward_pitch_rate_with_step > 0.0):
+            raise ConfigError(f"ClosedLoopConfig.forward_pitch_rate_with_step must be > 0 rad/s (inf: none), "
+                              f"got {self.forward_pitch_rate_with_step!r}")
         if not isinstance(self.momentum_task_with_step, bool):
             raise ConfigError(f"ClosedLoopConfig.momentum_task_with_step must be a bool, "
                               f"got {self.momentum_task_with_step!r}")
@@ -189,11 +188,11 @@ class ClosedLoopConfig:
         A task that must not act is not built:
         its zero rows alone would change the QP's round-off, which near a limit moves a max-push search by a
         bisection step (docs/tuning.md). With the hip on and the step off it also adds :attr:`hip_alone`; with both
-        on, the NMPC's pitch rate is bounded by :attr:`pitch_rate_bound_with_step`."""
+        on, the NMPC's forward pitch rate is bounded by :attr:`forward_pitch_rate_with_step`."""
         config = self.hip_alone.applied_to(self) if holds_with_hip_alone(strategies) else self
         hip_with_step = strategies is not None and strategies.hip and strategies.step
-        if hip_with_step and math.isfinite(self.pitch_rate_bound_with_step):
-            limits = replace(config.nmpc.limits, pitch_rate_bound=self.pitch_rate_bound_with_step)
+        if hip_with_step and math.isfinite(self.forward_pitch_rate_with_step):
+            limits = replace(config.nmpc.limits, forward_pitch_rate_max=self.forward_pitch_rate_with_step)
             config = replace(config, nmpc=config.nmpc.with_(limits=limits))
         if config.wbc.weights.angular_momentum_tracking == 0.0:
             return config

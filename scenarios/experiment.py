@@ -98,7 +98,7 @@ def _closed_loop_config(spec: SteppingScenario, feet: str, weights_preset: str |
     if feet != spec.feet:  # the NMPC of the other foot type (and what it adds where the hip holds alone)
         other = CLOSED_LOOP_PRESETS["point-feet" if feet == "point" else "finite-feet"]
         config = replace(config, nmpc=other.nmpc, hip_alone=other.hip_alone,
-                         pitch_rate_bound_with_step=other.pitch_rate_bound_with_step)
+                         forward_pitch_rate_with_step=other.forward_pitch_rate_with_step)
     return config.with_weights(weights_preset) if weights_preset is not None else config
 
 

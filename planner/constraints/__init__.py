@@ -29,7 +29,7 @@ from .equalities import (
 )
 from .limits import (
     BodyAngleConstraint,
-    BodyPitchRateConstraint,
+    ForwardPitchRateConstraint,
     ComHeightBandConstraint,
     FlywheelTorqueConstraint,
     FootstepRangeConstraint,
@@ -47,7 +47,7 @@ __all__ = [
     "ComHeightBandConstraint",
     "VerticalAccelerationConstraint",
     "BodyAngleConstraint",
-    "BodyPitchRateConstraint",
+    "ForwardPitchRateConstraint",
     "FlywheelTorqueConstraint",
     "SlackSignConstraint",
     "TerrainHeightEquality",
@@ -64,11 +64,12 @@ __all__ = [
 def build_constraint_families(
     layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig
 ) -> list[ConstraintFamily]:
-    """All families active for ``config`` (strategy switches and hard-CoP mode add equalities; a finite pitch-rate
-    bound adds its rows while the hip strategy is on)."""
+    """All families active for ``config`` (strategy switches and hard-CoP mode add equalities; a finite forward
+    pitch rate adds its rows while the hip strategy is on)."""
     args = (layout, prediction, config)
     s = config.strategies
-    pitch_rate = (BodyPitchRateConstraint(*args),) if s.hip and math.isfinite(config.limits.pitch_rate_bound) else ()
+    bounded_lean = s.hip and math.isfinite(config.limits.forward_pitch_rate_max)
+    pitch_rate = (ForwardPitchRateConstraint(*args),) if bounded_lean else ()
     families: list[ConstraintFamily] = [
         CopConstraint(*args),
         DcmOffsetConstraint(*args),

@@ -1,5 +1,5 @@
 """Physical limits ("other physical limitations", Section III-D-3): footstep range and rate, CoM height band,
-vertical acceleration, body angles (and, where bounded, the body pitch rate), flywheel torques, and the slack signs
+vertical acceleration, body angles (and, where bounded, the forward pitch rate), flywheel torques, and the slack signs
 of (9)."""
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ __all__ = [
     "ComHeightBandConstraint",
     "VerticalAccelerationConstraint",
     "BodyAngleConstraint",
-    "BodyPitchRateConstraint",
+    "ForwardPitchRateConstraint",
     "FlywheelTorqueConstraint",
     "SlackSignConstraint",
     "side_bounds",
@@ -192,9 +192,10 @@ class BodyAngleConstraint(ConstraintFamily):
         return lower, upper
 
 
-class BodyPitchRateConstraint(ConstraintFamily):
-    """|body pitch rate| <= ``NmpcLimits.pitch_rate_bound`` at every sample. With piecewise-constant accelerations
-    the rate is piecewise linear, so the samples bound it everywhere in the horizon."""
+class ForwardPitchRateConstraint(ConstraintFamily):
+    """Body pitch rate <= ``NmpcLimits.forward_pitch_rate_max`` at every sample: the upper body leans forward no
+    faster (backward it is free). With piecewise-constant accelerations the rate is piecewise linear, so the samples
+    bound it everywhere in the horizon."""
 
     def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
         super().__init__(layout, prediction, config)
@@ -202,7 +203,9 @@ class BodyPitchRateConstraint(ConstraintFamily):
         self._c = self._zeros()
         self._c[:, layout.acc(4)] = prediction.pvu
         self._c.setflags(write=False)
-        self._bound = np.full(n, float(config.limits.pitch_rate_bound))
+        self._lower = np.full(n, -np.inf)
+        self._lower.setflags(write=False)
+        self._upper = np.full(n, float(config.limits.forward_pitch_rate_max))
 
     @property
     def num_rows(self) -> int:
@@ -210,7 +213,7 @@ class BodyPitchRateConstraint(ConstraintFamily):
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
         free = self.prediction.pvs @ data.x_hat[4]
-        return self._c, -self._bound - free, self._bound - free
+        return self._c, self._lower, self._upper - free
 
 
 class FlywheelTorqueConstraint(ConstraintFamily):

@@ -207,26 +207,26 @@ def test_with_hip_on_the_momentum_task_realises_the_planned_flywheel_momentum() 
     ("ankle,hip,height", False), ("ankle,step", False), ("ankle,step,height,timing", False), (None, False)])
 def test_with_the_hip_and_the_step_on_the_planned_pitch_rate_is_bounded(strategies: str | None,
                                                                         bounded: bool) -> None:
-    """``ClosedLoopConfig.pitch_rate_bound_with_step`` reaches the NMPC exactly where the hip and the step strategy
+    """``ClosedLoopConfig.forward_pitch_rate_with_step`` reaches the NMPC exactly where the hip and the step strategy
     are both on; at inf nowhere."""
     import math
     from dataclasses import replace
 
-    from scenarios.config import PITCH_RATE_BOUND_WITH_STEP
+    from scenarios.config import FORWARD_PITCH_RATE_WITH_STEP
 
     chosen = None if strategies is None else Strategies.from_names(strategies)
     config = ClosedLoopConfig().for_strategies(chosen)
-    assert config.nmpc.limits.pitch_rate_bound == (PITCH_RATE_BOUND_WITH_STEP if bounded else math.inf)
-    unbounded = replace(ClosedLoopConfig(), pitch_rate_bound_with_step=math.inf).for_strategies(chosen)
-    assert unbounded.nmpc.limits.pitch_rate_bound == math.inf
-    halved = replace(ClosedLoopConfig(), pitch_rate_bound_with_step=PITCH_RATE_BOUND_WITH_STEP / 2)
-    assert halved.for_strategies(chosen).nmpc.limits.pitch_rate_bound == (
-        PITCH_RATE_BOUND_WITH_STEP / 2 if bounded else math.inf)
+    assert config.nmpc.limits.forward_pitch_rate_max == (FORWARD_PITCH_RATE_WITH_STEP if bounded else math.inf)
+    unbounded = replace(ClosedLoopConfig(), forward_pitch_rate_with_step=math.inf).for_strategies(chosen)
+    assert unbounded.nmpc.limits.forward_pitch_rate_max == math.inf
+    halved = replace(ClosedLoopConfig(), forward_pitch_rate_with_step=FORWARD_PITCH_RATE_WITH_STEP / 2)
+    assert halved.for_strategies(chosen).nmpc.limits.forward_pitch_rate_max == (
+        FORWARD_PITCH_RATE_WITH_STEP / 2 if bounded else math.inf)
 
 
 @pytest.mark.parametrize("scenario, feet", [("push", "finite"), ("push", "point"), ("point-feet", "point"),
                                             ("point-feet", "finite")])
-def test_a_run_with_the_hip_and_the_step_takes_the_pitch_rate_bound_of_its_feet(scenario: str, feet: str) -> None:
+def test_a_run_with_the_hip_and_the_step_takes_the_forward_pitch_rate_max_of_its_feet(scenario: str, feet: str) -> None:
     from scenarios.config import CLOSED_LOOP_PRESETS
     from scenarios.experiment import Experiment, resolve
     from scenarios.run import robot_facts
@@ -235,12 +235,12 @@ def test_a_run_with_the_hip_and_the_step_takes_the_pitch_rate_bound_of_its_feet(
     resolved = resolve(Experiment(scenario, feet=feet, strategies=Strategies.from_names("ankle,hip,step")),
                        facts.mass_kg * facts.gravity, facts.mass_kg)
     preset = CLOSED_LOOP_PRESETS["point-feet" if feet == "point" else "finite-feet"]
-    assert resolved.config.nmpc.limits.pitch_rate_bound == preset.pitch_rate_bound_with_step
+    assert resolved.config.nmpc.limits.forward_pitch_rate_max == preset.forward_pitch_rate_with_step
 
 
 @pytest.mark.parametrize("bound", [0.0, -1.0, float("nan"), "1"])
-def test_a_pitch_rate_bound_with_step_that_is_not_positive_is_refused_by_name(bound) -> None:
+def test_a_forward_pitch_rate_with_step_that_is_not_positive_is_refused_by_name(bound) -> None:
     from scenarios.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="ClosedLoopConfig.pitch_rate_bound_with_step"):
-        ClosedLoopConfig(pitch_rate_bound_with_step=bound)
+    with pytest.raises(ConfigError, match="ClosedLoopConfig.forward_pitch_rate_with_step"):
+        ClosedLoopConfig(forward_pitch_rate_with_step=bound)

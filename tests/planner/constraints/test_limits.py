@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from planner import DYNAMIC_FINITE_FEET, GaitSchedule, Nmpc, NmpcConfig, NmpcLimits, NmpcStatus, Plan, Strategies
-from planner.constraints import (BodyAngleConstraint, BodyPitchRateConstraint, FlywheelTorqueConstraint,
+from planner.constraints import (BodyAngleConstraint, ForwardPitchRateConstraint, FlywheelTorqueConstraint,
                                  FootstepRangeConstraint)
 
 from planner_testing import limit_violations, walking_state
@@ -163,33 +163,35 @@ def test_side_dependent_bounds_are_those_of_each_samples_foot_whatever_came_befo
         np.testing.assert_array_equal(hi[nf:], np.where(sides[:nf], -0.1, 0.3))
 
 
-def test_pitch_rate_stays_within_its_bound_at_every_sample_and_between() -> None:
-    """A forward push makes the plan lean the upper body at up to 1.08 rad/s (measured, unbounded); bounded at
-    0.2 rad/s the rate stops there, at the samples and (the rate is piecewise linear) everywhere between."""
+def test_forward_pitch_rate_stays_within_its_bound_at_every_sample_and_between() -> None:
+    """A forward push makes the plan lean the upper body forward at up to 1.08 rad/s (measured, unbounded); bounded
+    at 0.2 rad/s the forward rate stops there, at the samples and (the rate is piecewise linear) everywhere between,
+    while the way back stays free (-0.33 rad/s, below -0.2)."""
     gait = GaitSchedule()
     rates = {}
     for bound in (math.inf, 0.2):
-        cfg = NmpcConfig.finite_feet(limits=NmpcLimits(pitch_rate_bound=bound), **CONVERGED)
+        cfg = NmpcConfig.finite_feet(limits=NmpcLimits(forward_pitch_rate_max=bound), **CONVERGED)
         nmpc = Nmpc(cfg, gait, solver="quadprog")
         plan = nmpc.update(walking_state(cfg, gait, time=0.2, extra_velocity=(0.4, 0.0)))
         assert not plan.stats.status.qp_failed
         between = plan.state_at(plan.times - 0.25 * plan.dt).theta_rate[:, 1]
         rates[bound] = np.concatenate([plan.theta_rate[:, 1], between])
-        has_rows = any(isinstance(f, BodyPitchRateConstraint) for f in nmpc.inequalities)
+        has_rows = any(isinstance(f, ForwardPitchRateConstraint) for f in nmpc.inequalities)
         assert has_rows == math.isfinite(bound)  # an infinite bound builds no rows
-    assert np.max(np.abs(rates[math.inf])) > 1.0
-    assert np.max(np.abs(rates[0.2])) == pytest.approx(0.2, abs=1e-12)  # active, measured error 4e-17 rad/s
+    assert np.max(rates[math.inf]) > 1.0
+    assert np.max(rates[0.2]) == pytest.approx(0.2, abs=1e-12)  # active, measured error 0
+    assert np.min(rates[0.2]) < -0.3  # backward: not bounded
 
 
-def test_pitch_rate_bound_builds_no_rows_with_the_hip_strategy_off() -> None:
+def test_forward_pitch_rate_max_builds_no_rows_with_the_hip_strategy_off() -> None:
     """With the hip off the held body angles' equalities govern them; a rate bound adds nothing."""
-    limits = NmpcLimits(pitch_rate_bound=0.2)
+    limits = NmpcLimits(forward_pitch_rate_max=0.2)
     for hip in (True, False):
         nmpc = Nmpc(NmpcConfig(limits=limits, strategies=Strategies(hip=hip)), GaitSchedule(), solver="quadprog")
-        assert any(isinstance(f, BodyPitchRateConstraint) for f in nmpc.inequalities) == hip
+        assert any(isinstance(f, ForwardPitchRateConstraint) for f in nmpc.inequalities) == hip
 
 
 @pytest.mark.parametrize("bound", [0.0, -1.0, math.nan])
-def test_a_pitch_rate_bound_that_is_not_positive_is_refused_by_name(bound: float) -> None:
-    with pytest.raises(ValueError, match="NmpcLimits.pitch_rate_bound"):
-        NmpcLimits(pitch_rate_bound=bound)
+def test_a_forward_pitch_rate_max_that_is_not_positive_is_refused_by_name(bound: float) -> None:
+    with pytest.raises(ValueError, match="NmpcLimits.forward_pitch_rate_max"):
+        NmpcLimits(forward_pitch_rate_max=bound)
