@@ -161,7 +161,8 @@ class ClosedLoopConfig:
     forward_pitch_rate_with_step: float = FORWARD_PITCH_RATE_WITH_STEP
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.forward_pitch_rate_with_step, (int, float)) and self.forward_pitch_rate_with_step > 0.0):
+        rate = self.forward_pitch_rate_with_step
+        if not (isinstance(rate, (int, float)) and rate > 0.0):  # inf allowed, NaN refused
             raise ConfigError(f"ClosedLoopConfig.forward_pitch_rate_with_step must be > 0 rad/s (inf: none), "
                               f"got {self.forward_pitch_rate_with_step!r}")
         if not isinstance(self.momentum_task_with_step, bool):
