@@ -162,7 +162,7 @@ class ClosedLoopConfig:
 
     def __post_init__(self) -> None:
         rate = self.forward_pitch_rate_with_step
-        if not (isinstance(rate, (int, float)) and rate > 0.0):  # inf allowed, NaN refused
+        if isinstance(rate, bool) or not (isinstance(rate, (int, float)) and rate > 0.0):  # inf allowed, NaN not
             raise ConfigError(f"ClosedLoopConfig.forward_pitch_rate_with_step must be > 0 rad/s (inf: none), "
                               f"got {self.forward_pitch_rate_with_step!r}")
         if not isinstance(self.momentum_task_with_step, bool):
@@ -215,6 +215,10 @@ def _stairs() -> ClosedLoopConfig:
     return ClosedLoopConfig(wbc=replace(_closed_loop_wbc(), weights=replace(CLOSED_LOOP_TASK_WEIGHTS,
                                                                             leg_posture=STAIRS_LEG_POSTURE_WEIGHT)))
 
+
+FOOT_TYPE_FIELDS = ("nmpc", "hip_alone", "forward_pitch_rate_with_step")
+"""The fields of a :class:`ClosedLoopConfig` that belong to its foot type: a run on the other foot type than its
+scenario's takes these from that foot type's preset and keeps the scenario's others (its whole-body QP)."""
 
 CLOSED_LOOP_PRESETS: dict[str, ClosedLoopConfig] = {
     "finite-feet": ClosedLoopConfig(),

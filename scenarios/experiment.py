@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import Literal
 
 from planner import Strategies
-from scenarios.config import CLOSED_LOOP_PRESETS, ClosedLoopConfig
+from scenarios.config import CLOSED_LOOP_PRESETS, FOOT_TYPE_FIELDS, ClosedLoopConfig
 from scenarios.errors import ConfigError
 from scenarios.registry import Scenario, StandingScenario, SteppingScenario, scenario
 from sim.push import Push
@@ -97,8 +97,7 @@ def _closed_loop_config(spec: SteppingScenario, feet: str, weights_preset: str |
     config = CLOSED_LOOP_PRESETS[spec.preset]
     if feet != spec.feet:  # the NMPC of the other foot type (and what it adds where the hip holds alone)
         other = CLOSED_LOOP_PRESETS["point-feet" if feet == "point" else "finite-feet"]
-        config = replace(config, nmpc=other.nmpc, hip_alone=other.hip_alone,
-                         forward_pitch_rate_with_step=other.forward_pitch_rate_with_step)
+        config = replace(config, **{name: getattr(other, name) for name in FOOT_TYPE_FIELDS})
     return config.with_weights(weights_preset) if weights_preset is not None else config
 
 

@@ -372,7 +372,7 @@ class NmpcReference:
         if not self.config.strategies.hip:
             return None
         if not self.loop.momentum_only_with_slack:
-            return True, True, True
+            return ALL_AXES
         slack = np.abs(plan.slacks)
         roll, pitch = bool(slack[2:].max() > 0.0), bool(slack[:2].max() > 0.0)
         return (roll, pitch, True) if roll or pitch else None

@@ -238,9 +238,36 @@ def test_a_run_with_the_hip_and_the_step_takes_the_forward_pitch_rate_max_of_its
     assert resolved.config.nmpc.limits.forward_pitch_rate_max == preset.forward_pitch_rate_with_step
 
 
-@pytest.mark.parametrize("bound", [0.0, -1.0, float("nan"), "1"])
+@pytest.mark.parametrize("bound", [0.0, -1.0, float("nan"), "1", True])
 def test_a_forward_pitch_rate_with_step_that_is_not_positive_is_refused_by_name(bound) -> None:
     from scenarios.errors import ConfigError
 
     with pytest.raises(ConfigError, match="ClosedLoopConfig.forward_pitch_rate_with_step"):
         ClosedLoopConfig(forward_pitch_rate_with_step=bound)
+
+
+@pytest.mark.slow
+def test_the_forward_pitch_rate_bound_changes_the_run_read_back_from_its_json(monkeypatch) -> None:
+    """{ankle, hip, step}, 175 N forward at 2.4 s, 3.4 s simulated: the run's JSON body-pitch reference leans forward
+    at most at the bound (measured 1.000 rad/s), unbounded at 2.6 rad/s (measured)."""
+    import math
+    from dataclasses import replace
+
+    import scenarios.config as closed_loop
+    from scenarios.experiment import Experiment
+    from scenarios.result_json import run_result_json
+    from scenarios.run import run_experiment
+    from sim.push import Push
+
+    rates = {}
+    for bound in (closed_loop.FORWARD_PITCH_RATE_WITH_STEP, math.inf):
+        preset = replace(closed_loop.CLOSED_LOOP_PRESETS["finite-feet"], forward_pitch_rate_with_step=bound)
+        monkeypatch.setitem(closed_loop.CLOSED_LOOP_PRESETS, "finite-feet", preset)
+        result = run_experiment(Experiment("push", strategies=Strategies.from_names("ankle,hip,step"),
+                                           duration_s=3.4, push=Push(175.0, 0.0, 2.4, 0.1)))
+        series = run_result_json(result)["series"]
+        pitch = np.asarray(series["body_rpy_ref"])[:, 1]
+        rates[bound] = float(np.max(np.diff(pitch) / np.diff(np.asarray(series["t"]))))
+    assert rates[closed_loop.FORWARD_PITCH_RATE_WITH_STEP] == pytest.approx(closed_loop.FORWARD_PITCH_RATE_WITH_STEP,
+                                                                           abs=1e-6)
+    assert rates[math.inf] > 2.0
