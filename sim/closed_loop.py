@@ -154,7 +154,7 @@ class ClosedLoop:
     def _measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[MeasuredState, np.ndarray, list]:
         robot = self.robot
         normal_forces, cops = self.sensing.contacts.sole_cops(self.data)
-        soles = np.stack([robot.sole_translation(0), robot.sole_translation(1)])
+        soles = np.array([robot.sole_translation(0), robot.sole_translation(1)])
         base_rotation = robot.frame_placement(self._pelvis).rotation
         body_rpy = rpy_of(robot.frame_placement(self._body).rotation)
         measured = MeasuredState(t, robot.com_pos.copy(), robot.com_vel.copy(), soles, normal_forces,

@@ -1,7 +1,8 @@
 """Contact forces and the measured centre of pressure (CoP) from MuJoCo contacts.
 
-For every active contact between a sole geom and the environment, :func:`mujoco.mj_contactForce` gives the
-force in the contact frame; it is rotated to the world frame and applied at the contact point. The CoP of a
+For the contacts between each sole geom and the environment, MuJoCo's contact sensor (reduced to their net
+wrench) gives the net force and its torque about the force-weighted contact centroid, in the world frame; the
+moment is moved to the sole site. The CoP of a
 foot is the point of its sole plane (the horizontal plane through the sole site) where the moment of the
 contact forces about horizontal axes vanishes:
 
@@ -18,7 +19,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from sim.scene import SOLE_GEOMS, SOLE_SITES
+from sim.scene import SOLE_CONTACT_SENSOR_DIM, SOLE_CONTACT_SENSORS, SOLE_GEOMS, SOLE_SITES
 
 SIDES = ("left", "right")
 DEFAULT_MIN_NORMAL_FORCE = 5.0
@@ -107,9 +108,14 @@ def _pair_codes(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
 class ContactSensor:
     """Reads contact forces of the soles and reports CoPs and non-foot contacts.
 
-    The geom pairs are classified once, in a table; a tick then costs one lookup per contact, one
-    ``mj_contactForce`` per sole contact and a few floating-point operations per contact, done on Python floats
-    (on arrays of a handful of contacts, numpy's per-call cost is larger than the arithmetic).
+    The soles' net wrenches come from MuJoCo's contact sensors (:func:`sim.scene.add_sole_contact_sensors`,
+    computed in C with every step): a tick reads 20 numbers and moves each foot's moment to its sole site on
+    Python floats (on arrays of two feet, numpy's per-call cost is larger than the arithmetic). The non-foot
+    contacts, needed only by the fall checks, are found from a table of geom pairs classified once.
+
+    Args:
+        model: a scene compiled by :func:`sim.scene.load_model` (it holds the sole contact sensors).
+        min_normal_force: vertical force above which a foot counts as in contact [N].
     """
 
     def __init__(self, model: mujoco.MjModel, min_normal_force: float = DEFAULT_MIN_NORMAL_FORCE) -> None:
@@ -118,53 +124,55 @@ class ContactSensor:
         self.model = model
         self.min_normal_force = float(min_normal_force)
         self._sole_site = np.array([model.site(SOLE_SITES[side]).id for side in SIDES])
+        self._sensor_rows = np.concatenate([self._sensor_row(model, side) for side in SIDES])
         code, sign = _pair_codes(model)
         self._pair_code, self._pair_sign = code.tolist(), sign.tolist()
-        self._force6 = np.zeros(6)
 
-    def _sole_contacts(self, data: mujoco.MjData) -> tuple[list[tuple[int, int, float]], list[int]]:
-        """(contact index, side, sign) of the sole contacts, and the robot geoms other than the soles touching
-        the environment."""
-        feet: list[tuple[int, int, float]] = []
+    @staticmethod
+    def _sensor_row(model: mujoco.MjModel, side: str) -> np.ndarray:
+        """Indices in ``sensordata`` of the values of the sole contact sensor of ``side``."""
+        name = SOLE_CONTACT_SENSORS[side]
+        sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+        if sensor < 0 or int(model.sensor_dim[sensor]) != SOLE_CONTACT_SENSOR_DIM:
+            raise ValueError(f"the model has no sole contact sensor {name!r} of {SOLE_CONTACT_SENSOR_DIM} values: "
+                             "compile it with sim.scene.load_model (or add_sole_contact_sensors)")
+        start = int(model.sensor_adr[sensor])
+        return np.arange(start, start + SOLE_CONTACT_SENSOR_DIM)
+
+    def _other_geoms(self, data: mujoco.MjData) -> list[int]:
+        """The robot geoms other than the soles touching the environment (one per contact)."""
         others: list[int] = []
         codes, signs = self._pair_code, self._pair_sign
-        for index, (geom1, geom2) in enumerate(data.contact.geom[: data.ncon].tolist()):
-            code = codes[geom1][geom2]
-            if code < _OTHER:
-                feet.append((index, code, signs[geom1][geom2]))
-            elif code == _OTHER:
+        for geom1, geom2 in data.contact.geom[: data.ncon].tolist():
+            if codes[geom1][geom2] == _OTHER:
                 others.append(geom1 if signs[geom1][geom2] < 0.0 else geom2)
-        return feet, others
+        return others
 
-    def sole_wrenches(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
-        """Per-foot contact force (2, 3) and moment about the sole site (2, 3) in the world frame, the number of
-        contact points per foot (2,), and the names of non-foot robot geoms touching the environment."""
+    def _wrenches(self, data: mujoco.MjData) -> tuple[list[list[float]], list[int], list[list[float]]]:
+        """Per foot: force and moment about the sole site (6 floats, world frame), contact count, sole site."""
+        values = data.sensordata[self._sensor_rows].tolist()
+        sites = data.site_xpos[self._sole_site].tolist()
         wrench = [[0.0] * 6, [0.0] * 6]  # per foot: force, then moment about the sole site
         counts = [0, 0]
-        feet, others = self._sole_contacts(data) if data.ncon else ([], [])
-        if feet:
-            contact, force6 = data.contact, self._force6
-            frames, points = contact.frame.tolist(), contact.pos.tolist()
-            sites = data.site_xpos[self._sole_site].tolist()
-            for index, side, sign in feet:
-                mujoco.mj_contactForce(self.model, data, index, force6)
-                normal, tangent1, tangent2 = force6[0] * sign, force6[1] * sign, force6[2] * sign
-                frame, point, origin = frames[index], points[index], sites[side]
-                # world force on the robot = frame^T local (the frame's rows are the contact axes)
-                fx = frame[0] * normal + frame[3] * tangent1 + frame[6] * tangent2
-                fy = frame[1] * normal + frame[4] * tangent1 + frame[7] * tangent2
-                fz = frame[2] * normal + frame[5] * tangent1 + frame[8] * tangent2
-                lx, ly, lz = point[0] - origin[0], point[1] - origin[1], point[2] - origin[2]
-                total = wrench[side]
-                total[0] += fx
-                total[1] += fy
-                total[2] += fz
-                total[3] += ly * fz - lz * fy
-                total[4] += lz * fx - lx * fz
-                total[5] += lx * fy - ly * fx
-                counts[side] += 1
+        for side in range(2):
+            found, fx, fy, fz, mx, my, mz, cx, cy, cz = values[side * SOLE_CONTACT_SENSOR_DIM:
+                                                               (side + 1) * SOLE_CONTACT_SENSOR_DIM]
+            if found == 0.0:
+                continue
+            fx, fy, fz, mx, my, mz = -fx, -fy, -fz, -mx, -my, -mz  # the sensor's wrench acts on the environment
+            origin = sites[side]
+            lx, ly, lz = cx - origin[0], cy - origin[1], cz - origin[2]
+            wrench[side] = [fx, fy, fz, mx + ly * fz - lz * fy, my + lz * fx - lx * fz, mz + lx * fy - ly * fx]
+            counts[side] = int(found)
+        return wrench, counts, sites
+
+    def sole_wrenches(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per-foot contact force (2, 3) on the robot and its moment about the sole site (2, 3) in the world
+        frame, and the number of contact points per foot (2,), from the sensors of the last ``mj_step`` or
+        ``mj_forward``."""
+        wrench, counts, _ = self._wrenches(data)
         out = np.array(wrench)
-        return out[:, :3], out[:, 3:], np.array(counts), self._names(others)
+        return out[:, :3], out[:, 3:], np.array(counts)
 
     def _names(self, geom_ids: list[int]) -> tuple[str, ...]:
         """Names of the geoms (sorted by id, each once)."""
@@ -174,30 +182,27 @@ class ContactSensor:
 
     def non_foot_contacts(self, data: mujoco.MjData) -> tuple[str, ...]:
         """Names of robot geoms other than the soles touching the environment (for fall detection)."""
-        return self._names(self._sole_contacts(data)[1]) if data.ncon else ()
+        return self._names(self._other_geoms(data)) if data.ncon else ()
 
-    def _cops(self, data: mujoco.MjData, forces: np.ndarray, moments: np.ndarray) -> list[np.ndarray | None]:
-        """CoP of each foot on its sole plane (see the module docstring), None below the contact threshold."""
-        cops: list[np.ndarray | None] = [None, None]
-        for index in range(2):
-            normal = float(forces[index, 2])
-            if normal > self.min_normal_force:
-                cop = data.site_xpos[self._sole_site[index]].copy()
-                cop[0] -= moments[index, 1] / normal
-                cop[1] += moments[index, 0] / normal
-                cops[index] = cop
-        return cops
+    def _cop(self, force_moment: list[float], origin: list[float]) -> np.ndarray | None:
+        """CoP of a foot on its sole plane (see the module docstring), None below the contact threshold."""
+        normal = force_moment[2]
+        if normal <= self.min_normal_force:
+            return None
+        return np.array([origin[0] - force_moment[4] / normal, origin[1] + force_moment[3] / normal, origin[2]])
 
     def sole_cops(self, data: mujoco.MjData) -> tuple[np.ndarray, list[np.ndarray | None]]:
         """Per-foot vertical force (2,) and CoP (world, on the sole plane; None without contact): the cheap
         per-tick subset of :meth:`measure`."""
-        forces, moments, _, _ = self.sole_wrenches(data)
-        return forces[:, 2].copy(), self._cops(data, forces, moments)
+        wrench, _, sites = self._wrenches(data)
+        return np.array([wrench[0][2], wrench[1][2]]), [self._cop(wrench[side], sites[side]) for side in range(2)]
 
     def measure(self, data: mujoco.MjData) -> ContactMeasurement:
         """Measure the contact state of ``data`` (after ``mj_forward`` or ``mj_step``)."""
-        forces, moments, counts, others = self.sole_wrenches(data)
-        cops = self._cops(data, forces, moments)
+        wrench, counts, sites = self._wrenches(data)
+        forces = np.array(wrench)[:, :3]
+        others = self.non_foot_contacts(data)
+        cops = [self._cop(wrench[side], sites[side]) for side in range(2)]
         feet = {
             side: FootContact(side, cops[index] is not None, float(forces[index, 2]), forces[index].copy(),
                               cops[index], int(counts[index]))

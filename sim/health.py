@@ -54,8 +54,8 @@ class HealthMonitor:
         self.limits = limits
         self._max_jump = limits.max_base_speed_mps * float(model.opt.timestep)
         self._watched = np.array([int(kind) for kind in _WATCHED_WARNINGS])
-        self._counts = data.warning.number[self._watched].copy()
-        self._base = np.array(data.qpos[:3], dtype=float)
+        self._counts: list[int] = data.warning.number[self._watched].tolist()
+        self._base: list[float] = data.qpos[:3].tolist()
         self.messages: list[str] = []
 
     def check_state(self, data: mujoco.MjData) -> str | None:
@@ -73,16 +73,16 @@ class HealthMonitor:
 
     def check_step(self, data: mujoco.MjData) -> str | None:
         """After ``mj_step``: a reason when MuJoCo warned (and reset) or the base jumped, else None."""
-        counts = data.warning.number[self._watched]
-        if not np.array_equal(counts, self._counts):
-            index = int(np.flatnonzero(counts != self._counts)[0])
-            self._counts = counts.copy()
+        counts = data.warning.number[self._watched].tolist()
+        if counts != self._counts:
+            index = next(k for k, (now, before) in enumerate(zip(counts, self._counts)) if now != before)
+            self._counts = counts
             detail = f": {self.messages[-1]}" if self.messages else ""
             return f"MuJoCo warning {_WATCHED_WARNINGS[index].name} at t = {data.time:.3f} s{detail}"
-        base = data.qpos[:3]
-        jump = math.sqrt(float((base[0] - self._base[0]) ** 2 + (base[1] - self._base[1]) ** 2
-                               + (base[2] - self._base[2]) ** 2))
-        self._base[:] = base
+        x, y, z = data.qpos[:3].tolist()
+        x0, y0, z0 = self._base
+        jump = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2)
+        self._base = [x, y, z]
         if not jump <= self._max_jump:
             return (f"the pelvis jumped {jump:.3g} m in one {self.model.opt.timestep:g} s tick at t = {data.time:.3f} s "
                     f"(bound {self.limits.max_base_speed_mps:g} m/s)")

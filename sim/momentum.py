@@ -97,7 +97,7 @@ class MomentumSampler:
         """The chain at ``tick`` (its MuJoCo data holds the contact forces of the last step)."""
         robot, reference, measured = tick.robot, tick.reference, tick.measured
         com = measured.com_position
-        forces, moments, _, _ = self.sensor.sole_wrenches(tick.data)
+        forces, moments, _ = self.sensor.sole_wrenches(tick.data)
         contact_rate = contact_moment_about(com, forces, moments, tick.data.site_xpos[self._sites])
         rate_ref = np.asarray(reference.angular_momentum_rate, dtype=float)
         planned = np.zeros(3) if reference.angular_momentum is None else np.asarray(reference.angular_momentum, float)

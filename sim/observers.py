@@ -392,8 +392,9 @@ class LoopSeries:
 
 def rpy_of(rotation: np.ndarray) -> np.ndarray:
     """(roll, pitch, yaw) of R = Rz Ry Rx [rad]."""
-    pitch = -math.asin(max(-1.0, min(1.0, rotation[2, 0])))
-    return np.array([math.atan2(rotation[2, 1], rotation[2, 2]), pitch, math.atan2(rotation[1, 0], rotation[0, 0])])
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = rotation.tolist()  # Python floats: cheaper than 5 numpy reads
+    pitch = -math.asin(max(-1.0, min(1.0, r20)))
+    return np.array([math.atan2(r21, r22), pitch, math.atan2(r10, r00)])
 
 
 class SeriesObserver:
@@ -404,12 +405,16 @@ class SeriesObserver:
         actuator_order: MuJoCo actuator -> Pinocchio joint index (the torques are recorded in actuator order).
         gravity: gravitational acceleration for the DCM's natural frequency [m/s^2].
         decimation: ticks between samples.
+        sample_momentum: sample the angular-momentum chain too (:class:`sim.momentum.MomentumSampler`, a
+            Pinocchio pass and the contact wrenches per sample); without it its fields stay empty.
     """
 
-    def __init__(self, pushes: PushSchedule, gravity: float, decimation: int = SERIES_DECIMATION) -> None:
+    def __init__(self, pushes: PushSchedule, gravity: float, decimation: int = SERIES_DECIMATION,
+                 sample_momentum: bool = True) -> None:
         self.pushes = pushes
         self.gravity = gravity
         self.decimation = decimation
+        self.sample_momentum = sample_momentum
         self._rows: dict[str, list] = {name: [] for name in LoopSeries.__dataclass_fields__}
         self._momentum: MomentumSampler | None = None
 
@@ -437,6 +442,8 @@ class SeriesObserver:
         rows["qpos"].append(tick.data.qpos.copy())
         rows["tau"].append(tick.data.ctrl.copy())
         rows["push_force"].append(self.pushes.active_force(tick.time))
+        if not self.sample_momentum:
+            return
         if self._momentum is None:
             self._momentum = MomentumSampler(self.pushes.model, tick.robot.model)
         sample = self._momentum.sample(tick)
@@ -444,8 +451,9 @@ class SeriesObserver:
             rows[name].append(getattr(sample, name))
 
     def report(self) -> LoopSeries:
+        rows = {name: values for name, values in self._rows.items() if values or name not in MOMENTUM_FIELDS}
         return LoopSeries(**{name: np.asarray(values, dtype=bool if name == "in_contact" else float)
-                             for name, values in self._rows.items()})
+                             for name, values in rows.items()})
 
 
 # ---------------------------------------------------------------------------------------------------------------

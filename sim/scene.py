@@ -31,6 +31,16 @@ SOLE_SITES = dict(zip(("left", "right"), COMAN.sole_sites))
 """Names of the sole-centre sites in ``coman.xml``."""
 POINT_FOOT_RADIUS = 0.01
 """Radius (m) of the point-foot contact sphere."""
+SOLE_CONTACT_SENSORS = {side: f"{side}_sole_contact" for side in SOLE_GEOMS}
+"""Names of the MuJoCo contact sensors of the soles added by :func:`add_sole_contact_sensors`."""
+SOLE_CONTACT_SENSOR_DIM = 10
+"""Values of one sole contact sensor: the number of contacts, the net force (3) and torque (3) and its point (3)."""
+_CONTACT_SENSOR_DATA = sum(1 << int(part) for part in (
+    mujoco.mjtConDataField.mjCONDATA_FOUND, mujoco.mjtConDataField.mjCONDATA_FORCE,
+    mujoco.mjtConDataField.mjCONDATA_TORQUE, mujoco.mjtConDataField.mjCONDATA_POS))
+"""The fields a sole contact sensor reports (MuJoCo's bit field of ``mjtConDataField``)."""
+_CONTACT_REDUCE_NETFORCE = 3
+"""MuJoCo's contact-sensor reduction ``netforce``: all matching contacts as one wrench (MJCF ``reduce``)."""
 
 
 _FLOOR_TOLERANCE = 1e-9
@@ -140,6 +150,20 @@ def make_point_feet(spec: mujoco.MjSpec, radius: float = POINT_FOOT_RADIUS) -> N
         geom.pos = np.asarray(site.pos) + np.array([0.0, 0.0, radius])
 
 
+def add_sole_contact_sensors(spec: mujoco.MjSpec) -> None:
+    """Add MuJoCo's contact sensor of each sole against the environment (the world body's geoms: floor, terrain)
+    to ``spec``, reduced to the net wrench: the number of contacts, their net force and torque on the environment
+    (world frame) about their force-weighted centroid, and that point (``sim.contacts.ContactSensor`` reads
+    them; MuJoCo computes them in C with every step)."""
+    for side, geom_name in SOLE_GEOMS.items():
+        sensor = spec.add_sensor()
+        sensor.name = SOLE_CONTACT_SENSORS[side]
+        sensor.type = mujoco.mjtSensor.mjSENS_CONTACT
+        sensor.objtype, sensor.objname = mujoco.mjtObj.mjOBJ_GEOM, geom_name
+        sensor.reftype, sensor.refname = mujoco.mjtObj.mjOBJ_BODY, "world"
+        sensor.intprm = [_CONTACT_SENSOR_DATA, _CONTACT_REDUCE_NETFORCE, 1]
+
+
 def add_terrain(spec: mujoco.MjSpec, terrain: Terrain) -> None:
     """Add the static boxes of ``terrain`` to the world body of ``spec``."""
     for box in terrain.boxes:
@@ -175,6 +199,7 @@ def load_spec(
     spec = mujoco.MjSpec.from_file(str(path))
     if feet == "point":
         make_point_feet(spec)
+    add_sole_contact_sensors(spec)
     add_terrain(spec, terrain if terrain is not None else SCENES[scene]())
     return spec
 

@@ -58,9 +58,21 @@ def mujoco_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray,
     q[3:6] = qpos[4:7]
     q[6] = qpos[3]
     v = qvel.copy()
-    rotation = quat_to_rotation(qpos[3:7])
-    v[0:3] = rotation.T @ qvel[0:3]
+    v[0:3] = _rotate_to_base(qpos[3:7].tolist(), qvel[0:3].tolist())
     return q, v
+
+
+def _rotate_to_base(quat_wxyz: list[float], vector: list[float]) -> list[float]:
+    """R^T u of the world vector u, R the rotation of the unit quaternion (w, x, y, z) (normalised here), on
+    Python floats (a tick's numpy calls on 3-vectors cost more than the arithmetic)."""
+    w, x, y, z = quat_wxyz
+    scale = 2.0 / (w * w + x * x + y * y + z * z)  # R = I + s (w [v]x + [v]x^2) of the unnormalised quaternion
+    a, b, c = vector
+    return [
+        (1.0 - scale * (y * y + z * z)) * a + scale * (x * y + w * z) * b + scale * (x * z - w * y) * c,
+        scale * (x * y - w * z) * a + (1.0 - scale * (x * x + z * z)) * b + scale * (y * z + w * x) * c,
+        scale * (x * z + w * y) * a + scale * (y * z - w * x) * b + (1.0 - scale * (x * x + y * y)) * c,
+    ]
 
 
 def pinocchio_to_mujoco(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

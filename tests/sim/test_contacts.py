@@ -48,3 +48,24 @@ def test_vertical_force_on_one_foot_shifts_cop_as_statics_predicts():
     np.testing.assert_allclose(contacts.global_cop[:2], expected, atol=0.005)
     # The shift towards the pressed foot is real (several cm), not within the tolerance.
     assert contacts.global_cop[1] - com[1] > 0.02
+
+
+def test_a_model_without_the_sole_contact_sensors_is_refused_by_name():
+    """The sensor reads MuJoCo's sole contact sensors (sim.scene.add_sole_contact_sensors): a scene compiled
+    without them is refused at construction, naming the missing sensor."""
+    from sim.scene import SCENE_XML, SOLE_CONTACT_SENSORS, add_sole_contact_sensors
+
+    bare = mujoco.MjSpec.from_file(str(SCENE_XML))
+    with pytest.raises(ValueError, match=SOLE_CONTACT_SENSORS["left"]):
+        ContactSensor(bare.compile())
+    add_sole_contact_sensors(bare)
+    ContactSensor(bare.compile())
+
+
+def test_point_feet_have_the_sole_contact_sensors_too():
+    model = load_model("flat", "point")
+    data = settle(model, 0.5)
+    normal_forces, cops = ContactSensor(model).sole_cops(data)
+    weight = model.body_subtreemass[model.body("Waist").id] * GRAVITY
+    assert normal_forces.sum() == pytest.approx(weight, rel=0.05)
+    assert all(cop is not None for cop in cops)

@@ -2,8 +2,8 @@
 
 The states: the held robot standing, pushed sideways until one foot lifts, then let go (zero torques) so that
 it falls and its knees, hands and head meet the floor. At every tick the per-foot forces, moments, counts and
-CoPs and the non-foot contacts must agree with the reference below (the sensor's code before it was
-vectorised over a pair table), which loops over the contacts one at a time.
+CoPs and the non-foot contacts must agree with the reference below (the sensor's code before it read MuJoCo's
+contact sensors), which loops over the contacts one at a time with ``mj_contactForce``.
 """
 
 from __future__ import annotations
@@ -82,13 +82,13 @@ def test_sensor_matches_reference_on_recorded_states(terrain):
     sensor = ContactSensor(model)
     seen = {"two_feet": 0, "one_foot": 0, "others": 0}
     for data in recorded_states(model):
-        forces, moments, counts, others = sensor.sole_wrenches(data)
+        forces, moments, counts = sensor.sole_wrenches(data)
+        others = sensor.non_foot_contacts(data)
         ref_forces, ref_moments, ref_counts, ref_others = reference_sole_wrenches(model, data)
         np.testing.assert_allclose(forces, ref_forces, rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(moments, ref_moments, rtol=1e-12, atol=1e-9)
         np.testing.assert_array_equal(counts, ref_counts)
         assert others == ref_others
-        assert sensor.non_foot_contacts(data) == ref_others
         normal_forces, cops = sensor.sole_cops(data)
         np.testing.assert_allclose(normal_forces, ref_forces[:, 2], rtol=1e-12, atol=1e-9)
         for side in range(2):
