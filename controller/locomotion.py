@@ -83,7 +83,7 @@ class LocomotionController:
             if self._swing_rotation_key[k] != key:
                 self._swing_rotation_key[k] = key
                 self._swing_rotation_log[k] = pin.log3(start.T @ rot[k])
-            rot[k] = start @ pin.exp3(smoothstep(progress) * self._swing_rotation_log[k])
+            np.dot(start, pin.exp3(smoothstep(progress) * self._swing_rotation_log[k]), out=rot[k])
         loads = np.array([f.load for f in ref.feet])
         scales = [1.0, 1.0]
         cfg = self.swing_config

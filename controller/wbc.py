@@ -137,6 +137,9 @@ class WbcOutput:
         return self.status.value
 
 
+_sum = np.add.reduce
+"""Sum of a vector (what ``ndarray.sum`` runs, without its Python wrapper): the per-tick finiteness checks."""
+
 _RowBlock = tuple[EqualityConstraint | InequalityConstraint, tuple[np.ndarray, ...]]
 
 
@@ -260,7 +263,7 @@ class WholeBodyController:
             update_model: run ``robot.update(q, v)`` first (False when the caller already did).
         """
         robot = self.robot
-        if not math.isfinite(float(q.sum() + v.sum())):
+        if not math.isfinite(float(_sum(q) + _sum(v))):
             return self._fallback(v, "non-finite state")
         if update_model:
             robot.update(q, v, self.extra_frames)
@@ -268,11 +271,11 @@ class WholeBodyController:
         self._assemble(cmd)
         build_time = time.perf_counter() - t_build
         # a non-finite task Jacobian also makes g non-finite (g = -J^T b), and non-finite loads the CoP bounds
-        if not math.isfinite(float(self._g.sum() + self._b.sum() + self._l.sum())):
+        if not math.isfinite(float(_sum(self._g) + _sum(self._b) + _sum(self._l))):
             return self._fallback(v, "non-finite QP data", build_time=build_time)
         result, iterations, solve_time = self._solve()
         x = result.x
-        if not result.solved or not math.isfinite(float(x.sum())):
+        if not result.solved or not math.isfinite(float(_sum(x))):
             return self._fallback(v, f"solver status {result.status.value} ({result.detail})", iterations, solve_time,
                                   build_time)
         v_dot = x[: robot.nv].copy()

@@ -30,22 +30,36 @@ class ContactAcceleration(EqualityConstraint):
         self.n_rows = 2 * r
         self._sole_rows = slice(0, r)  # of the 6-D sole Jacobian: all, or the linear rows of a point foot
         self._foot_rows = (slice(0, r), slice(r, 2 * r))
+        self._out: tuple[np.ndarray, np.ndarray] | None = None  # the buffers the views below refer to
+        self._foot_views: list[tuple[np.ndarray, np.ndarray]] = []
+        self._zeroed = [False, False]  # per foot, its rows in the buffers are zero (a swing foot)
 
     def write_constant(self, a_out: np.ndarray, b_out: np.ndarray) -> None:
         a_out[:, self.layout.nv :] = 0.0
 
+    def _views(self, a_out: np.ndarray, b_out: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per foot its (v_dot columns of A, b) rows in these buffers (made again for other buffers)."""
+        if self._out is None or self._out[0] is not a_out or self._out[1] is not b_out:
+            a_v = a_out[:, : self.layout.nv]
+            self._out = (a_out, b_out)
+            self._foot_views = [(a_v[rows], b_out[rows]) for rows in self._foot_rows]
+            self._zeroed = [False, False]
+        return self._foot_views
+
     def write(self, state: ConstraintState, a_out: np.ndarray, b_out: np.ndarray) -> None:
+        """Write the stance feet's rows; the rows of a swing foot are zeroed when it leaves contact."""
         robot, sole_rows = state.robot, self._sole_rows
-        a_v = a_out[:, : self.layout.nv]
-        for k, rows in enumerate(self._foot_rows):
-            a_k, b_k = a_v[rows], b_out[rows]
+        zeroed = self._zeroed
+        for k, (a_k, b_k) in enumerate(self._views(a_out, b_out)):
             if state.in_contact[k]:
+                zeroed[k] = False
                 jac = robot.sole_jacobian(k)[sole_rows]
                 a_k[:] = jac
                 # b = -J_dot v - K_d J v
                 np.matmul(jac, robot.v, out=b_k)
                 b_k *= -self.damping
                 b_k -= robot.sole_drift(k)[sole_rows]
-            else:
+            elif not zeroed[k]:
                 a_k[:] = 0.0
                 b_k[:] = 0.0
+                zeroed[k] = True

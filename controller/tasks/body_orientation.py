@@ -21,6 +21,10 @@ from controller.tasks.base import Task
 if TYPE_CHECKING:
     from controller.wbc import WbcCommand
 
+RpyKey = tuple[float, float, float, float, float, float, float, float, float]
+"""(roll, pitch, yaw, their rates, their accelerations) as Python floats."""
+
+
 def rpy_reference(
     rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -32,49 +36,60 @@ def rpy_reference(
     Returns:
         (R, omega, omega_dot) with omega = yaw_dot e_z + pitch_dot a_p + roll_dot a_r, the pitch axis
         a_p = Rz e_y and the roll axis a_r = Rz Ry e_x, and omega_dot its time derivative (da_p/dt = w_yaw x a_p,
-        da_r/dt = (w_yaw + w_pitch) x a_r). In Python floats: this runs twice per tick on three-vectors.
+        da_r/dt = (w_yaw + w_pitch) x a_r), see :func:`rpy_reference_of`.
     """
-    roll, pitch, yaw = (float(angle) for angle in rpy)
-    roll_d, pitch_d, yaw_d = (float(rate) for rate in rpy_rate)
-    roll_dd, pitch_dd, yaw_dd = (float(acc) for acc in rpy_acc)
+    return rpy_reference_of((*_floats(rpy), *_floats(rpy_rate), *_floats(rpy_acc)))
+
+
+def _floats(values: np.ndarray) -> list[float]:
+    """The three entries of ``values`` as Python floats."""
+    return np.asarray(values, float).tolist()
+
+
+def rpy_reference_of(key: RpyKey) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`rpy_reference` of the body angles, rates and accelerations ``key``. In Python floats, written into
+    one new array (15 entries) whose views are returned: this runs every tick on three-vectors."""
+    roll, pitch, yaw, roll_d, pitch_d, yaw_d, roll_dd, pitch_dd, yaw_dd = key
     cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw),
                               math.sin(yaw))
-    rotation = np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
-    pitch_axis = (-sy, cy, 0.0)
-    roll_axis = (cy * cp, sy * cp, -sp)
+    pitch_axis_x, pitch_axis_y = -sy, cy  # a_p = (-sy, cy, 0)
+    roll_axis_x, roll_axis_y, roll_axis_z = cy * cp, sy * cp, -sp
     # w_yaw + w_pitch, and its cross product with the roll axis
-    ux, uy, uz = pitch_d * pitch_axis[0], pitch_d * pitch_axis[1], yaw_d
-    u_cross_roll = (uy * roll_axis[2] - uz * roll_axis[1], uz * roll_axis[0] - ux * roll_axis[2],
-                    ux * roll_axis[1] - uy * roll_axis[0])
-    yaw_cross_pitch = (-yaw_d * cy, -yaw_d * sy, 0.0)  # (yaw_d e_z) x a_p
-    omega = np.array([ux + roll_d * roll_axis[0], uy + roll_d * roll_axis[1], uz + roll_d * roll_axis[2]])
-    omega_dot = np.array([
-        pitch_dd * pitch_axis[i] + pitch_d * yaw_cross_pitch[i] + roll_dd * roll_axis[i] + roll_d * u_cross_roll[i]
-        for i in range(3)
+    ux, uy, uz = pitch_d * pitch_axis_x, pitch_d * pitch_axis_y, yaw_d
+    u_cross_roll_x = uy * roll_axis_z - uz * roll_axis_y
+    u_cross_roll_y = uz * roll_axis_x - ux * roll_axis_z
+    u_cross_roll_z = ux * roll_axis_y - uy * roll_axis_x
+    yaw_cross_pitch_x, yaw_cross_pitch_y = -yaw_d * cy, -yaw_d * sy  # (yaw_d e_z) x a_p, z = 0
+    values = np.array([
+        cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+        sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+        -sp, cp * sr, cp * cr,
+        ux + roll_d * roll_axis_x, uy + roll_d * roll_axis_y, uz + roll_d * roll_axis_z,
+        pitch_dd * pitch_axis_x + pitch_d * yaw_cross_pitch_x + roll_dd * roll_axis_x + roll_d * u_cross_roll_x,
+        pitch_dd * pitch_axis_y + pitch_d * yaw_cross_pitch_y + roll_dd * roll_axis_y + roll_d * u_cross_roll_y,
+        roll_dd * roll_axis_z + roll_d * u_cross_roll_z + yaw_dd,  # a_p and (yaw_d e_z) x a_p have no z
     ])
-    omega_dot[2] += yaw_dd
-    return rotation, omega, omega_dot
+    return values[:_ROTATION_ENTRIES].reshape(3, 3), values[_ROTATION_ENTRIES:_OMEGA_END], values[_OMEGA_END:]
 
 
-_RPY_MEMO: dict[tuple[float, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-"""Last results of :func:`rpy_reference` by their inputs: the pelvis and torso tasks that track the same
-body angles compute them once per tick (~20 us each)."""
+_ROTATION_ENTRIES = 9
+"""Entries of the rotation in the array of :func:`rpy_reference_of` (then omega, then omega_dot)."""
+_OMEGA_END = _ROTATION_ENTRIES + 3
+
+
+_RPY_MEMO: dict[RpyKey, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+"""Last results of :func:`rpy_reference_of` by their inputs: the pelvis and torso tasks that track the same
+body angles compute them once per tick."""
 _RPY_MEMO_SIZE = 4
 
 
-def _memoised_rpy_reference(
-    key: tuple[float, ...], rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`rpy_reference` of (rpy, rpy_rate, rpy_acc), whose floats are ``key`` (read-only arrays: shared)."""
+def _memoised_rpy_reference(key: RpyKey) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`rpy_reference_of` ``key`` (read-only arrays: shared)."""
     result = _RPY_MEMO.get(key)
     if result is None:
         if len(_RPY_MEMO) >= _RPY_MEMO_SIZE:
             _RPY_MEMO.clear()
-        result = rpy_reference(rpy, rpy_rate, rpy_acc)
+        result = rpy_reference_of(key)
         for array in result:
             array.flags.writeable = False
         _RPY_MEMO[key] = result
@@ -101,7 +116,7 @@ class BodyOrientationTask(Task):
         self.rotation = np.eye(3)
         self.angular_velocity = np.zeros(3)
         self.angular_acceleration = np.zeros(3)
-        self._rpy_key: tuple[float, ...] | None = None
+        self._rpy_key: RpyKey | None = None
 
     @property
     def dim(self) -> int:
@@ -115,16 +130,18 @@ class BodyOrientationTask(Task):
 
     def set_rpy_target(self, rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray) -> None:
         """Desired (roll, pitch, yaw) [rad] with rates [rad/s] and accelerations [rad/s^2]."""
-        key = (*np.asarray(rpy, float).tolist(), *np.asarray(rpy_rate, float).tolist(),
-               *np.asarray(rpy_acc, float).tolist())  # Python floats: a cheap comparison
+        self._set_rpy_key((*_floats(rpy), *_floats(rpy_rate), *_floats(rpy_acc)))
+
+    def _set_rpy_key(self, key: RpyKey) -> None:
+        """Target of the body angles, rates and accelerations ``key`` (Python floats: a cheap comparison)."""
         if key != self._rpy_key:
             self._rpy_key = key
-            self.set_target(*_memoised_rpy_reference(key, rpy, rpy_rate, rpy_acc))
+            self.set_target(*_memoised_rpy_reference(key))
 
     def apply_command(self, cmd: WbcCommand) -> None:
         if self.level:
-            self.set_rpy_target(np.array([0.0, 0.0, cmd.body_rpy[2]]), np.array([0.0, 0.0, cmd.body_rpy_rate[2]]),
-                                np.array([0.0, 0.0, cmd.body_rpy_acceleration[2]]))
+            self._set_rpy_key((0.0, 0.0, float(cmd.body_rpy[2]), 0.0, 0.0, float(cmd.body_rpy_rate[2]),
+                               0.0, 0.0, float(cmd.body_rpy_acceleration[2])))
         else:
             self.set_rpy_target(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration)
 
@@ -137,6 +154,6 @@ class BodyOrientationTask(Task):
     def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
         feedforward[:] = self.angular_acceleration
-        error[:] = pin.log3(self.rotation @ robot.frame_rotation(self.frame_id).T)
+        error[:] = pin.log3(np.dot(self.rotation, robot.frame_rotation(self.frame_id).T))
         velocity_reference[:] = self.angular_velocity
         drift[:] = robot.frame_angular_drift(self.frame_id)

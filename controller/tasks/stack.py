@@ -37,7 +37,7 @@ class TaskStack:
         rows = sum(t.dim for t in self.tasks)
         self.n_rows = rows
         self._a = np.zeros((rows, nv))  # sqrt(W) A
-        self._b = np.zeros(rows)  # sqrt(W) b
+        self._negative_b = np.zeros(rows)  # -sqrt(W) b
         self._feedforward, self._error, self._velocity_reference, self._drift = (np.zeros(rows) for _ in range(4))
         self._scales = np.zeros(rows)
         self._kp = np.zeros(rows)
@@ -87,7 +87,7 @@ class TaskStack:
         b *= self._scales
         np.matmul(self._a, robot.v, out=work)
         work *= self._kd
-        np.subtract(b, work, out=self._b)
+        # -sqrt(W) b = kd (sqrt(W) A) v - sqrt(W) (...): negating the difference and the product is exact
+        np.subtract(work, b, out=self._negative_b)
         np.matmul(self._a.T, self._a, out=h_vv)
-        np.matmul(self._b, self._a, out=g_v)
-        np.negative(g_v, out=g_v)
+        np.matmul(self._negative_b, self._a, out=g_v)

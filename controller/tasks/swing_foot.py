@@ -112,6 +112,6 @@ class SolePoseTask(Task):
         k = self.sole_index
         feedforward[:3] = self.acceleration
         np.subtract(self.position, robot.sole_translation(k), out=error[:3])
-        error[3:] = pin.log3(self.rotation @ robot.sole_rotation(k).T)
+        error[3:] = pin.log3(np.dot(self.rotation, robot.sole_rotation(k).T))
         velocity_reference[:3] = self.velocity
         drift[:] = robot.sole_drift(k)

@@ -39,3 +39,23 @@ def test_residual_is_the_damped_stance_sole_acceleration(robot, random_state, ti
 def test_negative_damping_raises(robot) -> None:
     with pytest.raises(ValueError):
         ContactAcceleration(ContactLayout(robot.nv, 4, 1.0), -1.0)
+
+
+@pytest.mark.parametrize("points_per_foot", [4, 1])
+def test_rows_written_into_the_same_buffers_over_contact_changes_match_fresh_ones(robot, random_state,
+                                                                                  points_per_foot: int) -> None:
+    """The controller's path (one pair of buffers, a swing foot's rows zeroed once when it leaves contact) gives the
+    rows of a fresh write at every tick of a stance -> swing -> swing -> stance -> swing sequence, states changing."""
+    layout = ContactLayout(robot.nv, points_per_foot, robot.mass * 9.81)
+    constraint = ContactAcceleration(layout, DAMPING)
+    wrench_map = ContactWrenchMap(robot, layout)
+    a_out, b_out = np.full((constraint.n_rows, layout.n), np.nan), np.full(constraint.n_rows, np.nan)
+    constraint.write_constant(a_out, b_out)
+    for seed, in_contact in enumerate([(True, True), (True, False), (True, False), (True, True), (False, True)]):
+        q, v = random_state(30 + seed)
+        robot.update(q, v)
+        state = ConstraintState.at(robot, wrench_map, in_contact)
+        constraint.write(state, a_out, b_out)
+        a, b = ContactAcceleration(layout, DAMPING).compute_qp_constraints(state)
+        np.testing.assert_array_equal(a_out, a)
+        np.testing.assert_array_equal(b_out, b)
