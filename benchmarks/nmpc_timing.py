@@ -1,6 +1,6 @@
 """Table I of the paper, measured: termination value epsilon and time per NMPC update for N_s = 1..6.
 
-Runs the ``ipf-stairs-push`` IPF scenario per N_s and QP back-end (ProxQP and quadprog in the same run)
+Runs the ``ipf-stairs-push`` IPF scenario per N_s and QP back-end (ProxQP, quadprog and DAQP in the same run)
 and reports, over all updates, the median achieved termination value (12) and the median (and p99) wall
 time of one NMPC update (state in, plan out: references, constraint building, all SQP iterations).
 
@@ -38,7 +38,7 @@ from planner.gait import GaitSchedule  # noqa: E402
 from planner.qp_solvers import QP_SOLVERS  # noqa: E402
 from scenarios.ipf import ipf_scenario, run_ipf_scenario, simulate_ipf  # noqa: E402
 
-SOLVERS = ("proxqp", "quadprog")
+SOLVERS = ("proxqp", "quadprog", "daqp")
 PAPER_TABLE_I = {  # N_s: (epsilon, t [ms]) on a 3.3 GHz CPU in C++ (QuadProg++)
     1: (1e-2, 1.31), 2: (2e-6, 2.36), 3: (1e-8, 3.39), 4: (4e-9, 4.21), 5: (8e-10, 4.90), 6: (2e-10, 5.52),
 }
@@ -172,14 +172,16 @@ def main(argv: list[str] | None = None) -> int:
     stepping = {solver: measure(3, solver, args.repeats, args.duration, 0.0, stepping_in_place=True)
                 for solver in SOLVERS}
     print("exactly N_s SQP iterations per update (Table I; 'it' = iterations run, median); "
-          "last two columns: epsilon = 1e-8 early stop")
+          "last three columns: epsilon = 1e-8 early stop")
     print(f"{'Ns':>3} {'it':>3} {'eps px':>8} {'eps qp':>8} {'dmax px':>8} {'ms px':>7} {'p99 px':>7} {'ms qp':>7} "
-          f"{'QP us px':>8} {'QP us qp':>8} {'paper ms':>8} {'ms px e8':>9} {'ms qp e8':>9}")
+          f"{'ms dq':>7} {'QP us px':>8} {'QP us qp':>8} {'QP us dq':>8} {'paper ms':>8} {'ms px e8':>9} "
+          f"{'ms qp e8':>9} {'ms dq e8':>9}")
     for r in rows:
         print(f"{r['Ns']:>3} {r['sqp_iterations_proxqp']:>3.0f} {r['eps_proxqp']:>8.1e} {r['eps_quadprog']:>8.1e} "
               f"{r['delta_max_proxqp']:>8.1e} {r['t_ms_proxqp']:>7.3f} {r['t_ms_p99_proxqp']:>7.3f} "
-              f"{r['t_ms_quadprog']:>7.3f} {r['qp_us_proxqp']:>8.1f} {r['qp_us_quadprog']:>8.1f} "
-              f"{r['paper_t_ms']:>8.2f} {r['t_ms_proxqp_eps1e-8']:>9.3f} {r['t_ms_quadprog_eps1e-8']:>9.3f}")
+              f"{r['t_ms_quadprog']:>7.3f} {r['t_ms_daqp']:>7.3f} {r['qp_us_proxqp']:>8.1f} "
+              f"{r['qp_us_quadprog']:>8.1f} {r['qp_us_daqp']:>8.1f} {r['paper_t_ms']:>8.2f} "
+              f"{r['t_ms_proxqp_eps1e-8']:>9.3f} {r['t_ms_quadprog_eps1e-8']:>9.3f} {r['t_ms_daqp_eps1e-8']:>9.3f}")
     for solver, m in stepping.items():
         print(f"stepping in place, N_s = 3 forced, {solver}: median {m['t_ms_median']:.3f} ms, p99 "
               f"{m['t_ms_p99']:.3f} ms, {m['sqp_iterations_median']:.0f} iterations, one QP {m['qp_us_median']:.1f} us "

@@ -283,8 +283,10 @@ class QpSettings:
             solve (the active set changes little between SQP iterations and 10 Hz updates; docs/tuning.md).
         proxqp_eps_infeasibility: ProxQP eps_primal_inf / eps_dual_inf. The default 1e-4 declared feasible
             pushed QPs (solved by quadprog) primal infeasible.
-        backup_solver: QP back-end ('quadprog', 'proxqp' or None) tried once when the primary one fails,
+        backup_solver: QP back-end ('quadprog', 'proxqp', 'daqp' or None) tried once when the primary one fails,
             before the planner falls back to the shifted previous plan (ProxQP calls a few feasible QPs infeasible).
+        daqp_primal_tol: DAQP's primal feasibility tolerance on the rows as given [-].
+        daqp_iter_limit: DAQP's active-set iteration cap [-].
     """
 
     eps_abs: float = 1e-9
@@ -295,12 +297,19 @@ class QpSettings:
     proxqp_dual_warm_start: bool = True
     proxqp_eps_infeasibility: float = 1e-8
     backup_solver: str | None = "quadprog"
+    daqp_primal_tol: float = 1e-9
+    daqp_iter_limit: int = 1000
 
     def __post_init__(self) -> None:
         _check_positive("QpSettings.eps_abs", self.eps_abs)
+        _check_positive("QpSettings.daqp_primal_tol", self.daqp_primal_tol)
+        if isinstance(self.daqp_iter_limit, bool) or not isinstance(self.daqp_iter_limit, int) \
+                or self.daqp_iter_limit < 1:
+            raise ValueError(f"QpSettings.daqp_iter_limit must be an integer >= 1, got {self.daqp_iter_limit!r}")
         _check_positive("QpSettings.proxqp_eps_infeasibility", self.proxqp_eps_infeasibility)
-        if self.backup_solver not in (None, "quadprog", "proxqp"):
-            raise ValueError(f"QpSettings.backup_solver must be None, 'quadprog' or 'proxqp', got {self.backup_solver!r}")
+        if self.backup_solver not in (None, "quadprog", "proxqp", "daqp"):
+            raise ValueError("QpSettings.backup_solver must be None, 'quadprog', 'proxqp' or 'daqp', "
+                             f"got {self.backup_solver!r}")
         if self.proxqp_mu_in is not None:
             _check_positive("QpSettings.proxqp_mu_in", self.proxqp_mu_in)
         if self.max_iter < 1:

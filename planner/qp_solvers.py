@@ -1,4 +1,4 @@
-"""QP sub-problem solvers with one interface: ProxQP (dense) and quadprog (Goldfarb-Idnani).
+"""QP sub-problem solvers with one interface: ProxQP (dense), quadprog (Goldfarb-Idnani) and DAQP (dual active set).
 
 Problem: minimise 1/2 x^T H x + g^T x  s.t.  A x = b,  l <= C x <= u  (infinite bounds allowed).
 A failed solve is reported in :class:`QpResult` (``success=False``); it never raises and never returns NaN.
@@ -14,7 +14,8 @@ import numpy as np
 
 from .config import QpSettings
 
-__all__ = ["QpProblem", "QpResult", "QpSolver", "ProxQpSolver", "QuadprogSolver", "make_qp_solver", "QP_SOLVERS"]
+__all__ = ["QpProblem", "QpResult", "QpSolver", "ProxQpSolver", "QuadprogSolver", "DaqpSolver", "make_qp_solver",
+           "QP_SOLVERS"]
 
 
 @dataclass
@@ -210,11 +211,95 @@ class QuadprogSolver(QpSolver):
         return QpResult(x, True, "solved", int(out[3][0]), time.perf_counter() - t0)
 
 
-QP_SOLVERS: dict[str, type[QpSolver]] = {"proxqp": ProxQpSolver, "quadprog": QuadprogSolver}
+class DaqpSolver(QpSolver):
+    """DAQP (dual active set) through one ``daqp.Model`` workspace: set up once, then only updated.
+
+    The rows are [A; C] with the equalities as immutable active rows. An update hands DAQP the new gradient,
+    rows and bounds (and the Hessian only when ``hessian_id`` changed) and keeps the previous solve's active
+    set as the warm start: the SQP's iterations and the 10 Hz updates change it little. After a failed solve
+    the next one starts cold. The workspace is set up again when the dimensions change.
+    """
+
+    name = "daqp"
+    _EQUALITY_SENSE = 5
+    """DAQP's constraint sense of an equality: active (1) and immutable (4)."""
+    _SOLVED_FLAGS = (1, 2)
+    """DAQP's exit flags of a solution: 1 optimal, 2 optimal with soft constraints (none are used here)."""
+
+    def __init__(self, settings: QpSettings) -> None:
+        super().__init__(settings)
+        import daqp
+
+        self._daqp = daqp
+        self._model = None
+        self._dims: tuple[int, int, int] | None = None
+        self._hessian_id: int | None = None
+        self._cold = True
+        self._rows = np.zeros((0, 0))
+        self._upper = self._lower = self._gradient = np.zeros(0)
+        self._hessian = np.zeros((0, 0))
+        self._cold_sense = np.zeros(0, dtype=np.intc)
+        """The senses of a cold start (copied at each use: DAQP keeps its active set in the array it is given)."""
+
+    def _stack(self, problem: QpProblem, dims: tuple[int, int, int]) -> None:
+        """Copy the problem into the buffers DAQP reads (writable, rows [A; C])."""
+        n, n_eq, n_in = dims
+        if self._rows.shape != (n_eq + n_in, n):
+            self._hessian, self._gradient = np.empty((n, n)), np.empty(n)
+            self._rows = np.empty((n_eq + n_in, n))
+            self._upper, self._lower = np.empty(n_eq + n_in), np.empty(n_eq + n_in)
+            self._cold_sense = np.zeros(n_eq + n_in, dtype=np.intc)
+            self._cold_sense[:n_eq] = self._EQUALITY_SENSE
+        self._gradient[:] = problem.g
+        self._rows[:n_eq] = problem.A
+        self._rows[n_eq:] = problem.C
+        self._upper[:n_eq] = problem.b
+        self._lower[:n_eq] = problem.b
+        self._upper[n_eq:] = problem.u
+        self._lower[n_eq:] = problem.l
+
+    def _load(self, problem: QpProblem, dims: tuple[int, int, int]) -> int:
+        """Hand the problem to the workspace (set up, or updated); DAQP's exit flag of that step."""
+        if self._model is None or dims != self._dims:
+            self._model = self._daqp.Model()
+            self._model.settings = {"primal_tol": self.settings.daqp_primal_tol,
+                                    "iter_limit": self.settings.daqp_iter_limit}
+            self._dims = dims
+            self._cold = False
+            self._hessian[:] = problem.H
+            return int(self._model.setup(self._hessian, self._gradient, self._rows, self._upper, self._lower,
+                                         self._cold_sense.copy())[0])
+        same_h = problem.hessian_id is not None and problem.hessian_id == self._hessian_id
+        if not same_h:
+            self._hessian[:] = problem.H
+        sense = self._cold_sense.copy() if self._cold else None  # None: the previous active set is the warm start
+        self._cold = False
+        return int(self._model.update(H=None if same_h else self._hessian, f=self._gradient, A=self._rows,
+                                      bupper=self._upper, blower=self._lower, sense=sense))
+
+    def solve(self, problem: QpProblem) -> QpResult:
+        t0 = time.perf_counter()
+        n = problem.H.shape[0]
+        dims = (n, problem.A.shape[0], problem.C.shape[0])
+        self._stack(problem, dims)
+        flag = self._load(problem, dims)
+        self._hessian_id = problem.hessian_id
+        if flag < 0:
+            self._model, self._cold = None, True
+            return self._failure(n, f"daqp setup exit flag {flag}", t0)
+        x, _, flag, info = self._model.solve()
+        x = np.asarray(x, dtype=float)
+        if flag not in self._SOLVED_FLAGS or not np.isfinite(x).all():
+            self._cold = True
+            return self._failure(n, f"daqp exit flag {flag}", t0, int(info["iterations"]))
+        return QpResult(x.copy(), True, "solved", int(info["iterations"]), time.perf_counter() - t0)
+
+
+QP_SOLVERS: dict[str, type[QpSolver]] = {"proxqp": ProxQpSolver, "quadprog": QuadprogSolver, "daqp": DaqpSolver}
 
 
 def make_qp_solver(name: str, settings: QpSettings) -> QpSolver:
-    """Solver by name ('proxqp' or 'quadprog')."""
+    """Solver by name ('proxqp', 'quadprog' or 'daqp')."""
     try:
         cls = QP_SOLVERS[name]
     except KeyError:

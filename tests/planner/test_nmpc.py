@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcStatus, ProxQpSolver, QuadprogSolver
+from planner.qp_solvers import make_qp_solver
 from planner.constraints import CopConstraint
 
 from planner_testing import ScriptedSolver, always_fails, fails_unless_relaxed, limit_violations, never_fails
@@ -36,13 +37,13 @@ def test_solvers_are_injected_by_name_or_instance() -> None:
         Nmpc(cfg, gait, backup_solver=42)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("solver", ["proxqp", "quadprog"])
+@pytest.mark.parametrize("solver", ["proxqp", "quadprog", "daqp"])
 @pytest.mark.parametrize("push", [(0.0, 0.0), (0.6, 0.3), (-0.4, -0.3)])
 def test_converged_plan_satisfies_every_constraint(solver: str, push: tuple[float, float]) -> None:
     # enough SQP iterations to converge, so the nonlinear CoP constraints (17) can be checked on the result
     cfg = NmpcConfig.finite_feet(sqp_max_iterations=20, sqp_epsilon=1e-10)
     gait = GaitSchedule(terrain_heights=(0.0, 0.05))
-    recorder = ScriptedSolver(lambda call, problem: False, ProxQpSolver(cfg.qp) if solver == "proxqp" else None)
+    recorder = ScriptedSolver(lambda call, problem: False, make_qp_solver(solver, cfg.qp))
     nmpc = Nmpc(cfg, gait, solver=recorder, backup_solver=None)
     plan = nmpc.update(walking_state(cfg, gait, extra_velocity=push))
     assert plan.stats.status in (NmpcStatus.SOLVED, NmpcStatus.MAX_ITERATIONS) and not plan.stats.relaxed
@@ -63,7 +64,7 @@ def test_converged_plan_satisfies_every_constraint(solver: str, push: tuple[floa
     assert np.max(excess) <= 5e-10
 
 
-@pytest.mark.parametrize("solver", ["proxqp", "quadprog"])
+@pytest.mark.parametrize("solver", ["proxqp", "quadprog", "daqp"])
 def test_random_states_are_solved_within_the_limits(solver: str) -> None:
     """Pushed, off-gait states (3 SQP iterations as in real time): every update solves, no limit is broken.
     Each back-end on its own (no backup solver), so a failing solver fails the test."""

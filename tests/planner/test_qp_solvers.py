@@ -1,12 +1,15 @@
-"""QP back-ends (planner/qp_solvers.py): ProxQP and quadprog agree, report infeasibility without NaN, and ProxQP
-re-uses its solver object."""
+"""QP back-ends (planner/qp_solvers.py): ProxQP, quadprog and DAQP agree, report infeasibility without NaN, and
+ProxQP and DAQP re-use their solver objects."""
 
 from __future__ import annotations
 
 import numpy as np
 
+import pytest
+
 from planner import ProxQpSolver, QpProblem, QuadprogSolver
 from planner.config import QpSettings
+from planner.qp_solvers import QP_SOLVERS, DaqpSolver, make_qp_solver
 
 
 def test_solvers_agree_and_report_infeasibility() -> None:
@@ -19,11 +22,13 @@ def test_solvers_agree_and_report_infeasibility() -> None:
     prob = QpProblem(h, g, np.zeros((1, n)) + np.eye(n)[:1], np.array([0.3]), c, -0.1 * np.ones(4), 0.1 * np.ones(4))
     rp = ProxQpSolver(QpSettings()).solve(prob)
     rq = QuadprogSolver(QpSettings()).solve(prob)
-    assert rp.success and rq.success
+    rd = DaqpSolver(QpSettings()).solve(prob)
+    assert rp.success and rq.success and rd.success
     np.testing.assert_allclose(rp.x, rq.x, rtol=0, atol=2e-11)  # measured 4.4e-12 (ProxQP eps_abs 1e-9)
+    np.testing.assert_allclose(rd.x, rq.x, rtol=0, atol=1e-12)  # measured 2e-16 (both active-set methods)
     bad = QpProblem(h, g, np.zeros((0, n)), np.zeros(0), np.vstack([np.eye(n)[:1], np.eye(n)[:1]]),
                     np.array([1.0, -np.inf]), np.array([np.inf, 0.0]))
-    for solver in (ProxQpSolver(QpSettings()), QuadprogSolver(QpSettings())):
+    for solver in (ProxQpSolver(QpSettings()), QuadprogSolver(QpSettings()), DaqpSolver(QpSettings())):
         r = solver.solve(bad)
         assert not r.success
         assert np.all(np.isfinite(r.x))
@@ -74,3 +79,65 @@ def test_quadprog_reused_row_selection_follows_the_pattern_of_finite_bounds() ->
         result = solver.solve(problem)
         assert result.success
         np.testing.assert_allclose(result.x, _quadprog_reference(problem), rtol=0, atol=1e-12)  # measured 6e-17
+
+
+def test_daqp_workspace_is_updated_warm_and_starts_cold_after_a_failure() -> None:
+    """One DAQP solver object over a sequence of problems (the Hessian, the rows, their bounds and the
+    dimensions change; one is infeasible) gives what quadprog gives on each alone, and the warm start from the
+    previous active set takes fewer iterations than a cold start on problems that differ little."""
+    rng = np.random.default_rng(6)
+    n, m = 8, 12
+    base = rng.normal(size=(m, n))
+    gradient = 5.0 * rng.normal(size=n)
+
+    def problem(index: int, n_in: int = m, infeasible: bool = False) -> QpProblem:
+        h = np.diag(1.0 + np.arange(n)) if index < 3 else np.eye(n) * 3.0
+        rows = base[:n_in] + 1e-3 * rng.normal(size=(n_in, n))
+        lower, upper = -0.2 * np.ones(n_in), 0.2 * np.ones(n_in)
+        if infeasible:
+            rows[1], lower[1], upper[0], rows[0] = rows[0], 1.0, -1.0, rows[0]  # row 0 <= -1 and row 0 >= 1
+        return QpProblem(h, gradient + 0.01 * rng.normal(size=n), np.eye(n)[:1], np.array([0.05]), rows, lower,
+                         upper, hessian_id=0 if index < 3 else 1)
+
+    solver = DaqpSolver(QpSettings())
+    sequence = [problem(0), problem(1), problem(2), problem(3), problem(4, infeasible=True), problem(5),
+                problem(6, n_in=m - 2), problem(7, n_in=m - 2)]
+    warm_iterations, cold_iterations = [], []
+    for index, p in enumerate(sequence):
+        result = solver.solve(p)
+        reference = QuadprogSolver(QpSettings()).solve(p)
+        assert result.success == reference.success, index
+        if not result.success:
+            assert np.all(np.isfinite(result.x))
+            continue
+        np.testing.assert_allclose(result.x, reference.x, rtol=0, atol=1e-10)  # measured 4e-16
+        if index in (1, 2, 3, 7):  # warm: the previous problem was solved with the same dimensions
+            warm_iterations.append(result.iterations)
+            cold_iterations.append(DaqpSolver(QpSettings()).solve(p).iterations)
+    assert sum(warm_iterations) < sum(cold_iterations), (warm_iterations, cold_iterations)
+
+
+def test_every_solver_is_made_by_name_and_an_unknown_one_is_refused() -> None:
+    for name, cls in QP_SOLVERS.items():
+        assert isinstance(make_qp_solver(name, QpSettings()), cls)
+    with pytest.raises(ValueError, match="unknown QP solver 'osqp'"):
+        make_qp_solver("osqp", QpSettings())
+
+
+@pytest.mark.parametrize("field, value", [("daqp_primal_tol", 0.0), ("daqp_primal_tol", float("nan")),
+                                          ("daqp_iter_limit", 0), ("daqp_iter_limit", 2.5),
+                                          ("daqp_iter_limit", True)])
+def test_bad_daqp_settings_are_refused_by_name(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=f"QpSettings.{field}"):
+        QpSettings(**{field: value})
+
+
+def test_daqp_settings_reach_the_solver() -> None:
+    """The iteration cap is DAQP's: a cap of 1 fails a problem that needs several active-set changes."""
+    rng = np.random.default_rng(7)
+    n = 6
+    p = QpProblem(np.eye(n), 10.0 * rng.normal(size=n), np.zeros((0, n)), np.zeros(0), np.eye(n),
+                  -0.1 * np.ones(n), 0.1 * np.ones(n))
+    assert DaqpSolver(QpSettings()).solve(p).iterations > 1
+    capped = DaqpSolver(QpSettings(daqp_iter_limit=1)).solve(p)
+    assert not capped.success and "exit flag -4" in capped.status

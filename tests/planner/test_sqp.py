@@ -52,7 +52,7 @@ def _kept_rows_hold_and_dropped_rows_do_not(nmpc: Nmpc, plan: Plan) -> None:
     assert limit_violations(nmpc, plan)["dcm_offset"] > 0.1
 
 
-@pytest.mark.parametrize("solver,noise_floor", [("quadprog", 1e-12), ("proxqp", 1e-8)])
+@pytest.mark.parametrize("solver,noise_floor", [("quadprog", 1e-12), ("proxqp", 1e-8), ("daqp", 1e-12)])
 def test_sqp_reduces_termination_value_monotonically(solver: str, noise_floor: float) -> None:
     # fixed problem: first update of a gait pushed by (0.2, 0.1) m/s, cold start
     cfg = NmpcConfig.finite_feet(sqp_max_iterations=5, sqp_epsilon=0.0)
