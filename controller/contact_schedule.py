@@ -74,6 +74,8 @@ class ContactSchedule:
         self.force_threshold = touchdown_force_threshold
         self.min_fraction = touchdown_min_swing_fraction
         self.actual_touchdown = np.array([s.touchdown_time for s in self.steps])
+        # the same times as Python floats, read every tick (a numpy scalar is slower to read and compare)
+        self._touchdowns = self.actual_touchdown.tolist()
         self._liftoff_times = [s.liftoff_time for s in self.steps]
         self._by_foot = [[i for i, s in enumerate(self.steps) if s.foot == k] for k in range(2)]
 
@@ -84,11 +86,16 @@ class ContactSchedule:
         old = self.steps[index]
         if not touchdown_time > liftoff_time:
             raise ValueError(f"step {index}: touch-down {touchdown_time!r} s must come after lift-off {liftoff_time!r} s")
-        landed_early = self.actual_touchdown[index] < old.touchdown_time
+        landed_early = self._touchdowns[index] < old.touchdown_time
         self.steps[index] = StepTiming(old.foot, liftoff_time, touchdown_time)
         self._liftoff_times[index] = liftoff_time
         if not landed_early:
-            self.actual_touchdown[index] = touchdown_time
+            self._set_touchdown(index, touchdown_time)
+
+    def _set_touchdown(self, index: int, time: float) -> None:
+        """Step ``index`` touches down at ``time`` [s] (both copies of the touch-down times)."""
+        self.actual_touchdown[index] = time
+        self._touchdowns[index] = float(self.actual_touchdown[index])
 
     @property
     def end_time(self) -> float:
@@ -100,18 +107,19 @@ class ContactSchedule:
         last = bisect.bisect_right(self._liftoff_times, t) - 1
         for i in range(max(last - 1, 0), last + 1):
             s = self.steps[i]
-            if s.liftoff_time <= t < self.actual_touchdown[i]:
+            if s.liftoff_time <= t < self._touchdowns[i]:
                 fraction = (t - s.liftoff_time) / (s.touchdown_time - s.liftoff_time)
                 if fraction >= self.min_fraction and normal_forces[s.foot] > self.force_threshold:
-                    self.actual_touchdown[i] = t
+                    self._set_touchdown(i, t)
 
     def foot_state(self, t: float, foot: int) -> FootContactState:
         """In-contact flag, load and step index of ``foot`` at time t."""
         load = 1.0
         index = -1
+        steps, touchdowns = self.steps, self._touchdowns
         for i in self._by_foot[foot]:
-            s = self.steps[i]
-            touchdown = self.actual_touchdown[i]
+            s = steps[i]
+            touchdown = touchdowns[i]
             if t < s.liftoff_time:
                 index = i
                 load = min(load, smoothstep((s.liftoff_time - t) / self.double_support))

@@ -133,18 +133,23 @@ class Plan:
     stats: PlanStats
     _interval_starts: tuple[np.ndarray, ...] | None = field(default=None, repr=False, compare=False)
     _interval_channels: np.ndarray | None = field(default=None, repr=False, compare=False)
+    _propagation: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def horizon_end(self) -> float:
         return self.time + self.dt * self.times.size
 
+    def _scalar_interval(self, t: float) -> tuple[int, float]:
+        """Index of the interval holding one time ``t`` [s] and the time into it [s] (the 1 kHz loops)."""
+        rel = float(t) - self.time
+        if rel < -_TIME_TOLERANCE or rel > self.dt * self.times.size + _TIME_TOLERANCE:
+            raise ValueError(f"time {t!r} outside the plan [{self.time}, {self.horizon_end}]")
+        i = min(max(math.floor(rel / self.dt + _TIME_TOLERANCE), 0), self.times.size - 1)
+        return i, rel - i * self.dt
+
     def _interval(self, t: float | np.ndarray) -> tuple[np.ndarray | int, np.ndarray | float]:
-        if np.ndim(t) == 0:  # scalar fast path (the 1 kHz loops)
-            rel = float(t) - self.time
-            if rel < -_TIME_TOLERANCE or rel > self.dt * self.times.size + _TIME_TOLERANCE:
-                raise ValueError(f"time {t!r} outside the plan [{self.time}, {self.horizon_end}]")
-            i = min(max(math.floor(rel / self.dt + _TIME_TOLERANCE), 0), self.times.size - 1)
-            return i, rel - i * self.dt
+        if isinstance(t, float) or np.ndim(t) == 0:  # scalar fast path; a float skips np.ndim (about 1 us)
+            return self._scalar_interval(t)
         t_arr = np.asarray(t, dtype=float)
         if np.any(t_arr < self.time - _TIME_TOLERANCE) or np.any(t_arr > self.horizon_end + _TIME_TOLERANCE):
             raise ValueError(f"time {t!r} outside the plan [{self.time}, {self.horizon_end}]")
@@ -188,14 +193,23 @@ class Plan:
     def channels_at(self, t: float) -> np.ndarray:
         """(3, 5) plan state at one absolute time ``t``: rows value, rate, acceleration; columns the CoM (x, y, z)
         and the body angles (roll, pitch). The same numbers as :meth:`state_at`, in one product (1 kHz path)."""
-        index, tau = self._interval(t)
+        index, tau = self._scalar_interval(t)
         if self._interval_channels is None:  # (Nh, 3, 5) state at the start of every interval, built on first use
             p0, v0, a0, w0 = self._starts()
             self._interval_channels = np.stack([
                 np.hstack([p0, a0]), np.hstack([v0, w0]), np.hstack([self.com_acc, self.theta_acc])], axis=1)
-        # constant acceleration over the interval: value + rate tau + acc tau^2 / 2, rate + acc tau, acc
-        propagation = np.array([[1.0, tau, 0.5 * tau * tau], [0.0, 1.0, tau], [0.0, 0.0, 1.0]])
-        return propagation @ self._interval_channels[index]
+        return self._propagation_matrix(tau) @ self._interval_channels[index]
+
+    def _propagation_matrix(self, tau: float) -> np.ndarray:
+        """(3, 3) propagation over ``tau`` [s] at constant acceleration: value + rate tau + acc tau^2 / 2,
+        rate + acc tau, acc. One buffer of the plan, refilled at each call (three entries instead of a new array)."""
+        if self._propagation is None:
+            self._propagation = np.eye(3)
+        propagation = self._propagation
+        propagation[0, 1] = tau
+        propagation[0, 2] = 0.5 * tau * tau
+        propagation[1, 2] = tau
+        return propagation
 
     def to_dict(self) -> dict:
         """JSON-ready dictionary."""

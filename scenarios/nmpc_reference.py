@@ -86,26 +86,38 @@ class NmpcLoopConfig:
                 raise ValueError(f"NmpcLoopConfig.{name} must be a bool, got {getattr(self, name)!r}")
 
 
-def quintic_fade_matrix(tau: float, duration: float) -> np.ndarray:
-    """(3, 3) map from an offset's (value, rate, acceleration) at the start of a fade to the (value, rate,
-    acceleration) at ``tau`` [s] of the quintic that reaches zero with zero rate and acceleration at ``duration``.
+FADE_ENTRIES = 9
+"""Entries of the (3, 3) fade map of :func:`quintic_fade_matrix`."""
+
+
+def quintic_fade_entries(tau: float, duration: float) -> tuple[float, ...]:
+    """The entries of :func:`quintic_fade_matrix` row by row, as Python floats (the 1 kHz path fills a buffer
+    with them instead of building an array).
 
     With s = tau / d, delta(tau) = e0 (1 - 10 s^3 + 15 s^4 - 6 s^5) + e1 d (s - 6 s^3 + 8 s^4 - 3 s^5)
-    + e2 d^2 (s^2 - 3 s^3 + 3 s^4 - s^5) / 2; the rows below are it and its first two derivatives.
+    + e2 d^2 (s^2 - 3 s^3 + 3 s^4 - s^5) / 2; the rows are it and its first two derivatives.
     Zero after ``duration``.
     """
     if tau >= duration:
-        return np.zeros((3, 3))
+        return (0.0,) * FADE_ENTRIES
     d, s = duration, tau / duration
     s2, s3, s4, s5 = s * s, s**3, s**4, s**5
-    return np.array([
-        [1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5, d * (s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5),
-         0.5 * d * d * (s2 - 3.0 * s3 + 3.0 * s4 - s5)],
-        [(-30.0 * s2 + 60.0 * s3 - 30.0 * s4) / d, 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
-         d * (s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4)],
-        [(-60.0 * s + 180.0 * s2 - 120.0 * s3) / (d * d), (-36.0 * s + 96.0 * s2 - 60.0 * s3) / d,
-         1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3],
-    ])
+    return (
+        1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5, d * (s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5),
+        0.5 * d * d * (s2 - 3.0 * s3 + 3.0 * s4 - s5),
+        (-30.0 * s2 + 60.0 * s3 - 30.0 * s4) / d, 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
+        d * (s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4),
+        (-60.0 * s + 180.0 * s2 - 120.0 * s3) / (d * d), (-36.0 * s + 96.0 * s2 - 60.0 * s3) / d,
+        1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3,
+    )
+
+
+def quintic_fade_matrix(tau: float, duration: float) -> np.ndarray:
+    """(3, 3) map from an offset's (value, rate, acceleration) at the start of a fade to the (value, rate,
+    acceleration) at ``tau`` [s] of the quintic that reaches zero with zero rate and acceleration at ``duration``
+    (:func:`quintic_fade_entries`). Zero after ``duration``.
+    """
+    return np.array(quintic_fade_entries(tau, duration)).reshape(3, 3)
 
 
 def quintic_fade(
@@ -203,9 +215,11 @@ class NmpcReference:
         self._next_update = 0.0
         self._blend = _Blend(start=-math.inf)
         self._landing = [self.initial_soles[LEFT].copy(), self.initial_soles[RIGHT].copy()]
-        self._last_rpy: np.ndarray | None = None
-        self._rpy_rate = np.zeros(2)
+        self._last_rpy: tuple[float, float] | None = None
+        self._rpy_rate = (0.0, 0.0)
         self._last_time: float | None = None
+        self._fade = np.zeros((3, 3))
+        self._fade_entries = self._fade.reshape(FADE_ENTRIES)  # a view: filling it fills the fade map
 
     # -- measured state -----------------------------------------------------------------------------------------
     @staticmethod
@@ -214,15 +228,19 @@ class NmpcReference:
         rpy = measured.body_rpy if measured.body_rpy is not None else measured.base_rpy
         return np.asarray(rpy[:2], dtype=float)
 
-    def _body_rates(self, t: float, measured: MeasuredState) -> np.ndarray:
-        rpy = self._body_angles(measured)
+    def _filter_body_rates(self, t: float, measured: MeasuredState) -> None:
+        """Advance the first-order filter of the finite-difference roll/pitch rates to ``t`` [s].
+
+        In Python floats, per angle: the same operations as the (2,) arrays they stand for, element by element."""
+        rpy = measured.body_rpy if measured.body_rpy is not None else measured.base_rpy
+        roll, pitch = float(rpy[0]), float(rpy[1])
         if self._last_rpy is not None and self._last_time is not None and t > self._last_time:
             step = t - self._last_time
-            raw = (rpy - self._last_rpy) / step
             alpha = step / (self.loop.rate_filter_time_constant + step)
-            self._rpy_rate = self._rpy_rate + alpha * (raw - self._rpy_rate)
-        self._last_rpy, self._last_time = rpy, t
-        return self._rpy_rate
+            (last_roll, last_pitch), (roll_rate, pitch_rate) = self._last_rpy, self._rpy_rate
+            raw_roll, raw_pitch = (roll - last_roll) / step, (pitch - last_pitch) / step
+            self._rpy_rate = (roll_rate + alpha * (raw_roll - roll_rate), pitch_rate + alpha * (raw_pitch - pitch_rate))
+        self._last_rpy, self._last_time = (roll, pitch), t
 
     def nmpc_state(self, t: float, measured: MeasuredState, theta_rate: np.ndarray) -> NmpcState:
         """The NMPC's view of the measured state at ``t``."""
@@ -254,7 +272,8 @@ class NmpcReference:
         channels = self._plan_channels(t)
         tau = t - self._blend.start
         if tau < self.loop.blend_time:
-            channels += quintic_fade_matrix(tau, self.loop.blend_time) @ self._blend.offsets
+            self._fade_entries[:] = quintic_fade_entries(tau, self.loop.blend_time)
+            channels += self._fade @ self._blend.offsets
         return channels
 
     def _dcm_error(self, t: float, measured: MeasuredState, previous: np.ndarray | None) -> float:
@@ -331,39 +350,41 @@ class NmpcReference:
     def reference(self, t: float, measured: MeasuredState) -> ControllerReference:
         """Reference at time ``t`` (call once per tick, in increasing time)."""
         self.schedule.update(t, measured.normal_forces)
-        theta_rate = self._body_rates(t, measured)
+        self._filter_body_rates(t, measured)
         if t >= self._next_update - _TIME_TOLERANCE:
-            self._update(t, measured, theta_rate)
+            self._update(t, measured, np.array(self._rpy_rate))
             self._next_update += self.loop.update_period
             while self._next_update <= t + _TIME_TOLERANCE:
                 self._next_update += self.loop.update_period
-        value, rate, acc = self._channels(t)
+        channels = self._channels(t)
         assert self.plan is not None
-        feet = []
-        for foot in (LEFT, RIGHT):
-            state = self.schedule.foot_state(t, foot)
-            if state.step_index >= 0:
-                step = self.schedule.steps[state.step_index]
-                if not state.in_contact:
-                    # Swinging: land on the NMPC's adjusted next footstep.
-                    self._landing[foot] = self.plan.step_locations[0].copy()
-                target = self._landing[foot] if not state.in_contact else measured.sole_positions[foot].copy()
-                feet.append(FootReference(state.in_contact, state.load, target, self.initial_yaw,
-                                          step.liftoff_time, step.touchdown_time))
-            else:
-                feet.append(FootReference(state.in_contact, state.load, measured.sole_positions[foot].copy(),
-                                          self.initial_yaw))
-        body_rpy = np.array([value[3], value[4], self.initial_yaw])
-        body_rate = np.array([rate[3], rate[4], 0.0])
-        body_acc = np.array([acc[3], acc[4], 0.0])
-        momentum_rate = np.array([self.config.inertia_x * acc[3], self.config.inertia_y * acc[4], 0.0])
-        axes = self._momentum_axes
-        momentum = None if axes is None else np.array([self.config.inertia_x * rate[3] if axes[0] else 0.0,
-                                                       self.config.inertia_y * rate[4] if axes[1] else 0.0, 0.0])
+        # the body angles as Python floats: the same numbers as the array's, cheaper to read one by one
+        (roll, pitch), (roll_rate, pitch_rate), (roll_acc, pitch_acc) = channels[:, 3:].tolist()
+        config, axes = self.config, self._momentum_axes
+        momentum = None if axes is None else np.array([config.inertia_x * roll_rate if axes[0] else 0.0,
+                                                       config.inertia_y * pitch_rate if axes[1] else 0.0, 0.0])
         return ControllerReference(
-            t, value[:3].copy(), rate[:3].copy(), acc[:3].copy(), body_rpy, body_rate, body_acc,
-            (feet[0], feet[1]), momentum_rate, momentum, axes or ALL_AXES,
+            t, channels[0, :3].copy(), channels[1, :3].copy(), channels[2, :3].copy(),
+            np.array([roll, pitch, self.initial_yaw]), np.array([roll_rate, pitch_rate, 0.0]),
+            np.array([roll_acc, pitch_acc, 0.0]),
+            (self._foot_reference(t, LEFT, measured), self._foot_reference(t, RIGHT, measured)),
+            np.array([config.inertia_x * roll_acc, config.inertia_y * pitch_acc, 0.0]), momentum, axes or ALL_AXES,
         )
+
+    def _foot_reference(self, t: float, foot: int, measured: MeasuredState) -> FootReference:
+        """Contact state and target of ``foot`` at ``t``: a swinging foot lands on the NMPC's adjusted next
+        footstep, a stance foot holds its measured position."""
+        assert self.plan is not None
+        state = self.schedule.foot_state(t, foot)
+        if state.step_index < 0:
+            return FootReference(state.in_contact, state.load, measured.sole_positions[foot].copy(), self.initial_yaw)
+        step = self.schedule.steps[state.step_index]
+        if state.in_contact:
+            target = measured.sole_positions[foot].copy()
+        else:
+            target = self._landing[foot] = self.plan.step_locations[0].copy()
+        return FootReference(state.in_contact, state.load, target, self.initial_yaw, step.liftoff_time,
+                             step.touchdown_time)
 
     def _handed_axes(self, plan: Plan) -> tuple[bool, bool, bool] | None:
         """The axes of ``plan``'s flywheel momentum its references hand over (None: none), decided at each update:

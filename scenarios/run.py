@@ -112,11 +112,10 @@ def run_loop(
     model, data, controller = setup.model, setup.data, setup.controller
     robot, wbc = controller.robot, controller.wbc
     schedule = PushSchedule(model, pushes)
-    n_ticks = int(round(duration_s / float(model.opt.timestep)))
     observers = {
         "torque": TorqueObserver(robot.torque_limits), "slip": SlipObserver(),
         "support_cop": SupportCopObserver(setup.facts.sole_half_sizes), "solver": SolverObserver(),
-        "timing": TimingObserver(n_ticks), "push": PushObserver(schedule),
+        "timing": TimingObserver(), "push": PushObserver(schedule),
     }
     if record_series:
         observers["series"] = SeriesObserver(schedule, setup.facts.gravity, sample_momentum=sample_momentum)

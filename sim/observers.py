@@ -90,28 +90,36 @@ class TorqueFigures:
     max_torque_step_time_s: float
 
 
+_ROW_MAXIMA = np.maximum.reduce
+"""The largest value of every row of an array (``np.maximum.reduce(a, 1)``; a ufunc call, cheaper than ``a.max``)."""
+
+
 class TorqueObserver:
     """Largest torque ratio to the limits, and the largest torque step between ticks."""
 
     def __init__(self, limits: np.ndarray) -> None:
         self._inverse_limits = 1.0 / np.asarray(limits, dtype=float)
         self._previous: np.ndarray | None = None
-        self._work = np.zeros_like(self._inverse_limits)
+        # row 0 |tau| / limit, row 1 |tau - previous tau|: one reduction gives both largest values
+        self._work = np.zeros((2, self._inverse_limits.size))
+        self._ratios, self._steps = self._work
         self.max_ratio = 0.0
         self.max_step = 0.0
         self.max_step_time = 0.0
 
     def on_tick(self, tick: TickRecord) -> None:
-        np.multiply(np.abs(tick.torque), self._inverse_limits, out=self._work)
-        self.max_ratio = max(self.max_ratio, float(self._work.max()))
+        torque, ratios, steps = tick.torque, self._ratios, self._steps
+        np.multiply(np.abs(torque, out=ratios), self._inverse_limits, out=ratios)
         if self._previous is None:
-            self._previous = tick.torque.copy()
+            self.max_ratio = max(self.max_ratio, float(ratios.max()))
+            self._previous = torque.copy()
             return
-        np.subtract(tick.torque, self._previous, out=self._work)
-        step = float(np.abs(self._work).max())
+        np.abs(np.subtract(torque, self._previous, out=steps), out=steps)
+        ratio, step = _ROW_MAXIMA(self._work, 1).tolist()
+        self.max_ratio = max(self.max_ratio, ratio)
         if step > self.max_step:
             self.max_step, self.max_step_time = step, tick.time
-        self._previous[:] = tick.torque
+        self._previous[:] = torque
 
     def report(self) -> TorqueFigures:
         return TorqueFigures(self.max_ratio, self.max_step, self.max_step_time)
@@ -138,7 +146,7 @@ class SlipObserver:
 
     def __init__(self, settle_s: float = SLIP_CONTACT_SETTLE_S) -> None:
         self.settle_s = settle_s
-        self._anchor: list[np.ndarray | None] = [None, None]
+        self._anchor: list[tuple[float, float] | None] = [None, None]  # (x, y) [m]
         self._current = [0.0, 0.0]
         self._since = [0.0, 0.0]
         self._was_in_contact = [True, True]
@@ -155,11 +163,12 @@ class SlipObserver:
                 self.per_step.append(self._current[k])
                 self._anchor[k] = None
             if contact and tick.cops[k] is not None and tick.time - self._since[k] >= self.settle_s:
+                x, y = soles[k][:2].tolist()  # Python floats: the same differences as the arrays', cheaper
                 if self._anchor[k] is None:
-                    self._anchor[k] = soles[k][:2].copy()
+                    self._anchor[k] = x, y
                     self._current[k] = 0.0
-                offset = soles[k][:2] - self._anchor[k]
-                self._current[k] = max(self._current[k], math.hypot(offset[0], offset[1]))
+                anchor_x, anchor_y = self._anchor[k]
+                self._current[k] = max(self._current[k], math.hypot(x - anchor_x, y - anchor_y))
                 self.max_slip = max(self.max_slip, self._current[k])
             self._was_in_contact[k] = contact
 
@@ -193,7 +202,8 @@ class SupportCopObserver:
     """Margin of the measured CoP inside the stance sole, each single-support tick."""
 
     def __init__(self, sole_half_sizes: np.ndarray) -> None:
-        self._half = np.asarray(sole_half_sizes, dtype=float)  # (2, 2): half length, half width per foot
+        # (2, 2): half length, half width per foot, as Python floats (read one by one every tick)
+        self._half: list[list[float]] = np.asarray(sole_half_sizes, dtype=float).tolist()
         self.ticks = self.outside = self.missing = 0
         self.min_margin = math.inf
 
@@ -208,8 +218,9 @@ class SupportCopObserver:
             self.missing += 1
             self.outside += 1
             return
-        local = tick.robot.sole_rotation(k).T @ (cop - tick.measured.sole_positions[k])
-        margin = min(self._half[k, 0] - abs(local[0]), self._half[k, 1] - abs(local[1]))
+        local_x, local_y, _ = (tick.robot.sole_rotation(k).T @ (cop - tick.measured.sole_positions[k])).tolist()
+        half_length, half_width = self._half[k]
+        margin = min(half_length - abs(local_x), half_width - abs(local_y))
         self.min_margin = min(self.min_margin, margin)
         if margin < 0.0:
             self.outside += 1
@@ -301,26 +312,33 @@ class TimingFigures:
     outside_controller_us: Percentiles = Percentiles(math.nan, math.nan)
 
 
+TIMING_COLUMNS = 5
+"""Columns of the timing rows: model update, QP build, QP solve, reference source, whole tick [s]."""
+
+
 class TimingObserver:
     """Per-tick wall times: the controller's model update, QP build and QP solve, the reference source, and the
     whole tick (read one tick later, when it is complete)."""
 
-    def __init__(self, expected_ticks: int) -> None:
-        self._times = np.full((max(expected_ticks, 1) + 1, 5), math.nan)
-        self._count = 0
+    def __init__(self) -> None:
+        # per tick: model update, QP build, QP solve, reference source, the whole *previous* tick [s]
+        self._rows: list[tuple[float, float, float, float, float]] = []
 
     def on_tick(self, tick: TickRecord) -> None:
-        if self._count + 1 >= self._times.shape[0]:
-            self._times = np.vstack([self._times, np.full_like(self._times, math.nan)])
         solve = tick.output.solve_time_s
-        row = self._times[self._count]
-        row[0], row[1], row[2], row[3] = tick.model_update_s, tick.controller_s - solve, solve, tick.reference_s
-        if self._count:
-            self._times[self._count - 1, 4] = tick.previous_tick_s
-        self._count += 1
+        self._rows.append((tick.model_update_s, tick.controller_s - solve, solve, tick.reference_s,
+                           tick.previous_tick_s))
+
+    def _times(self) -> np.ndarray:
+        """(ticks, 5) rows of :data:`TIMING_COLUMNS`, each tick's total on its own row (NaN on the last) [s]."""
+        times = np.array(self._rows, dtype=float).reshape(-1, TIMING_COLUMNS)
+        if len(times):
+            times[:-1, 4] = times[1:, 4]  # a tick's total is read at the next tick
+            times[-1, 4] = math.nan
+        return times
 
     def report(self) -> TimingFigures:
-        times = self._times[: self._count]
+        times = self._times()
         complete = times[np.isfinite(times[:, 4])]
         outside = complete[:, 4] - complete[:, :4].sum(axis=1)
         return TimingFigures(

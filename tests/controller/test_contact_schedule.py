@@ -61,3 +61,14 @@ def test_retimed_steps_change_the_phases_and_keep_an_early_touchdown() -> None:
     assert early.actual_touchdown[0] == pytest.approx(1.5) and early.foot_state(1.55, RIGHT).in_contact
     with pytest.raises(ValueError, match="after lift-off"):
         s.retime(1, 2.0, 1.9)
+
+
+def test_touchdown_times_stay_in_step_with_their_python_copy() -> None:
+    """The schedule reads the touch-down times as Python floats every tick: they follow each early touch-down and
+    retiming of the array."""
+    s = _schedule()
+    s.update(1.55, np.array([300.0, 50.0]))  # early right touch-down
+    s.retime(1, 1.9, 2.5)  # a step not landed yet takes its new scheduled time
+    assert s._touchdowns == s.actual_touchdown.tolist() == [1.55, 2.5]
+    assert all(type(time) is float for time in s._touchdowns)
+    assert s.foot_state(1.56, RIGHT).in_contact and type(s.foot_state(1.60, RIGHT).load) is float

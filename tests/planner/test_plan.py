@@ -65,6 +65,22 @@ def test_channels_at_is_state_at_in_one_array(plan_and_config) -> None:
         plan.channels_at(plan.horizon_end + 0.05)
 
 
+def test_channels_at_returns_a_new_array_each_call(plan_and_config) -> None:
+    """The propagation matrix is one buffer of the plan: what a call returns is the caller's, a later call at
+    another time changes neither it nor the next call's numbers."""
+    plan, _ = plan_and_config
+    t_a, t_b = plan.time + 0.0371, plan.time + 0.77
+    first = plan.channels_at(t_a)
+    kept = first.copy()
+    other = plan.channels_at(t_b)
+    assert other is not first
+    np.testing.assert_array_equal(first, kept)
+    np.testing.assert_array_equal(plan.channels_at(t_a), kept)  # bit for bit the same numbers again
+    tau = 0.0371
+    np.testing.assert_array_equal(plan._propagation_matrix(tau),
+                                  [[1.0, tau, 0.5 * tau * tau], [0.0, 1.0, tau], [0.0, 0.0, 1.0]])
+
+
 @pytest.mark.parametrize(
     "status, relaxed, label",
     [

@@ -7,7 +7,13 @@ import pytest
 
 from controller.reference import MeasuredState
 from planner import GaitSchedule, NmpcConfig, Strategies
-from scenarios.nmpc_reference import NmpcLoopConfig, NmpcReference, quintic_fade
+from scenarios.nmpc_reference import (
+    NmpcLoopConfig,
+    NmpcReference,
+    quintic_fade,
+    quintic_fade_entries,
+    quintic_fade_matrix,
+)
 
 COM_HEIGHT = 0.508
 SOLES = np.array([[0.0, 0.0726, 0.0], [0.0, -0.0726, 0.0]])
@@ -30,6 +36,19 @@ def test_quintic_fade_boundary_conditions():
     middle = quintic_fade(value, rate, acc, tau, 0.1)
     np.testing.assert_allclose((plus[0] - minus[0]) / (2 * h), middle[1], rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose((plus[1] - minus[1]) / (2 * h), middle[2], rtol=1e-5, atol=1e-5)
+
+
+def test_quintic_fade_entries_are_the_matrix_row_by_row():
+    """The 1 kHz path fills a buffer with the entries: the same numbers, bit for bit, as the matrix; zero after
+    the fade."""
+    for tau in (0.0, 0.013, 0.1499, 0.2999):
+        entries = quintic_fade_entries(tau, 0.3)
+        assert len(entries) == 9 and all(type(entry) is float for entry in entries)
+        np.testing.assert_array_equal(np.array(entries).reshape(3, 3), quintic_fade_matrix(tau, 0.3))
+    np.testing.assert_array_equal(quintic_fade_matrix(0.013, 0.3)[0, 0], 1.0 - 10.0 * (0.013 / 0.3) ** 3
+                                  + 15.0 * (0.013 / 0.3) ** 4 - 6.0 * (0.013 / 0.3) ** 5)
+    assert quintic_fade_entries(0.3, 0.3) == (0.0,) * 9
+    np.testing.assert_array_equal(quintic_fade_matrix(0.4, 0.3), np.zeros((3, 3)))
 
 
 def test_quintic_fade_is_the_quintic_through_its_boundary_conditions():

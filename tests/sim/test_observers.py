@@ -99,8 +99,8 @@ def test_solver_observer_counts_fallbacks():
 
 
 def test_timing_observer_splits_build_and_solve():
-    observer = TimingObserver(expected_ticks=1)
-    for index in range(3):  # grows past the expected size
+    observer = TimingObserver()
+    for index in range(3):
         output = SimpleNamespace(ok=True, status_text="solved", solve_time_s=1e-4)
         record = _tick(index, output=output)
         record.model_update_s, record.controller_s = 5e-5, 3e-4
@@ -112,7 +112,7 @@ def test_timing_observer_splits_build_and_solve():
 
 
 def test_timing_observer_reads_each_tick_total_one_tick_later():
-    observer = TimingObserver(expected_ticks=2)
+    observer = TimingObserver()
     totals = (1e-3, 2e-3, 4e-3, 8e-3)  # the wall time of ticks 0..3, each known only at the next tick
     for index in range(5):
         record = _tick(index, output=SimpleNamespace(ok=True, status_text="solved", solve_time_s=1e-4))
@@ -124,6 +124,18 @@ def test_timing_observer_reads_each_tick_total_one_tick_later():
     assert figures.reference_us.median == pytest.approx(150.0)
     # outside the controller: the tick minus model update, build, solve and reference (500 us)
     assert figures.outside_controller_us.median == pytest.approx(2500.0)
+
+
+def test_timing_observer_rows_put_each_total_on_its_tick():
+    observer = TimingObserver()
+    assert observer._times().shape == (0, 5)
+    for index, total in enumerate((math.nan, 1e-3, 2e-3)):  # each tick carries the total of the previous one
+        record = _tick(index, output=SimpleNamespace(ok=True, status_text="solved", solve_time_s=1e-4))
+        record.model_update_s, record.controller_s, record.reference_s, record.previous_tick_s = 5e-5, 3e-4, 2e-5, total
+        observer.on_tick(record)
+    times = observer._times()
+    np.testing.assert_array_equal(times[:, :4], [[5e-5, 3e-4 - 1e-4, 1e-4, 2e-5]] * 3)
+    np.testing.assert_array_equal(times[:, 4], [1e-3, 2e-3, math.nan])
 
 
 def test_stance_foot_is_the_only_contact_or_the_later_lift_off():
