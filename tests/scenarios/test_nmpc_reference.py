@@ -148,7 +148,8 @@ def _run_bridge(loop: NmpcLoopConfig, ticks: int = 250, pitch_push: float = 0.0)
     return source
 
 
-@pytest.mark.parametrize("solver, qp_status", [("quadprog", "solved"), ("proxqp", "PROXQP_SOLVED")])
+@pytest.mark.parametrize("solver, qp_status", [("quadprog", "solved"), ("proxqp", "PROXQP_SOLVED"),
+                                               ("daqp", "solved")])
 def test_the_bridge_solves_with_the_configured_qp_solver_and_reports_it(solver, qp_status):
     source = _run_bridge(NmpcLoopConfig(solver=solver))
     assert source.nmpc.solver.name == solver

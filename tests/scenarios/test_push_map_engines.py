@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import shutil
 import subprocess
 import sys
@@ -84,7 +85,8 @@ def test_a_ray_cluster_given_by_its_address_gives_the_map_of_the_local_pool(tmp_
     from scenarios.workers import without_address_randomisation
 
     port = "6391"
-    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    # Ray 2.61 requires token authentication on every cluster: the head and the client share this one
+    env = {**os.environ, "PYTHONHASHSEED": "0", "RAY_AUTH_TOKEN": secrets.token_hex(32)}
     with without_address_randomisation():
         started = subprocess.run([_ray_command(), "start", "--head", f"--port={port}", "--num-cpus=2",
                                   "--include-dashboard=false", "--disable-usage-stats"],
