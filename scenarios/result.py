@@ -20,7 +20,8 @@ import numpy as np
 
 from scenarios.nmpc_reference import NmpcReport
 from sim.closed_loop import Ending, LoopOutcome
-from sim.observers import LoopSeries, SlipFigures, SolverFigures, SupportCopFigures, TimingFigures, TorqueFigures
+from sim.observers import SlipFigures, SolverFigures, SupportCopFigures, TimingFigures, TorqueFigures
+from sim.series import LoopSeries
 from sim.push import Push
 
 SCHEMA_VERSION = 2

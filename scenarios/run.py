@@ -32,7 +32,6 @@ from sim.closed_loop import ClosedLoop, LoopPause
 from sim.observers import (
     Observer,
     PushObserver,
-    SeriesObserver,
     SlipObserver,
     SolverObserver,
     SupportCopObserver,
@@ -40,6 +39,7 @@ from sim.observers import (
     TorqueObserver,
 )
 from sim.push import Push, PushSchedule
+from sim.series import SeriesObserver
 from sim.scene import ROBOT_XML, RobotFacts, Terrain, load_model, reset_to_keyframe
 from sim.state import mujoco_to_pinocchio, pinocchio_to_mujoco
 

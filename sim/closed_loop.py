@@ -30,9 +30,9 @@ from controller.robot_model import RobotModel
 from sim.contacts import ContactSensor
 from sim.falls import Fall, FallDetector
 from sim.health import HealthMonitor
-from sim.observers import Observer, TickRecord, rpy_of
+from sim.observers import Observer, TickRecord
 from sim.push import PushSchedule
-from sim.state import mujoco_to_pinocchio
+from sim.state import mujoco_to_pinocchio, rpy_of
 
 FALL_CHECK_PERIOD = 10
 """Ticks between two fall checks."""

@@ -96,3 +96,10 @@ def base_velocity_map(qpos: np.ndarray) -> np.ndarray:
     velocity_map = np.eye(nv)
     velocity_map[0:3, 0:3] = quat_to_rotation(qpos[3:7]).T
     return velocity_map
+
+
+def rpy_of(rotation: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) of R = Rz Ry Rx [rad]."""
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = rotation.tolist()  # Python floats: cheaper than 5 numpy reads
+    pitch = -math.asin(max(-1.0, min(1.0, r20)))
+    return np.array([math.atan2(r21, r22), pitch, math.atan2(r10, r00)])

@@ -8,7 +8,7 @@ import numpy as np
 
 from scenarios.nmpc_reference import NmpcSeries
 from scenarios.result import RunResult
-from sim.observers import LoopSeries
+from sim.series import LoopSeries
 from sim.scene import RobotFacts
 from viz.geometry import active_interval, support_bounds, support_height
 

@@ -10,7 +10,6 @@ from scenarios.result import LoopRun, PushSide, Verdict, push_side
 from scenarios.verdict import final_com_speed, judge
 from sim.closed_loop import Ending, LoopOutcome, Termination
 from sim.observers import (
-    LoopSeries,
     Percentiles,
     SlipFigures,
     SolverFigures,
@@ -19,6 +18,7 @@ from sim.observers import (
     TorqueFigures,
 )
 from sim.push import Push
+from sim.series import LoopSeries
 
 PUSH = Push(100.0, 0.0, 2.4, 0.1)
 
