@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.nmpc_reference import NmpcReport
+from scenarios.nmpc_report import NmpcReport
 from sim.closed_loop import Ending, LoopOutcome
 from sim.observers import SlipFigures, SolverFigures, SupportCopFigures, TimingFigures, TorqueFigures
 from sim.series import LoopSeries

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenarios.nmpc_reference import NmpcSeries
+from scenarios.nmpc_report import NmpcSeries
 from scenarios.result import RunResult
 from sim.series import LoopSeries
 from sim.scene import RobotFacts
