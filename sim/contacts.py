@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from sim.scene import SOLE_CONTACT_SENSOR_DIM, SOLE_CONTACT_SENSORS, SOLE_GEOMS, SOLE_SITES
+from sim.scene import ROBOT_CONTACT_SENSOR, SOLE_CONTACT_SENSOR_DIM, SOLE_CONTACT_SENSORS, SOLE_GEOMS, SOLE_SITES
 
 SIDES = ("left", "right")
 DEFAULT_MIN_NORMAL_FORCE = 5.0
@@ -111,7 +111,8 @@ class ContactSensor:
     The soles' net wrenches come from MuJoCo's contact sensors (:func:`sim.scene.add_sole_contact_sensors`,
     computed in C with every step): a tick reads 20 numbers and moves each foot's moment to its sole site on
     Python floats (on arrays of two feet, numpy's per-call cost is larger than the arithmetic). The non-foot
-    contacts, needed only by the fall checks, are found from a table of geom pairs classified once.
+    contacts, needed only by the fall checks, are looked for (in a table of geom pairs classified once) only when
+    MuJoCo's count of the robot's contacts exceeds the soles'.
 
     Args:
         model: a scene compiled by :func:`sim.scene.load_model` (it holds the sole contact sensors).
@@ -125,6 +126,7 @@ class ContactSensor:
         self.min_normal_force = float(min_normal_force)
         self._sole_site = np.array([model.site(SOLE_SITES[side]).id for side in SIDES])
         self._sensor_rows = np.concatenate([self._sensor_row(model, side) for side in SIDES])
+        self._count_rows = np.array([*self._sensor_rows[::SOLE_CONTACT_SENSOR_DIM], self._robot_count_row(model)])
         code, sign = _pair_codes(model)
         self._pair_code, self._pair_sign = code.tolist(), sign.tolist()
 
@@ -138,6 +140,15 @@ class ContactSensor:
                              "compile it with sim.scene.load_model (or add_sole_contact_sensors)")
         start = int(model.sensor_adr[sensor])
         return np.arange(start, start + SOLE_CONTACT_SENSOR_DIM)
+
+    @staticmethod
+    def _robot_count_row(model: mujoco.MjModel) -> int:
+        """Index in ``sensordata`` of the number of contacts of the robot with the environment."""
+        sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, ROBOT_CONTACT_SENSOR)
+        if sensor < 0:
+            raise ValueError(f"the model has no contact sensor {ROBOT_CONTACT_SENSOR!r}: compile it with "
+                             "sim.scene.load_model (or add_sole_contact_sensors)")
+        return int(model.sensor_adr[sensor])
 
     def _other_geoms(self, data: mujoco.MjData) -> list[int]:
         """The robot geoms other than the soles touching the environment (one per contact)."""
@@ -181,8 +192,12 @@ class ContactSensor:
         )
 
     def non_foot_contacts(self, data: mujoco.MjData) -> tuple[str, ...]:
-        """Names of robot geoms other than the soles touching the environment (for fall detection)."""
-        return self._names(self._other_geoms(data)) if data.ncon else ()
+        """Names of robot geoms other than the soles touching the environment (for fall detection); the contacts
+        are looked at only when the robot's contact sensor counts more than the soles'."""
+        left, right, robot = data.sensordata[self._count_rows].tolist()
+        if robot <= left + right:
+            return ()
+        return self._names(self._other_geoms(data))
 
     def _cop(self, force_moment: list[float], origin: list[float]) -> np.ndarray | None:
         """CoP of a foot on its sole plane (see the module docstring), None below the contact threshold."""

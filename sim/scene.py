@@ -35,10 +35,14 @@ SOLE_CONTACT_SENSORS = {side: f"{side}_sole_contact" for side in SOLE_GEOMS}
 """Names of the MuJoCo contact sensors of the soles added by :func:`add_sole_contact_sensors`."""
 SOLE_CONTACT_SENSOR_DIM = 10
 """Values of one sole contact sensor: the number of contacts, the net force (3) and torque (3) and its point (3)."""
+ROBOT_CONTACT_SENSOR = "robot_contact"
+"""Name of the MuJoCo contact sensor counting every contact of the robot with the environment (soles included)."""
 _CONTACT_SENSOR_DATA = sum(1 << int(part) for part in (
     mujoco.mjtConDataField.mjCONDATA_FOUND, mujoco.mjtConDataField.mjCONDATA_FORCE,
     mujoco.mjtConDataField.mjCONDATA_TORQUE, mujoco.mjtConDataField.mjCONDATA_POS))
 """The fields a sole contact sensor reports (MuJoCo's bit field of ``mjtConDataField``)."""
+_CONTACT_COUNT_DATA = 1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)
+"""The field the robot's contact sensor reports: the number of contacts."""
 _CONTACT_REDUCE_NETFORCE = 3
 """MuJoCo's contact-sensor reduction ``netforce``: all matching contacts as one wrench (MJCF ``reduce``)."""
 
@@ -154,14 +158,22 @@ def add_sole_contact_sensors(spec: mujoco.MjSpec) -> None:
     """Add MuJoCo's contact sensor of each sole against the environment (the world body's geoms: floor, terrain)
     to ``spec``, reduced to the net wrench: the number of contacts, their net force and torque on the environment
     (world frame) about their force-weighted centroid, and that point (``sim.contacts.ContactSensor`` reads
-    them; MuJoCo computes them in C with every step)."""
+    them; MuJoCo computes them in C with every step); and one counting every contact of the robot (the pelvis's
+    subtree) with the environment, so that a contact of another robot geom is seen without a loop."""
     for side, geom_name in SOLE_GEOMS.items():
-        sensor = spec.add_sensor()
-        sensor.name = SOLE_CONTACT_SENSORS[side]
-        sensor.type = mujoco.mjtSensor.mjSENS_CONTACT
-        sensor.objtype, sensor.objname = mujoco.mjtObj.mjOBJ_GEOM, geom_name
-        sensor.reftype, sensor.refname = mujoco.mjtObj.mjOBJ_BODY, "world"
-        sensor.intprm = [_CONTACT_SENSOR_DATA, _CONTACT_REDUCE_NETFORCE, 1]
+        _add_contact_sensor(spec, SOLE_CONTACT_SENSORS[side], mujoco.mjtObj.mjOBJ_GEOM, geom_name, _CONTACT_SENSOR_DATA)
+    _add_contact_sensor(spec, ROBOT_CONTACT_SENSOR, mujoco.mjtObj.mjOBJ_XBODY, COMAN.pelvis, _CONTACT_COUNT_DATA)
+
+
+def _add_contact_sensor(spec: mujoco.MjSpec, name: str, kind: mujoco.mjtObj, obj: str, data: int) -> None:
+    """A MuJoCo contact sensor of ``obj`` (a geom, or with ``mjOBJ_XBODY`` the whole subtree of a body) against
+    the world body's geoms, reduced to one net result."""
+    sensor = spec.add_sensor()
+    sensor.name = name
+    sensor.type = mujoco.mjtSensor.mjSENS_CONTACT
+    sensor.objtype, sensor.objname = kind, obj
+    sensor.reftype, sensor.refname = mujoco.mjtObj.mjOBJ_BODY, "world"
+    sensor.intprm = [data, _CONTACT_REDUCE_NETFORCE, 1]
 
 
 def add_terrain(spec: mujoco.MjSpec, terrain: Terrain) -> None:
