@@ -118,6 +118,21 @@ class RobotModel:
         self._frame_drift: dict[int, np.ndarray] = {}
         self._com_drift = np.zeros(3)
         self._centroidal_angular_drift: np.ndarray | None = None
+        self._bind_data_views()
+
+    def _bind_data_views(self) -> None:
+        """Keep the numpy views of the ``data`` arrays the accessors return: they refer to storage Pinocchio
+        rewrites in place (the dimensions never change), and reading a member of ``pin.Data`` makes a new view
+        each time (about 1 us in the tick for ``data.com[0]``)."""
+        data = self.data
+        self._mass_matrix, self._bias_forces = data.M, data.nle
+        self._com_pos, self._com_vel, self._com_jacobian = data.com[0], data.vcom[0], data.Jcom
+        self._centroidal_map = data.Ag
+
+    def __setstate__(self, state: dict) -> None:
+        """A copied or unpickled model binds the views to its own ``data``."""
+        self.__dict__.update(state)
+        self._bind_data_views()
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -215,27 +230,27 @@ class RobotModel:
     @property
     def mass_matrix(self) -> np.ndarray:
         """Joint-space inertia matrix M(q) (nv, nv) (full symmetric in Pinocchio 4)."""
-        return self.data.M
+        return self._mass_matrix
 
     @property
     def bias_forces(self) -> np.ndarray:
         """Nonlinear effects h(q, v) = C(q, v) v + g(q) (nv,) [N, N m]."""
-        return self.data.nle
+        return self._bias_forces
 
     @property
     def com_pos(self) -> np.ndarray:
         """Centre of mass position in the world (3,) [m]."""
-        return self.data.com[0]
+        return self._com_pos
 
     @property
     def com_vel(self) -> np.ndarray:
         """Centre of mass velocity in the world (3,) [m/s]."""
-        return self.data.vcom[0]
+        return self._com_vel
 
     @property
     def com_jacobian(self) -> np.ndarray:
         """CoM Jacobian (3, nv): c_dot = J_com v."""
-        return self.data.Jcom
+        return self._com_jacobian
 
     @property
     def com_drift(self) -> np.ndarray:
@@ -245,7 +260,7 @@ class RobotModel:
     @property
     def centroidal_map(self) -> np.ndarray:
         """Centroidal momentum matrix A_g (6, nv): h_g = A_g v = [linear; angular] about the CoM."""
-        return self.data.Ag
+        return self._centroidal_map
 
     def centroidal_angular_drift(self) -> np.ndarray:
         """A_g,ang_dot v: the rate of the angular momentum about the CoM at zero generalized acceleration (3,)

@@ -196,6 +196,7 @@ class WholeBodyController:
         self.cop = CopSupportConstraint(layout, contact.max_normal_force_factor, contact.min_normal_force)
         self.friction = FrictionPyramid(layout, contact.friction_coefficient, contact.torsional_friction_radius)
         self.wrench_map = ContactWrenchMap(robot, layout, contact.cop_margin)
+        self._wrench_matrix = layout.wrench_matrix()  # foot wrenches = (W f_hat).reshape(2, 4)
         self.qp: QpWorkspace = qp if qp is not None else make_workspace(config.solver)
         self._allocate_qp()
         self.previous_tau = np.zeros(robot.na)
@@ -286,7 +287,7 @@ class WholeBodyController:
         np.minimum(tau, limit, out=tau)
         np.maximum(tau, -limit, out=tau)
         self.previous_tau = tau
-        wrenches = self.layout.foot_wrenches(f_hat)
+        wrenches = (self._wrench_matrix @ f_hat).reshape(2, 4)  # layout.foot_wrenches without its look-up
         return WbcOutput(tau.copy(), WbcStatus.SOLVED, v_dot, wrenches[:, :3].copy(), wrenches, f_hat.copy(), iterations,
                          solve_time, build_time)
 

@@ -28,7 +28,8 @@ class ContactAcceleration(EqualityConstraint):
         self.damping = damping
         self.rows_per_foot = r = 3 if layout.point_feet else 6
         self.n_rows = 2 * r
-        self._sole_rows = slice(0, r)  # of the 6-D sole Jacobian: all, or the linear rows of a point foot
+        # of the 6-D sole Jacobian and drift: the linear rows of a point foot (None: all rows, no view per tick)
+        self._sole_rows = slice(0, r) if layout.point_feet else None
         self._foot_rows = (slice(0, r), slice(r, 2 * r))
         self._out: tuple[np.ndarray, np.ndarray] | None = None  # the buffers the views below refer to
         self._foot_views: list[tuple[np.ndarray, np.ndarray]] = []
@@ -53,12 +54,14 @@ class ContactAcceleration(EqualityConstraint):
         for k, (a_k, b_k) in enumerate(self._views(a_out, b_out)):
             if state.in_contact[k]:
                 zeroed[k] = False
-                jac = robot.sole_jacobian(k)[sole_rows]
-                a_k[:] = jac
+                jac, drift = robot.sole_jacobian(k), robot.sole_drift(k)
+                if sole_rows is not None:
+                    jac, drift = jac[sole_rows], drift[sole_rows]
+                np.copyto(a_k, jac)
                 # b = -J_dot v - K_d J v
                 np.matmul(jac, robot.v, out=b_k)
                 b_k *= -self.damping
-                b_k -= robot.sole_drift(k)[sole_rows]
+                b_k -= drift
             elif not zeroed[k]:
                 a_k[:] = 0.0
                 b_k[:] = 0.0

@@ -79,6 +79,11 @@ class ContactLayout:
         """(2, 4) per foot [f_x, f_y, f_z, tau_z] [N, N m] from the normalised variables."""
         return (_wrench_matrix(self) @ f_hat).reshape(2, 4)
 
+    def wrench_matrix(self) -> np.ndarray:
+        """The (8, n_f) read-only map of :meth:`foot_wrenches`: the two feet's [f_x, f_y, f_z, tau_z] [N, N m] are
+        ``(wrench_matrix() @ f_hat).reshape(2, 4)`` (one matrix per layout; keep it to skip the look-up)."""
+        return _wrench_matrix(self)
+
 
 _WRENCH_MATRICES: dict[ContactLayout, np.ndarray] = {}
 
@@ -99,6 +104,7 @@ def _wrench_matrix(layout: ContactLayout) -> np.ndarray:
                 matrix[rows][2, col : col + npf] = 1.0
                 matrix[rows][3, col + npf + 2] = 1.0
         matrix *= layout.force_scale
+        matrix.flags.writeable = False  # shared by every user of the layout
         _WRENCH_MATRICES[layout] = matrix
     return matrix
 

@@ -79,8 +79,8 @@ class CentroidalAngularMomentumTask(Task):
             self.__dict__["_axis_scales"] = cached
         return cached[1]
 
-    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
-        np.multiply(robot.centroidal_map[3:], self.row_scales()[:, None], out=out)
+    def jacobian(self, robot: RobotModel) -> np.ndarray:
+        return robot.centroidal_map[3:]
 
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros(3), np.full(3, self.gain)  # b = L_dot_ref + K (L_ref - A v) - drift

@@ -85,8 +85,8 @@ class ArmSwingTask(Task):
     def apply_command(self, cmd: WbcCommand) -> None:
         self.set_body_angles(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration)
 
-    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
-        np.multiply(self._jacobian, self.uniform_scale(), out=out)
+    def jacobian(self, robot: RobotModel) -> np.ndarray:
+        return self._jacobian
 
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         return np.full(self.dim, self.gains.kp), np.full(self.dim, self.gains.kd)

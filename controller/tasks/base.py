@@ -13,7 +13,6 @@ its weighted Jacobian rows and the terms of ``b`` into preallocated blocks; the 
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING
 
@@ -53,9 +52,21 @@ class Task(ABC):
     def dim(self) -> int:
         """Number of task rows."""
 
-    @abstractmethod
+    def jacobian(self, robot: RobotModel) -> np.ndarray | None:
+        """The task Jacobian A (dim, nv) at the robot's state, unweighted; None (the default) when the task only
+        implements :meth:`write_weighted_jacobian`.
+
+        The assembly copies the Jacobians of all tasks into one matrix and applies all row scales with one
+        product (the products of :meth:`write_weighted_jacobian`, at once)."""
+        return None
+
     def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
-        """Write the weighted Jacobian sqrt(W) A into the preallocated block ``out`` (dim, nv)."""
+        """Write the weighted Jacobian sqrt(W) A into the preallocated block ``out`` (dim, nv) (default:
+        :meth:`jacobian` times :meth:`row_scales`; a task without :meth:`jacobian` overrides this)."""
+        jacobian = self.jacobian(robot)
+        if jacobian is None:
+            raise NotImplementedError(f"{type(self).__name__} defines neither jacobian nor write_weighted_jacobian")
+        np.multiply(jacobian, self.row_scales()[:, None], out=out)
 
     @abstractmethod
     def write_pd_terms(
@@ -81,10 +92,6 @@ class Task(ABC):
     def is_active(self) -> bool:
         """Whether the task contributes this tick (cheap check used by the assembly)."""
         return self.weight > 0.0
-
-    def uniform_scale(self) -> float:
-        """sqrt(weight), the row scale of a task whose rows share one weight."""
-        return math.sqrt(self.weight)
 
     def row_scales(self) -> np.ndarray:
         """Per-row sqrt of the weight; the same array while the weights do not change (tasks with

@@ -145,8 +145,8 @@ class BodyOrientationTask(Task):
         else:
             self.set_rpy_target(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration)
 
-    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
-        np.multiply(robot.frame_angular_jacobian(self.frame_id), self.uniform_scale(), out=out)
+    def jacobian(self, robot: RobotModel) -> np.ndarray:
+        return robot.frame_angular_jacobian(self.frame_id)
 
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         return np.full(3, self.gains.kp), np.full(3, self.gains.kd)

@@ -45,8 +45,8 @@ class CoMTask(Task):
     def apply_command(self, cmd: WbcCommand) -> None:
         self.set_target(cmd.com_position, cmd.com_velocity, cmd.com_acceleration)
 
-    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
-        np.multiply(robot.com_jacobian, self.uniform_scale(), out=out)
+    def jacobian(self, robot: RobotModel) -> np.ndarray:
+        return robot.com_jacobian
 
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         return np.full(3, self.gains.kp), np.full(3, self.gains.kd)

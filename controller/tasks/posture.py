@@ -53,8 +53,8 @@ class PostureTask(Task):
         """Reference configuration (only its joint part q[7:] is used)."""
         self.q_reference = np.asarray(q_reference, float).copy()
 
-    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
-        np.multiply(self._jacobian, self.row_scales()[:, None], out=out)
+    def jacobian(self, robot: RobotModel) -> np.ndarray:
+        return self._jacobian
 
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         return np.full(self.dim, self.gains.kp), np.full(self.dim, self.gains.kd)

@@ -37,8 +37,8 @@ class AngularMomentumDamping(Task):
     def apply_command(self, cmd: WbcCommand) -> None:
         self.set_target(cmd.angular_momentum_rate)
 
-    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
-        np.multiply(robot.centroidal_map[3:], self.uniform_scale(), out=out)
+    def jacobian(self, robot: RobotModel) -> np.ndarray:
+        return robot.centroidal_map[3:]
 
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros(3), np.full(3, self.damping)  # b = L_dot_ref + K (0 - A_g,ang v)

@@ -99,8 +99,8 @@ class SolePoseTask(Task):
             self._scales = np.repeat(np.sqrt([self.position_weight, self.orientation_weight]), 3)
         return self._scales
 
-    def write_weighted_jacobian(self, robot: RobotModel, out: np.ndarray) -> None:
-        np.multiply(robot.sole_jacobian(self.sole_index), self.row_scales()[:, None], out=out)
+    def jacobian(self, robot: RobotModel) -> np.ndarray:
+        return robot.sole_jacobian(self.sole_index)
 
     def row_gains(self) -> tuple[np.ndarray, np.ndarray]:
         gp, gr = self.position_gains, self.orientation_gains

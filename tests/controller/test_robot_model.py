@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -101,3 +103,27 @@ def test_g1_urdf_builds_with_sole_frames() -> None:
     assert np.all(np.isfinite(robot.torque_limits)) and np.all(robot.torque_limits > 0)
     robot.update(robot.q_reference, np.zeros(robot.nv))
     assert min(robot.sole_placement(k).translation[2] for k in range(2)) == pytest.approx(0.0, abs=1e-12)
+
+
+def _data_reads(model: RobotModel) -> dict[str, np.ndarray]:
+    """The accessors' arrays read from ``model.data`` afresh."""
+    data = model.data
+    return {"mass_matrix": data.M, "bias_forces": data.nle, "com_pos": data.com[0], "com_vel": data.vcom[0],
+            "com_jacobian": data.Jcom, "centroidal_map": data.Ag}
+
+
+@pytest.mark.parametrize("copy_model", [False, True])
+def test_cached_data_views_follow_every_update(robot: RobotModel, copy_model: bool) -> None:
+    """The accessors return kept views of ``data``: after each update (and in a deep copy, of its own data)
+    they are the values and the storage Pinocchio wrote."""
+    model = copy.deepcopy(robot) if copy_model else robot
+    for seed in (1, 2):
+        q, v = _random_state(model, seed)
+        model.update(q, v)
+        for name, fresh in _data_reads(model).items():
+            kept = getattr(model, name)
+            assert kept is getattr(model, name), name
+            assert kept.ctypes.data == fresh.ctypes.data, name
+            np.testing.assert_array_equal(kept, fresh, err_msg=name)
+    if copy_model:
+        assert model.mass_matrix.ctypes.data != robot.mass_matrix.ctypes.data

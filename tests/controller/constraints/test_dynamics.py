@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from controller.constraints import ConstraintState, ContactLayout, ContactWrenchMap, FloatingBaseDynamics
+from controller.constraints.dynamics import DynamicsRows
 
 MARGIN = 0.01
 
@@ -26,3 +27,21 @@ def test_rows_are_the_unactuated_inverse_dynamics(robot, random_state, inverse_d
         expected = inverse_dynamics(layout, q, v, x, MARGIN)[:6]
         assert np.abs(expected).max() > 10.0  # measured 180 to 730 N (N m): a sign error in any term shows
         np.testing.assert_allclose(a @ x - b, expected, atol=1e-12)  # measured 2e-13
+
+
+def test_kept_views_follow_new_values_and_new_arrays(robot, random_state) -> None:
+    """DynamicsRows keeps its views: the same state arrays with new values (the controller's ticks) and other
+    arrays (another state) both give the rows [M, -J_c^T] and h of the state."""
+    layout = ContactLayout(robot.nv, 4, robot.mass * 9.81)
+    wrench_map = ContactWrenchMap(robot, layout, MARGIN)
+    rows, out = DynamicsRows(slice(0, 6)), np.zeros((6, layout.n))
+    state = ConstraintState.at(robot, wrench_map)
+    other = ConstraintState(robot, 2.0 * robot.mass_matrix, robot.bias_forces + 1.0, -state.jc_t)
+    for seed, current in enumerate((state, state, other, state), start=20):
+        q, v = random_state(seed)
+        robot.update(q, v)
+        if current is state:
+            wrench_map.compute(robot, out=state.jc_t)  # the same arrays, new values
+        bias = rows.write(current, out)
+        np.testing.assert_array_equal(out, np.hstack((current.mass_matrix[:6], -current.jc_t[:6])))
+        np.testing.assert_array_equal(bias, current.bias_forces[:6])

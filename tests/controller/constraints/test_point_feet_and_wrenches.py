@@ -34,6 +34,9 @@ def test_foot_wrenches_of_both_feet(points_per_foot: int) -> None:
         else:
             expected[k] = [f[4], f[5], f[:4].sum(), f[6]]  # corner normals, then (f_x, f_y, tau_z)
     np.testing.assert_allclose(layout.foot_wrenches(f_hat), scale * expected, rtol=1e-15, atol=1e-13)
+    matrix = layout.wrench_matrix()  # the one matrix of the layout, kept by the controller
+    assert matrix is ContactLayout(30, points_per_foot, scale).wrench_matrix() and not matrix.flags.writeable
+    np.testing.assert_array_equal((matrix @ f_hat).reshape(2, 4), layout.foot_wrenches(f_hat))
 
 
 def test_friction_pyramid_default_allows_no_yaw_moment() -> None:
