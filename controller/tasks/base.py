@@ -5,8 +5,9 @@ A task is a weighted least-squares term on the generalized acceleration ``v_dot`
     cost = || sqrt(W) (A v_dot - b) ||^2,    b = ff + Kp e + Kd (v_ref - A v) - J_dot v,
 
 with ``A`` the task Jacobian, ``W`` its per-row weights and ``b`` the desired task acceleration (feed-forward
-``ff``, PD feedback on the error ``e`` and on the velocity error, minus the drift ``J_dot v``). A task writes
-its weighted Jacobian rows and the terms of ``b`` into preallocated blocks; the stacked assembly
+``ff``, PD feedback on the error ``e`` and on the velocity error, minus the drift ``J_dot v``). A task gives
+its Jacobian ``A`` (or writes its weighted rows itself) and writes the terms of ``b`` into preallocated blocks;
+the stacked assembly
 (:class:`~controller.tasks.stack.TaskStack`) evaluates ``b`` for all rows at once and forms the objective
 ``H = A^T W A``, ``g = -A^T W b`` (the factor 2 of the gradient of the cost is dropped consistently).
 """
