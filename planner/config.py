@@ -267,6 +267,10 @@ class Strategies:
         return ",".join(self.names())
 
 
+QP_SOLVER_NAMES = ("proxqp", "quadprog", "daqp")
+"""The QP back-ends of the SQP by name (``planner.qp_solvers.QP_SOLVERS`` has a class for each)."""
+
+
 @dataclass(frozen=True)
 class QpSettings:
     """Settings of the QP sub-problem solvers.
@@ -307,8 +311,8 @@ class QpSettings:
                 or self.daqp_iter_limit < 1:
             raise ValueError(f"QpSettings.daqp_iter_limit must be an integer >= 1, got {self.daqp_iter_limit!r}")
         _check_positive("QpSettings.proxqp_eps_infeasibility", self.proxqp_eps_infeasibility)
-        if self.backup_solver not in (None, "quadprog", "proxqp", "daqp"):
-            raise ValueError("QpSettings.backup_solver must be None, 'quadprog', 'proxqp' or 'daqp', "
+        if self.backup_solver is not None and self.backup_solver not in QP_SOLVER_NAMES:
+            raise ValueError(f"QpSettings.backup_solver must be None or one of {', '.join(QP_SOLVER_NAMES)}, "
                              f"got {self.backup_solver!r}")
         if self.proxqp_mu_in is not None:
             _check_positive("QpSettings.proxqp_mu_in", self.proxqp_mu_in)

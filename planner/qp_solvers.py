@@ -235,21 +235,23 @@ class DaqpSolver(QpSolver):
         self._dims: tuple[int, int, int] | None = None
         self._hessian_id: int | None = None
         self._cold = True
-        self._rows = np.zeros((0, 0))
+        self._rows = self._hessian = np.zeros((0, 0))
         self._upper = self._lower = self._gradient = np.zeros(0)
-        self._hessian = np.zeros((0, 0))
         self._cold_sense = np.zeros(0, dtype=np.intc)
         """The senses of a cold start (copied at each use: DAQP keeps its active set in the array it is given)."""
 
-    def _stack(self, problem: QpProblem, dims: tuple[int, int, int]) -> None:
-        """Copy the problem into the buffers DAQP reads (writable, rows [A; C])."""
+    def _allocate(self, dims: tuple[int, int, int]) -> None:
+        """Buffers DAQP reads (writable, rows [A; C]) for problems of ``dims``; the workspace is set up anew."""
         n, n_eq, n_in = dims
-        if self._rows.shape != (n_eq + n_in, n):
-            self._hessian, self._gradient = np.empty((n, n)), np.empty(n)
-            self._rows = np.empty((n_eq + n_in, n))
-            self._upper, self._lower = np.empty(n_eq + n_in), np.empty(n_eq + n_in)
-            self._cold_sense = np.zeros(n_eq + n_in, dtype=np.intc)
-            self._cold_sense[:n_eq] = self._EQUALITY_SENSE
+        self._hessian, self._gradient = np.empty((n, n)), np.empty(n)
+        self._rows = np.empty((n_eq + n_in, n))
+        self._upper, self._lower = np.empty(n_eq + n_in), np.empty(n_eq + n_in)
+        self._cold_sense = np.zeros(n_eq + n_in, dtype=np.intc)
+        self._cold_sense[:n_eq] = self._EQUALITY_SENSE
+        self._dims, self._model = dims, None
+
+    def _stack(self, problem: QpProblem, n_eq: int) -> None:
+        """Copy the problem into the buffers."""
         self._gradient[:] = problem.g
         self._rows[:n_eq] = problem.A
         self._rows[n_eq:] = problem.C
@@ -258,13 +260,12 @@ class DaqpSolver(QpSolver):
         self._upper[n_eq:] = problem.u
         self._lower[n_eq:] = problem.l
 
-    def _load(self, problem: QpProblem, dims: tuple[int, int, int]) -> int:
+    def _load(self, problem: QpProblem) -> int:
         """Hand the problem to the workspace (set up, or updated); DAQP's exit flag of that step."""
-        if self._model is None or dims != self._dims:
+        if self._model is None:
             self._model = self._daqp.Model()
             self._model.settings = {"primal_tol": self.settings.daqp_primal_tol,
                                     "iter_limit": self.settings.daqp_iter_limit}
-            self._dims = dims
             self._cold = False
             self._hessian[:] = problem.H
             return int(self._model.setup(self._hessian, self._gradient, self._rows, self._upper, self._lower,
@@ -281,8 +282,10 @@ class DaqpSolver(QpSolver):
         t0 = time.perf_counter()
         n = problem.H.shape[0]
         dims = (n, problem.A.shape[0], problem.C.shape[0])
-        self._stack(problem, dims)
-        flag = self._load(problem, dims)
+        if dims != self._dims:
+            self._allocate(dims)
+        self._stack(problem, dims[1])
+        flag = self._load(problem)
         self._hessian_id = problem.hessian_id
         if flag < 0:
             self._model, self._cold = None, True

@@ -125,28 +125,19 @@ class ContactSensor:
         self.model = model
         self.min_normal_force = float(min_normal_force)
         self._sole_site = np.array([model.site(SOLE_SITES[side]).id for side in SIDES])
-        self._sensor_rows = np.concatenate([self._sensor_row(model, side) for side in SIDES])
-        self._count_rows = np.array([*self._sensor_rows[::SOLE_CONTACT_SENSOR_DIM], self._robot_count_row(model)])
+        starts = [self._sensor_start(model, SOLE_CONTACT_SENSORS[side], SOLE_CONTACT_SENSOR_DIM) for side in SIDES]
+        self._sensor_rows = np.concatenate([np.arange(start, start + SOLE_CONTACT_SENSOR_DIM) for start in starts])
+        # the contact counts: left sole, right sole, the whole robot
+        self._count_rows = np.array([*starts, self._sensor_start(model, ROBOT_CONTACT_SENSOR, 1)])
         code, sign = _pair_codes(model)
         self._pair_code, self._pair_sign = code.tolist(), sign.tolist()
 
     @staticmethod
-    def _sensor_row(model: mujoco.MjModel, side: str) -> np.ndarray:
-        """Indices in ``sensordata`` of the values of the sole contact sensor of ``side``."""
-        name = SOLE_CONTACT_SENSORS[side]
+    def _sensor_start(model: mujoco.MjModel, name: str, dim: int) -> int:
+        """Index in ``sensordata`` of the first value of the contact sensor ``name`` (of ``dim`` values)."""
         sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
-        if sensor < 0 or int(model.sensor_dim[sensor]) != SOLE_CONTACT_SENSOR_DIM:
-            raise ValueError(f"the model has no sole contact sensor {name!r} of {SOLE_CONTACT_SENSOR_DIM} values: "
-                             "compile it with sim.scene.load_model (or add_sole_contact_sensors)")
-        start = int(model.sensor_adr[sensor])
-        return np.arange(start, start + SOLE_CONTACT_SENSOR_DIM)
-
-    @staticmethod
-    def _robot_count_row(model: mujoco.MjModel) -> int:
-        """Index in ``sensordata`` of the number of contacts of the robot with the environment."""
-        sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, ROBOT_CONTACT_SENSOR)
-        if sensor < 0:
-            raise ValueError(f"the model has no contact sensor {ROBOT_CONTACT_SENSOR!r}: compile it with "
+        if sensor < 0 or int(model.sensor_dim[sensor]) != dim:
+            raise ValueError(f"the model has no contact sensor {name!r} of {dim} values: compile it with "
                              "sim.scene.load_model (or add_sole_contact_sensors)")
         return int(model.sensor_adr[sensor])
 

@@ -23,18 +23,21 @@ BASE_NV = 6
 """Velocity size of the free joint (linear + angular)."""
 
 
+def _rotation_rows(quat_wxyz: list[float]) -> tuple[tuple[float, float, float], ...]:
+    """Rows of the rotation matrix of a quaternion (w, x, y, z), normalised here, as Python floats:
+    R = I + s (w [v]x + [v]x^2) with s = 2 / |q|^2."""
+    w, x, y, z = quat_wxyz
+    scale = 2.0 / (w * w + x * x + y * y + z * z)
+    return (
+        (1.0 - scale * (y * y + z * z), scale * (x * y - w * z), scale * (x * z + w * y)),
+        (scale * (x * y + w * z), 1.0 - scale * (x * x + z * z), scale * (y * z - w * x)),
+        (scale * (x * z - w * y), scale * (y * z + w * x), 1.0 - scale * (x * x + y * y)),
+    )
+
+
 def quat_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:
     """Rotation matrix (3, 3) of a unit quaternion given as (w, x, y, z)."""
-    w, x, y, z = (float(c) for c in quat_wxyz)
-    norm = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / norm, x / norm, y / norm, z / norm
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    return np.array(_rotation_rows(np.asarray(quat_wxyz, dtype=float).tolist()))
 
 
 def _check_sizes(qpos: np.ndarray, qvel: np.ndarray) -> None:
@@ -63,16 +66,11 @@ def mujoco_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray,
 
 
 def _rotate_to_base(quat_wxyz: list[float], vector: list[float]) -> list[float]:
-    """R^T u of the world vector u, R the rotation of the unit quaternion (w, x, y, z) (normalised here), on
-    Python floats (a tick's numpy calls on 3-vectors cost more than the arithmetic)."""
-    w, x, y, z = quat_wxyz
-    scale = 2.0 / (w * w + x * x + y * y + z * z)  # R = I + s (w [v]x + [v]x^2) of the unnormalised quaternion
+    """R^T u of the world vector u, R the rotation of the quaternion (w, x, y, z), on Python floats (a tick's
+    numpy calls on 3-vectors cost more than the arithmetic)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _rotation_rows(quat_wxyz)
     a, b, c = vector
-    return [
-        (1.0 - scale * (y * y + z * z)) * a + scale * (x * y + w * z) * b + scale * (x * z - w * y) * c,
-        scale * (x * y - w * z) * a + (1.0 - scale * (x * x + z * z)) * b + scale * (y * z + w * x) * c,
-        scale * (x * z + w * y) * a + scale * (y * z - w * x) * b + (1.0 - scale * (x * x + y * y)) * c,
-    ]
+    return [r00 * a + r10 * b + r20 * c, r01 * a + r11 * b + r21 * c, r02 * a + r12 * b + r22 * c]
 
 
 def pinocchio_to_mujoco(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planner import ProxQpSolver, QpProblem, QuadprogSolver
-from planner.config import QpSettings
+from planner.config import QP_SOLVER_NAMES, QpSettings
 from planner.qp_solvers import QP_SOLVERS, DaqpSolver, make_qp_solver
 
 
@@ -118,6 +118,9 @@ def test_daqp_workspace_is_updated_warm_and_starts_cold_after_a_failure() -> Non
 
 
 def test_every_solver_is_made_by_name_and_an_unknown_one_is_refused() -> None:
+    assert tuple(QP_SOLVERS) == QP_SOLVER_NAMES  # the names QpSettings.backup_solver accepts
+    with pytest.raises(ValueError, match="QpSettings.backup_solver"):
+        QpSettings(backup_solver="osqp")
     for name, cls in QP_SOLVERS.items():
         assert isinstance(make_qp_solver(name, QpSettings()), cls)
     with pytest.raises(ValueError, match="unknown QP solver 'osqp'"):
@@ -141,3 +144,19 @@ def test_daqp_settings_reach_the_solver() -> None:
     assert DaqpSolver(QpSettings()).solve(p).iterations > 1
     capped = DaqpSolver(QpSettings(daqp_iter_limit=1)).solve(p)
     assert not capped.success and "exit flag -4" in capped.status
+
+
+def test_daqp_follows_a_change_of_the_equality_count_at_the_same_number_of_rows() -> None:
+    """Problems of 3 equalities + 3 inequalities, then 2 + 4, then 3 + 3 (the same 6 stacked rows): each is
+    solved as itself (before the fix the 2 + 4 problem kept row 2 as an equality: 0.41 off quadprog's)."""
+    rng = np.random.default_rng(8)
+    n = 6
+    solver = DaqpSolver(QpSettings())
+    for n_eq in (3, 2, 3):
+        n_in = 6 - n_eq
+        p = QpProblem(np.eye(n) * 2.0, rng.normal(size=n), rng.normal(size=(n_eq, n)), 0.1 * rng.normal(size=n_eq),
+                      rng.normal(size=(n_in, n)), -np.ones(n_in), np.ones(n_in), hessian_id=0)
+        result = solver.solve(p)
+        assert result.success
+        np.testing.assert_allclose(p.A @ result.x, p.b, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(result.x, QuadprogSolver(QpSettings()).solve(p).x, rtol=0, atol=1e-10)
