@@ -104,7 +104,6 @@ class RobotModel:
         self.sole_corners_local = [s.corners() for s in soles]
         self._frame_cache: dict[str, int] = {}
         self._shrunk_corners: dict[tuple[int, float], np.ndarray] = {}
-        self._zero_v = np.zeros(self.nv)
         self.q = pin.neutral(model)
         self.v = np.zeros(self.nv)
         # per-tick caches
@@ -207,9 +206,10 @@ class RobotModel:
         """
         model, data = self.model, self.data
         self.q, self.v = q, v
+        # computeAllTerms also leaves the joints' spatial accelerations at zero v_dot in data.a (its forward pass
+        # is RNEA's with a = 0): the drift terms J_dot v of the frames and the CoM are read from them, bit for bit
+        # what a forwardKinematics(q, v, 0) pass would give (tests/controller/test_robot_model.py)
         pin.computeAllTerms(model, data, q, v)
-        # zero-acceleration pass: drift terms J_dot v of frames and CoM
-        pin.forwardKinematics(model, data, q, v, self._zero_v)
         pin.updateFramePlacements(model, data)
         for k, fid in enumerate(self.sole_ids):
             placement = data.oMf[fid]

@@ -10,6 +10,7 @@ import pinocchio as pin
 import pytest
 
 from controller.g1 import g1_robot
+from controller.robot_description import COMAN
 from controller.robot_model import RobotModel
 from sim.scene import load_model
 from sim.state import mujoco_to_pinocchio
@@ -79,6 +80,27 @@ def test_drift_terms_match_finite_differences(robot: RobotModel, seed: int) -> N
         # the LOCAL_WORLD_ALIGNED velocity derivative is the classical acceleration
         np.testing.assert_allclose((robot.sole_velocity(k) - sole_v0[k]) / h, drift[k], atol=1e-4, rtol=1e-4)
     np.testing.assert_allclose((robot.com_vel - com_v0) / h, com_drift, atol=1e-4, rtol=1e-4)
+
+
+@pytest.mark.parametrize("seed", [4, 5])
+def test_drift_terms_equal_an_explicit_zero_acceleration_pass(robot: RobotModel, seed: int) -> None:
+    """The drifts read from computeAllTerms' accelerations are those of a forwardKinematics(q, v, 0) pass,
+    bit for bit (update() relies on computeAllTerms leaving them in data.a)."""
+    q, v = _random_state(robot, seed)
+    extra = (robot.frame_id(COMAN.torso),)
+    robot.update(q, v, extra)
+    model, data = robot.model, robot.model.createData()
+    pin.forwardKinematics(model, data, q, v, np.zeros(robot.nv))
+    pin.updateFramePlacements(model, data)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for k, fid in enumerate(robot.sole_ids):
+        expected = pin.getFrameClassicalAcceleration(model, data, fid, lwa).vector
+        np.testing.assert_array_equal(robot.sole_drift(k), expected)
+    expected = pin.getFrameClassicalAcceleration(model, data, extra[0], lwa).angular
+    np.testing.assert_array_equal(robot.frame_angular_drift(extra[0]), expected)
+    pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, False)
+    np.testing.assert_array_equal(robot.com_drift, data.acom[0])
+    assert np.abs(robot.com_drift).max() > 0.0  # a state with velocity: the drifts are not trivially zero
 
 
 def test_com_jacobian_matches_finite_differences(robot: RobotModel) -> None:
