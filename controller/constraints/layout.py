@@ -38,6 +38,11 @@ class ContactLayout:
     points_per_foot: int
     force_scale: float
 
+    def __post_init__(self) -> None:
+        if self.points_per_foot not in (FINITE_FOOT_CORNERS, 1):
+            raise ValueError(f"points_per_foot must be {FINITE_FOOT_CORNERS} (the sole's corners) or 1 (a point foot), "
+                             f"got {self.points_per_foot!r}")
+
     @property
     def point_feet(self) -> bool:
         return self.points_per_foot == 1

@@ -45,3 +45,26 @@ def test_kept_views_follow_new_values_and_new_arrays(robot, random_state) -> Non
         bias = rows.write(current, out)
         np.testing.assert_array_equal(out, np.hstack((current.mass_matrix[:6], -current.jc_t[:6])))
         np.testing.assert_array_equal(bias, current.bias_forces[:6])
+
+
+def test_kept_views_are_made_again_when_any_one_source_is_another_array(robot, random_state) -> None:
+    """Each of the four sources alone (M, J_c^T, h, the block written) being another array makes new views."""
+    q, v = random_state(30)
+    robot.update(q, v)
+    layout = ContactLayout(robot.nv, 4, robot.mass * 9.81)
+    state = ConstraintState.at(robot, ContactWrenchMap(robot, layout, MARGIN))
+    mass, jc_t, bias = state.mass_matrix, state.jc_t, state.bias_forces
+    variants = (
+        ConstraintState(robot, 2.0 * mass, bias, jc_t),
+        ConstraintState(robot, mass, bias, 3.0 * jc_t),
+        ConstraintState(robot, mass, bias + 1.0, jc_t),
+    )
+    rows, out, other_out = DynamicsRows(slice(0, 6)), np.zeros((6, layout.n)), np.zeros((6, layout.n))
+    rows.write(state, out)
+    for current in variants:
+        bias_rows = rows.write(current, out)
+        np.testing.assert_array_equal(out, np.hstack((current.mass_matrix[:6], -current.jc_t[:6])))
+        np.testing.assert_array_equal(bias_rows, current.bias_forces[:6])
+        rows.write(state, out)  # back to the first state before the next one-source change
+    rows.write(state, other_out)
+    np.testing.assert_array_equal(other_out, np.hstack((mass[:6], -jc_t[:6])))

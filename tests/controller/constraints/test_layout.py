@@ -56,3 +56,20 @@ def test_point_feet_map_is_linear_jacobian(robot: RobotModel) -> None:
     layout = ContactLayout(robot.nv, 1, 1.0)
     jc_t = contact_wrench_jacobian_transpose(robot, layout)
     np.testing.assert_allclose(jc_t[:, :3], robot.sole_jacobian(0)[:3].T)
+
+
+@pytest.mark.parametrize("points_per_foot", [4, 1])
+def test_force_slices_split_the_force_variables_by_foot(robot: RobotModel, points_per_foot: int) -> None:
+    """The two feet's slices are consecutive blocks of forces_per_foot variables after v_dot, covering all of them."""
+    layout = ContactLayout(robot.nv, points_per_foot, robot.mass * 9.81)
+    index = np.arange(layout.n)
+    left, right = index[layout.force_slice(0)], index[layout.force_slice(1)]
+    assert left.size == right.size == layout.forces_per_foot
+    np.testing.assert_array_equal(np.concatenate((left, right)), np.arange(robot.nv, layout.n))
+    assert layout.normal_indices(0).min() >= left[0] and layout.normal_indices(1).min() >= right[0]
+
+
+@pytest.mark.parametrize("points_per_foot", [0, 2, 3, 8])
+def test_a_layout_of_another_point_count_is_refused(points_per_foot: int) -> None:
+    with pytest.raises(ValueError, match="points_per_foot"):
+        ContactLayout(29, points_per_foot, 300.0)
