@@ -97,7 +97,8 @@ class _PredictedChannelCost(CostTerm):
         if reference is not None:
             residual = residual - reference.T
         g = np.zeros(self.layout.size)
-        g[self.layout.all_acc] = (self._from_input.T @ (residual * self.weights)).T.ravel()
+        acc_view = g[self.layout.all_acc].reshape(-1, self._from_input.shape[1])  # all_acc is a slice: a view of g
+        acc_view[...] = (self._from_input.T @ (residual * self.weights)).T
         return g, float(0.5 * (self.weights * residual * residual).sum())
 
 

@@ -9,6 +9,7 @@ last one. The support foot of step 0 is ``first_support_foot``; sides alternate.
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from dataclasses import dataclass, replace
 from typing import Callable, Sequence
@@ -28,6 +29,47 @@ __all__ = [
 SIDES: tuple[str, str] = ("left", "right")
 #: Tolerance [s] used when a time falls on a step boundary (float round-off of k * dt).
 _TIME_TOLERANCE = 1e-9
+_MAX_CACHED_STEPS = 256
+"""(Step, side) entries a gait's reference-footstep caches keep before they start afresh."""
+_GRID_CACHE_SIZE = 32
+"""Horizon grids (N_h, N_f, dt, first side) kept by :func:`_horizon_grid` (a run uses one or two)."""
+
+
+@dataclass(frozen=True)
+class _HorizonGrid:
+    """What :func:`horizon_schedule` computes from the horizon's shape alone (read-only arrays).
+
+    Attributes:
+        sample_offsets: (N_h,) i dt, i = 1..N_h: the sample times after the update [s].
+        future_columns: (1, N_f) 1..N_f, the future step of each column of E_c.
+        step_sides_left: (N_f + 1,) True where those steps stand on the left foot.
+    """
+
+    sample_offsets: np.ndarray
+    future_columns: np.ndarray
+    step_sides_left: np.ndarray
+
+
+@functools.lru_cache(maxsize=_GRID_CACHE_SIZE)
+def _sample_offsets(horizon_steps: int, dt: float) -> np.ndarray:
+    """(N_h,) read-only i dt, i = 1..N_h: the sample times after the update [s]."""
+    offsets = np.arange(1, horizon_steps + 1) * dt
+    offsets.setflags(write=False)
+    return offsets
+
+
+@functools.lru_cache(maxsize=_GRID_CACHE_SIZE)
+def _horizon_grid(horizon_steps: int, num_future_steps: int, dt: float, first_left: bool) -> _HorizonGrid:
+    """The :class:`_HorizonGrid` of a horizon, built once."""
+    offsets = np.arange(num_future_steps + 1)
+    grid = _HorizonGrid(
+        sample_offsets=_sample_offsets(horizon_steps, dt),
+        future_columns=np.arange(1, num_future_steps + 1)[None, :],
+        step_sides_left=(offsets % 2 == 0) == first_left,
+    )
+    for array in (grid.future_columns, grid.step_sides_left):
+        array.setflags(write=False)
+    return grid
 
 
 @dataclass(frozen=True)
@@ -104,6 +146,9 @@ class GaitSchedule:
             if np.any(knots[:, 1] <= 0.0) or not np.all(np.isfinite(knots)):
                 raise ValueError(f"GaitSchedule.com_height_schedule heights must be > 0, got {knots[:, 1]!r}")
             object.__setattr__(self, "_hc_knots", knots)
+        # caches of the reference footsteps (not fields: a frozen gait never changes them)
+        object.__setattr__(self, "_offsets_cache", {})
+        object.__setattr__(self, "_heights_cache", {})
 
     # --- timing -------------------------------------------------------------------------------
     def step_index(self, t: float | np.ndarray) -> int | np.ndarray:
@@ -219,15 +264,46 @@ class GaitSchedule:
         x advances by :meth:`step_advance` per step, y alternates by step_width, z is the terrain height of each step.
         """
         support_pos = np.asarray(support_pos, dtype=float)
-        m = np.arange(1, num + 1)
-        sign0 = -1.0 if support_side == "left" else 1.0
-        # y offsets alternate: -w, 0, -w, 0 ... (left start) relative to the current foot
-        y_off = np.where(m % 2 == 1, sign0 * self.step_width, 0.0)
+        offsets = self._reference_step_offsets(step_index, support_side, num)
         out = np.empty((num, 3))
-        out[:, 0] = support_pos[0] + np.cumsum(self.step_advance(step_index + m))
-        out[:, 1] = support_pos[1] + y_off
-        out[:, 2] = self.terrain_height(step_index + m)
+        out[:, :2] = support_pos[:2] + offsets
+        out[:, 2] = self.next_terrain_heights(step_index, num)
         return out
+
+    def next_terrain_heights(self, step_index: int, num: int) -> np.ndarray:
+        """(num,) absolute terrain heights of steps ``step_index + 1 .. step_index + num`` [m]; read-only (built
+        once per step for a tabulated terrain)."""
+        if callable(self.terrain_heights):
+            return np.asarray(self.terrain_height(step_index + np.arange(1, num + 1)), dtype=float).reshape(num)
+        cache = self._heights_cache  # type: ignore[attr-defined]
+        key = (step_index, num)
+        heights = cache.get(key)
+        if heights is None:
+            if len(cache) >= _MAX_CACHED_STEPS:
+                cache.clear()
+            heights = np.asarray(self.terrain_height(step_index + np.arange(1, num + 1)), dtype=float).reshape(num)
+            heights.setflags(write=False)
+            cache[key] = heights
+        return heights
+
+    def _reference_step_offsets(self, step_index: int, support_side: str, num: int) -> np.ndarray:
+        """(num, 2) read-only x, y offsets of the next ``num`` reference footsteps from the current support foot
+        (built once per step and side)."""
+        cache = self._offsets_cache  # type: ignore[attr-defined]
+        key = (step_index, support_side, num)
+        offsets = cache.get(key)
+        if offsets is None:
+            if len(cache) >= _MAX_CACHED_STEPS:
+                cache.clear()
+            m = np.arange(1, num + 1)
+            sign0 = -1.0 if support_side == "left" else 1.0
+            offsets = np.empty((num, 2))
+            offsets[:, 0] = np.cumsum(self.step_advance(step_index + m))
+            # y offsets alternate: -w, 0, -w, 0 ... (left start) relative to the current foot
+            offsets[:, 1] = np.where(m % 2 == 1, sign0 * self.step_width, 0.0)
+            offsets.setflags(write=False)
+            cache[key] = offsets
+        return offsets
 
 
 @dataclass(frozen=True)
@@ -293,24 +369,23 @@ def horizon_schedule(
     of a future step is the previous foot and the new one blended by the smoothstep load ramp of the
     whole-body controller's double support (:func:`handover_weights`); 0 is the paper's instant hand-over.
     """
-    i = np.arange(1, horizon_steps + 1)
-    sample_times = time + i * dt
+    first_left = support_side == "left"
+    grid = _horizon_grid(horizon_steps, num_future_steps, dt, first_left)
+    sample_times = time + grid.sample_offsets
     current = gait.step_index(time)
     # step of each interval (its midpoint), relative to the current step
     step_offset = np.maximum(gait.step_index(sample_times - 0.5 * dt) - current, 0)
     foot = np.minimum(step_offset, num_future_steps)
     e_c = (foot == 0).astype(float)
-    E_c = (foot[:, None] == np.arange(1, num_future_steps + 1)[None, :]).astype(float)
+    E_c = (foot[:, None] == grid.future_columns).astype(float)
     if handover_s > 0.0:
         _blend_handover(E_c, gait, current, sample_times, step_offset, foot, handover_s)
     k_i = int(horizon_steps - np.count_nonzero(step_offset))
-    first_left = support_side == "left"
-    offsets = np.arange(num_future_steps + 1)
-    step_sides_left = (offsets % 2 == 0) == first_left
-    future_terrain = (
-        np.asarray(gait.terrain_height(step_index + offsets[1:]), dtype=float).reshape(num_future_steps) - z_origin
-    )
-    step_terrain = np.concatenate([[support_z - z_origin], future_terrain])
+    step_sides_left = grid.step_sides_left.copy()
+    future_terrain = gait.next_terrain_heights(step_index, num_future_steps) - z_origin
+    step_terrain = np.empty(num_future_steps + 1)  # the current step's, then the future ones
+    step_terrain[0] = support_z - z_origin
+    step_terrain[1:] = future_terrain
     time_remaining = float(gait.step_end_time(current) - time)
     durations = [time_remaining] + [gait.step_duration(current + o) for o in range(1, int(step_offset.max()) + 1)]
     return HorizonSchedule(
@@ -324,7 +399,7 @@ def horizon_schedule(
         sample_left=step_sides_left[foot],
         future_terrain=future_terrain,
         sample_terrain=step_terrain[foot],
-        com_height=np.asarray(gait.com_height(sample_times, default_com_height), dtype=float).reshape(horizon_steps),
+        com_height=gait.com_height(sample_times, default_com_height),  # (N_h,) for the (N_h,) times
         step_end_in_horizon=bool(_TIME_TOLERANCE < time_remaining <= horizon_steps * dt + _TIME_TOLERANCE),
         step_durations=np.array(durations),
     )
@@ -371,26 +446,34 @@ def lip_reference(
         footholds_xy: (M, 2) footholds F_0 (current support), F_1, ...; M >= max(step_offset) + 2.
     """
     offsets = schedule.step_offset
-    n_steps = int(offsets.max()) + 1
+    n_steps = schedule.step_durations.size  # max(step_offset) + 1
     if footholds_xy.shape[0] < n_steps + 1:
         raise ValueError(f"lip_reference needs {n_steps + 1} footholds, got {footholds_xy.shape[0]}")
     f = footholds_xy[: n_steps + 1]
-    mids = 0.5 * (f[:-1] + f[1:])  # end point of each step o = 0..n_steps-1
+    pivots = f[:-1]  # F_o of each step o
+    mids = 0.5 * (pivots + f[1:])  # end point of each step o = 0..n_steps-1
     starts = np.concatenate((com_xy[None, :], mids[:-1]))
     durations = schedule.step_durations[:n_steps].copy()
     durations[0] = max(schedule.time_remaining, dt * _TIME_TOLERANCE)
     later = durations[1:-1]
-    if later.size and (later == later[0]).all():  # k T, as the fixed timing always computed it
-        elapsed = later[0] * np.arange(n_steps - 1)
+    if not later.size:  # at most two steps: the later one starts when the current one ends
+        step_start = np.array([0.0, schedule.time_remaining + 0.0])
     else:
-        elapsed = np.concatenate([[0.0], np.cumsum(later)])
-    step_start = np.concatenate([[0.0], schedule.time_remaining + elapsed])
-    a = starts - f[:-1]
+        if (later == later[0]).all():  # k T, as the fixed timing always computed it
+            elapsed = later[0] * np.arange(n_steps - 1)
+        else:
+            elapsed = np.concatenate([[0.0], np.cumsum(later)])
+        step_start = np.concatenate([[0.0], schedule.time_remaining + elapsed])
+    segments = np.empty((n_steps, 3, 2))  # F_o, A, B of each step o, gathered per sample below in one indexing
+    segments[:, 0] = pivots
+    a = segments[:, 1]
+    np.subtract(starts, pivots, out=a)
     ch = np.cosh(omega0 * durations)[:, None]
     sh = np.sinh(omega0 * durations)[:, None]
-    b = (mids - f[:-1] - a * ch) / sh
-    t_local = (np.arange(1, offsets.size + 1) * dt - step_start[offsets])[:, None]
-    return f[offsets] + a[offsets] * np.cosh(omega0 * t_local) + b[offsets] * np.sinh(omega0 * t_local)
+    segments[:, 2] = (mids - pivots - a * ch) / sh
+    phase = omega0 * (_sample_offsets(offsets.size, dt) - step_start[offsets])[:, None]  # w t in each segment
+    per_sample = segments[offsets]
+    return per_sample[:, 0] + per_sample[:, 1] * np.cosh(phase) + per_sample[:, 2] * np.sinh(phase)
 
 
 def periodic_lip_state(

@@ -44,9 +44,13 @@ def cop(
     theta_acc = np.asarray(theta_acc, dtype=float)
     denom = gravity + com_acc[..., 2]
     height = com_pos[..., 2] - np.asarray(support_z, dtype=float)
-    px = com_pos[..., 0] - height * com_acc[..., 0] / denom - inertia_y * theta_acc[..., 1] / (mass * denom)
-    py = com_pos[..., 1] - height * com_acc[..., 1] / denom + inertia_x * theta_acc[..., 0] / (mass * denom)
-    return np.stack([px, py], axis=-1)
+    mass_denom = mass * denom
+    px = com_pos[..., 0] - height * com_acc[..., 0] / denom - inertia_y * theta_acc[..., 1] / mass_denom
+    py = com_pos[..., 1] - height * com_acc[..., 1] / denom + inertia_x * theta_acc[..., 0] / mass_denom
+    out = np.empty(px.shape + (2,))  # np.stack([px, py], axis=-1), without its generic overhead
+    out[..., 0] = px
+    out[..., 1] = py
+    return out
 
 
 def dcm(com_pos: np.ndarray, com_vel: np.ndarray, omega0: float | np.ndarray) -> np.ndarray:

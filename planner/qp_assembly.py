@@ -120,7 +120,7 @@ class QpAssembler:
         """Scaled copy (C D, rows divided by their infinity norm) of the inequality rows ``sl``."""
         c_d = self._c_scaled[sl]
         np.multiply(self._c[sl], self._var_scale, out=c_d)
-        norm = np.abs(c_d).max(axis=1)
+        norm = np.maximum.reduce(np.abs(c_d), axis=1)  # what .max(axis=1) calls, without its wrapper
         norm[norm == 0.0] = 1.0
         inv_norm = self._c_inv_norm[sl]
         np.divide(1.0, norm, out=inv_norm)

@@ -18,6 +18,11 @@ __all__ = ["QpProblem", "QpResult", "QpSolver", "ProxQpSolver", "QuadprogSolver"
            "QP_SOLVERS"]
 
 
+def _all_finite(x: np.ndarray) -> bool:
+    """``np.isfinite(x).all()``; counting is cheaper than the logical reduction on a QP-sized vector."""
+    return np.count_nonzero(np.isfinite(x)) == x.size
+
+
 @dataclass
 class QpProblem:
     """Dense QP data (see module docstring). ``hessian_id`` lets a solver skip an unchanged Hessian."""
@@ -33,12 +38,13 @@ class QpProblem:
 
     def max_violation(self, x: np.ndarray) -> float:
         """Largest violation of the equality and inequality rows at x (0 when feasible)."""
+        largest = np.maximum.reduce  # what ndarray.max calls, without its wrapper
         viol = 0.0
         if self.A.shape[0]:
-            viol = float(np.abs(self.A @ x - self.b).max())
+            viol = float(largest(np.abs(self.A @ x - self.b)))
         if self.C.shape[0]:
             cx = self.C @ x
-            viol = max(viol, float((self.l - cx).max()), float((cx - self.u).max()))  # viol >= 0 bounds them below
+            viol = max(viol, float(largest(self.l - cx)), float(largest(cx - self.u)))  # viol >= 0 bounds them below
         return viol
 
 
@@ -137,7 +143,7 @@ class ProxQpSolver(QpSolver):
         res = self._qp.results
         status = res.info.status
         x = np.array(res.x, dtype=float)
-        ok = status == self._proxqp.QPSolverOutput.PROXQP_SOLVED and bool(np.all(np.isfinite(x)))
+        ok = status == self._proxqp.QPSolverOutput.PROXQP_SOLVED and _all_finite(x)
         name = str(status).rsplit(".", 1)[-1]
         if not ok:
             self._duals = None
@@ -206,7 +212,7 @@ class QuadprogSolver(QpSolver):
         except ValueError as exc:
             return self._failure(n, f"infeasible: {exc}", t0)
         x = np.asarray(out[0], dtype=float)
-        if not np.isfinite(x).all():
+        if not _all_finite(x):
             return self._failure(n, "non_finite", t0)
         return QpResult(x, True, "solved", int(out[3][0]), time.perf_counter() - t0)
 
@@ -292,7 +298,7 @@ class DaqpSolver(QpSolver):
             return self._failure(n, f"daqp setup exit flag {flag}", t0)
         x, _, flag, info = self._model.solve()
         x = np.asarray(x, dtype=float)
-        if flag not in self._SOLVED_FLAGS or not np.isfinite(x).all():
+        if flag not in self._SOLVED_FLAGS or not _all_finite(x):
             self._cold = True
             return self._failure(n, f"daqp exit flag {flag}", t0, int(info["iterations"]))
         return QpResult(x.copy(), True, "solved", int(info["iterations"]), time.perf_counter() - t0)

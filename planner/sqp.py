@@ -45,6 +45,7 @@ class Termination:
         free = np.array([not (eq is not None and np.linalg.matrix_rank(eq[:, b]) == b.stop - b.start) for b in blocks])
         #: (8,) True for the blocks of (12) not fully fixed by the equality rows
         self.free_mask = free if free.any() else np.ones_like(free)
+        self._free_blocks = np.flatnonzero(self.free_mask).tolist()
 
     @property
     def free_block_names(self) -> tuple[str, ...]:
@@ -57,9 +58,13 @@ class Termination:
 
     def values(self, dx: np.ndarray) -> tuple[float, float]:
         """(epsilon of (12) under the configured rule, max over the free blocks) of the step dx."""
-        per_block = self.block_maxima(dx)[self.free_mask]
-        delta_max = float(per_block.max())
-        return (delta_max if self._max_rule else float(per_block.min())), delta_max
+        maxima = self.block_maxima(dx).tolist()  # a handful of blocks: Python floats, max and min are exact
+        per_block = [maxima[i] for i in self._free_blocks]
+        nan = next((v for v in per_block if math.isnan(v)), None)
+        if nan is not None:  # numpy's max and min propagate a NaN
+            return nan, nan
+        delta_max = max(per_block)
+        return (delta_max if self._max_rule else min(per_block)), delta_max
 
 
 @dataclass

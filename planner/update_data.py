@@ -83,7 +83,7 @@ class UpdateDataBuilder:
         """(M, 2) footholds of the references (7)-(8): current support (origin), the planned steps, then the
         nominal continuation when the horizon spans more steps than the decision vector has."""
         nf = self.layout.num_future_steps
-        n_needed = int(sched.step_offset.max()) + 2
+        n_needed = sched.step_durations.size + 1  # max(step_offset) + 2
         footholds = np.zeros((max(n_needed, nf + 1), 2))
         footholds[1 : nf + 1] = steps[:, :2]
         if footholds.shape[0] > nf + 1:

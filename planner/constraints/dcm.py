@@ -6,8 +6,9 @@ import math
 
 import numpy as np
 
-from ..config import NmpcLimits
-from ..problem import UpdateData
+from ..config import NmpcConfig, NmpcLimits
+from ..prediction import PredictionMatrices
+from ..problem import DecisionLayout, UpdateData
 from .base import ConstraintFamily, Rows
 
 __all__ = ["DcmOffsetConstraint", "dcm_offset_bounds"]
@@ -42,6 +43,11 @@ class DcmOffsetConstraint(ConstraintFamily):
 
     constant_matrix = False
 
+    def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
+        super().__init__(layout, prediction, config)
+        #: bounds of inactive rows (the step end beyond the horizon), copied for each update
+        self._unbounded = np.array([[-np.inf, -np.inf], [np.inf, np.inf]])
+
     @property
     def num_rows(self) -> int:
         return 2
@@ -49,8 +55,7 @@ class DcmOffsetConstraint(ConstraintFamily):
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
         lay = self.layout
         c = self._zeros()
-        lower = np.full(2, -np.inf)
-        upper = np.full(2, np.inf)
+        lower, upper = self._unbounded.copy()
         if data.schedule.step_end_in_horizon:
             state_row, input_row = self.prediction.dcm_rows_at(data.schedule.time_remaining, data.omega0)
             for axis in (0, 1):  # x, y

@@ -65,6 +65,14 @@ class FootstepRateConstraint(ConstraintFamily):
         self._c[0, layout.step(0).start] = 1.0
         self._c[1, layout.step(1).start] = 1.0
         self._c.setflags(write=False)
+        lim = config.limits
+        dt = prediction.dt
+        #: (2,) lower and upper change of the next footstep (x, y) over one update [m]
+        self._min_change = dt * np.array([lim.step_rate_x[0], lim.step_rate_y[0]])
+        self._max_change = dt * np.array([lim.step_rate_x[1], lim.step_rate_y[1]])
+        self._inactive = (np.full(2, -np.inf), np.full(2, np.inf))
+        for bound in self._inactive:
+            bound.setflags(write=False)
 
     @property
     def num_rows(self) -> int:
@@ -72,12 +80,8 @@ class FootstepRateConstraint(ConstraintFamily):
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
         if data.prev_next_step is None or not self.config.strategies.step:
-            return self._c, np.full(2, -np.inf), np.full(2, np.inf)
-        lim = self.config.limits
-        dt = self.prediction.dt
-        lower = data.prev_next_step + dt * np.array([lim.step_rate_x[0], lim.step_rate_y[0]])
-        upper = data.prev_next_step + dt * np.array([lim.step_rate_x[1], lim.step_rate_y[1]])
-        return self._c, lower, upper
+            return (self._c,) + self._inactive
+        return self._c, data.prev_next_step + self._min_change, data.prev_next_step + self._max_change
 
 
 class ComHeightBandConstraint(ConstraintFamily):
