@@ -102,3 +102,15 @@ def test_negative_or_nan_sole_weights_are_refused(position_weight: float, orient
 def test_nan_task_weight_is_refused() -> None:
     with pytest.raises(InvalidTaskParameter, match="weight must be >= 0, got nan"):
         CoMTask(np.nan, GAINS)
+
+
+def test_row_scales_follow_a_changed_weight() -> None:
+    """The cached per-row sqrt(weight) is made again when the public ``weight`` is changed after construction, and
+    kept (the same array, which the stack then does not rewrite) while it is not."""
+    task = CoMTask(0.3, GAINS)
+    first = task.row_scales()
+    assert task.row_scales() is first
+    task.weight = 2.0
+    np.testing.assert_array_equal(task.row_scales(), np.full(task.dim, np.sqrt(2.0)))
+    task.weight = 0.3
+    np.testing.assert_array_equal(task.row_scales(), np.full(task.dim, np.sqrt(0.3)))
