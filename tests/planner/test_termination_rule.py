@@ -12,8 +12,9 @@ import pytest
 from planner import GaitSchedule, Nmpc, NmpcConfig
 
 
-@pytest.mark.parametrize("rule, expected", [("max_block", 5.0), ("min_block", 0.2)])
+@pytest.mark.parametrize("rule, expected", [("max_block", 5.0), ("min_block", 0.2), ("fixed_count", 0.2)])
 def test_termination_rule_read_from_a_config_file(rule: str, expected: float) -> None:
+    """The value of (12) under each rule; 'fixed_count' reports the paper's (min over the blocks)."""
     read = tomllib.loads(f'sqp_termination = "{rule}"')["sqp_termination"]
     nmpc = Nmpc(NmpcConfig.finite_feet(sqp_termination=read), GaitSchedule())
     lay = nmpc.layout
