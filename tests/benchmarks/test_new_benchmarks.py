@@ -1,11 +1,14 @@
-"""The hip-bound and G1-tick benchmarks run and report what they say (figures against their sources)."""
+"""The benchmarks run and report what they say: the hip bound and the G1 tick against their sources, the revision
+comparisons (wall time, instructions, the same results tick for tick) with their options."""
 
 from __future__ import annotations
 
 import importlib.util
 import json
+import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from controller.config import WBC_QP_BACKENDS
@@ -153,3 +156,30 @@ def test_controller_instructions_replays_the_controller_under_callgrind(tmp_path
     for group in ("python interpreter", "numpy", "pinocchio", "daqp"):
         assert counted["by_group"][group] > 1e4
     assert counted["total"] == pytest.approx(sum(counted["by_group"].values()))
+
+
+def test_same_results_finds_the_first_differing_tick_and_field() -> None:
+    compare = _load("same_results").compare
+    base = {"verdict": np.array("recovered"), "torque": np.zeros((5, 2)), "v_dot": np.full((5, 3), np.nan)}
+    assert compare(base, {name: value.copy() for name, value in base.items()})["identical"]  # NaN equals NaN
+    new = {name: value.copy() for name, value in base.items()}
+    new["torque"][3, 1] = 1e-15
+    new["v_dot"][4, 0] = 2.0
+    found = compare(base, new)
+    assert not found["identical"] and found["first_difference"] == {"tick": 3, "field": "torque"}
+    shorter = {name: value[:4] for name, value in base.items() if name != "verdict"} | {"verdict": np.array("fell")}
+    found = compare(base, shorter)
+    assert not found["identical"] and found["ticks"] == [5, 4] and found["new_verdict"] == "fell"
+
+
+def test_same_results_compares_a_run_of_this_tree_with_a_revision(tmp_path) -> None:
+    bench = _load("same_results")
+    out = bench.main(["--baseline", "HEAD", "--cases", "stand", "--json", str(tmp_path / "same.json")])
+    stand = out["cases"]["stand"]
+    assert stand["ticks"] == [300, 300] and stand["base_verdict"] == stand["new_verdict"] == "recovered"
+    clean = subprocess.run(["git", "-C", str(BENCHMARKS.parent), "diff", "--quiet", "HEAD"]).returncode == 0
+    if clean:  # as in CI: this tree is HEAD, so every tick is the same (with local edits it may not be)
+        assert stand["identical"], stand
+    assert json.loads((tmp_path / "same.json").read_text())["cases"]["stand"] == stand
+    with pytest.raises(SystemExit, match="--cases 'walk-on-the-moon'"):
+        bench.main(["--cases", "walk-on-the-moon"])
