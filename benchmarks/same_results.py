@@ -27,12 +27,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 CASES: dict[str, tuple[str, dict]] = {
-    "push": ("push", {"duration_s": 3.0}),
-    "point-feet": ("push", {"feet": "point", "duration_s": 3.0}),
+    "push": ("push", {"duration_s": 4.0}),
+    "point-feet": ("push", {"feet": "point", "duration_s": 4.0}),
     "stairs": ("stairs", {"duration_s": 2.0}),
     "stand": ("stand", {"duration_s": 0.3}),
 }
-"""Case name: (scenario, Experiment options). ``push`` runs through its 0.1 s push at 2.4 s."""
+"""Case name: (scenario, Experiment options). ``push`` runs 1.5 s past its 0.1 s push at 2.4 s."""
 DEFAULT_CASES = ("push", "point-feet", "stairs")
 """What a comparison runs unless ``--cases`` says otherwise."""
 
