@@ -20,6 +20,7 @@ decayed and joint-damped, with status :attr:`WbcStatus.FALLBACK` and the reason 
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -93,6 +94,13 @@ class WbcCommand:
     swing_weight_scale: tuple[float, float] = (1.0, 1.0)
     angular_momentum: np.ndarray | None = None
     angular_momentum_axes: tuple[bool, bool, bool] = ALL_AXES
+
+    @functools.cached_property
+    def body_rpy_floats(self) -> tuple[float, ...]:
+        """(roll, pitch, yaw, their rates, their accelerations) as Python floats, read once per command: the
+        body-orientation tasks compare and memoise their targets by them."""
+        return (*np.asarray(self.body_rpy, float).tolist(), *np.asarray(self.body_rpy_rate, float).tolist(),
+                *np.asarray(self.body_rpy_acceleration, float).tolist())
 
 
 @dataclass(frozen=True)

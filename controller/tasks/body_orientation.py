@@ -139,11 +139,11 @@ class BodyOrientationTask(Task):
             self.set_target(*_memoised_rpy_reference(key))
 
     def apply_command(self, cmd: WbcCommand) -> None:
+        key = cmd.body_rpy_floats  # type: ignore[assignment]
         if self.level:
-            self._set_rpy_key((0.0, 0.0, float(cmd.body_rpy[2]), 0.0, 0.0, float(cmd.body_rpy_rate[2]),
-                               0.0, 0.0, float(cmd.body_rpy_acceleration[2])))
+            self._set_rpy_key((0.0, 0.0, key[2], 0.0, 0.0, key[5], 0.0, 0.0, key[8]))
         else:
-            self.set_rpy_target(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration)
+            self._set_rpy_key(key)  # type: ignore[arg-type]
 
     def jacobian(self, robot: RobotModel) -> np.ndarray:
         return robot.frame_angular_jacobian(self.frame_id)
