@@ -85,11 +85,11 @@ def test_jacobians_weighted_in_one_product_equal_the_tasks_own_weighting(robot, 
     weight their rows themselves (every other task so, both paths in one stack), over a swing tick, a weight
     change of a constant-Jacobian task and a double-support tick."""
     tasks = build_tasks(WbcConfig(), robot)
-    assert all(task.jacobian(robot) is not None for task in tasks)
     mixed = [_SelfWeighted(task) if i % 2 else task for i, task in enumerate(tasks)]
     stacks = (TaskStack(tasks, robot.nv), TaskStack(mixed, robot.nv))
     q, v = random_state(5)
     robot.update(q, v, tuple(fid for task in tasks for fid in task.frames))
+    assert all(task.jacobian(robot) is not None for task in tasks)  # after the update that caches the tasks' frames
     swing = replace(stand_command(in_contact=(False, True), loads=(0.0, 1.0)), swing_weight_scale=(3.0, 1.0))
     for tick, cmd in enumerate((swing, swing, stand_command())):
         if tick == 1:
