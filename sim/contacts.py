@@ -127,6 +127,11 @@ class ContactSensor:
         self._sole_site = np.array([model.site(SOLE_SITES[side]).id for side in SIDES])
         starts = [self._sensor_start(model, SOLE_CONTACT_SENSORS[side], SOLE_CONTACT_SENSOR_DIM) for side in SIDES]
         self._sensor_rows = np.concatenate([np.arange(start, start + SOLE_CONTACT_SENSOR_DIM) for start in starts])
+        # the rows as a slice when they follow each other (a cheaper read of the same values)
+        first, last = int(self._sensor_rows[0]), int(self._sensor_rows[-1])
+        contiguous = np.array_equal(self._sensor_rows, np.arange(first, last + 1))
+        self._sensor_index: slice | np.ndarray = slice(first, last + 1) if contiguous else self._sensor_rows
+        self._data: mujoco.MjData | None = None
         # the contact counts: left sole, right sole, the whole robot
         self._count_rows = np.array([*starts, self._sensor_start(model, ROBOT_CONTACT_SENSOR, 1)])
         code, sign = _pair_codes(model)
@@ -141,6 +146,12 @@ class ContactSensor:
                              "sim.scene.load_model (or add_sole_contact_sensors)")
         return int(model.sensor_adr[sensor])
 
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Keep the numpy views of ``data``'s sensor values and site positions (MuJoCo's bindings make a new view
+        object at every attribute access; the views share the data's buffers, valid as long as the data)."""
+        self._data = data
+        self._sensordata, self._site_xpos = data.sensordata, data.site_xpos
+
     def _other_geoms(self, data: mujoco.MjData) -> list[int]:
         """The robot geoms other than the soles touching the environment (one per contact)."""
         others: list[int] = []
@@ -152,8 +163,10 @@ class ContactSensor:
 
     def _wrenches(self, data: mujoco.MjData) -> tuple[list[list[float]], list[int], list[list[float]]]:
         """Per foot: force and moment about the sole site (6 floats, world frame), contact count, sole site."""
-        values = data.sensordata[self._sensor_rows].tolist()
-        sites = data.site_xpos[self._sole_site].tolist()
+        if data is not self._data:
+            self._bind(data)
+        values = self._sensordata[self._sensor_index].tolist()
+        sites = self._site_xpos[self._sole_site].tolist()
         wrench = [[0.0] * 6, [0.0] * 6]  # per foot: force, then moment about the sole site
         counts = [0, 0]
         for side in range(2):
@@ -185,7 +198,9 @@ class ContactSensor:
     def non_foot_contacts(self, data: mujoco.MjData) -> tuple[str, ...]:
         """Names of robot geoms other than the soles touching the environment (for fall detection); the contacts
         are looked at only when the robot's contact sensor counts more than the soles'."""
-        left, right, robot = data.sensordata[self._count_rows].tolist()
+        if data is not self._data:
+            self._bind(data)
+        left, right, robot = self._sensordata[self._count_rows].tolist()
         if robot <= left + right:
             return ()
         return self._names(self._other_geoms(data))

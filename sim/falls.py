@@ -10,6 +10,9 @@ import numpy as np
 
 from controller.robot_description import COMAN
 
+_ZZ = 8
+"""Index of the (z, z) entry in a row-major flattened 3 x 3 rotation matrix (MuJoCo's ``xmat`` rows)."""
+
 
 @dataclass(frozen=True)
 class FallConfig:
@@ -54,19 +57,29 @@ class FallDetector:
         self._pelvis = model.body(config.pelvis_body).id
         self._torso = model.body(config.torso_body).id
         self._soles = [model.site(name).id for name in COMAN.sole_sites]
+        self._data: mujoco.MjData | None = None
+
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Keep the numpy views of ``data``'s arrays the check reads (MuJoCo's bindings make a new view object at
+        every attribute access; the views share the data's buffers, valid as long as the data)."""
+        self._data = data
+        self._site_xpos, self._xpos, self._xmat = data.site_xpos, data.xpos, data.xmat
 
     def check(self, data: mujoco.MjData) -> Fall | None:
         """Return the first fall reason found in ``data`` (pelvis too low, torso tilted), or None. Contacts of
         robot geoms other than the soles are the other kind of fall: see ``ContactSensor.non_foot_contacts``."""
-        sole_height = min(float(data.site_xpos[site][2]) for site in self._soles)
-        pelvis_height = float(data.xpos[self._pelvis][2]) - sole_height
+        if data is not self._data:
+            self._bind(data)
+        site_xpos = self._site_xpos
+        sole_height = min(float(site_xpos[site, 2]) for site in self._soles)
+        pelvis_height = float(self._xpos[self._pelvis, 2]) - sole_height
         if pelvis_height < self.config.min_pelvis_height:
             return Fall(
                 "pelvis_height",
                 f"pelvis {pelvis_height:.3f} m above the lower sole, below {self.config.min_pelvis_height:.3f} m",
             )
-        torso_z = data.xmat[self._torso].reshape(3, 3)[:, 2]
-        tilt = math.acos(float(np.clip(torso_z[2], -1.0, 1.0)))
+        cos_tilt = float(self._xmat[self._torso, _ZZ])  # the world z of the torso's z axis
+        tilt = math.acos(cos_tilt if -1.0 <= cos_tilt <= 1.0 else float(np.clip(cos_tilt, -1.0, 1.0)))
         if tilt > self.config.max_torso_tilt:
             return Fall(
                 "torso_tilt",

@@ -23,7 +23,7 @@ SLIP_CONTACT_SETTLE_S = 0.02
 """Time after a touch-down before the stance sole position is latched for the slip measure [s]."""
 
 
-@dataclass
+@dataclass(slots=True)
 class TickRecord:
     """What one tick measured and commanded (one object, updated in place every tick).
 
@@ -91,31 +91,37 @@ _ROW_MAXIMA = np.maximum.reduce
 
 
 class TorqueObserver:
-    """Largest torque ratio to the limits, and the largest torque step between ticks."""
+    """Largest torque ratio to the limits, and the largest torque step between ticks.
+
+    One (2, n) buffer holds |(tau - 0) / limit| and |(tau - previous tau) * 1| (the same numbers as |tau| / limit
+    and |tau - previous tau|: subtracting zero and multiplying by one are exact, and rounding is symmetric in the
+    sign), so a tick is three elementwise calls and one reduction for both largest values.
+    """
 
     def __init__(self, limits: np.ndarray) -> None:
-        self._inverse_limits = 1.0 / np.asarray(limits, dtype=float)
-        self._previous: np.ndarray | None = None
-        # row 0 |tau| / limit, row 1 |tau - previous tau|: one reduction gives both largest values
-        self._work = np.zeros((2, self._inverse_limits.size))
-        self._ratios, self._steps = self._work
+        inverse_limits = 1.0 / np.asarray(limits, dtype=float)
+        self._work = np.zeros((2, inverse_limits.size))
+        self._offsets = np.zeros((2, inverse_limits.size))  # row 0 zero, row 1 the previous torques
+        self._scales = np.ones((2, inverse_limits.size))  # row 0 the inverse limits, row 1 one
+        self._scales[0] = inverse_limits
+        self._has_previous = False
         self.max_ratio = 0.0
         self.max_step = 0.0
         self.max_step_time = 0.0
 
     def on_tick(self, tick: TickRecord) -> None:
-        torque, ratios, steps = tick.torque, self._ratios, self._steps
-        np.multiply(np.abs(torque, out=ratios), self._inverse_limits, out=ratios)
-        if self._previous is None:
-            self.max_ratio = max(self.max_ratio, float(ratios.max()))
-            self._previous = torque.copy()
-            return
-        np.abs(np.subtract(torque, self._previous, out=steps), out=steps)
-        ratio, step = _ROW_MAXIMA(self._work, 1).tolist()
+        torque, work = tick.torque, self._work
+        np.subtract(torque, self._offsets, out=work)
+        np.multiply(work, self._scales, out=work)
+        np.abs(work, out=work)
+        ratio, step = _ROW_MAXIMA(work, 1).tolist()
         self.max_ratio = max(self.max_ratio, ratio)
+        self._offsets[1] = torque
+        if not self._has_previous:
+            self._has_previous = True
+            return
         if step > self.max_step:
             self.max_step, self.max_step_time = step, tick.time
-        self._previous[:] = torque
 
     def report(self) -> TorqueFigures:
         return TorqueFigures(self.max_ratio, self.max_step, self.max_step_time)

@@ -107,6 +107,9 @@ class PushSchedule:
         self._forces = [push.force for push in self.pushes]
         self.applied_steps = [0] * len(self.pushes)
         self._zero = np.zeros(3)
+        self._timestep = float(model.opt.timestep)  # read once: ``model.opt`` makes a new object at every access
+        self._data: mujoco.MjData | None = None
+        self._xfrc_applied = np.zeros((0, 6))
 
     def _body_id(self, push: Push) -> int:
         body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, push.body)
@@ -139,18 +142,21 @@ class PushSchedule:
         """Sum of the active push forces (N, world) at ``time``."""
         total = np.zeros(3)
         for push, force in zip(self.pushes, self._forces):
-            if push.is_active(time, self.model.opt.timestep):
+            if push.is_active(time, self._timestep):
                 total += force
         return total
 
     def apply(self, data: mujoco.MjData) -> bool:
         """Write the active pushes into ``data.xfrc_applied``; returns whether any push is active."""
+        if data is not self._data:  # keep the view of the data's array (it shares the data's buffer)
+            self._data, self._xfrc_applied = data, data.xfrc_applied
+        xfrc_applied, time, timestep = self._xfrc_applied, data.time, self._timestep
         for body_id in self._managed:
-            data.xfrc_applied[body_id, :] = 0.0
+            xfrc_applied[body_id, :] = 0.0
         any_active = False
         for index, (push, body_id) in enumerate(zip(self.pushes, self._body_ids)):
-            if push.is_active(data.time, self.model.opt.timestep):
-                data.xfrc_applied[body_id, 0:3] += self._forces[index]
+            if push.is_active(time, timestep):
+                xfrc_applied[body_id, 0:3] += self._forces[index]
                 self.applied_steps[index] += 1
                 any_active = True
         return any_active

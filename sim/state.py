@@ -57,12 +57,30 @@ def mujoco_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray,
     qpos = np.asarray(qpos, dtype=float)
     qvel = np.asarray(qvel, dtype=float)
     _check_sizes(qpos, qvel)
-    q = qpos.copy()
-    q[3:6] = qpos[4:7]
-    q[6] = qpos[3]
-    v = qvel.copy()
-    v[0:3] = _rotate_to_base(qpos[3:7].tolist(), qvel[0:3].tolist())
-    return q, v
+    return StateConverter(qpos.size).to_pinocchio(qpos, qvel)
+
+
+class StateConverter:
+    """:func:`mujoco_to_pinocchio` for one robot size without its checks, for the loop's every tick (which has
+    checked the state's finiteness already): the configuration is gathered in one indexing with the quaternion's
+    order swapped, the same numbers as the element-by-element copy.
+
+    Args:
+        nq: size of the MuJoCo configuration (free joint included).
+    """
+
+    def __init__(self, nq: int) -> None:
+        if nq < BASE_NQ:
+            raise ValueError(f"a free-floating configuration has at least {BASE_NQ} entries, got {nq}")
+        # Pinocchio q[i] = MuJoCo qpos[order[i]]: (x, y, z, qx, qy, qz, qw, joints...)
+        self._order = np.array([0, 1, 2, 4, 5, 6, 3, *range(BASE_NQ, nq)], dtype=np.intp)
+
+    def to_pinocchio(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pinocchio (q, v), new arrays, of the float64 MuJoCo (qpos, qvel) of the size given at construction."""
+        q = qpos[self._order]
+        v = qvel.copy()
+        v[0:3] = _rotate_to_base(qpos[3:7].tolist(), qvel[0:3].tolist())
+        return q, v
 
 
 def _rotate_to_base(quat_wxyz: list[float], vector: list[float]) -> list[float]:
