@@ -95,6 +95,12 @@ class MeasuredState:
     angular_momentum: np.ndarray = field(default_factory=lambda: np.zeros(3))
     body_rpy: np.ndarray | None = None
 
+    @property
+    def realising_body_rpy(self) -> np.ndarray:
+        """Roll, pitch, yaw of the body that realises the body-angle reference: ``body_rpy``, or the pelvis's
+        ``base_rpy`` when that is None [rad]."""
+        return self.body_rpy if self.body_rpy is not None else self.base_rpy
+
 
 class ReferenceSource(Protocol):
     """Anything that produces a :class:`ControllerReference` per tick (LIP stepping, NMPC, standing...).

@@ -46,6 +46,7 @@ from controller.qp_workspace import QpResult, QpWorkspace, make_workspace
 from controller.reference import ALL_AXES
 from controller.robot_model import RobotModel
 from controller.tasks import AccelerationRegularisation, ForceRegularisation, TaskStack, build_tasks
+from controller.tasks.body_orientation import RpyKey, rpy_key
 
 
 class WbcStatus(str, Enum):
@@ -96,11 +97,10 @@ class WbcCommand:
     angular_momentum_axes: tuple[bool, bool, bool] = ALL_AXES
 
     @functools.cached_property
-    def body_rpy_floats(self) -> tuple[float, ...]:
-        """(roll, pitch, yaw, their rates, their accelerations) as Python floats, read once per command: the
-        body-orientation tasks compare and memoise their targets by them."""
-        return (*np.asarray(self.body_rpy, float).tolist(), *np.asarray(self.body_rpy_rate, float).tolist(),
-                *np.asarray(self.body_rpy_acceleration, float).tolist())
+    def body_rpy_floats(self) -> RpyKey:
+        """The body-angle targets as the body-orientation tasks' key (:func:`~controller.tasks.body_orientation.rpy_key`), made
+        once per command."""
+        return rpy_key(self.body_rpy, self.body_rpy_rate, self.body_rpy_acceleration)
 
 
 @dataclass(frozen=True)
@@ -204,7 +204,6 @@ class WholeBodyController:
         self.cop = CopSupportConstraint(layout, contact.max_normal_force_factor, contact.min_normal_force)
         self.friction = FrictionPyramid(layout, contact.friction_coefficient, contact.torsional_friction_radius)
         self.wrench_map = ContactWrenchMap(robot, layout, contact.cop_margin)
-        self._wrench_matrix = layout.wrench_matrix()  # foot wrenches = (W f_hat).reshape(2, 4)
         self.qp: QpWorkspace = qp if qp is not None else make_workspace(config.solver)
         self._allocate_qp()
         self.previous_tau = np.zeros(robot.na)
@@ -295,7 +294,7 @@ class WholeBodyController:
         np.minimum(tau, limit, out=tau)
         np.maximum(tau, -limit, out=tau)
         self.previous_tau = tau
-        wrenches = (self._wrench_matrix @ f_hat).reshape(2, 4)  # layout.foot_wrenches without its look-up
+        wrenches = self.layout.foot_wrenches(f_hat)
         return WbcOutput(tau.copy(), WbcStatus.SOLVED, v_dot, wrenches[:, :3].copy(), wrenches, f_hat.copy(), iterations,
                          solve_time, build_time)
 

@@ -202,14 +202,13 @@ class NmpcReference:
     @staticmethod
     def _body_angles(measured: MeasuredState) -> np.ndarray:
         """Measured roll/pitch of the body that realises the planner's body angles (torso or pelvis)."""
-        rpy = measured.body_rpy if measured.body_rpy is not None else measured.base_rpy
-        return np.asarray(rpy[:2], dtype=float)
+        return np.asarray(measured.realising_body_rpy[:2], dtype=float)
 
     def _filter_body_rates(self, t: float, measured: MeasuredState) -> None:
         """Advance the first-order filter of the finite-difference roll/pitch rates to ``t`` [s].
 
         In Python floats, per angle: the same operations as the (2,) arrays they stand for, element by element."""
-        rpy = measured.body_rpy if measured.body_rpy is not None else measured.base_rpy
+        rpy = measured.realising_body_rpy
         roll, pitch = float(rpy[0]), float(rpy[1])
         if self._last_rpy is not None and self._last_time is not None and t > self._last_time:
             step = t - self._last_time

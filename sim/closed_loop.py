@@ -28,11 +28,12 @@ from controller.locomotion import LocomotionController
 from controller.reference import MeasuredState, ReferenceSource
 from controller.robot_model import RobotModel
 from sim.contacts import ContactSensor
+from sim.data_views import DataViews
 from sim.falls import Fall, FallDetector
 from sim.health import HealthMonitor
 from sim.observers import Observer, TickRecord
 from sim.push import PushSchedule
-from sim.state import BASE_NQ, StateConverter, rpy_of
+from sim.state import StateConverter, rpy_of
 
 FALL_CHECK_PERIOD = 10
 """Ticks between two fall checks."""
@@ -146,21 +147,13 @@ class ClosedLoop:
         self._pelvis = controller.wbc.pelvis_id
         self._body = self._pelvis if body_frame is None else body_frame
         self._actuator_to_joint = _actuator_order(model, self.robot)
-        if model.nq < BASE_NQ or model.nv != model.nq - 1:
-            raise ValueError(f"expected a free-floating robot with nv == nq - 1, got nq {model.nq} and nv {model.nv}")
-        self._to_pinocchio = StateConverter(model.nq).to_pinocchio
-        self._bound_data: mujoco.MjData | None = None
+        self._to_pinocchio = StateConverter(model.nq, model.nv).to_pinocchio
+        self._views = DataViews("qpos", "qvel", "ctrl")
         self._tick = 0
         self._previous_tick_s = math.nan
         self.record: TickRecord | None = None
 
     # ------------------------------------------------------------------ one tick
-    def _bind(self, data: mujoco.MjData) -> None:
-        """Keep the numpy views of ``data``'s state and controls (MuJoCo's bindings make a new view object at
-        every attribute access; the views share the data's buffers, valid as long as the data)."""
-        self._bound_data = data
-        self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
-
     def _measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[MeasuredState, np.ndarray, list]:
         robot = self.robot
         normal_forces, cops = self.sensing.contacts.sole_cops(self.data)
@@ -179,13 +172,12 @@ class ClosedLoop:
         """Advance one controller step; a :class:`Termination` when the run must stop."""
         start_tick = time.perf_counter()
         data, health, t = self.data, self.sensing.health, self._tick * self.dt
-        if data is not self._bound_data:
-            self._bind(data)
+        qpos, qvel, ctrl = self._views.of(data)
         data.time = t
         problem = health.check_state(data)
         if problem is not None:
             return Termination(Ending.DIVERGED, t, problem)
-        q, v = self._to_pinocchio(self._qpos, self._qvel)  # sizes checked at construction, finiteness just now
+        q, v = self._to_pinocchio(qpos, qvel)  # sizes checked at construction, finiteness just now
         start = time.perf_counter()
         self.controller.update_model(q, v)
         model_update = time.perf_counter() - start
@@ -198,7 +190,7 @@ class ClosedLoop:
         problem = health.check_torque(output.tau, t)
         if problem is not None:
             return Termination(Ending.DIVERGED, t, problem)
-        output.tau.take(self._actuator_to_joint, out=self._ctrl)  # data.ctrl[:] = tau[actuator_to_joint]
+        output.tau.take(self._actuator_to_joint, out=ctrl)  # data.ctrl[:] = tau[actuator_to_joint]
         self.record = record = TickRecord(self._tick, t, measured, reference, output, output.tau, normal_forces, cops,
                                           self.robot, data, model_update, controller_time, start - start_reference,
                                           self._previous_tick_s)

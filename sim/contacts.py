@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from sim.data_views import DataViews
 from sim.scene import ROBOT_CONTACT_SENSOR, SOLE_CONTACT_SENSOR_DIM, SOLE_CONTACT_SENSORS, SOLE_GEOMS, SOLE_SITES
 
 SIDES = ("left", "right")
@@ -126,12 +127,12 @@ class ContactSensor:
         self.min_normal_force = float(min_normal_force)
         self._sole_site = np.array([model.site(SOLE_SITES[side]).id for side in SIDES])
         starts = [self._sensor_start(model, SOLE_CONTACT_SENSORS[side], SOLE_CONTACT_SENSOR_DIM) for side in SIDES]
-        self._sensor_rows = np.concatenate([np.arange(start, start + SOLE_CONTACT_SENSOR_DIM) for start in starts])
+        rows = np.concatenate([np.arange(start, start + SOLE_CONTACT_SENSOR_DIM) for start in starts])
         # the rows as a slice when they follow each other (a cheaper read of the same values)
-        first, last = int(self._sensor_rows[0]), int(self._sensor_rows[-1])
-        contiguous = np.array_equal(self._sensor_rows, np.arange(first, last + 1))
-        self._sensor_index: slice | np.ndarray = slice(first, last + 1) if contiguous else self._sensor_rows
-        self._data: mujoco.MjData | None = None
+        first, last = int(rows[0]), int(rows[-1])
+        contiguous = np.array_equal(rows, np.arange(first, last + 1))
+        self._sensor_index: slice | np.ndarray = slice(first, last + 1) if contiguous else rows
+        self._views = DataViews("sensordata", "site_xpos")
         # the contact counts: left sole, right sole, the whole robot
         self._count_rows = np.array([*starts, self._sensor_start(model, ROBOT_CONTACT_SENSOR, 1)])
         code, sign = _pair_codes(model)
@@ -146,12 +147,6 @@ class ContactSensor:
                              "sim.scene.load_model (or add_sole_contact_sensors)")
         return int(model.sensor_adr[sensor])
 
-    def _bind(self, data: mujoco.MjData) -> None:
-        """Keep the numpy views of ``data``'s sensor values and site positions (MuJoCo's bindings make a new view
-        object at every attribute access; the views share the data's buffers, valid as long as the data)."""
-        self._data = data
-        self._sensordata, self._site_xpos = data.sensordata, data.site_xpos
-
     def _other_geoms(self, data: mujoco.MjData) -> list[int]:
         """The robot geoms other than the soles touching the environment (one per contact)."""
         others: list[int] = []
@@ -163,10 +158,9 @@ class ContactSensor:
 
     def _wrenches(self, data: mujoco.MjData) -> tuple[list[list[float]], list[int], list[list[float]]]:
         """Per foot: force and moment about the sole site (6 floats, world frame), contact count, sole site."""
-        if data is not self._data:
-            self._bind(data)
-        values = self._sensordata[self._sensor_index].tolist()
-        sites = self._site_xpos[self._sole_site].tolist()
+        sensordata, site_xpos = self._views.of(data)
+        values = sensordata[self._sensor_index].tolist()
+        sites = site_xpos[self._sole_site].tolist()
         wrench = [[0.0] * 6, [0.0] * 6]  # per foot: force, then moment about the sole site
         counts = [0, 0]
         for side in range(2):
@@ -198,9 +192,7 @@ class ContactSensor:
     def non_foot_contacts(self, data: mujoco.MjData) -> tuple[str, ...]:
         """Names of robot geoms other than the soles touching the environment (for fall detection); the contacts
         are looked at only when the robot's contact sensor counts more than the soles'."""
-        if data is not self._data:
-            self._bind(data)
-        left, right, robot = self._sensordata[self._count_rows].tolist()
+        left, right, robot = self._views.of(data)[0][self._count_rows].tolist()
         if robot <= left + right:
             return ()
         return self._names(self._other_geoms(data))

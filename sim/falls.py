@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from controller.robot_description import COMAN
+from sim.data_views import DataViews
 
 _ZZ = 8
 """Index of the (z, z) entry in a row-major flattened 3 x 3 rotation matrix (MuJoCo's ``xmat`` rows)."""
@@ -57,28 +58,20 @@ class FallDetector:
         self._pelvis = model.body(config.pelvis_body).id
         self._torso = model.body(config.torso_body).id
         self._soles = [model.site(name).id for name in COMAN.sole_sites]
-        self._data: mujoco.MjData | None = None
-
-    def _bind(self, data: mujoco.MjData) -> None:
-        """Keep the numpy views of ``data``'s arrays the check reads (MuJoCo's bindings make a new view object at
-        every attribute access; the views share the data's buffers, valid as long as the data)."""
-        self._data = data
-        self._site_xpos, self._xpos, self._xmat = data.site_xpos, data.xpos, data.xmat
+        self._views = DataViews("site_xpos", "xpos", "xmat")
 
     def check(self, data: mujoco.MjData) -> Fall | None:
         """Return the first fall reason found in ``data`` (pelvis too low, torso tilted), or None. Contacts of
         robot geoms other than the soles are the other kind of fall: see ``ContactSensor.non_foot_contacts``."""
-        if data is not self._data:
-            self._bind(data)
-        site_xpos = self._site_xpos
+        site_xpos, xpos, xmat = self._views.of(data)
         sole_height = min(float(site_xpos[site, 2]) for site in self._soles)
-        pelvis_height = float(self._xpos[self._pelvis, 2]) - sole_height
+        pelvis_height = float(xpos[self._pelvis, 2]) - sole_height
         if pelvis_height < self.config.min_pelvis_height:
             return Fall(
                 "pelvis_height",
                 f"pelvis {pelvis_height:.3f} m above the lower sole, below {self.config.min_pelvis_height:.3f} m",
             )
-        cos_tilt = float(self._xmat[self._torso, _ZZ])  # the world z of the torso's z axis
+        cos_tilt = float(xmat[self._torso, _ZZ])  # the world z of the torso's z axis
         tilt = math.acos(cos_tilt if -1.0 <= cos_tilt <= 1.0 else float(np.clip(cos_tilt, -1.0, 1.0)))
         if tilt > self.config.max_torso_tilt:
             return Fall(

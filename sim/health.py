@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from sim.data_views import DataViews
+
 LOGGER = logging.getLogger("sim.mujoco")
 """Where MuJoCo's warnings go."""
 _WATCHED_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -59,21 +61,13 @@ class HealthMonitor:
         self._counts: list[int] = data.warning.number[self._watched].tolist()
         self._base: list[float] = data.qpos[:3].tolist()
         self.messages: list[str] = []
-        self._data: mujoco.MjData | None = None
-        self._bind(data)
-
-    def _bind(self, data: mujoco.MjData) -> None:
-        """Keep the numpy views of ``data``'s arrays the checks read (MuJoCo's bindings make a new view object at
-        every attribute access; the views share the data's buffers, valid as long as the data)."""
-        self._data = data
-        self._qpos, self._qvel, self._warning_number = data.qpos, data.qvel, data.warning.number
+        self._views = DataViews("qpos", "qvel", "warning.number")
 
     def check_state(self, data: mujoco.MjData) -> str | None:
         """A reason when the state is not finite, else None."""
-        if data is not self._data:
-            self._bind(data)
+        qpos, qvel, _ = self._views.of(data)
         # a finite sum is the proof that every entry is finite (np.add.reduce is what ndarray.sum calls)
-        if not (math.isfinite(_SUM(self._qpos)) and math.isfinite(_SUM(self._qvel))):
+        if not (math.isfinite(_SUM(qpos)) and math.isfinite(_SUM(qvel))):
             return f"non-finite MuJoCo state at t = {data.time:.3f} s"
         return None
 
@@ -86,15 +80,14 @@ class HealthMonitor:
 
     def check_step(self, data: mujoco.MjData) -> str | None:
         """After ``mj_step``: a reason when MuJoCo warned (and reset) or the base jumped, else None."""
-        if data is not self._data:
-            self._bind(data)
-        counts = self._warning_number[self._watched].tolist()
+        qpos, _, warning_number = self._views.of(data)
+        counts = warning_number[self._watched].tolist()
         if counts != self._counts:
             index = next(k for k, (now, before) in enumerate(zip(counts, self._counts)) if now != before)
             self._counts = counts
             detail = f": {self.messages[-1]}" if self.messages else ""
             return f"MuJoCo warning {_WATCHED_WARNINGS[index].name} at t = {data.time:.3f} s{detail}"
-        x, y, z = self._qpos[:3].tolist()
+        x, y, z = qpos[:3].tolist()
         x0, y0, z0 = self._base
         jump = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2)
         self._base = [x, y, z]

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from controller.robot_description import COMAN
+from sim.data_views import DataViews
 
 DEFAULT_PUSH_BODY = COMAN.pelvis
 """Body the paper pushes: the pelvis."""
@@ -108,8 +109,7 @@ class PushSchedule:
         self.applied_steps = [0] * len(self.pushes)
         self._zero = np.zeros(3)
         self._timestep = float(model.opt.timestep)  # read once: ``model.opt`` makes a new object at every access
-        self._data: mujoco.MjData | None = None
-        self._xfrc_applied = np.zeros((0, 6))
+        self._views = DataViews("xfrc_applied")
 
     def _body_id(self, push: Push) -> int:
         body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, push.body)
@@ -148,9 +148,7 @@ class PushSchedule:
 
     def apply(self, data: mujoco.MjData) -> bool:
         """Write the active pushes into ``data.xfrc_applied``; returns whether any push is active."""
-        if data is not self._data:  # keep the view of the data's array (it shares the data's buffer)
-            self._data, self._xfrc_applied = data, data.xfrc_applied
-        xfrc_applied, time, timestep = self._xfrc_applied, data.time, self._timestep
+        (xfrc_applied,), time, timestep = self._views.of(data), data.time, self._timestep
         for body_id in self._managed:
             xfrc_applied[body_id, :] = 0.0
         any_active = False

@@ -106,7 +106,7 @@ class SeriesObserver:
         rows["com"].append(measured.com_position.copy())
         rows["com_ref"].append(np.array(ref.com_position, dtype=float))
         rows["base_rpy"].append(measured.base_rpy.copy())
-        rows["body_rpy"].append(np.asarray(measured.body_rpy if measured.body_rpy is not None else measured.base_rpy))
+        rows["body_rpy"].append(np.asarray(measured.realising_body_rpy))
         rows["body_rpy_ref"].append(np.array(ref.body_rpy, dtype=float))
         rows["in_contact"].append([foot.in_contact for foot in ref.feet])
         rows["load"].append([foot.load for foot in ref.feet])

@@ -40,12 +40,16 @@ def quat_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:
     return np.array(_rotation_rows(np.asarray(quat_wxyz, dtype=float).tolist()))
 
 
+def _check_dimensions(nq: int, nv: int, got: str) -> None:
+    """A free-floating state has nv = nq - 1 >= 6 (``got`` names what was given, for the error)."""
+    if nq < BASE_NQ or nv != nq - 1:
+        raise ValueError(f"expected a free-floating state with len(qvel) == len(qpos) - 1 >= 6, got {got}")
+
+
 def _check_sizes(qpos: np.ndarray, qvel: np.ndarray) -> None:
-    if qpos.ndim != 1 or qvel.ndim != 1 or qpos.size < BASE_NQ or qvel.size != qpos.size - 1:
-        raise ValueError(
-            f"expected a free-floating state with len(qvel) == len(qpos) - 1 >= 6, "
-            f"got qpos shape {qpos.shape} and qvel shape {qvel.shape}"
-        )
+    # a vector of another rank counts as no size
+    _check_dimensions(qpos.size if qpos.ndim == 1 else -1, qvel.size if qvel.ndim == 1 else -1,
+                      f"qpos shape {qpos.shape} and qvel shape {qvel.shape}")
     # a finite sum is the cheap proof that every entry is finite; otherwise look entry by entry
     if not (math.isfinite(float(qpos.sum()) + float(qvel.sum()))) and not (
             np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
@@ -57,7 +61,7 @@ def mujoco_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray,
     qpos = np.asarray(qpos, dtype=float)
     qvel = np.asarray(qvel, dtype=float)
     _check_sizes(qpos, qvel)
-    return StateConverter(qpos.size).to_pinocchio(qpos, qvel)
+    return StateConverter(qpos.size, qvel.size).to_pinocchio(qpos, qvel)
 
 
 class StateConverter:
@@ -66,12 +70,11 @@ class StateConverter:
     order swapped, the same numbers as the element-by-element copy.
 
     Args:
-        nq: size of the MuJoCo configuration (free joint included).
+        nq, nv: sizes of the MuJoCo configuration and velocity (free joint included); nv = nq - 1 >= 6.
     """
 
-    def __init__(self, nq: int) -> None:
-        if nq < BASE_NQ:
-            raise ValueError(f"a free-floating configuration has at least {BASE_NQ} entries, got {nq}")
+    def __init__(self, nq: int, nv: int) -> None:
+        _check_dimensions(nq, nv, f"nq {nq} and nv {nv}")
         # Pinocchio q[i] = MuJoCo qpos[order[i]]: (x, y, z, qx, qy, qz, qw, joints...)
         self._order = np.array([0, 1, 2, 4, 5, 6, 3, *range(BASE_NQ, nq)], dtype=np.intp)
 

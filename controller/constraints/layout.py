@@ -14,6 +14,7 @@ or swing foot has its normal-force upper bound set to zero.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,11 +83,16 @@ class ContactLayout:
 
     def foot_wrenches(self, f_hat: np.ndarray) -> np.ndarray:
         """(2, 4) per foot [f_x, f_y, f_z, tau_z] [N, N m] from the normalised variables."""
-        return (_wrench_matrix(self) @ f_hat).reshape(2, 4)
+        return (self._wrenches @ f_hat).reshape(2, 4)
 
     def wrench_matrix(self) -> np.ndarray:
         """The (8, n_f) read-only map of :meth:`foot_wrenches`: the two feet's [f_x, f_y, f_z, tau_z] [N, N m] are
-        ``(wrench_matrix() @ f_hat).reshape(2, 4)`` (one matrix per layout; keep it to skip the look-up)."""
+        ``(wrench_matrix() @ f_hat).reshape(2, 4)`` (one matrix for equal layouts)."""
+        return self._wrenches
+
+    @functools.cached_property
+    def _wrenches(self) -> np.ndarray:
+        """The layout's wrench matrix, looked up once (the controller reads it every tick)."""
         return _wrench_matrix(self)
 
 

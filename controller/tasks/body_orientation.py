@@ -38,12 +38,14 @@ def rpy_reference(
         a_p = Rz e_y and the roll axis a_r = Rz Ry e_x, and omega_dot its time derivative (da_p/dt = w_yaw x a_p,
         da_r/dt = (w_yaw + w_pitch) x a_r), see :func:`rpy_reference_of`.
     """
-    return rpy_reference_of((*_floats(rpy), *_floats(rpy_rate), *_floats(rpy_acc)))
+    return rpy_reference_of(rpy_key(rpy, rpy_rate, rpy_acc))
 
 
-def _floats(values: np.ndarray) -> list[float]:
-    """The three entries of ``values`` as Python floats."""
-    return np.asarray(values, float).tolist()
+def rpy_key(rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray) -> RpyKey:
+    """(roll, pitch, yaw, their rates, their accelerations) as Python floats: the input of
+    :func:`rpy_reference_of` and the key of its memo."""
+    return (*np.asarray(rpy, float).tolist(), *np.asarray(rpy_rate, float).tolist(),
+            *np.asarray(rpy_acc, float).tolist())
 
 
 def rpy_reference_of(key: RpyKey) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -130,7 +132,7 @@ class BodyOrientationTask(Task):
 
     def set_rpy_target(self, rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray) -> None:
         """Desired (roll, pitch, yaw) [rad] with rates [rad/s] and accelerations [rad/s^2]."""
-        self._set_rpy_key((*_floats(rpy), *_floats(rpy_rate), *_floats(rpy_acc)))
+        self._set_rpy_key(rpy_key(rpy, rpy_rate, rpy_acc))
 
     def _set_rpy_key(self, key: RpyKey) -> None:
         """Target of the body angles, rates and accelerations ``key`` (Python floats: a cheap comparison)."""
@@ -139,11 +141,11 @@ class BodyOrientationTask(Task):
             self.set_target(*_memoised_rpy_reference(key))
 
     def apply_command(self, cmd: WbcCommand) -> None:
-        key = cmd.body_rpy_floats  # type: ignore[assignment]
+        key = cmd.body_rpy_floats
         if self.level:
             self._set_rpy_key((0.0, 0.0, key[2], 0.0, 0.0, key[5], 0.0, 0.0, key[8]))
         else:
-            self._set_rpy_key(key)  # type: ignore[arg-type]
+            self._set_rpy_key(key)
 
     def jacobian(self, robot: RobotModel) -> np.ndarray:
         return robot.frame_angular_jacobian(self.frame_id)

@@ -35,7 +35,7 @@ def _elementwise_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.nd
 
 def test_state_converter_equals_the_elementwise_conversion():
     rng = np.random.default_rng(3)
-    converter = StateConverter(30)
+    converter = StateConverter(30, 29)
     for _ in range(200):
         qpos, qvel = rng.normal(size=30), rng.normal(size=29)
         q, v = converter.to_pinocchio(qpos, qvel)
@@ -110,3 +110,18 @@ def test_cached_views_follow_the_data():
                                           sensor.measure(data).right.normal_force]
     second.qvel[3] = math.nan
     assert monitor.check_state(first) is None and "non-finite" in monitor.check_state(second)
+
+
+def test_data_views_are_the_datas_arrays_and_follow_another_data():
+    from sim.data_views import DataViews
+
+    model = load_model("flat", "finite")
+    first, second = mujoco.MjData(model), mujoco.MjData(model)
+    views = DataViews("qpos", "warning.number")
+    qpos, warnings = views.of(first)
+    assert views.of(first)[0] is qpos  # kept for the same data
+    qpos[0] = 1.25
+    assert first.qpos[0] == 1.25 and np.shares_memory(warnings, first.warning.number)
+    assert views.of(second)[0][0] == second.qpos[0] != 1.25  # made again for another data
+    (xfrc,) = DataViews("xfrc_applied").of(first)
+    assert np.shares_memory(xfrc, first.xfrc_applied)
