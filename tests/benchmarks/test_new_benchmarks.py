@@ -183,3 +183,5 @@ def test_same_results_compares_a_run_of_this_tree_with_a_revision(tmp_path) -> N
     assert json.loads((tmp_path / "same.json").read_text())["cases"]["stand"] == stand
     with pytest.raises(SystemExit, match="--cases 'walk-on-the-moon'"):
         bench.main(["--cases", "walk-on-the-moon"])
+    with pytest.raises(SystemExit, match="--baseline 'no-such-revision' is not a commit"):
+        bench.main(["--baseline", "no-such-revision", "--cases", "stand"])
