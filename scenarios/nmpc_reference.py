@@ -49,7 +49,7 @@ class NmpcLoopConfig:
         update_period: time between NMPC updates (s); the paper's 10 Hz. Must be a multiple of the tick.
         blend_time: duration (s) over which the jump between the previous reference and a new plan is faded out.
         rate_filter_time_constant: first-order filter (s) on the finite-difference rates of the measured body angles.
-        solver: QP solver of the SQP (``proxqp`` or ``quadprog``).
+        solver: QP solver of the SQP (``quadprog``, ``proxqp`` or ``daqp``; docs/tuning.md).
         body_angle_feedback: feed the measured roll/pitch of the body that realises the body angles (and their
             rates) to the NMPC (True: what the closed loop runs where the hip holds a push alone,
             ``scenarios.config.HipAlone``), or the body angles of the current reference (False, what it runs
