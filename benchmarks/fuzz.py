@@ -65,7 +65,8 @@ def _push_options(rng: np.random.Generator, duration: float, has_push: bool) -> 
 
 
 def _config(rng: np.random.Generator) -> str | None:
-    """A random TOML file: gait values, weights, strategies, and now and then an unknown or mistyped key."""
+    """A random TOML file: gait values, weights, strategies, the NMPC's solver, and now and then an unknown or
+    mistyped key."""
     if rng.random() < 0.7:
         return None
     lines = ["[gait]", f"step_period_s = {float(rng.choice([0.05, 0.3, 0.5, 0.6, 0.8, 0.8, 1.0, 2.5])):g}"]
@@ -76,6 +77,8 @@ def _config(rng: np.random.Generator) -> str | None:
     if rng.random() < 0.3:
         lines += ["[strategies]", f"hip = {'true' if rng.random() < 0.5 else 'false'}",
                   f"height = {'true' if rng.random() < 0.5 else 'false'}"]
+    if rng.random() < 0.1:
+        lines += ["[solvers]", f'nmpc = "{rng.choice(["quadprog", "proxqp", "daqp", "osqp"])}"']
     if rng.random() < 0.1:
         lines += ["[terrain]", 'kind = "stairs"']  # not a key of the schema: refused
     if rng.random() < 0.05:
@@ -98,6 +101,10 @@ def draw(rng: np.random.Generator, max_duration: float) -> Case:
                                                       "ankle,step", "hip,height", "", "ankle,teleport"]))]
         if rng.random() < 0.2:
             args += ["--feet", str(rng.choice(["finite", "point"]))]
+        if rng.random() < 0.1:
+            args += ["--nmpc-solver", str(rng.choice(["quadprog", "proxqp", "daqp", "cvxopt"]))]
+    if rng.random() < 0.1:
+        args += ["--wbc-solver", str(rng.choice(["daqp", "proxqp", "osqp"]))]
     return Case(tuple(args), _config(rng))
 
 

@@ -28,6 +28,10 @@ names; the command line overrides the file)::
     [weights]
     preset = "finite-feet-dynamic"  # a planner.WEIGHT_PRESETS name
 
+    [solvers]                    # the QP back-ends; one not set keeps the closed loop's
+    nmpc = "quadprog"            # "quadprog" | "proxqp" | "daqp" (the NMPC's SQP; NMPC only)
+    whole_body = "daqp"          # "daqp" | "proxqp"
+
 Example files: ``configs/*.toml``. Unknown keys or sections and values of the wrong type or out of range raise a
 :class:`~scenarios.errors.ConfigError` naming the key and what it must be.
 """
@@ -40,7 +44,9 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from controller.config import WBC_QP_BACKENDS
 from planner import WEIGHT_PRESETS, Strategies
+from planner.config import QP_SOLVER_NAMES
 from scenarios.errors import ConfigError
 from scenarios.toml_file import load_toml
 from scenarios.experiment import PLANNERS
@@ -176,11 +182,25 @@ class WeightsSection:
     preset: str | None = _spec(str, choices=WEIGHT_PRESET_NAMES)
 
 
+@dataclass(frozen=True)
+class SolversSection:
+    """[solvers]: the QP back-ends (one not set keeps the closed loop's).
+
+    Attributes:
+        nmpc: the QP back-end of the NMPC's SQP ("quadprog", "proxqp" or "daqp"); only with the NMPC.
+        whole_body: the whole-body QP's back-end ("daqp" or "proxqp").
+    """
+
+    nmpc: str | None = _spec(str, choices=QP_SOLVER_NAMES)
+    whole_body: str | None = _spec(str, choices=WBC_QP_BACKENDS)
+
+
 _SECTIONS: dict[str, type] = {
     "gait": GaitSection,
     "push": PushSection,
     "strategies": StrategiesSection,
     "weights": WeightsSection,
+    "solvers": SolversSection,
 }
 
 
@@ -194,7 +214,7 @@ class ScenarioConfig:
         seed: random seed.
         feet: "finite" or "point".
         planner: reference generator name.
-        gait, push, strategies, weights: the sections.
+        gait, push, strategies, weights, solvers: the sections.
     """
 
     scenario: str | None = _spec(str, choices=tuple(SCENARIOS))
@@ -206,6 +226,7 @@ class ScenarioConfig:
     push: PushSection = field(default_factory=PushSection)
     strategies: StrategiesSection = field(default_factory=StrategiesSection)
     weights: WeightsSection = field(default_factory=WeightsSection)
+    solvers: SolversSection = field(default_factory=SolversSection)
 
     def to_dict(self) -> dict[str, Any]:
         """Only the keys set: ``{"scenario": ..., "gait": {"step_period_s": ...}, ...}`` (empty sections omitted)."""

@@ -12,7 +12,9 @@ import math
 from pathlib import Path
 from typing import NoReturn
 
+from controller.config import WBC_QP_BACKENDS
 from planner import STRATEGY_NAMES, Strategies
+from planner.config import QP_SOLVER_NAMES
 from scenarios.experiment import PLANNERS
 from scenarios.max_push import MAX_PUSH_SCENARIOS
 from scenarios.registry import DEFAULT_SCENARIO, PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S, SCENARIOS, Scenario
@@ -147,6 +149,15 @@ def _nmpc(parser: argparse.ArgumentParser, feet_default: str, strategies_default
                              f"(default {strategies_default}; without timing, the paper's fixed step timing)")
 
 
+def _solvers(parser: argparse.ArgumentParser, nmpc: bool) -> None:
+    group = parser.add_argument_group("QP solvers (default: the closed loop's, docs/tuning.md)")
+    if nmpc:
+        group.add_argument("--nmpc-solver", choices=QP_SOLVER_NAMES, default=None,
+                           help="the QP back-end of the NMPC's SQP (default quadprog; NMPC only)")
+    group.add_argument("--wbc-solver", choices=WBC_QP_BACKENDS, default=None,
+                       help="the whole-body QP's back-end (default daqp)")
+
+
 def push_text(spec: Scenario) -> str:
     push = spec.push
     if push is None:
@@ -174,6 +185,7 @@ def _scenario_parser(sub, spec: Scenario) -> None:
               stepping=isinstance(spec, SteppingScenario))
         if isinstance(spec, SteppingScenario):
             _nmpc(parser, spec.feet, spec.strategies.label)
+        _solvers(parser, nmpc=isinstance(spec, SteppingScenario))
         _outputs(parser)
     else:
         parser.add_argument("--duration", type=positive_time, metavar="S",
@@ -200,6 +212,7 @@ def _max_push_parser(sub) -> None:
                         help="the stepping scenario pushed (default push, or point-feet with --feet point)")
     parser.add_argument("--seed", type=int, metavar="N", help="seed of the initial perturbation (default 0)")
     parser.add_argument("--processes", type=positive_int, metavar="N", help="worker processes (default 2, the cores)")
+    _solvers(parser, nmpc=True)
     _outputs(parser, recording=False)
 
 

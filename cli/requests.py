@@ -114,6 +114,10 @@ def closed_loop_experiment(args: argparse.Namespace, spec: Scenario, config: Sce
         weights_preset=config.weights.preset,
         push_phase=phase,
         push_delta_v_mps=dv,
+        nmpc_solver=_value(_pick(getattr(args, "nmpc_solver", None), "--nmpc-solver", config.solvers.nmpc,
+                                 "[solvers] nmpc")),  # type: ignore[arg-type]
+        wbc_solver=_value(_pick(getattr(args, "wbc_solver", None), "--wbc-solver", config.solvers.whole_body,
+                                "[solvers] whole_body")),  # type: ignore[arg-type]
     )
 
 
@@ -123,13 +127,15 @@ def max_push_queries(args: argparse.Namespace) -> list[MaxPushQuery]:
     planner = args.planner or "nmpc"
     if planner == "lip" and args.strategies is not None:
         raise ConfigError("--strategies applies to the NMPC only, not to --planner lip")
+    if planner == "lip" and args.nmpc_solver is not None:
+        raise ConfigError("--nmpc-solver applies to the NMPC only, not to --planner lip")
     return [
         MaxPushQuery(
             direction_deg=direction, strategies=args.strategies, feet=feet, planner=planner,
             push_time_s=PUSH_TEST_TIME_S if args.push_time is None else args.push_time,
             push_duration_s=PUSH_TEST_DURATION_S if args.push_duration is None else args.push_duration,
             scenario=args.scenario or ("point-feet" if feet == "point" else "push"), seed=args.seed or 0,
-            push_phase=args.push_phase,
+            push_phase=args.push_phase, nmpc_solver=args.nmpc_solver, wbc_solver=args.wbc_solver,
         )
         for direction in (args.push_direction or [0.0])
     ]

@@ -44,7 +44,7 @@ def _push_row(result: RunResult) -> str:
 
 def _solver_rows(result: RunResult) -> list[tuple[str, str]]:
     loop = result.loop
-    rows = [("whole-body QP", f"{loop.timing.wbc_step_ms.median:.3f} ms median per tick, "
+    rows = [("whole-body QP", f"{loop.wbc_qp_backend}, {loop.timing.wbc_step_ms.median:.3f} ms median per tick, "
                               f"{loop.timing.wbc_step_ms.p99:.3f} ms p99")]
     failures = loop.solver.qp_failures
     if failures:
@@ -56,7 +56,7 @@ def _solver_rows(result: RunResult) -> list[tuple[str, str]]:
         rows.append(("QP fallbacks", "0"))
     nmpc = result.nmpc
     if nmpc is not None and nmpc.updates:
-        rows.append(("NMPC", f"{nmpc.updates} updates, {nmpc.solve_ms_median:.2f} ms median, "
+        rows.append(("NMPC", f"{nmpc.qp_solver}, {nmpc.updates} updates, {nmpc.solve_ms_median:.2f} ms median, "
                              f"{nmpc.solve_ms_p99:.2f} ms p99, max CoP slack {nmpc.max_cop_slack_m * 1e3:.3g} mm"))
         capped = sum(n for label, n in nmpc.statuses.items() if label.startswith("max_iterations"))
         failed = sum(n for label, n in nmpc.statuses.items() if label.startswith("qp_failed"))
@@ -92,6 +92,10 @@ def _max_push_line(result: MaxPushResult) -> str:
     who = f"{q.strategies_label} ({q.planner}" if q.strategies_label else f"({q.planner}"
     phase = f" (phase {q.push_phase:g})" if q.push_phase is not None else ""
     when = f"{q.push_duration_s:g} s from {q.push_start_s():g} s{phase}, {q.scenario}"
+    if q.nmpc_solver is not None or q.wbc_solver is not None:
+        names = q.solver_names()
+        when += (f", QP solvers {names['nmpc']} (NMPC) / " if names["nmpc"] else ", QP solver ") + \
+            f"{names['whole_body']} (whole body)"
     return (f"  direction {q.direction_deg:g} deg, {who}, {q.feet} feet), {when}: max push {result.max_push_N:g} N"
             f"{dv_text}   [{tried}]")
 

@@ -11,8 +11,9 @@ import math
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
-from controller.config import TaskWeights, WbcConfig
+from controller.config import WBC_QP_BACKENDS, TaskWeights, WbcConfig
 from planner import DYNAMIC_FINITE_FEET, DYNAMIC_POINT_FEET, NmpcConfig, NmpcLimits, Strategies
+from planner.config import QP_SOLVER_NAMES
 from scenarios.errors import ConfigError
 from scenarios.flywheel import FlywheelDerivation, upper_body_flywheel
 from scenarios.nmpc_reference import NmpcLoopConfig
@@ -201,6 +202,25 @@ class ClosedLoopConfig:
             return replace(config, bridge=replace(config.bridge, momentum_only_with_slack=True))
         weights = replace(config.wbc.weights, angular_momentum_tracking=0.0)
         return replace(config, wbc=replace(config.wbc, weights=weights))
+
+    def with_solvers(self, nmpc: str | None = None, whole_body: str | None = None) -> "ClosedLoopConfig":
+        """A copy whose NMPC solves its QPs with ``nmpc`` (``NmpcLoopConfig.solver``) and whose whole-body QP is
+        solved by ``whole_body`` (``SolverConfig.backend``); None keeps the back-end of this configuration.
+
+        Raises:
+            ConfigError: an unknown back-end, named.
+        """
+        config = self
+        if nmpc is not None:
+            if nmpc not in QP_SOLVER_NAMES:
+                raise ConfigError(f"unknown NMPC QP solver {nmpc!r}; choose one of {', '.join(QP_SOLVER_NAMES)}")
+            config = replace(config, bridge=replace(config.bridge, solver=nmpc))
+        if whole_body is not None:
+            if whole_body not in WBC_QP_BACKENDS:
+                raise ConfigError(f"unknown whole-body QP solver {whole_body!r}; choose one of "
+                                  f"{', '.join(WBC_QP_BACKENDS)}")
+            config = replace(config, wbc=replace(config.wbc, solver=replace(config.wbc.solver, backend=whole_body)))
+        return config
 
     def with_weights(self, preset: str) -> "ClosedLoopConfig":
         """A copy whose NMPC uses the named weights (``planner.WEIGHT_PRESETS``)."""

@@ -49,6 +49,10 @@ class Experiment:
             (2.4 s), instead of at its own time (:mod:`scenarios.phase`; stepping scenarios).
         push_delta_v_mps: give the push the force that changes the robot's velocity by this much over its
             duration, m dv / T, instead of its own force [m/s].
+        nmpc_solver: the QP back-end of the NMPC's SQP (``planner.config.QP_SOLVER_NAMES``; None: the closed
+            loop's, quadprog); only with the NMPC.
+        wbc_solver: the whole-body QP's back-end (``controller.config.WBC_QP_BACKENDS``; None: the closed loop's,
+            DAQP).
     """
 
     scenario: str
@@ -64,6 +68,8 @@ class Experiment:
     record_series: bool = True
     push_phase: float | None = None
     push_delta_v_mps: float | None = None
+    nmpc_solver: str | None = None
+    wbc_solver: str | None = None
 
 
 @dataclass(frozen=True)
@@ -157,7 +163,10 @@ def _stepping(experiment: Experiment, spec: SteppingScenario, feet: str, weight_
         raise ConfigError(f"the LIP baseline has no terrain model; scenario {spec.name!r} needs --planner nmpc")
     if planner == "lip" and (experiment.strategies is not None or experiment.weights_preset is not None):
         raise ConfigError("--strategies and [weights] apply to the NMPC only, not to --planner lip")
-    config = _closed_loop_config(spec, feet, experiment.weights_preset)
+    if planner == "lip" and experiment.nmpc_solver is not None:
+        raise ConfigError("--nmpc-solver ([solvers] nmpc) applies to the NMPC only, not to --planner lip")
+    config = _closed_loop_config(spec, feet, experiment.weights_preset).with_solvers(experiment.nmpc_solver,
+                                                                                       experiment.wbc_solver)
     overrides = {"feet": feet, "step_period": experiment.step_period_s, "step_length": experiment.step_length_m}
     spec = replace(spec, **{key: value for key, value in overrides.items() if value is not None})
     _check_gait(spec, config)
@@ -176,7 +185,7 @@ def _standing(experiment: Experiment, spec: StandingScenario, feet: str, weight_
               mass_kg: float | None) -> ResolvedExperiment:
     given = {"--planner": experiment.planner, "--strategies": experiment.strategies,
              "step period": experiment.step_period_s, "step length": experiment.step_length_m,
-             "[weights]": experiment.weights_preset}
+             "[weights]": experiment.weights_preset, "--nmpc-solver ([solvers] nmpc)": experiment.nmpc_solver}
     for option, value in given.items():
         if value is not None:
             raise ConfigError(f"{option} does not apply to {spec.name!r}: it runs the whole-body QP alone")
@@ -185,7 +194,7 @@ def _standing(experiment: Experiment, spec: StandingScenario, feet: str, weight_
     push, duration = _resolve_push(_requested_push(experiment, spec, mass_kg, None), spec, experiment.duration_s,
                                    weight_N, ClosedLoopConfig().recovery.time_after_push_s)
     return ResolvedExperiment(experiment, spec, "standing", feet, None, duration, push,
-                              ClosedLoopConfig().for_strategies(None))
+                              ClosedLoopConfig().with_solvers(whole_body=experiment.wbc_solver).for_strategies(None))
 
 
 def resolve(experiment: Experiment, weight_N: float, mass_kg: float | None = None) -> ResolvedExperiment:

@@ -45,6 +45,8 @@ class MaxPushQuery:
         seed: seed of the initial perturbation.
         push_phase: push at this phase of the step in progress at the paper's push time instead of at
             ``push_time_s`` (:mod:`scenarios.phase`).
+        nmpc_solver: the QP back-end of the NMPC's SQP (None: the closed loop's); not with the LIP baseline.
+        wbc_solver: the whole-body QP's back-end (None: the closed loop's).
     """
 
     direction_deg: float = 0.0
@@ -56,6 +58,8 @@ class MaxPushQuery:
     scenario: str = "push"
     seed: int = 0
     push_phase: float | None = None
+    nmpc_solver: str | None = None
+    wbc_solver: str | None = None
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.direction_deg):
@@ -75,7 +79,8 @@ class MaxPushQuery:
         """The run that tries ``force_N`` [N] (no series kept)."""
         strategies = None if self.planner == "lip" else self.strategies
         return Experiment(self.scenario, planner=self.planner, feet=self.feet, strategies=strategies,
-                          push=self.push(force_N), seed=self.seed, record_series=False, push_phase=self.push_phase)
+                          push=self.push(force_N), seed=self.seed, record_series=False, push_phase=self.push_phase,
+                          nmpc_solver=self.nmpc_solver, wbc_solver=self.wbc_solver)
 
     def push_start_s(self) -> float:
         """When the push starts [s]: ``push_time_s``, or the time of ``push_phase`` in the scenario's schedule."""
@@ -86,6 +91,15 @@ class MaxPushQuery:
         resolved = resolve_for_robot(self.experiment(1.0))
         assert resolved.push is not None
         return resolved.push.time_s
+
+    def solver_names(self) -> dict[str, str | None]:
+        """The QP back-ends the trials run, as resolved: ``{"nmpc": ..., "whole_body": ...}`` (``nmpc`` None for
+        the LIP baseline)."""
+        from scenarios.run import resolve_for_robot
+
+        config = resolve_for_robot(self.experiment(1.0)).config
+        return {"nmpc": None if self.planner == "lip" else config.bridge.solver,
+                "whole_body": config.wbc.solver.backend}
 
     @property
     def strategies_label(self) -> str | None:
@@ -149,7 +163,7 @@ class MaxPushResult:
         return {
             "direction_deg": q.direction_deg, "strategies": q.strategies_label, "feet": q.feet, "planner": q.planner,
             "push_time_s": q.push_start_s(), "push_duration_s": q.push_duration_s, "push_phase": q.push_phase,
-            "options": {"scenario": q.scenario, "seed": q.seed},
+            "options": {"scenario": q.scenario, "seed": q.seed}, "solvers": q.solver_names(),
             "max_push_N": self.max_push_N, "max_delta_v_mps": self.max_delta_v_mps,
             "fallen_above_N": self.fallen_above_N,
             "tried": [[force, recovered] for force, recovered in self.tried],

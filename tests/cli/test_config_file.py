@@ -33,6 +33,9 @@ hip = false
 
 [weights]
 preset = "finite-feet"
+
+[solvers]
+whole_body = "proxqp"
 """
 
 
@@ -51,6 +54,8 @@ def test_valid_config_is_loaded(tmp_path):
     assert config.strategies.hip is False and config.strategies.names(Strategies()) == "ankle,step,height"
     assert config.strategies.names(Strategies(timing=True)) == "ankle,step,height,timing"
     assert config.weights.preset == "finite-feet"
+    assert (config.solvers.nmpc, config.solvers.whole_body) == (None, "proxqp")
+    assert config.to_dict()["solvers"] == {"whole_body": "proxqp"}
     assert parse_scenario_config({"strategies": {"hip": False}}).strategies.names(Strategies()) == "ankle,step,height"
 
 
@@ -72,6 +77,9 @@ def test_valid_config_is_loaded(tmp_path):
         ("planner = 'rrt'\n", r"'planner' must be one of"),
         ("scenario = 'moonwalk'\n", r"'scenario' must be one of"),
         ("this is not toml", r"not valid TOML"),
+        ("[solvers]\nnmpc = 'osqp'\n", r"'solvers\.nmpc' must be one of 'proxqp', 'quadprog', 'daqp', got 'osqp'"),
+        ("[solvers]\nwhole_body = 'quadprog'\n", r"'solvers\.whole_body' must be one of 'daqp', 'proxqp'"),
+        ("[solvers]\nwbc = 'daqp'\n", r"unknown config key 'solvers\.wbc'.*nmpc, whole_body"),
     ],
 )
 def test_bad_config_is_rejected_by_name(tmp_path, text, match):

@@ -80,6 +80,12 @@ def test_help_lists_scenarios_and_a_scenarios_help_its_defaults():
         (("push", "--push-dv", "0.5", "--push-force", "10"), "--push-force: not allowed with argument --push-dv"),
         (("max-push", "--push-phase", "1.5"), "--push-phase: must be a fraction of the step in [0, 1)"),
         (("max-push", "--scenario", "stairs"), "--scenario: invalid choice: 'stairs'"),
+        (("push", "--nmpc-solver", "osqp"), "--nmpc-solver: invalid choice: 'osqp'"),
+        (("push", "--wbc-solver", "quadprog"), "--wbc-solver: invalid choice: 'quadprog'"),
+        (("stand", "--nmpc-solver", "proxqp"), "unrecognized arguments: --nmpc-solver"),
+        (("push", "--planner", "lip", "--nmpc-solver", "proxqp"), "--nmpc-solver ([solvers] nmpc) applies to the NMPC only"),
+        (("max-push", "--planner", "lip", "--nmpc-solver", "proxqp"), "--nmpc-solver applies to the NMPC only"),
+        (("max-push", "--wbc-solver", "osqp"), "--wbc-solver: invalid choice: 'osqp'"),
     ],
 )
 def test_bad_input_is_refused_in_one_line_before_the_run(capsys, args, message):
@@ -206,3 +212,33 @@ def test_max_push_phase_and_scenario_reach_every_search():
     assert queries[0].push_start_s() == pytest.approx(2.6)  # phase 0.5 of the step in progress at 2.4 s
     default = max_push_queries(build_parser().parse_args(["max-push"]))[0]
     assert (default.push_phase, default.scenario, default.push_start_s()) == (None, "push", 2.4)
+
+
+def test_the_solver_options_reach_the_run_and_its_json(tmp_path):
+    """--wbc-solver and --nmpc-solver run the back-ends asked for: the JSON and the summary name them; a
+    [solvers] file sets them and the command line overrides it."""
+    result = run_json(tmp_path, "stand", "--wbc-solver", "proxqp", "--duration", "0.3")
+    assert result["wbc_qp_backend"] == "proxqp"
+    assert run_json(tmp_path, "stand", "--duration", "0.3")["wbc_qp_backend"] == "daqp"
+    config = tmp_path / "solvers.toml"
+    config.write_text('[solvers]\nnmpc = "daqp"\nwhole_body = "proxqp"\n')
+    from_file = run_json(tmp_path, "push", "--config", str(config), "--push-force", "0", "--duration", "0.8",
+                         "--nmpc-solver", "proxqp")
+    assert (from_file["nmpc_qp_solver"], from_file["wbc_qp_backend"]) == ("proxqp", "proxqp")
+    out = run_cli("stand", "--wbc-solver", "proxqp", "--duration", "0.3", "--no-output")
+    assert out.returncode == 0 and "whole-body QP  proxqp," in out.stdout
+
+
+def test_max_push_solver_options_reach_every_search():
+    from cli.requests import max_push_queries
+    from cli.options import build_parser
+
+    args = build_parser().parse_args(["max-push", "--push-direction", "0,90", "--nmpc-solver", "daqp",
+                                      "--wbc-solver", "proxqp"])
+    queries = max_push_queries(args)
+    assert [(q.nmpc_solver, q.wbc_solver) for q in queries] == [("daqp", "proxqp")] * 2
+    experiment = queries[1].experiment(50.0)
+    assert (experiment.nmpc_solver, experiment.wbc_solver) == ("daqp", "proxqp")
+    assert queries[0].solver_names() == {"nmpc": "daqp", "whole_body": "proxqp"}
+    default = max_push_queries(build_parser().parse_args(["max-push", "--planner", "lip"]))[0]
+    assert default.solver_names() == {"nmpc": None, "whole_body": "daqp"}

@@ -1,4 +1,5 @@
-"""The printed summaries say what ran: the max-push line names the push's start, phase and scenario."""
+"""The printed summaries say what ran: the max-push line names the push's start, phase and scenario, and the QP solvers
+when they were asked for."""
 
 from __future__ import annotations
 
@@ -20,3 +21,13 @@ def test_the_max_push_line_names_the_push_start_its_phase_and_the_scenario():
     assert "ankle,hip,step,height,timing (nmpc" in phase_line  # the walk's own strategies
     assert "0.1 s from 1.5 s, push" in time_line and "(phase" not in time_line
     assert "max push 59.4 N" in phase_line and text.endswith("wall time 3.0 s")
+
+
+def test_the_max_push_line_names_the_solvers_asked_for():
+    asked = find_max_push(MaxPushQuery(nmpc_solver="proxqp"), _below(60.0))
+    lip = find_max_push(MaxPushQuery(planner="lip", wbc_solver="proxqp"), _below(60.0))
+    default = find_max_push(MaxPushQuery(), _below(60.0))
+    asked_line, lip_line, default_line = max_push_summary([asked, lip, default]).splitlines()[1:4]
+    assert asked_line.split(": max push")[0].endswith(", push, QP solvers proxqp (NMPC) / daqp (whole body)")
+    assert lip_line.split(": max push")[0].endswith(", push, QP solver proxqp (whole body)")
+    assert "QP solver" not in default_line

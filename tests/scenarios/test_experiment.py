@@ -38,6 +38,20 @@ def test_strategies_and_weights_reach_the_nmpc_only():
     assert resolve(Experiment("push", planner="lip"), WEIGHT_N).strategies is None
 
 
+def test_the_solvers_asked_for_reach_the_nmpc_and_the_whole_body_qp():
+    default = resolve(Experiment("push"), WEIGHT_N).config
+    assert (default.bridge.solver, default.wbc.solver.backend) == ("quadprog", "daqp")
+    asked = resolve(Experiment("push", nmpc_solver="proxqp", wbc_solver="proxqp"), WEIGHT_N).config
+    assert (asked.bridge.solver, asked.wbc.solver.backend) == ("proxqp", "proxqp")
+    assert asked.wbc.weights == default.wbc.weights and asked.nmpc == default.nmpc  # nothing else changes
+    lip = resolve(Experiment("push", planner="lip", wbc_solver="proxqp"), WEIGHT_N).config
+    assert lip.wbc.solver.backend == "proxqp"
+    stand = resolve(Experiment("stand", wbc_solver="proxqp"), WEIGHT_N).config
+    assert stand.wbc.solver.backend == "proxqp"
+    stairs = resolve(Experiment("stairs", nmpc_solver="daqp"), WEIGHT_N).config
+    assert stairs.bridge.solver == "daqp" and stairs.wbc.weights.leg_posture == pytest.approx(0.005)
+
+
 @pytest.mark.parametrize("name, timing", [("push", True), ("step-in-place", True), ("walk", True),
                                           ("stairs", False), ("passage", False), ("point-feet", False)])
 def test_without_strategies_a_scenario_runs_its_own(name, timing):
@@ -67,6 +81,11 @@ def test_without_strategies_a_scenario_runs_its_own(name, timing):
         (Experiment("push", feet="hooves"), "unknown feet 'hooves'"),
         (Experiment("push", weights_preset="heavy"), "unknown weights preset 'heavy'"),
         (Experiment("ipf-point-feet"), "IPF simulation"),
+        (Experiment("push", nmpc_solver="cvxopt"), "unknown NMPC QP solver 'cvxopt'"),
+        (Experiment("push", wbc_solver="quadprog"), "unknown whole-body QP solver 'quadprog'"),
+        (Experiment("stand", wbc_solver="osqp"), "unknown whole-body QP solver 'osqp'"),
+        (Experiment("push", planner="lip", nmpc_solver="proxqp"), "--nmpc-solver ([solvers] nmpc) applies to the NMPC only"),
+        (Experiment("sway", nmpc_solver="proxqp"), "--nmpc-solver ([solvers] nmpc) does not apply to 'sway'"),
     ],
 )
 def test_what_cannot_run_as_asked_is_refused_by_name(experiment, message):

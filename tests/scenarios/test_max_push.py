@@ -75,3 +75,15 @@ def test_a_search_at_a_phase_reports_when_its_push_starts():
     document = result.to_json()
     assert document["push_time_s"] == pytest.approx(2.6) and document["push_phase"] == 0.5
     assert MaxPushQuery(push_time_s=1.5).push_start_s() == 1.5
+
+
+def test_a_search_json_names_the_solvers_its_trials_run():
+    def verdict(query: MaxPushQuery, force: float) -> Trial:
+        return Trial(force, Verdict.RECOVERED if force < 50.0 else Verdict.FELL)
+
+    default = find_max_push(MaxPushQuery(), verdict).to_json()
+    assert default["solvers"] == {"nmpc": "quadprog", "whole_body": "daqp"}
+    asked = find_max_push(MaxPushQuery(nmpc_solver="proxqp", wbc_solver="proxqp"), verdict).to_json()
+    assert asked["solvers"] == {"nmpc": "proxqp", "whole_body": "proxqp"}
+    lip = find_max_push(MaxPushQuery(planner="lip", wbc_solver="proxqp"), verdict).to_json()
+    assert lip["solvers"] == {"nmpc": None, "whole_body": "proxqp"}
