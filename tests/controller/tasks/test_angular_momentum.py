@@ -128,7 +128,8 @@ def test_axis_shares_weight_the_rows(robot: RobotModel) -> None:
 
 def test_only_the_commanded_axes_are_tracked(robot: RobotModel) -> None:
     """The command's ``angular_momentum_axes`` drop the rows of the axes not handed over (objective and target),
-    and a later command with all axes brings them back."""
+    a later command with all axes brings them back, and one with fewer axes drops them again (the cached row scales
+    follow the axes both ways)."""
     q, v = _state(robot, 7)
     robot.update(q, v)
     task = CentroidalAngularMomentumTask(2.0, 10.0, (0.5, 1.0, 1.0))
@@ -144,6 +145,10 @@ def test_only_the_commanded_axes_are_tracked(robot: RobotModel) -> None:
     h_all, _ = task.compute_qp_objective(robot)
     roll = robot.centroidal_map[3:4]
     np.testing.assert_allclose(h_all - h, 2.0 * 0.5 * roll.T @ roll, rtol=0, atol=1e-12)
+    task.apply_command(command)
+    h_again, g_again = task.compute_qp_objective(robot)
+    np.testing.assert_array_equal(h_again, h)
+    np.testing.assert_array_equal(g_again, g)
 
 
 def test_factory_builds_the_task_only_with_a_tracking_weight(robot: RobotModel) -> None:
