@@ -380,4 +380,6 @@ class NmpcReference:
 
     def report(self) -> NmpcReport:
         """The updates so far, as figures and a 10 Hz series."""
-        return NmpcReport.of(self.updates, self.nmpc.solver.name)
+        backup = self.nmpc.backup_solver
+        return NmpcReport.of(self.updates, self.nmpc.solver.name, None if backup is None else backup.name,
+                             self.nmpc.backup_solves)

@@ -91,6 +91,9 @@ class NmpcReport:
         max_cop_slack_m: largest CoP slack over the updates [m].
         series: the updates, row by row.
         qp_solver: the QP back-end of the SQP (``NmpcLoopConfig.solver``).
+        backup_qp_solver: the back-end tried once when ``qp_solver`` fails (``QpSettings.backup_solver``; None:
+            none).
+        backup_qp_solves: QPs the backup solved over the run (the step-timing search's candidates included).
     """
 
     updates: int
@@ -102,10 +105,13 @@ class NmpcReport:
     max_cop_slack_m: float
     series: NmpcSeries
     qp_solver: str = ""
+    backup_qp_solver: str | None = None
+    backup_qp_solves: int = 0
 
     @classmethod
-    def of(cls, records: list[NmpcUpdateRecord], qp_solver: str = "") -> "NmpcReport":
-        """Figures and series of the update records."""
+    def of(cls, records: list[NmpcUpdateRecord], qp_solver: str = "", backup_qp_solver: str | None = None,
+           backup_qp_solves: int = 0) -> "NmpcReport":
+        """Figures and series of the update records, and what the solvers named did."""
         series = NmpcSeries(
             t=np.array([r.time for r in records]),
             slacks=np.array([r.slacks for r in records]).reshape(-1, 4),
@@ -138,6 +144,8 @@ class NmpcReport:
             max_cop_slack_m=float(np.abs(series.slacks).max()) if records else 0.0,
             series=series,
             qp_solver=qp_solver,
+            backup_qp_solver=backup_qp_solver,
+            backup_qp_solves=backup_qp_solves,
         )
 
     @property
@@ -147,11 +155,13 @@ class NmpcReport:
 
     def figures_json(self) -> dict:
         """The figures under the JSON names of the run result."""
+        solvers = {"nmpc_qp_solver": self.qp_solver, "nmpc_backup_qp_solver": self.backup_qp_solver,
+                   "nmpc_backup_qp_solves": self.backup_qp_solves}
         if not self.updates:
-            return {"nmpc_updates": 0, "nmpc_qp_solver": self.qp_solver}
+            return {"nmpc_updates": 0, **solvers}
         return {
             "nmpc_updates": self.updates,
-            "nmpc_qp_solver": self.qp_solver,
+            **solvers,
             "nmpc_solve_ms": {"median": self.solve_ms_median, "p99": self.solve_ms_p99},
             "nmpc_iterations": {"median": self.iterations_median, "max": self.iterations_max},
             "nmpc_statuses": dict(self.statuses),

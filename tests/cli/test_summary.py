@@ -31,3 +31,20 @@ def test_the_max_push_line_names_the_solvers_asked_for():
     assert asked_line.split(": max push")[0].endswith(", push, QP solvers proxqp (NMPC) / daqp (whole body)")
     assert lip_line.split(": max push")[0].endswith(", push, QP solver proxqp (whole body)")
     assert "QP solver" not in default_line
+
+
+def test_the_run_summary_names_the_qp_solvers_and_the_backups_work():
+    from types import SimpleNamespace
+
+    from cli.summary import _solver_rows
+    from scenarios.nmpc_report import NmpcReport
+
+    timing = SimpleNamespace(wbc_step_ms=SimpleNamespace(median=0.4, p99=0.9))
+    loop = SimpleNamespace(timing=timing, wbc_qp_backend="proxqp", solver=SimpleNamespace(qp_failures=0))
+    nmpc = NmpcReport.of([], "proxqp", "quadprog", 3)
+    nmpc = NmpcReport(**{**nmpc.__dict__, "updates": 12, "solve_ms_median": 1.5, "solve_ms_p99": 2.5})
+    rows = dict(_solver_rows(SimpleNamespace(loop=loop, nmpc=nmpc)))
+    assert rows["whole-body QP"].startswith("proxqp, 0.400 ms median per tick")
+    assert rows["NMPC"].startswith("proxqp, 12 updates") and rows["NMPC"].endswith(", 3 QPs solved by the backup quadprog")
+    quiet = NmpcReport(**{**nmpc.__dict__, "backup_qp_solves": 0})
+    assert "backup" not in dict(_solver_rows(SimpleNamespace(loop=loop, nmpc=quiet)))["NMPC"]

@@ -158,6 +158,32 @@ def test_the_bridge_solves_with_the_configured_qp_solver_and_reports_it(solver, 
     assert report.qp_solver == solver and report.figures_json()["nmpc_qp_solver"] == solver
 
 
+def test_the_report_names_the_backup_solver_and_counts_the_qps_it_solved():
+    """With ProxQP asked for, the backup (quadprog, ``QpSettings.backup_solver``) is named; every QP it solves
+    is counted, in the report and its JSON figures."""
+    from planner.qp_solvers import QpResult
+
+    source = _run_bridge(NmpcLoopConfig(solver="proxqp"), ticks=1)
+    report = source.report()
+    assert (report.backup_qp_solver, report.backup_qp_solves) == ("quadprog", 0)
+    primary = source.nmpc.solver
+    failures = []
+
+    def failing(problem):
+        failures.append(1)
+        return QpResult(np.zeros(problem.H.shape[0]), False, "forced failure", 0, 0.0)
+
+    primary.solve = failing  # every ProxQP solve of the next updates fails: quadprog solves them
+    for tick in range(1, 250):
+        t = tick * 0.001
+        source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), np.zeros(3), SOLES,
+                                          np.array([150.0, 150.0]), np.zeros(3)))
+    figures = source.report().figures_json()
+    assert figures["nmpc_backup_qp_solver"] == "quadprog"
+    assert figures["nmpc_backup_qp_solves"] == len(failures) >= 2  # two updates, at 0.1 and 0.2 s
+    assert _run_bridge(NmpcLoopConfig(solver="quadprog"), ticks=1).report().backup_qp_solver is None
+
+
 def test_blend_body_pitch_fades_the_new_plans_pitch_or_takes_it_as_planned():
     offsets = {}
     for blend in (True, False):
