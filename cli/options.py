@@ -149,7 +149,8 @@ def _nmpc(parser: argparse.ArgumentParser, feet_default: str, strategies_default
                              f"(default {strategies_default}; without timing, the paper's fixed step timing)")
 
 
-def _solvers(parser: argparse.ArgumentParser, nmpc: bool) -> None:
+def add_solver_options(parser: argparse.ArgumentParser, nmpc: bool) -> None:
+    """--nmpc-solver (with ``nmpc``) and --wbc-solver, in a group of their own."""
     group = parser.add_argument_group("QP solvers (default: the closed loop's, docs/tuning.md)")
     if nmpc:
         group.add_argument("--nmpc-solver", choices=QP_SOLVER_NAMES, default=None,
@@ -185,7 +186,7 @@ def _scenario_parser(sub, spec: Scenario) -> None:
               stepping=isinstance(spec, SteppingScenario))
         if isinstance(spec, SteppingScenario):
             _nmpc(parser, spec.feet, spec.strategies.label)
-        _solvers(parser, nmpc=isinstance(spec, SteppingScenario))
+        add_solver_options(parser, nmpc=isinstance(spec, SteppingScenario))
         _outputs(parser)
     else:
         parser.add_argument("--duration", type=positive_time, metavar="S",
@@ -212,7 +213,7 @@ def _max_push_parser(sub) -> None:
                         help="the stepping scenario pushed (default push, or point-feet with --feet point)")
     parser.add_argument("--seed", type=int, metavar="N", help="seed of the initial perturbation (default 0)")
     parser.add_argument("--processes", type=positive_int, metavar="N", help="worker processes (default 2, the cores)")
-    _solvers(parser, nmpc=True)
+    add_solver_options(parser, nmpc=True)
     _outputs(parser, recording=False)
 
 

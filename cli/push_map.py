@@ -85,7 +85,7 @@ def planners(text: str) -> list[str]:
 
 def add_push_map_parser(sub: Any) -> None:
     """Register ``push-map`` and its options."""
-    from cli.options import non_negative, positive_int, positive_time
+    from cli.options import add_solver_options, non_negative, positive_int, positive_time
 
     parser = sub.add_parser(
         PUSH_MAP, help="push-recovery capability map: max push over a grid of directions and step phases",
@@ -109,6 +109,7 @@ def add_push_map_parser(sub: Any) -> None:
     what.add_argument("--seed", type=int, metavar="N", help="seed of the initial perturbation (default 0)")
     what.add_argument("--push-duration", type=positive_time, metavar="S",
                       help=f"push length [s] (default {PUSH_TEST_DURATION_S:g})")
+    add_solver_options(parser, nmpc=True)
     search = parser.add_argument_group("search")
     search.add_argument("--max-force", type=non_negative, metavar="N", help="upper end of the searched range [N] "
                                                                             "(default 400)")
@@ -131,6 +132,8 @@ def _map_sets(args: argparse.Namespace) -> list[MapSet]:
     chosen_planners = args.planner or ["nmpc"]
     if args.strategies is not None and "nmpc" not in chosen_planners:
         raise ConfigError("--strategies applies to the NMPC only, not to --planner lip")
+    if args.nmpc_solver is not None and "nmpc" not in chosen_planners:
+        raise ConfigError("--nmpc-solver applies to the NMPC only, not to --planner lip")
     feet = args.feet or "finite"
     scenario = args.scenario or ("point-feet" if feet == "point" else "push")
     duration = PUSH_TEST_DURATION_S if args.push_duration is None else args.push_duration
@@ -138,7 +141,9 @@ def _map_sets(args: argparse.Namespace) -> list[MapSet]:
     for planner in chosen_planners:
         for strategies in (args.strategies or [None]) if planner == "nmpc" else [None]:
             sets.append(MapSet(planner=planner, strategies=strategies, feet=feet, scenario=scenario,
-                               seed=args.seed or 0, push_duration_s=duration))
+                               seed=args.seed or 0, push_duration_s=duration,
+                               nmpc_solver=args.nmpc_solver if planner == "nmpc" else None,
+                               wbc_solver=args.wbc_solver))
     return sets
 
 

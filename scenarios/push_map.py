@@ -95,6 +95,9 @@ class MapSet:
         scenario: the stepping scenario pushed.
         seed: seed of the initial perturbation.
         push_duration_s: push length [s].
+        nmpc_solver: the QP back-end of the NMPC's SQP (None: the closed loop's; always None with the LIP
+            baseline).
+        wbc_solver: the whole-body QP's back-end (None: the closed loop's).
     """
 
     planner: str = "nmpc"
@@ -103,18 +106,24 @@ class MapSet:
     scenario: str = "push"
     seed: int = 0
     push_duration_s: float = PUSH_TEST_DURATION_S
+    nmpc_solver: str | None = None
+    wbc_solver: str | None = None
 
     def query(self, direction_deg: float, phase: float) -> MaxPushQuery:
         """The max-push search of the cell (direction [deg], phase [-])."""
         return MaxPushQuery(direction_deg=direction_deg, strategies=self.strategies, feet=self.feet,
                             planner=self.planner, push_time_s=PUSH_TEST_TIME_S, push_duration_s=self.push_duration_s,
-                            scenario=self.scenario, seed=self.seed, push_phase=phase)
+                            scenario=self.scenario, seed=self.seed, push_phase=phase,
+                            nmpc_solver=self.nmpc_solver, wbc_solver=self.wbc_solver)
 
     @property
     def label(self) -> str:
-        """What the map pushes, in words: strategies (or the LIP baseline), feet, scenario."""
+        """What the map pushes, in words: strategies (or the LIP baseline), feet, scenario, and the QP solvers
+        asked for."""
         who = self.query(0.0, 0.0).strategies_label or f"{self.planner} baseline"
-        return f"{who}, {self.feet} feet, {self.scenario}"
+        solvers = [f"{name} ({part})" for name, part in ((self.nmpc_solver, "NMPC"), (self.wbc_solver, "whole body"))
+                   if name is not None]
+        return f"{who}, {self.feet} feet, {self.scenario}" + (f", QP {' / '.join(solvers)}" if solvers else "")
 
 
 @dataclass(frozen=True)
@@ -212,7 +221,9 @@ class PushMap:
         return {"label": self.map_set.label, "planner": self.map_set.planner,
                 "strategies": self.map_set.query(0.0, 0.0).strategies_label, "feet": self.map_set.feet,
                 "scenario": self.map_set.scenario, "seed": self.map_set.seed,
-                "push_duration_s": self.map_set.push_duration_s, "complete": self.complete,
+                "push_duration_s": self.map_set.push_duration_s,
+                "solvers": self.map_set.query(0.0, 0.0).solver_names(),
+                "complete": self.complete,
                 "summary": self.summary_json(),
                 "cells": [cell_json(self.cells[cell]) for cell in self.grid.cells if cell in self.cells],
                 "missing_cells": [{"direction_deg": d, "phase": p} for d, p in self.grid.cells

@@ -73,7 +73,8 @@ def query_fields(query: MaxPushQuery) -> dict[str, Any]:
     """What a cell's search pushes, as JSON (the strategies spelled out as they will run)."""
     return {"direction_deg": query.direction_deg, "strategies": query.strategies_label, "feet": query.feet,
             "planner": query.planner, "push_time_s": query.push_time_s, "push_duration_s": query.push_duration_s,
-            "scenario": query.scenario, "seed": query.seed, "push_phase": query.push_phase}
+            "scenario": query.scenario, "seed": query.seed, "push_phase": query.push_phase,
+            "nmpc_solver": query.nmpc_solver, "wbc_solver": query.wbc_solver}
 
 
 def cell_configuration(query: MaxPushQuery, max_force_N: float, resolution_N: float, version: str) -> dict[str, Any]:

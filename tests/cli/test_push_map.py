@@ -9,6 +9,7 @@ import csv
 import json
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -71,6 +72,9 @@ def run_main(capsys, *args: str) -> tuple[int, str, str]:
         (("--feet", "hand"), "--feet: invalid choice: 'hand'"),
         (("--engine", "dask"), "--engine: invalid choice: 'dask'"),
         (("--seed", "one"), "--seed: invalid int value: 'one'"),
+        (("--nmpc-solver", "osqp"), "--nmpc-solver: invalid choice: 'osqp'"),
+        (("--wbc-solver", "quadprog"), "--wbc-solver: invalid choice: 'quadprog'"),
+        (("--planner", "lip", "--nmpc-solver", "proxqp"), "--nmpc-solver applies to the NMPC only"),
     ],
 )
 def test_bad_options_are_refused_in_one_line_before_the_run(capsys, tmp_path, args, message):
@@ -200,3 +204,31 @@ def test_feet_scenario_seed_duration_and_engine_reach_every_trial_and_the_json(c
                               "--resolution", "50", "--out", str(tmp_path / "point"), "--quiet")
     assert status == 0, err
     assert {q.scenario for q in queries} == {"point-feet"}  # --feet point alone pushes the point-feet scenario
+
+
+def test_the_solver_options_reach_every_trial_the_json_and_the_cell_keys(capsys, tmp_path, monkeypatch):
+    """--nmpc-solver and --wbc-solver set every cell's search (the LIP map takes the whole-body one only), are
+    read back from map.json and the labels, and a cell searched with other solvers is another stored cell."""
+    from scenarios.push_map_store import cell_configuration, cell_key
+
+    queries: list[MaxPushQuery] = []
+
+    def recording_trial(query: MaxPushQuery, force_N: float) -> Trial:
+        queries.append(query)
+        return fake_trial(query, force_N)
+
+    monkeypatch.setattr(cli.push_map, "TRIAL_RUNNER", recording_trial)
+    status, _, err = run_main(capsys, "--directions", "1", "--phases", "1", "--planner", "nmpc;lip",
+                              "--nmpc-solver", "proxqp", "--wbc-solver", "proxqp", "--max-force", "200",
+                              "--resolution", "50", "--out", str(tmp_path), "--quiet")
+    assert status == 0, err
+    assert {(q.planner, q.nmpc_solver, q.wbc_solver) for q in queries} == {("nmpc", "proxqp", "proxqp"),
+                                                                           ("lip", None, "proxqp")}
+    maps = json.loads((tmp_path / "map.json").read_text())["maps"]
+    assert [m["solvers"] for m in maps] == [{"nmpc": "proxqp", "whole_body": "proxqp"},
+                                            {"nmpc": None, "whole_body": "proxqp"}]
+    assert maps[0]["label"].endswith(", QP proxqp (NMPC) / proxqp (whole body)")
+    asked = next(q for q in queries if q.planner == "nmpc")
+    keys = {cell_key(cell_configuration(query, 200.0, 50.0, "v")) for query in
+            (asked, replace(asked, nmpc_solver=None), replace(asked, wbc_solver="daqp"))}
+    assert len(keys) == 3
