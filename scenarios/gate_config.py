@@ -18,6 +18,9 @@ Schema (units in the key names; ``gates/default.toml`` is the project's own gate
     feet = "finite"                   # "finite" | "point" (default "finite")
     scenario = "push"                 # a max-push scenario (default push, point-feet with point feet)
     seed = 0                          # int (default 0)
+    nmpc_solver = "proxqp"            # "quadprog" | "proxqp" | "daqp": the NMPC's QP back-end (default the
+                                      # closed loop's, quadprog); not with planner "lip"
+    wbc_solver = "proxqp"             # "daqp" | "proxqp": the whole-body QP's (default the closed loop's, daqp)
     # kind "max_push": exactly one of
     min_force_N = 195.0               # float >= 0 [N]: the max push must be at least this
     min_delta_v_mps = 0.6             # float >= 0 [m/s]: ... as a velocity change F T / m
@@ -31,7 +34,7 @@ Schema (units in the key names; ``gates/default.toml`` is the project's own gate
     min_ratio = 1.0                   # float > 0: max push of numerator / denominator >= min_ratio
     # kind "recovered" (a closed-loop scenario must end "recovered"):
     scenario = "stairs"               # str, required: a stepping or standing scenario
-    planner, feet, strategies, seed   # as above, default the scenario's
+    planner, feet, strategies, seed, nmpc_solver, wbc_solver  # as above, default the scenario's
     duration_s = 10.4                 # float > 0 [s] (default the scenario's)
     push_force_N, push_direction_deg, push_time_s, push_duration_s  # each changes one field of the
                                       # scenario's push; push_force_N = 0: no push
@@ -48,7 +51,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from controller.config import WBC_QP_BACKENDS
 from planner import Strategies
+from planner.config import QP_SOLVER_NAMES
 from scenarios.errors import ConfigError
 from scenarios.toml_file import load_toml
 from scenarios.experiment import PLANNERS, SCENARIO_PUSH, Experiment
@@ -95,6 +100,8 @@ SEARCH_KEYS: dict[str, Key] = {
     "feet": Key(str, choices=FEET_TYPES, default="finite"),
     "scenario": Key(str, choices=MAX_PUSH_SCENARIOS),
     "seed": Key(int, default=0),
+    "nmpc_solver": Key(str, choices=QP_SOLVER_NAMES),
+    "wbc_solver": Key(str, choices=WBC_QP_BACKENDS),
 }
 """The keys of a max-push search (``SearchSpec``)."""
 _OPTIONAL_SEARCH_KEYS = {key: Key(spec.kind, spec.unit, spec.check, spec.choices)
@@ -115,7 +122,8 @@ _KIND_KEYS: dict[str, dict[str, Key]] = {
                   "strategies": Key(str), "seed": Key(int, default=0),
                   "duration_s": Key(float, "s", "positive"), "push_force_N": Key(float, "N", "non_negative"),
                   "push_direction_deg": Key(float, "deg"), "push_time_s": Key(float, "s", "non_negative"),
-                  "push_duration_s": Key(float, "s", "positive")},
+                  "push_duration_s": Key(float, "s", "positive"),
+                  "nmpc_solver": SEARCH_KEYS["nmpc_solver"], "wbc_solver": SEARCH_KEYS["wbc_solver"]},
 }
 
 
@@ -136,6 +144,8 @@ class SearchSpec:
         feet: ``finite`` or ``point``.
         scenario: the stepping scenario pushed.
         seed: seed of the initial perturbation.
+        nmpc_solver: the NMPC's QP back-end (None: the closed loop's).
+        wbc_solver: the whole-body QP's back-end (None: the closed loop's).
     """
 
     direction_deg: float
@@ -149,6 +159,8 @@ class SearchSpec:
     feet: str
     scenario: str
     seed: int
+    nmpc_solver: str | None = None
+    wbc_solver: str | None = None
 
     def query(self) -> MaxPushQuery:
         """The max-push query of this search: the one place the check's push fields map onto the query."""
@@ -156,14 +168,17 @@ class SearchSpec:
                             planner=self.planner,
                             push_time_s=PUSH_TEST_TIME_S if self.push_time_s is None else self.push_time_s,
                             push_duration_s=self.push_duration_s, scenario=self.scenario, seed=self.seed,
-                            push_phase=self.push_phase)
+                            push_phase=self.push_phase, nmpc_solver=self.nmpc_solver, wbc_solver=self.wbc_solver)
 
     @property
     def label(self) -> str:
         """What is searched, in words."""
         who = self.strategies.label if self.strategies is not None else f"{self.planner} baseline"
         when = f"phase {self.push_phase:g}" if self.push_phase is not None else f"{self.push_time_s:g} s"
-        return f"{self.direction_deg:g} deg at {when}, {who}, {self.feet} feet, {self.scenario}"
+        solvers = [f"{name} ({part})" for name, part in ((self.nmpc_solver, "NMPC"), (self.wbc_solver, "whole body"))
+                   if name is not None]
+        return (f"{self.direction_deg:g} deg at {when}, {who}, {self.feet} feet, {self.scenario}"
+                + (f", QP {' / '.join(solvers)}" if solvers else ""))
 
 
 @dataclass(frozen=True)
@@ -304,6 +319,12 @@ def _strategies(where: str, names: str | None, planner: str, default: Strategies
         raise ConfigError(f"{where}: key 'strategies': {error}") from None
 
 
+def _nmpc_solver(where: str, name: str | None, planner: str | None) -> str | None:
+    if name is not None and planner == "lip":
+        raise ConfigError(f"{where}: key 'nmpc_solver' applies to the NMPC only, not to planner 'lip'")
+    return name
+
+
 def _search(where: str, values: Mapping[str, Any]) -> SearchSpec:
     """The search of checked ``values`` (the SEARCH_KEYS; a key absent or None takes its default)."""
     full = {}
@@ -324,7 +345,8 @@ def _search(where: str, values: Mapping[str, Any]) -> SearchSpec:
         direction_deg=full["direction_deg"], push_time_s=full["push_time_s"], push_phase=full["push_phase"],
         push_duration_s=full["push_duration_s"], resolution_N=full["resolution_N"], max_force_N=full["max_force_N"],
         strategies=_strategies(where, full["strategies"], full["planner"], default_strategies),
-        planner=full["planner"], feet=full["feet"], scenario=scenario, seed=full["seed"])
+        planner=full["planner"], feet=full["feet"], scenario=scenario, seed=full["seed"],
+        nmpc_solver=_nmpc_solver(where, full["nmpc_solver"], full["planner"]), wbc_solver=full["wbc_solver"])
 
 
 def _max_push(where: str, name: str, values: dict[str, Any]) -> MaxPushCheck:
@@ -383,7 +405,9 @@ def _recovered(where: str, name: str, values: dict[str, Any]) -> RecoveredCheck:
         strategies = _strategies(where, values["strategies"], planner or "nmpc", Strategies())
     experiment = Experiment(values["scenario"], planner=planner, feet=values["feet"], strategies=strategies,
                             duration_s=values["duration_s"], push=_push(where, values["scenario"], values),
-                            seed=values["seed"], record_series=False)
+                            seed=values["seed"], record_series=False,
+                            nmpc_solver=_nmpc_solver(where, values["nmpc_solver"], planner),
+                            wbc_solver=values["wbc_solver"])
     return RecoveredCheck(name, experiment)
 
 

@@ -120,6 +120,11 @@ def test_a_search_at_a_phase_of_the_walk_with_the_scenarios_strategies():
         (max_push("min_force_N = 1.0").replace("push_time_s = 2.4\n", ""), "exactly one of 'push_time_s'"),
         (max_push("min_force_N = 1.0", extra="push_phase = 1.0\n"), "key 'push_phase' must be in [0, 1)"),
         (max_push("min_force_N = 1.0", extra='scenario = "stairs"\n'), "key 'scenario' must be one of"),
+        (max_push("min_force_N = 1.0", extra='nmpc_solver = "osqp"\n'), "key 'nmpc_solver' must be one of"),
+        (max_push("min_force_N = 1.0", extra='wbc_solver = "quadprog"\n'), "key 'wbc_solver' must be one of"),
+        (ratio(1.0).replace('{ planner = "lip" }', '{ planner = "lip", nmpc_solver = "proxqp" }'),
+         "denominator: key 'nmpc_solver' applies to the NMPC only"),
+        (recovered("push") + 'planner = "lip"\nnmpc_solver = "daqp"\n', "key 'nmpc_solver' applies to the NMPC only"),
     ],
 )
 def test_a_bad_gate_file_is_refused_naming_the_key(text, message):
@@ -127,6 +132,22 @@ def test_a_bad_gate_file_is_refused_naming_the_key(text, message):
         gate(text)
     assert message in str(raised.value)
     assert "\n" not in str(raised.value)
+
+
+def test_the_solver_keys_reach_the_searches_and_the_runs():
+    """A check's nmpc_solver and wbc_solver set its searches' queries (a ratio can compare two back-ends) and a
+    recovered check's run; without them the closed loop's."""
+    text = ratio(1.0).replace(f'{{ strategies = "{ALL}" }}', '{ nmpc_solver = "proxqp" }').replace(
+        '{ planner = "lip" }', '{ nmpc_solver = "quadprog" }') + 'wbc_solver = "proxqp"\n'
+    check = gate(text).checks[0]
+    numerator, denominator = check.numerator.query(), check.denominator.query()
+    assert (numerator.nmpc_solver, numerator.wbc_solver) == ("proxqp", "proxqp")
+    assert (denominator.nmpc_solver, denominator.wbc_solver) == ("quadprog", "proxqp")
+    assert check.numerator.label.endswith(", QP proxqp (NMPC) / proxqp (whole body)")
+    plain = gate(max_push("min_force_N = 1.0")).checks[0].search
+    assert (plain.nmpc_solver, plain.wbc_solver) == (None, None) and "QP" not in plain.label
+    run = gate(recovered("stand") + 'wbc_solver = "proxqp"\n').checks[0].experiment
+    assert (run.nmpc_solver, run.wbc_solver) == (None, "proxqp")
 
 
 def test_a_recovered_check_changes_the_scenarios_push_field_by_field():
