@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from scenarios.max_push import MaxPushResult
+from scenarios.max_push import MaxPushResult, solvers_text
 from scenarios.result import RunResult
 
 if TYPE_CHECKING:
@@ -95,10 +95,9 @@ def _max_push_line(result: MaxPushResult) -> str:
     who = f"{q.strategies_label} ({q.planner}" if q.strategies_label else f"({q.planner}"
     phase = f" (phase {q.push_phase:g})" if q.push_phase is not None else ""
     when = f"{q.push_duration_s:g} s from {q.push_start_s():g} s{phase}, {q.scenario}"
-    if q.nmpc_solver is not None or q.wbc_solver is not None:
+    if q.nmpc_solver is not None or q.wbc_solver is not None:  # both back-ends named, as they run
         names = q.solver_names()
-        when += (f", QP solvers {names['nmpc']} (NMPC) / " if names["nmpc"] else ", QP solver ") + \
-            f"{names['whole_body']} (whole body)"
+        when += solvers_text(names["nmpc"], names["whole_body"])
     return (f"  direction {q.direction_deg:g} deg, {who}, {q.feet} feet), {when}: max push {result.max_push_N:g} N"
             f"{dv_text}   [{tried}]")
 

@@ -57,7 +57,7 @@ from planner.config import QP_SOLVER_NAMES
 from scenarios.errors import ConfigError
 from scenarios.toml_file import load_toml
 from scenarios.experiment import PLANNERS, SCENARIO_PUSH, Experiment
-from scenarios.max_push import DEFAULT_MAX_FORCE, MAX_PUSH_SCENARIOS, MaxPushQuery
+from scenarios.max_push import DEFAULT_MAX_FORCE, MAX_PUSH_SCENARIOS, MaxPushQuery, solvers_text
 from scenarios.registry import PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S, SCENARIOS, StandingScenario, SteppingScenario
 from sim.push import Push
 from sim.scene import FEET_TYPES
@@ -175,10 +175,8 @@ class SearchSpec:
         """What is searched, in words."""
         who = self.strategies.label if self.strategies is not None else f"{self.planner} baseline"
         when = f"phase {self.push_phase:g}" if self.push_phase is not None else f"{self.push_time_s:g} s"
-        solvers = [f"{name} ({part})" for name, part in ((self.nmpc_solver, "NMPC"), (self.wbc_solver, "whole body"))
-                   if name is not None]
         return (f"{self.direction_deg:g} deg at {when}, {who}, {self.feet} feet, {self.scenario}"
-                + (f", QP {' / '.join(solvers)}" if solvers else ""))
+                f"{solvers_text(self.nmpc_solver, self.wbc_solver)}")
 
 
 @dataclass(frozen=True)

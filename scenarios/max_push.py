@@ -30,6 +30,13 @@ DEFAULT_RESOLUTION = 5.0
 """Width (N) of the final bracket."""
 
 
+def solvers_text(nmpc: str | None, whole_body: str | None) -> str:
+    """QP back-ends in words, for labels: ``", QP proxqp (NMPC) / daqp (whole body)"``, only those given ("" for
+    none)."""
+    named = [f"{name} ({part})" for name, part in ((nmpc, "NMPC"), (whole_body, "whole body")) if name is not None]
+    return f", QP {' / '.join(named)}" if named else ""
+
+
 @dataclass(frozen=True)
 class MaxPushQuery:
     """What is pushed and how: one max-push search.

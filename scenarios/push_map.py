@@ -31,7 +31,7 @@ import numpy as np
 from planner import Strategies
 from scenarios.errors import ConfigError
 from scenarios.max_push import (DEFAULT_MAX_FORCE, DEFAULT_RESOLUTION, MaxPushQuery, MaxPushResult, Trial,
-                                TrialRunner, bisect_side_by_side, check_search_range)
+                                TrialRunner, bisect_side_by_side, check_search_range, solvers_text)
 from scenarios.push_map_store import CellStore, cell_configuration, code_version
 from scenarios.registry import PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S
 from scenarios.result import Verdict
@@ -121,9 +121,7 @@ class MapSet:
         """What the map pushes, in words: strategies (or the LIP baseline), feet, scenario, and the QP solvers
         asked for."""
         who = self.query(0.0, 0.0).strategies_label or f"{self.planner} baseline"
-        solvers = [f"{name} ({part})" for name, part in ((self.nmpc_solver, "NMPC"), (self.wbc_solver, "whole body"))
-                   if name is not None]
-        return f"{who}, {self.feet} feet, {self.scenario}" + (f", QP {' / '.join(solvers)}" if solvers else "")
+        return f"{who}, {self.feet} feet, {self.scenario}{solvers_text(self.nmpc_solver, self.wbc_solver)}"
 
 
 @dataclass(frozen=True)

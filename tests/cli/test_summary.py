@@ -28,9 +28,9 @@ def test_the_max_push_line_names_the_solvers_asked_for():
     lip = find_max_push(MaxPushQuery(planner="lip", wbc_solver="proxqp"), _below(60.0))
     default = find_max_push(MaxPushQuery(), _below(60.0))
     asked_line, lip_line, default_line = max_push_summary([asked, lip, default]).splitlines()[1:4]
-    assert asked_line.split(": max push")[0].endswith(", push, QP solvers proxqp (NMPC) / daqp (whole body)")
-    assert lip_line.split(": max push")[0].endswith(", push, QP solver proxqp (whole body)")
-    assert "QP solver" not in default_line
+    assert asked_line.split(": max push")[0].endswith(", push, QP proxqp (NMPC) / daqp (whole body)")
+    assert lip_line.split(": max push")[0].endswith(", push, QP proxqp (whole body)")
+    assert ", QP " not in default_line
 
 
 def test_the_run_summary_names_the_qp_solvers_and_the_backups_work():
