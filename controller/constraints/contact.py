@@ -50,8 +50,9 @@ class ContactAcceleration(EqualityConstraint):
     def write(self, state: ConstraintState, a_out: np.ndarray, b_out: np.ndarray) -> None:
         """Write the stance feet's rows; the rows of a swing foot are zeroed when it leaves contact."""
         robot, sole_rows = state.robot, self._sole_rows
+        views = self._views(a_out, b_out)  # first: other buffers reset the flags
         zeroed = self._zeroed
-        for k, (a_k, b_k) in enumerate(self._views(a_out, b_out)):
+        for k, (a_k, b_k) in enumerate(views):
             if state.in_contact[k]:
                 zeroed[k] = False
                 jac, drift = robot.sole_jacobian(k), robot.sole_drift(k)

@@ -33,6 +33,20 @@ def test_footsteps_shift_by_the_steps_taken() -> None:
     np.testing.assert_array_equal(warm.shifted_steps(4, origin, step_ref), step_ref)
 
 
+def test_with_two_future_steps_a_support_switch_keeps_the_reference_beyond_the_previous_plan() -> None:
+    """The closed loop's N_f = 2: after one step the previous second footstep becomes the first, and the second is
+    the reference's (a slice to nf ^ m would overwrite it)."""
+    layout = DecisionLayout(horizon_steps=4, num_future_steps=2)
+    warm = WarmStart(layout, dt=0.1)
+    steps_world = np.array([[0.15, -0.07, 0.0], [0.30, 0.07, 0.05]])
+    warm.remember(0.7, 4, np.zeros(layout.size), steps_world)
+    origin = np.array([0.16, -0.08, 0.0])
+    step_ref = np.arange(6.0).reshape(2, 3)
+    one_later = warm.shifted_steps(5, origin, step_ref)
+    np.testing.assert_array_equal(one_later[0], steps_world[1] - origin)
+    np.testing.assert_array_equal(one_later[1], step_ref[1])
+
+
 def test_accelerations_shift_by_the_elapsed_samples() -> None:
     cfg = NmpcConfig.finite_feet()
     gait = GaitSchedule()

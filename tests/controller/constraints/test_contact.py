@@ -42,16 +42,21 @@ def test_negative_damping_raises(robot) -> None:
 
 
 @pytest.mark.parametrize("points_per_foot", [4, 1])
+@pytest.mark.parametrize("sequence", [[(True, True), (True, False), (True, False), (True, True), (False, True)],
+                                      [(False, True), (False, True), (True, True), (True, False)]],
+                         ids=["both-down-first", "left-swinging-first"])
 def test_rows_written_into_the_same_buffers_over_contact_changes_match_fresh_ones(robot, random_state,
-                                                                                  points_per_foot: int) -> None:
+                                                                                  points_per_foot: int,
+                                                                                  sequence) -> None:
     """The controller's path (one pair of buffers, a swing foot's rows zeroed once when it leaves contact) gives the
-    rows of a fresh write at every tick of a stance -> swing -> swing -> stance -> swing sequence, states changing."""
+    rows of a fresh write at every tick of a contact sequence, states changing, from buffers that held garbage (NaN):
+    a foot swinging at the first write is zeroed too."""
     layout = ContactLayout(robot.nv, points_per_foot, robot.mass * 9.81)
     constraint = ContactAcceleration(layout, DAMPING)
     wrench_map = ContactWrenchMap(robot, layout)
     a_out, b_out = np.full((constraint.n_rows, layout.n), np.nan), np.full(constraint.n_rows, np.nan)
     constraint.write_constant(a_out, b_out)
-    for seed, in_contact in enumerate([(True, True), (True, False), (True, False), (True, True), (False, True)]):
+    for seed, in_contact in enumerate(sequence):
         q, v = random_state(30 + seed)
         robot.update(q, v)
         state = ConstraintState.at(robot, wrench_map, in_contact)
@@ -59,3 +64,21 @@ def test_rows_written_into_the_same_buffers_over_contact_changes_match_fresh_one
         a, b = ContactAcceleration(layout, DAMPING).compute_qp_constraints(state)
         np.testing.assert_array_equal(a_out, a)
         np.testing.assert_array_equal(b_out, b)
+
+
+def test_a_swing_foot_is_zeroed_in_other_buffers_at_their_first_write(robot, random_state) -> None:
+    """Rows written into a second pair of buffers, which held garbage, while a foot swings: its rows are zero at the
+    first write into them, not one write later."""
+    layout = ContactLayout(robot.nv, 4, robot.mass * 9.81)
+    constraint = ContactAcceleration(layout, DAMPING)
+    q, v = random_state(40)
+    robot.update(q, v)
+    state = ConstraintState.at(robot, ContactWrenchMap(robot, layout), (False, True))
+    expected = ContactAcceleration(layout, DAMPING).compute_qp_constraints(state)
+    for _ in range(2):  # each pair written twice: the swing foot zeroed at the first write, then left alone
+        buffers = np.full((constraint.n_rows, layout.n), np.nan), np.full(constraint.n_rows, np.nan)
+        constraint.write_constant(*buffers)
+        for _ in range(2):
+            constraint.write(state, *buffers)
+            np.testing.assert_array_equal(buffers[0], expected[0])
+            np.testing.assert_array_equal(buffers[1], expected[1])

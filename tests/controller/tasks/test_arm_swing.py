@@ -33,6 +33,18 @@ def test_joint_targets_follow_the_body_angles(robot: RobotModel, roll: float) ->
     np.testing.assert_allclose(task.acceleration, [8.0, 5.0 * left_roll, 5.0 * right_roll], rtol=0, atol=1e-15)
 
 
+def test_the_rest_angles_are_the_reference_configurations_joints(robot: RobotModel) -> None:
+    """Before any body angle the targets are the reference configuration's angles of the shoulder joints, found by
+    name in the model (every joint of this reference has another angle, so a neighbour's would show)."""
+    q_reference = robot.q_reference.copy()
+    q_reference[7:] += 0.01 * np.arange(1, robot.nq - 6)
+    index = {name: 6 + k for k, name in enumerate(robot.actuated_joint_names)}
+    names = ("LShSag", "LShLat", "RShLat")
+    task = ArmSwingTask(robot.nv, q_reference, tuple(ArmSwingJoint(index[n], 1.0) for n in names), 1.0, GAINS)
+    model = robot.model
+    np.testing.assert_array_equal(task.position, [q_reference[model.joints[model.getJointId(n)].idx_q] for n in names])
+
+
 def test_objective_is_a_joint_space_pd(robot: RobotModel) -> None:
     task = _task(robot)
     q = robot.q_reference.copy()
