@@ -22,6 +22,10 @@ or runs past its timeout, *survived* when it passes):
                   python -m pytest -x -q -p no:cacheprovider -m "not slow and not gate" \
                       tests/scenarios/test_wbc_behaviour.py
 
+Beyond the control path, ``--modules`` may name the NMPC-to-controller bridge (``scenarios/nmpc_reference.py``:
+``tests/scenarios/test_nmpc_reference.py``, then the fast ``tests/scenarios``) and ``sim/*.py`` (``tests/sim``, then
+the fast ``tests/scenarios``).
+
 Each command's timeout is ``--timeout-factor`` (5) times its clean run, at least 10 s more than the clean run.
 
 Usage (one core, the machine is shared)::
@@ -75,11 +79,20 @@ CONTROL_PATH_GROUPS: dict[str, list[str]] = {
     "controller/tasks/": ["controller/tasks/*.py"],
     "controller/constraints/": ["controller/constraints/*.py"],
 }
+"""The control path: what ``--sample`` draws from by default, and what the score target is about."""
+BEYOND_CONTROL_PATH_GROUPS: dict[str, list[str]] = {
+    "the bridge (scenarios/nmpc_reference.py)": ["scenarios/nmpc_reference.py"],
+    "sim/": ["sim/*.py"],
+}
+"""Modules ``--modules`` may name besides the control path's: the NMPC-to-controller bridge and the simulation."""
+GROUPS = {**CONTROL_PATH_GROUPS, **BEYOND_CONTROL_PATH_GROUPS}
 
 PYTEST = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m", "not slow and not gate"]
 TEST_STAGES: dict[str, list[list[str]]] = {
     "planner": [PYTEST + ["tests/planner"]],
     "controller": [PYTEST + ["tests/controller"], PYTEST + ["tests/scenarios/test_wbc_behaviour.py"]],
+    "scenarios": [PYTEST + ["tests/scenarios/test_nmpc_reference.py"], PYTEST + ["tests/scenarios"]],
+    "sim": [PYTEST + ["tests/sim"], PYTEST + ["tests/scenarios"]],
 }
 """Per top-level package, the test commands a mutant runs against, in order; the next runs only if one passes."""
 
@@ -124,7 +137,7 @@ def _modules(base: Path) -> list[str]:
 
 
 def _group_of(module: str) -> str:
-    for group, patterns in CONTROL_PATH_GROUPS.items():
+    for group, patterns in GROUPS.items():
         if any(Path(module).match(pattern) for pattern in patterns):
             return group
     raise KeyError(module)
@@ -361,7 +374,7 @@ def _tally(mutants: list[Mutant]) -> dict:
 def report(mutants: list[Mutant]) -> dict:
     modules = sorted({m.module for m in mutants})
     per_module = {mod: _tally([m for m in mutants if m.module == mod]) for mod in modules}
-    per_group = {g: _tally([m for m in mutants if _group_of(m.module) == g]) for g in CONTROL_PATH_GROUPS}
+    per_group = {g: _tally([m for m in mutants if _group_of(m.module) == g]) for g in GROUPS}
     overall = _tally(mutants)
 
     def row(name, t):
@@ -379,9 +392,11 @@ def report(mutants: list[Mutant]) -> dict:
     for mod in modules:
         print(row(mod, per_module[mod]))
     print("\n" + head.replace("module", "group", 1) + "\n" + rule)
-    for g in CONTROL_PATH_GROUPS:
-        print(row(g, per_group[g]))
-    print(row("**control path**", overall))
+    for g in GROUPS:
+        if g in CONTROL_PATH_GROUPS or per_group[g]["run"]:
+            print(row(g, per_group[g]))
+    control_path_only = all(_group_of(m.module) in CONTROL_PATH_GROUPS for m in mutants)
+    print(row("**control path**" if control_path_only else "**all sampled**", overall))
     if overall["run"]:
         print(f"\nmutation score: {100 * overall['score']:.1f} % killed "
               f"({100 * overall['score_without_equivalent']:.1f} % with the {overall['equivalent']} equivalent "
@@ -441,6 +456,11 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="mutation-score-", dir=args.workdir) as tmp:
         repo = _scratch_copy(Path(tmp), args.rev, args.overlay)
         modules = args.modules or _modules(repo)
+        for module in modules:
+            try:
+                _group_of(module)
+            except KeyError:
+                raise SystemExit(f"--modules {module}: not a module of the groups ({', '.join(GROUPS)})") from None
         everything = enumerate_mutants(modules, repo)
         if args.list:
             for mod in modules:
