@@ -207,12 +207,37 @@ def test_the_reference_carries_the_planned_flywheel_momentum_with_hip(strategies
         velocity = np.array([0.4 if t >= 0.1 else 0.0, 0.0, 0.0])
         reference = source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
                                                       np.array([150.0, 150.0]), np.zeros(3)))
+    acceleration = reference.body_rpy_acceleration  # the feed-forward rate is the flywheel's I theta_dd
+    np.testing.assert_allclose(reference.angular_momentum_rate, [config.inertia_x * acceleration[0],
+                                                                 config.inertia_y * acceleration[1], 0.0])
     if not config.strategies.hip:
         assert reference.angular_momentum is None
         return
     assert abs(reference.body_rpy_rate[1]) > 0.01  # the flywheel turns [rad/s]
+    assert abs(acceleration[1]) > 0.01
     np.testing.assert_allclose(reference.angular_momentum, [config.inertia_x * reference.body_rpy_rate[0],
                                                             config.inertia_y * reference.body_rpy_rate[1], 0.0])
+
+
+def test_the_measured_body_rates_are_the_filtered_finite_differences():
+    """The rates fed back to the NMPC: the first-order filter (time constant ``rate_filter_time_constant``) of the
+    measured body angles' finite differences, tick by tick, on a roll and pitch ramp."""
+    loop = NmpcLoopConfig(rate_filter_time_constant=0.01)
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2, loop=loop)
+    ramp = np.array([-0.2, 0.5])  # [rad/s]
+    expected, dt = np.zeros(2), 0.001
+    alpha = dt / (loop.rate_filter_time_constant + dt)
+    for tick in range(40):
+        t = tick * dt
+        angles = np.array([*(ramp * t), 0.0])
+        source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), np.zeros(3), SOLES,
+                                          np.array([150.0, 150.0]), angles))
+        if tick:
+            expected += alpha * (ramp - expected)
+        np.testing.assert_allclose(source._rpy_rate, expected, rtol=1e-9, atol=1e-12)
+    assert expected[1] > 0.9 * ramp[1]
 
 
 @pytest.mark.parametrize("feedback", [True, False])

@@ -81,3 +81,20 @@ def test_a_full_run_calls_the_observers_every_tick():
     outcome = _loop([counter]).run(0.2)
     assert outcome.termination is None and outcome.ticks == 200 == counter.ticks
     assert outcome.real_time_factor > 0.0
+
+
+def test_the_falls_are_checked_at_the_last_tick_and_the_progress_runs_from_zero_below_one(monkeypatch):
+    """A fall in the ticks after the last periodic check is still found at the run's last tick (never a silent
+    "no fall"); the progress callback gets increasing fractions in [0, 1)."""
+    from sim.closed_loop import FALL_CHECK_PERIOD
+
+    loop = _loop()
+    n_ticks = 3 * FALL_CHECK_PERIOD + 2  # the last tick is not a multiple of the period
+    checked: list[int] = []
+    monkeypatch.setattr(loop, "check_fall", lambda: checked.append(loop._tick) or None)
+    fractions: list[float] = []
+    outcome = loop.run(n_ticks * loop.dt, progress=fractions.append)
+    assert outcome.termination is None and outcome.ticks == n_ticks
+    assert checked[-1] == n_ticks  # after the last tick's step
+    assert fractions and fractions[0] == 0.0 and all(0.0 <= f < 1.0 for f in fractions)
+    assert fractions == sorted(fractions) and len(set(fractions)) == len(fractions)

@@ -69,3 +69,18 @@ def test_point_feet_have_the_sole_contact_sensors_too():
     weight = model.body_subtreemass[model.body("Waist").id] * GRAVITY
     assert normal_forces.sum() == pytest.approx(weight, rel=0.05)
     assert all(cop is not None for cop in cops)
+
+
+def test_the_contact_threshold_is_any_finite_non_negative_force(mj_model):
+    """0 N and a fraction of a newton are thresholds (a foot counts as in contact above them); a negative or
+    non-finite one is refused by name. A foot standing with half the weight is in contact at a quarter of it, not at
+    twice the weight."""
+    data = settle(mj_model, 2.0)
+    for threshold in (0.0, 0.5):
+        assert ContactSensor(mj_model, min_normal_force=threshold).min_normal_force == threshold
+    for bad in (-0.1, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="min_normal_force"):
+            ContactSensor(mj_model, min_normal_force=bad)
+    weight = ContactSensor(mj_model).measure(data).total_normal_force
+    assert ContactSensor(mj_model, min_normal_force=0.25 * weight).measure(data).left.in_contact  # each foot ~half
+    assert not ContactSensor(mj_model, min_normal_force=2.0 * weight).measure(data).left.in_contact

@@ -143,3 +143,20 @@ def test_stance_foot_is_the_only_contact_or_the_later_lift_off():
     assert stance_foot(_reference((False, True))) == 1
     assert stance_foot(_reference((True, True), liftoff=(1.0, 2.0))) == 1  # the left lifts first
     assert stance_foot(_reference((True, True), liftoff=(3.0, 2.0))) == 0
+
+
+@pytest.mark.parametrize("stance, com_y, sign", [(0, 0.0, 1.0), (1, 0.0, -1.0), (0, 0.02, 1.0), (1, -0.09, 1.0)],
+                         ids=["left-of-com", "right-of-com", "left-near", "right-beyond"])
+def test_the_push_observer_notes_the_stance_foot_and_its_side_of_the_com(stance, com_y, sign):
+    """At a push's first tick: the foot in contact, and +1 when it is left of the CoM (world y), -1 when right."""
+    from sim.observers import PushContact, PushObserver
+    from sim.push import Push
+
+    push = Push(100.0, 90.0, 2.4, 0.1)
+    pushes = SimpleNamespace(pushes=[push], model=SimpleNamespace(opt=SimpleNamespace(timestep=0.001)))
+    observer = PushObserver(pushes)  # type: ignore[arg-type]
+    feet = tuple(FootReference(k == stance, 1.0 if k == stance else 0.0, SOLES[k].copy()) for k in range(2))
+    measured = SimpleNamespace(sole_positions=SOLES, com_position=np.array([0.0, com_y, 0.6]))
+    for time in (2.3, 2.4, 2.45):
+        observer.on_tick(SimpleNamespace(time=time, reference=SimpleNamespace(feet=feet), measured=measured))
+    assert observer.report() == (PushContact(stance, sign),)
