@@ -112,31 +112,3 @@ class MomentumSampler:
             cmp_offset=cop_offset_of_rate(contact_rate, float(forces[:, 2].sum())),
             cmp_offset_ref=cop_offset_of_rate(rate_ref, planned_normal),
         )
-
-
-class MomentumObserver:
-    """Samples the chain every ``decimation`` ticks (an observer of :class:`~sim.closed_loop.ClosedLoop`).
-
-    Args:
-        model: the simulated MuJoCo model; robot_model: the controller's Pinocchio model.
-        decimation: ticks between two samples.
-    """
-
-    def __init__(self, model: mujoco.MjModel, robot_model: pin.Model, decimation: int = 1) -> None:
-        self.sampler = MomentumSampler(model, robot_model)
-        self.decimation = decimation
-        self.t: list[float] = []
-        self.samples: list[MomentumSample] = []
-
-    def on_tick(self, tick: "TickRecord") -> None:  # noqa: F821
-        if tick.index % self.decimation:
-            return
-        self.t.append(tick.time)
-        self.samples.append(self.sampler.sample(tick))
-
-    def report(self) -> dict[str, np.ndarray]:
-        """``t`` (n,) and every field of :class:`MomentumSample` stacked (n, 3) or (n, 2)."""
-        out = {"t": np.asarray(self.t, dtype=float)}
-        for name in MOMENTUM_FIELDS:
-            out[name] = np.array([getattr(sample, name) for sample in self.samples], dtype=float)
-        return out

@@ -81,8 +81,8 @@ class SeriesObserver:
     """Samples the loop every ``decimation`` ticks into a :class:`LoopSeries`.
 
     Args:
-        pushes: the applied pushes (their force is recorded).
-        actuator_order: MuJoCo actuator -> Pinocchio joint index (the torques are recorded in actuator order).
+        pushes: the applied pushes (their force is recorded; the torques are recorded as MuJoCo's controls, in
+            actuator order).
         gravity: gravitational acceleration for the DCM's natural frequency [m/s^2].
         decimation: ticks between samples.
         sample_momentum: sample the angular-momentum chain too (:class:`sim.momentum.MomentumSampler`, a

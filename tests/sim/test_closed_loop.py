@@ -3,6 +3,8 @@ fall, a stop request ends the run between ticks, and the observers see every tic
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -98,3 +100,42 @@ def test_the_falls_are_checked_at_the_last_tick_and_the_progress_runs_from_zero_
     assert checked[-1] == n_ticks  # after the last tick's step
     assert fractions and fractions[0] == 0.0 and all(0.0 <= f < 1.0 for f in fractions)
     assert fractions == sorted(fractions) and len(set(fractions)) == len(fractions)
+
+
+def test_each_tick_times_its_parts_within_the_previous_ticks_wall_time():
+    """The timers of a tick's parts (model update, reference, controller) are wall times: non-negative, and
+    together within the whole tick, which the next tick reports."""
+    records = []
+
+    class _Times:
+        def on_tick(self, tick) -> None:
+            records.append((tick.model_update_s, tick.reference_s, tick.controller_s, tick.previous_tick_s))
+
+    _loop([_Times()]).run(0.05)
+    assert len(records) == 50 and math.isnan(records[0][3])
+    for (update, reference, controller, _), (*_, whole) in zip(records, records[1:]):
+        assert min(update, reference, controller) >= 0.0
+        assert update + reference + controller <= whole
+
+
+def test_the_series_dcm_is_the_measured_com_plus_its_velocity_over_omega():
+    """The 100 Hz series' DCM (here every tick): c + c_dot / omega on x and y, omega = sqrt(g / h) with h the CoM
+    height above the lower sole."""
+    from sim.series import SeriesObserver
+
+    measured = []
+
+    class _Measured:
+        def on_tick(self, tick) -> None:
+            measured.append(tick.measured)
+
+    loop = _loop([_Measured()])
+    series = SeriesObserver(loop.pushes, 9.81, decimation=1, sample_momentum=False)
+    loop.observers = (*loop.observers, series)
+    loop.run(0.02)
+    dcm = series.report().dcm
+    assert dcm.shape == (20, 2)
+    for row, state in zip(dcm, measured):
+        omega = math.sqrt(9.81 / (state.com_position[2] - state.sole_positions[:, 2].min()))
+        np.testing.assert_allclose(row, state.com_position[:2] + state.com_velocity[:2] / omega, rtol=0, atol=1e-15)
+    assert np.abs(np.array([m.com_velocity[:2] for m in measured])).max() > 1e-4  # the velocity term shows

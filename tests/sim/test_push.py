@@ -68,3 +68,18 @@ def test_bad_push_gives_clear_error(call, message):
 def test_push_on_unknown_body_is_rejected(mj_model):
     with pytest.raises(ValueError, match="Pelvis2"):
         PushSchedule(mj_model, [Push(1.0, 0.0, 0.0, 0.1, body="Pelvis2")])
+
+
+@pytest.mark.parametrize("time_s, duration_s", [(2.4, 0.1), (0.0, 0.05), (1.2345, 0.0101), (2.4003, 0.0002)],
+                         ids=["on-a-step", "at-zero", "between-steps", "shorter-than-a-step"])
+def test_the_first_active_step_is_the_first_step_the_push_acts_in(time_s, duration_s):
+    """The index a branched run pauses at: the first step whose start the push covers (found by scanning every
+    step), or, for a push that falls between two step starts and never acts, an index after its end."""
+    dt = 0.001
+    push = Push(100.0, 0.0, time_s, duration_s)
+    first = push.first_active_step(dt)
+    active = [k for k in range(int((time_s + duration_s) / dt) + 3) if push.is_active(k * dt, dt)]
+    if active:
+        assert first == active[0]
+    else:
+        assert first * dt >= push.end_s and not push.is_active(first * dt, dt)
