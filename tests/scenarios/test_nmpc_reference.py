@@ -395,3 +395,25 @@ def test_a_non_bool_momentum_task_switch_is_refused_by_name():
 
     with pytest.raises(ConfigError, match="ClosedLoopConfig.momentum_task_with_step"):
         ClosedLoopConfig(momentum_task_with_step="no")
+
+
+def test_the_dcm_error_is_the_horizontal_distance_between_the_measured_and_the_reference_dcm():
+    """What the step-timing search reads after a push: |xi_measured - xi_reference| on x and y (the CoMs at rest
+    here, so each DCM is its CoM), 0 before a plan."""
+    source = _run_bridge(NmpcLoopConfig(), ticks=1)
+    previous = np.zeros((3, 5))
+    previous[0, :3] = [0.01, 0.01, COM_HEIGHT]
+    measured = MeasuredState(0.0, np.array([0.04, 0.05, COM_HEIGHT]), np.zeros(3), SOLES, np.array([150.0, 150.0]),
+                             np.zeros(3))
+    assert source._dcm_error(0.0, measured, previous) == pytest.approx(0.05, abs=1e-15)
+    assert source._dcm_error(0.0, measured, None) == 0.0
+
+
+def test_retiming_keeps_the_references_end_at_the_last_steps_touchdown():
+    """After the contact schedule follows the NMPC's gait, the reference ends where the last scheduled step
+    does (here the gait is unchanged: the same end)."""
+    source = _run_bridge(NmpcLoopConfig(), ticks=1)
+    end = source.end_time
+    assert end == source.gait.step_end_time(source.num_steps - 1)
+    source._retime(1)
+    assert source.end_time == end

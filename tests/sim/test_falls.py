@@ -25,3 +25,19 @@ def test_unactuated_robot_falls_and_held_robot_does_not(mj_model):
     if fall is not None:
         assert fall.kind in {"pelvis_height", "torso_tilt"} and str(fall).startswith(fall.kind)
     assert data.time < 3.0
+
+
+def test_a_torso_upside_down_is_a_tilt_even_past_the_cosines_range(mj_model):
+    """A torso z axis pointing down (its world z component -1, or a round-off below it) is a 180 deg tilt, not a
+    math domain error; one just over 1 is upright."""
+    import math
+
+    detector = FallDetector(mj_model)
+    data = settle(mj_model, 0.2)
+    torso = mj_model.body(detector.config.torso_body).id
+    for cos_tilt, tilted in ((-1.0, True), (-1.0 - 1e-12, True), (1.0 + 1e-12, False)):
+        data.xmat[torso, 8] = cos_tilt
+        fall = detector.check(data)
+        assert (fall is not None) is tilted
+        if tilted:
+            assert fall.kind == "torso_tilt" and f"{math.degrees(math.pi):.1f} deg" in str(fall)

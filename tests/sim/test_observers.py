@@ -160,3 +160,17 @@ def test_the_push_observer_notes_the_stance_foot_and_its_side_of_the_com(stance,
     for time in (2.3, 2.4, 2.45):
         observer.on_tick(SimpleNamespace(time=time, reference=SimpleNamespace(feet=feet), measured=measured))
     assert observer.report() == (PushContact(stance, sign),)
+
+
+def test_a_series_without_the_momentum_chain_has_empty_fields_of_their_widths():
+    """Runs that do not sample the angular-momentum chain (searches) give its fields as (0, width) arrays, so
+    that readers stack and slice them like sampled ones."""
+    from dataclasses import fields
+
+    from sim.momentum import MOMENTUM_FIELDS
+    from sim.series import LoopSeries
+
+    widths = {name: 2 if name.startswith("cmp_offset") else 3 for name in MOMENTUM_FIELDS}
+    defaults = {f.name: f.default_factory() for f in fields(LoopSeries) if f.name in MOMENTUM_FIELDS}
+    assert set(defaults) == set(MOMENTUM_FIELDS)
+    assert {name: value.shape for name, value in defaults.items()} == {name: (0, w) for name, w in widths.items()}

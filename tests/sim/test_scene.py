@@ -40,6 +40,9 @@ def test_terrain_ground_height_ignores_ceilings():
     ceiling = ceiling_terrain(0.5, 1.0, clearance=0.91)
     assert Terrain(boxes=stairs.boxes + ceiling.boxes).ground_height(0.6) == pytest.approx(0.05)
     assert ceiling.ground_height(0.7) == 0.0
+    (slab,) = ceiling.boxes
+    assert slab.half_size == pytest.approx((0.25, 0.5, 0.025))  # half of 0.5 m long, 1 m wide, 5 cm thick
+    assert slab.center == pytest.approx((0.75, 0.0, 0.935))  # its underside at the clearance
 
 
 def test_robot_facts_are_read_from_the_model():
