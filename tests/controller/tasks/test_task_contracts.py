@@ -7,6 +7,7 @@ value (a mode read from a file)."""
 
 from __future__ import annotations
 
+import re
 import tomllib
 from dataclasses import replace
 
@@ -39,8 +40,11 @@ def test_inactive_sole_task_has_a_zero_scale_per_row() -> None:
 
 
 def test_posture_weights_of_the_wrong_size_name_the_expected_shape(robot) -> None:
-    with pytest.raises(ValueError, match=rf"needs shape \({robot.nv - 6},\), got \(3,\)"):
-        PostureTask(robot.nv, robot.q_reference, 1.0, GAINS, joint_weights=np.ones(3))
+    """Too few, too many or a column of the right length: each refused with the shape it needs."""
+    na = robot.nv - 6
+    for weights in (np.ones(3), np.ones(na + 1), np.ones((na, 1))):
+        with pytest.raises(ValueError, match=re.escape(f"needs shape ({na},), got {weights.shape}")):
+            PostureTask(robot.nv, robot.q_reference, 1.0, GAINS, joint_weights=weights)
 
 
 def test_a_sole_task_with_only_a_position_weight_is_active(robot, stand_command) -> None:
