@@ -139,3 +139,28 @@ def test_the_series_dcm_is_the_measured_com_plus_its_velocity_over_omega():
         omega = math.sqrt(9.81 / (state.com_position[2] - state.sole_positions[:, 2].min()))
         np.testing.assert_allclose(row, state.com_position[:2] + state.com_velocity[:2] / omega, rtol=0, atol=1e-15)
     assert np.abs(np.array([m.com_velocity[:2] for m in measured])).max() > 1e-4  # the velocity term shows
+
+
+def test_the_measured_state_carries_the_models_momentum_and_the_base_rate_in_world_axes():
+    """What the reference sources read besides the CoM and the soles: the centroidal angular momentum (3 axes)
+    and the pelvis angular velocity rotated to world axes; the run's wall time is the loop's own."""
+    import time
+
+    from controller.robot_description import COMAN
+
+    checks = []
+
+    class _Measured:
+        def on_tick(self, tick) -> None:
+            measured, robot = tick.measured, tick.robot
+            rotation = robot.frame_placement(robot.frame_id(COMAN.pelvis)).rotation
+            checks.append(np.allclose(measured.angular_momentum, robot.centroidal_momentum[3:], rtol=0, atol=1e-15)
+                          and measured.angular_momentum.shape == (3,)
+                          and np.allclose(measured.base_angular_velocity, rotation @ robot.v[3:6], rtol=0, atol=1e-15))
+
+    loop = _loop([_Measured()])
+    start = time.perf_counter()
+    outcome = loop.run(0.02)
+    elapsed = time.perf_counter() - start
+    assert len(checks) == 20 and all(checks)
+    assert 0.0 < outcome.wall_time_s <= elapsed

@@ -70,8 +70,10 @@ def test_push_on_unknown_body_is_rejected(mj_model):
         PushSchedule(mj_model, [Push(1.0, 0.0, 0.0, 0.1, body="Pelvis2")])
 
 
-@pytest.mark.parametrize("time_s, duration_s", [(2.4, 0.1), (0.0, 0.05), (1.2345, 0.0101), (2.4003, 0.0002)],
-                         ids=["on-a-step", "at-zero", "between-steps", "shorter-than-a-step"])
+@pytest.mark.parametrize("time_s, duration_s", [(2.4, 0.1), (0.0, 0.05), (1.2345, 0.0101), (2.4003, 0.0002),
+                                                (2.0005, 0.01)],
+                         ids=["on-a-step", "at-zero", "between-steps", "shorter-than-a-step",
+                              "half-a-step-rounded-down"])
 def test_the_first_active_step_is_the_first_step_the_push_acts_in(time_s, duration_s):
     """The index a branched run pauses at: the first step whose start the push covers (found by scanning every
     step), or, for a push that falls between two step starts and never acts, an index after its end."""
