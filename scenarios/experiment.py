@@ -98,6 +98,11 @@ class ResolvedExperiment:
     config: ClosedLoopConfig = field(default_factory=ClosedLoopConfig)
     num_steps: int = 0
 
+    def solver_names(self) -> dict[str, str | None]:
+        """The QP back-ends that run: ``{"nmpc": ..., "whole_body": ...}`` (``nmpc`` None without the NMPC)."""
+        return {"nmpc": self.config.bridge.solver if self.planner == "nmpc" else None,
+                "whole_body": self.config.wbc.solver.backend}
+
 
 def _closed_loop_config(spec: SteppingScenario, feet: str, weights_preset: str | None) -> ClosedLoopConfig:
     config = CLOSED_LOOP_PRESETS[spec.preset]

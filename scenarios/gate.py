@@ -60,6 +60,12 @@ class ScenarioRun:
     reason: str
     sim_time_s: float
 
+    def solver_names(self) -> dict[str, str | None]:
+        """The QP back-ends the run ran, as resolved (``nmpc`` None without the NMPC)."""
+        from scenarios.run import resolve_for_robot
+
+        return resolve_for_robot(self.experiment).solver_names()
+
     def to_json(self) -> dict[str, Any]:
         e, push = self.experiment, self.experiment.push
         push_json = push if push is None or isinstance(push, str) else {
@@ -68,6 +74,7 @@ class ScenarioRun:
         return {"scenario": e.scenario, "planner": e.planner, "feet": e.feet,
                 "strategies": None if e.strategies is None else e.strategies.label, "seed": e.seed,
                 "duration_s": e.duration_s, "push": push_json,
+                "solvers": self.solver_names(),
                 "verdict": self.verdict.value, "reason": self.reason, "sim_time_s": self.sim_time_s}
 
 

@@ -104,9 +104,7 @@ class MaxPushQuery:
         the LIP baseline)."""
         from scenarios.run import resolve_for_robot
 
-        config = resolve_for_robot(self.experiment(1.0)).config
-        return {"nmpc": None if self.planner == "lip" else config.bridge.solver,
-                "whole_body": config.wbc.solver.backend}
+        return resolve_for_robot(self.experiment(1.0)).solver_names()
 
     @property
     def strategies_label(self) -> str | None:

@@ -50,6 +50,10 @@ def test_the_solvers_asked_for_reach_the_nmpc_and_the_whole_body_qp():
     assert stand.wbc.solver.backend == "proxqp"
     stairs = resolve(Experiment("stairs", nmpc_solver="daqp"), WEIGHT_N).config
     assert stairs.bridge.solver == "daqp" and stairs.wbc.weights.leg_posture == pytest.approx(0.005)
+    assert resolve(Experiment("push", nmpc_solver="daqp"), WEIGHT_N).solver_names() == {"nmpc": "daqp",
+                                                                                         "whole_body": "daqp"}
+    assert resolve(Experiment("stand", wbc_solver="proxqp"), WEIGHT_N).solver_names() == {"nmpc": None,
+                                                                                          "whole_body": "proxqp"}
 
 
 @pytest.mark.parametrize("name, timing", [("push", True), ("step-in-place", True), ("walk", True),

@@ -150,6 +150,20 @@ def test_the_solver_keys_reach_the_searches_and_the_runs():
     assert (run.nmpc_solver, run.wbc_solver) == (None, "proxqp")
 
 
+def test_the_gates_json_names_the_solvers_each_search_and_run_ran():
+    """The gate's JSON (what CI keeps) reads the solver keys back: each search's and each run's back-ends, as
+    resolved (the closed loop's where a check sets none; no NMPC solver for a standing run)."""
+    from cli.gate import gate_json
+
+    text = (max_push("min_force_N = 1.0", extra='nmpc_solver = "proxqp"\nwbc_solver = "proxqp"\n')
+            + max_push("min_force_N = 1.0", name="plain") + recovered("stand") + 'wbc_solver = "proxqp"\n')
+    config = gate(text)
+    document = gate_json(run(text), config)
+    assert [search["solvers"] for search in document["searches"]] == [
+        {"nmpc": "proxqp", "whole_body": "proxqp"}, {"nmpc": "quadprog", "whole_body": "daqp"}]
+    assert [r["solvers"] for r in document["runs"]] == [{"nmpc": None, "whole_body": "proxqp"}]
+
+
 def test_a_recovered_check_changes_the_scenarios_push_field_by_field():
     experiment = gate(recovered("push") + "push_force_N = 90.0\npush_direction_deg = 90.0\n").checks[0].experiment
     assert (experiment.push.force_N, experiment.push.direction_deg, experiment.push.time_s) == (90.0, 90.0, 2.4)
