@@ -58,9 +58,11 @@ def _solver_rows(result: RunResult) -> list[tuple[str, str]]:
     if nmpc is not None and nmpc.updates:
         backup = f", {nmpc.backup_qp_solves} QPs solved by the backup {nmpc.backup_qp_solver}" \
             if nmpc.backup_qp_solves else ""
+        off_plan = f", DCM off the plan at most {nmpc.max_dcm_error_m * 1e2:.3g} cm" \
+            if math.isfinite(nmpc.max_dcm_error_m) else ""
         rows.append(("NMPC", f"{nmpc.qp_solver}, {nmpc.updates} updates, {nmpc.solve_ms_median:.2f} ms median, "
                              f"{nmpc.solve_ms_p99:.2f} ms p99, max CoP slack {nmpc.max_cop_slack_m * 1e3:.3g} mm"
-                             f"{backup}"))
+                             f"{off_plan}{backup}"))
         capped = sum(n for label, n in nmpc.statuses.items() if label.startswith("max_iterations"))
         failed = sum(n for label, n in nmpc.statuses.items() if label.startswith("qp_failed"))
         rows.append(("NMPC not converged", f"{capped} ({NMPC_CAP_MEANING})"))

@@ -252,14 +252,15 @@ class NmpcReference:
             channels += self._fade @ self._blend.offsets
         return channels
 
-    def _dcm_error(self, t: float, measured: MeasuredState, previous: np.ndarray | None) -> float:
-        """Horizontal distance between the measured DCM and the reference's at ``t`` [m] (0 before a plan)."""
+    def _dcm_error(self, t: float, measured: MeasuredState, previous: np.ndarray | None) -> np.ndarray | None:
+        """(2,) measured DCM minus the reference's at ``t`` (the plan being tracked), x and y [m]; None before a
+        plan."""
         if previous is None:
-            return 0.0
+            return None
         omega = float(natural_frequency(self.config.gravity, float(self.gait.com_height(t, self.config.com_height))))
         measured_dcm = measured.com_position[:2] + measured.com_velocity[:2] / omega
         reference_dcm = previous[0][:2] + previous[1][:2] / omega
-        return float(np.linalg.norm(measured_dcm - reference_dcm))
+        return measured_dcm - reference_dcm
 
     def _retime(self, step: int) -> None:
         """Move the contact schedule of ``step`` and the later steps to the NMPC's (adapted) gait."""
@@ -270,16 +271,17 @@ class NmpcReference:
         self.gait = gait
         self.end_time = gait.step_end_time(self.num_steps - 1)
 
-    def _plan(self, t: float, state: NmpcState, measured: MeasuredState,
-              previous: np.ndarray | None) -> tuple[Plan, float, float, bool, float]:
-        """(plan, touch-down of the current step, next step's duration, timing searched, update time [s])."""
+    def _plan(self, state: NmpcState, dcm_error: np.ndarray | None) -> tuple[Plan, float, float, bool, float]:
+        """(plan, touch-down of the current step, next step's duration, timing searched, update time [s]); the
+        step-timing search is triggered by the distance ``dcm_error`` (None, before a plan: 0)."""
         step = state.step_index
         if self.timing is None:
             plan = self.nmpc.update(state)
             return plan, self.gait.step_end_time(step), self.gait.step_duration(step + 1), False, \
                 plan.stats.solve_time_s
         before = self.gait.step_end_time(step), self.gait.step_duration(step + 1)
-        decision = self.timing.update(self.nmpc, state, self._dcm_error(t, measured, previous))
+        distance = 0.0 if dcm_error is None else float(np.linalg.norm(dcm_error))
+        decision = self.timing.update(self.nmpc, state, distance)
         if (decision.touchdown_s, decision.next_duration_s) != before:
             self._retime(step)
         return decision.plan, decision.touchdown_s, decision.next_duration_s, decision.searched, \
@@ -292,7 +294,8 @@ class NmpcReference:
             # The flywheel state is the reference's own (upright and at rest before the first plan).
             state.theta = previous[0][3:5].copy() if previous is not None else np.zeros(2)
             state.theta_rate = previous[1][3:5].copy() if previous is not None else np.zeros(2)
-        plan, touchdown, next_duration, searched, solve_time = self._plan(t, state, measured, previous)
+        dcm_error = self._dcm_error(t, measured, previous)
+        plan, touchdown, next_duration, searched, solve_time = self._plan(state, dcm_error)
         self.plan = plan
         self._momentum_axes = self._handed_axes(plan)
         if previous is not None:
@@ -319,6 +322,7 @@ class NmpcReference:
                 touchdown_time=touchdown,
                 next_step_duration=next_duration,
                 timing_searched=searched,
+                dcm_error=np.full(2, np.nan) if dcm_error is None else dcm_error,
             )
         )
 

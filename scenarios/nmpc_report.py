@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,6 +30,7 @@ class NmpcUpdateRecord:
     touchdown_time: float = math.nan
     next_step_duration: float = math.nan
     timing_searched: bool = False
+    dcm_error: np.ndarray = field(default_factory=lambda: np.full(2, math.nan))
 
 
 
@@ -50,6 +51,8 @@ class NmpcSeries:
         touchdown_time: (n,) end of the current step in the plan taken (its touch-down) [s].
         next_step_duration: (n,) duration of the next step in the plan taken [s].
         timing_searched: (n,) the step-timing candidates were solved at this update.
+        dcm_error: (n, 2) the measured DCM minus the reference's (the plan being tracked) at the update, before it
+            [m]: how far the robot ran from the previous plan; NaN at the first update.
         solve_ms: (n,) wall time of each update (every timing candidate included) [ms].
         iterations: (n,) SQP iterations.
         status: the status label of each update (``solved``, ``max_iterations``, ..., ``_relaxed`` suffix).
@@ -68,6 +71,7 @@ class NmpcSeries:
     touchdown_time: np.ndarray
     next_step_duration: np.ndarray
     timing_searched: np.ndarray
+    dcm_error: np.ndarray
     solve_ms: np.ndarray
     iterations: np.ndarray
     status: tuple[str, ...]
@@ -90,6 +94,8 @@ class NmpcReport:
         not_converged: updates that stopped at the iteration cap or on a failed QP (their labels' counts).
         max_cop_slack_m: largest CoP slack over the updates [m].
         series: the updates, row by row.
+        max_dcm_error_m: largest horizontal distance of the measured DCM from the plan's at an update (the norm of
+            ``series.dcm_error``; NaN without two updates) [m].
         qp_solver: the QP back-end of the SQP (``NmpcLoopConfig.solver``).
         backup_qp_solver: the back-end tried once when ``qp_solver`` fails (``QpSettings.backup_solver``; None:
             none).
@@ -104,6 +110,7 @@ class NmpcReport:
     statuses: dict[str, int]
     max_cop_slack_m: float
     series: NmpcSeries
+    max_dcm_error_m: float = math.nan
     qp_solver: str = ""
     backup_qp_solver: str | None = None
     backup_qp_solves: int = 0
@@ -126,6 +133,7 @@ class NmpcReport:
             touchdown_time=np.array([r.touchdown_time for r in records]),
             next_step_duration=np.array([r.next_step_duration for r in records]),
             timing_searched=np.array([r.timing_searched for r in records], dtype=bool),
+            dcm_error=np.array([r.dcm_error for r in records]).reshape(-1, 2),
             solve_ms=np.array([r.solve_time_s * 1e3 for r in records]),
             iterations=np.array([r.iterations for r in records], dtype=int),
             status=tuple(r.status for r in records),
@@ -143,6 +151,7 @@ class NmpcReport:
             statuses=statuses,
             max_cop_slack_m=float(np.abs(series.slacks).max()) if records else 0.0,
             series=series,
+            max_dcm_error_m=_max_norm(series.dcm_error),
             qp_solver=qp_solver,
             backup_qp_solver=backup_qp_solver,
             backup_qp_solves=backup_qp_solves,
@@ -166,4 +175,12 @@ class NmpcReport:
             "nmpc_iterations": {"median": self.iterations_median, "max": self.iterations_max},
             "nmpc_statuses": dict(self.statuses),
             "max_cop_slack_m": self.max_cop_slack_m,
+            "max_dcm_error_m": None if math.isnan(self.max_dcm_error_m) else self.max_dcm_error_m,
         }
+
+
+def _max_norm(vectors: np.ndarray) -> float:
+    """Largest Euclidean norm of the rows, the NaN rows left out (NaN when every row is NaN)."""
+    norms = np.linalg.norm(vectors, axis=1)
+    finite = norms[np.isfinite(norms)]
+    return float(finite.max()) if finite.size else math.nan

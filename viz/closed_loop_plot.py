@@ -39,7 +39,8 @@ def _plane(fig: Figure, grid, view: ClosedLoopView, style: PlotStyle) -> None:
 
 
 def _cop_dcm_panels(fig: Figure, grid, view: ClosedLoopView, style: PlotStyle) -> None:
-    """CoP x and y (measured, planned, support bounds); DCM with the planned final DCM offset vs its bounds."""
+    """CoP x and y (measured, planned, support bounds); DCM with the planned final DCM offset vs its bounds and the
+    measured DCM minus the plan's at each update."""
     s, nmpc, push = view.series, view.nmpc, view.push_interval
     for col, axis in enumerate("xy"):
         ax = fig.add_subplot(grid[1, col])
@@ -63,6 +64,9 @@ def _cop_dcm_panels(fig: Figure, grid, view: ClosedLoopView, style: PlotStyle) -
         for i in range(4):
             ax.step(nmpc.t, nmpc.dcm_bounds[:, i], where="post", color=style.bound, ls=style.bound_linestyle, lw=0.8,
                     label="bounds (10)" if i == 0 else None)
+        for col, (axis, marker) in enumerate((("x", "."), ("y", "+"))):
+            ax.plot(nmpc.t, nmpc.dcm_error[:, col], marker, color=style.dcm, ms=3,
+                    label=f"DCM {axis} minus the plan's, at updates")
         title = "DCM and final DCM offset vs bounds"
     pc.finish_time_axis(ax, "[m]", title)
 

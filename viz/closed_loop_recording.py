@@ -136,7 +136,8 @@ def _log_angular_momentum(rec: Recorder, view: ClosedLoopView) -> None:
 
 
 def _log_nmpc(rec: Recorder, view: ClosedLoopView) -> None:
-    """The NMPC updates (10 Hz): footsteps, final DCM and its region (10), planned CoP, solver figures."""
+    """The NMPC updates (10 Hz): footsteps, final DCM and its region (10), planned CoP, the DCM off the plan, solver
+    figures."""
     nmpc, style = view.nmpc, rec.style
     assert nmpc is not None
     t, lift = nmpc.t, style.footstep_lift_m
@@ -153,6 +154,8 @@ def _log_nmpc(rec: Recorder, view: ClosedLoopView) -> None:
     for k, axis in enumerate("xy"):
         rec.series(SCALAR_ENTITIES[f"cop_{axis}_planned"], t, nmpc.planned_cop[:, k], name=f"CoP {axis} planned (NMPC)",
                    rgba=style.cop_planned)
+        rec.series(SCALAR_ENTITIES[f"dcm_error_{axis}"], t, nmpc.dcm_error[:, k], name=f"DCM {axis} minus the plan's",
+                   rgba=style.dcm)
     rec.points_series(E_COP_PLANNED, t, _on_ground(nmpc.planned_cop, nmpc.support_location[:, 2], lift),
                       style.cop_planned)
     log_solver(rec, t, nmpc.slacks, nmpc.solve_ms, nmpc.iterations, nmpc.status)

@@ -48,6 +48,8 @@ SCALAR_ENTITIES: dict[str, str] = {
     "cop_y_max": "plots/cop/y/support_max",
     "dcm_x": "plots/dcm/x/measured",
     "dcm_y": "plots/dcm/y/measured",
+    "dcm_error_x": "plots/dcm_off_plan/x",
+    "dcm_error_y": "plots/dcm_off_plan/y",
     "final_dcm_offset_x": "plots/final_dcm_offset/x/planned",
     "final_dcm_offset_y": "plots/final_dcm_offset/y/planned",
     "final_dcm_offset_x_min": "plots/final_dcm_offset/x/bound_min",
@@ -80,7 +82,8 @@ SCALAR_ENTITIES: dict[str, str] = {
        for axis in "xy" for suffix, name in (("", "measured"), ("_ref", "planned"))},
 }
 """Key -> entity path of the main time series (units: m, rad, ms, N, N m s for the angular momentum, N m for its
-rate; ``status_ok`` is 1 for a solved update; ``cmp_offset`` is the CoP minus the CMP, :mod:`sim.momentum`).
+rate; ``status_ok`` is 1 for a solved update; ``cmp_offset`` is the CoP minus the CMP, :mod:`sim.momentum`;
+``dcm_error`` is the measured DCM minus the plan's at each NMPC update, ``NmpcSeries.dcm_error``).
 
 Per-joint series are ``plots/torque/<joint>`` [N m] and ``plots/torque_ratio/<joint>`` (tau / limit, within
 +-1 when the limit holds); per-foot ``plots/contact/<side>/normal_force_N`` and ``plots/contact/<side>/load``.

@@ -23,10 +23,11 @@ def _balance_tab() -> rrb.Grid:
 
 
 def _nmpc_tab() -> rrb.Grid:
-    """Final DCM offset vs (10), footstep adjustment, solver figures and status log."""
+    """Final DCM offset vs (10), footstep adjustment, the DCM off the plan, solver figures and status log."""
     return rrb.Grid(
         _plot("final DCM offset [m] vs bounds (10)", "plots/final_dcm_offset"),
         _plot("footstep adjustment [m]", "plots/footstep_adjustment"),
+        _plot("DCM off the plan at updates [m]", "plots/dcm_off_plan"),
         _plot("NMPC", "plots/nmpc"),
         rrb.TextLogView(name="status", origin="logs"),
         name="NMPC",

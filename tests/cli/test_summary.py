@@ -48,3 +48,19 @@ def test_the_run_summary_names_the_qp_solvers_and_the_backups_work():
     assert rows["NMPC"].startswith("proxqp, 12 updates") and rows["NMPC"].endswith(", 3 QPs solved by the backup quadprog")
     quiet = NmpcReport(**{**nmpc.__dict__, "backup_qp_solves": 0})
     assert "backup" not in dict(_solver_rows(SimpleNamespace(loop=loop, nmpc=quiet)))["NMPC"]
+    assert "off the plan" not in rows["NMPC"]  # no update compared with a plan
+
+
+def test_the_run_summary_gives_how_far_the_dcm_ran_from_the_plan():
+    from types import SimpleNamespace
+
+    from cli.summary import _solver_rows
+    from scenarios.nmpc_report import NmpcReport
+
+    timing = SimpleNamespace(wbc_step_ms=SimpleNamespace(median=0.4, p99=0.9))
+    loop = SimpleNamespace(timing=timing, wbc_qp_backend="daqp", solver=SimpleNamespace(qp_failures=0))
+    nmpc = NmpcReport.of([], "quadprog", "quadprog", 0)
+    nmpc = NmpcReport(**{**nmpc.__dict__, "updates": 12, "solve_ms_median": 1.5, "solve_ms_p99": 2.5,
+                         "max_dcm_error_m": 0.0437})
+    row = dict(_solver_rows(SimpleNamespace(loop=loop, nmpc=nmpc)))["NMPC"]
+    assert row.endswith("max CoP slack 0 mm, DCM off the plan at most 4.37 cm")

@@ -397,16 +397,81 @@ def test_a_non_bool_momentum_task_switch_is_refused_by_name():
         ClosedLoopConfig(momentum_task_with_step="no")
 
 
-def test_the_dcm_error_is_the_horizontal_distance_between_the_measured_and_the_reference_dcm():
-    """What the step-timing search reads after a push: |xi_measured - xi_reference| on x and y (the CoMs at rest
-    here, so each DCM is its CoM), 0 before a plan."""
+def test_the_dcm_error_is_the_measured_minus_the_reference_dcm():
+    """How far the robot ran from the plan being tracked: xi_measured - xi_reference on x and y, xi = c + c_dot /
+    omega at the gait's CoM height; None before a plan."""
+    from planner.ipf_model import natural_frequency
+
     source = _run_bridge(NmpcLoopConfig(), ticks=1)
     previous = np.zeros((3, 5))
     previous[0, :3] = [0.01, 0.01, COM_HEIGHT]
-    measured = MeasuredState(0.0, np.array([0.04, 0.05, COM_HEIGHT]), np.zeros(3), SOLES, np.array([150.0, 150.0]),
-                             np.zeros(3))
-    assert source._dcm_error(0.0, measured, previous) == pytest.approx(0.05, abs=1e-15)
-    assert source._dcm_error(0.0, measured, None) == 0.0
+    previous[1, :3] = [0.05, 0.0, 0.0]
+    measured = MeasuredState(0.0, np.array([0.04, 0.05, COM_HEIGHT]), np.array([0.1, -0.2, 0.0]), SOLES,
+                             np.array([150.0, 150.0]), np.zeros(3))
+    omega = natural_frequency(source.config.gravity, source.gait.com_height(0.0, source.config.com_height))
+    np.testing.assert_allclose(source._dcm_error(0.0, measured, previous),
+                               [0.03 + 0.05 / omega, 0.04 - 0.2 / omega], rtol=0, atol=1e-15)
+    assert source._dcm_error(0.0, measured, None) is None
+
+
+def _record_dcm_errors(source: NmpcReference) -> list:
+    """Wraps the bridge's ``_dcm_error``: the list collects what it returns."""
+    seen: list = []
+    original = source._dcm_error
+
+    def recording(t, measured, previous):
+        seen.append(original(t, measured, previous))
+        return seen[-1]
+
+    source._dcm_error = recording
+    return seen
+
+
+def test_each_update_records_how_far_the_dcm_ran_from_the_plan_and_the_report_its_largest():
+    """The measured CoM jumps to 0.3 m/s forward at 0.1 s, which no plan foresaw: the update records the DCM's
+    distance from the reference (NaN at the first update), the report and its JSON the largest."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2)
+    seen = _record_dcm_errors(source)
+    for tick in range(250):
+        t = tick * 0.001
+        velocity = np.array([0.3 if t >= 0.1 else 0.0, 0.0, 0.0])
+        source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
+                                          np.array([150.0, 150.0]), np.zeros(3)))
+    series = source.report().series
+    assert len(seen) == series.t.size == 3 and seen[0] is None
+    assert np.isnan(series.dcm_error[0]).all()
+    np.testing.assert_array_equal(series.dcm_error[1:], np.array(seen[1:]))
+    assert series.dcm_error[1, 0] > 0.5 * 0.3 / 4.0  # the unforeseen velocity, over omega ~ 4.6 /s
+    report = source.report()
+    largest = float(np.linalg.norm(np.array(seen[1:]), axis=1).max())
+    assert report.max_dcm_error_m == largest and report.figures_json()["max_dcm_error_m"] == largest
+    assert report.series.to_json()["dcm_error"][1] == list(seen[1])
+
+
+def test_the_step_timing_search_is_triggered_by_the_distance_of_the_dcm_from_the_plan():
+    """The step-timing search gets |dcm_error| (0 before a plan)."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names("ankle,step,timing"))
+    source = NmpcReference(config, gait, SOLES, num_steps=2)
+    seen = _record_dcm_errors(source)
+    distances: list[float] = []
+    original = source.timing.update
+
+    def update(nmpc, state, dcm_error_m):
+        distances.append(dcm_error_m)
+        return original(nmpc, state, dcm_error_m)
+
+    source.timing.update = update
+    for tick in range(150):
+        t = tick * 0.001
+        velocity = np.array([0.3 if t >= 0.05 else 0.0, 0.0, 0.0])
+        source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
+                                          np.array([150.0, 150.0]), np.zeros(3)))
+    assert distances[0] == 0.0 and seen[0] is None
+    assert distances[1:] == [float(np.linalg.norm(error)) for error in seen[1:]] and distances[1] > 0.01
 
 
 def test_retiming_keeps_the_references_end_at_the_last_steps_touchdown():

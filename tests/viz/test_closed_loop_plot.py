@@ -32,6 +32,10 @@ def test_panels_draw_the_run(closed_loop_result, mj_model):
     planned = _line(axes[2], "planned (NMPC)")
     np.testing.assert_allclose(planned.get_ydata(), n.planned_cop[:, 1])
     np.testing.assert_allclose(_line(axes[3], "final offset x").get_ydata(), n.final_dcm_offset[:, 0])
+    for k, axis in enumerate("xy"):
+        off_plan = _line(axes[3], f"DCM {axis} minus the plan's, at updates")
+        np.testing.assert_array_equal(off_plan.get_xdata(), n.t)
+        np.testing.assert_array_equal(off_plan.get_ydata(), n.dcm_error[:, k])
     ratio = _line(axes[7], "max |tau| / limit").get_ydata()
     np.testing.assert_allclose(ratio, np.max(np.abs(s.tau) / mj_model.actuator_ctrlrange[:, 1], axis=1))
     np.testing.assert_allclose(_line(axes[9], "solve time [ms]").get_ydata(), n.solve_ms)

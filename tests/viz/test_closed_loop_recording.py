@@ -72,6 +72,11 @@ def test_nmpc_series_are_the_10_hz_updates(closed_loop_result, recording):
         times, recorded = read_scalar_series(recording, SCALAR_ENTITIES[key])
         np.testing.assert_allclose(times, n.t, atol=1e-9)
         np.testing.assert_allclose(recorded, values, atol=1e-12, err_msg=key)
+    for k, axis in enumerate("xy"):  # NaN at the first update, which no plan foresaw: not recorded
+        times, recorded = read_scalar_series(recording, SCALAR_ENTITIES[f"dcm_error_{axis}"])
+        assert np.isnan(n.dcm_error[0, k]) and np.isfinite(n.dcm_error[1:, k]).all()
+        np.testing.assert_allclose(times, n.t[1:], atol=1e-9)
+        np.testing.assert_allclose(recorded, n.dcm_error[1:, k], atol=1e-12, err_msg=axis)
     _, ok = read_scalar_series(recording, SCALAR_ENTITIES["status_ok"])
     np.testing.assert_array_equal(ok, [status == "solved" for status in n.status])
     _, finals = read_points_series(recording, E_FINAL_DCM)
