@@ -482,3 +482,73 @@ def test_retiming_keeps_the_references_end_at_the_last_steps_touchdown():
     assert end == source.gait.step_end_time(source.num_steps - 1)
     source._retime(1)
     assert source.end_time == end
+
+
+def _shortened_gait() -> GaitSchedule:
+    """Stepping in place from 0.6 s with steps 0, 1 and 2 of 0.8, 0.6 and 0.7 s (later ones 0.8 s)."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    return gait.with_step_timing(0, 1.4, next_duration=0.6).with_step_timing(1, 2.0, next_duration=0.7)
+
+
+def test_each_update_records_the_plans_first_cop_and_its_steps_times():
+    """The record of an update holds the CoP of the plan's first sample, and (without the timing strategy) the
+    touch-down and next step's duration of the gait it planned for, here one whose next steps were shortened."""
+    gait = _shortened_gait()
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2)
+    for tick in range(250):
+        t = tick * 0.001
+        velocity = np.array([0.3 if t >= 0.1 else 0.0, 0.0, 0.0])
+        source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
+                                          np.array([150.0, 150.0]), np.zeros(3)))
+    record, plan = source.updates[-1], source.plan
+    np.testing.assert_array_equal(record.planned_cop, plan.cop[0])
+    assert not np.array_equal(plan.cop[0], plan.cop[1])  # the pushed CoM moves the CoP between samples
+    step = plan.step_index
+    assert (record.touchdown_time, record.next_step_duration) == (gait.step_end_time(step),
+                                                                   gait.step_duration(step + 1))
+    assert step == 0 and len({gait.step_duration(j) for j in (-1, 0, 1)}) == 3  # 0.7, 0.8, 0.6 s
+
+
+class _TimingStub:
+    """A step-timing search that takes the NMPC's plan and reports the touch-down and next duration it is given
+    (the NMPC's gait moved to them)."""
+
+    def __init__(self, touchdown_s: float, next_duration_s: float) -> None:
+        self.touchdown_s, self.next_duration_s = touchdown_s, next_duration_s
+
+    def update(self, nmpc, state, dcm_error_m):
+        from planner.step_timing import TimingDecision
+
+        nmpc.gait = nmpc.gait.with_step_timing(state.step_index, self.touchdown_s, self.next_duration_s)
+        plan = nmpc.update(state)
+        return TimingDecision(plan, True, self.touchdown_s, self.next_duration_s, (), plan.stats.solve_time_s)
+
+
+def test_a_timing_decision_retimes_the_contact_schedule_only_when_it_moves_a_step():
+    """The contact schedule follows the step-timing decision: retimed when the touch-down or the next step's
+    duration changes (and then to the new times), left alone when neither does; in steps 0 and 1 of a gait whose
+    steps differ in duration, so that another step's duration is not taken for the next one's."""
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), _shortened_gait(), SOLES, num_steps=3)
+    retimed: list[int] = []
+    original = source._retime
+
+    def spy(index):
+        retimed.append(index)
+        original(index)
+
+    source._retime = spy
+    for t, step in ((0.0, 0), (1.5, 1)):
+        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), np.zeros(3), SOLES, np.array([150.0, 150.0]),
+                                 np.zeros(3))
+        state = source.nmpc_state(t, measured, np.zeros(2))
+        assert state.step_index == step
+        end, next_duration = source.gait.step_end_time(step), source.gait.step_duration(step + 1)
+        for touchdown, duration, expected in ((end, next_duration, []), (end, next_duration - 0.05, [step]),
+                                              (end + 0.05, next_duration, [step])):
+            source.timing = _TimingStub(touchdown, duration)
+            retimed.clear()
+            source._plan(state, None)
+            assert retimed == expected, (step, touchdown, duration)
+            assert source.schedule.steps[step].touchdown_time == pytest.approx(touchdown)
+            assert source.schedule.steps[step + 1].touchdown_time == pytest.approx(touchdown + duration)
