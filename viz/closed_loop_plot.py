@@ -64,8 +64,8 @@ def _cop_dcm_panels(fig: Figure, grid, view: ClosedLoopView, style: PlotStyle) -
         for i in range(4):
             ax.step(nmpc.t, nmpc.dcm_bounds[:, i], where="post", color=style.bound, ls=style.bound_linestyle, lw=0.8,
                     label="bounds (10)" if i == 0 else None)
-        for col, (axis, marker) in enumerate((("x", "."), ("y", "+"))):
-            ax.plot(nmpc.t, nmpc.dcm_error[:, col], marker, color=style.dcm, ms=3,
+        for k, (axis, marker) in enumerate((("x", "."), ("y", "+"))):
+            ax.plot(nmpc.t, nmpc.dcm_error[:, k], marker, color=style.dcm, ms=3,
                     label=f"DCM {axis} minus the plan's, at updates")
         title = "DCM and final DCM offset vs bounds"
     pc.finish_time_axis(ax, "[m]", title)
