@@ -552,3 +552,24 @@ def test_a_timing_decision_retimes_the_contact_schedule_only_when_it_moves_a_ste
             assert retimed == expected, (step, touchdown, duration)
             assert source.schedule.steps[step].touchdown_time == pytest.approx(touchdown)
             assert source.schedule.steps[step + 1].touchdown_time == pytest.approx(touchdown + duration)
+
+
+def test_the_reference_holds_the_initial_yaw_at_rest_and_gives_the_plans_body_angles():
+    """The NMPC plans roll and pitch only: the body's yaw reference is the initial yaw, with zero rate and
+    acceleration (and no yaw momentum rate); roll and pitch, their rates and accelerations are the plan's."""
+    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+                        first_support_foot="left", start_time=0.6)
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2,
+                           initial_yaw=0.3)
+    for tick in range(150):
+        t = tick * 0.001
+        velocity = np.array([0.3 if t >= 0.1 else 0.0, 0.0, 0.0])
+        reference = source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
+                                                      np.array([150.0, 150.0]), np.zeros(3)))
+    channels = source._channels(0.149)
+    assert reference.body_rpy[2] == 0.3 and reference.body_rpy_rate[2] == 0.0
+    assert reference.body_rpy_acceleration[2] == 0.0 and reference.angular_momentum_rate[2] == 0.0
+    np.testing.assert_array_equal(reference.body_rpy[:2], channels[0, 3:])
+    np.testing.assert_array_equal(reference.body_rpy_rate[:2], channels[1, 3:])
+    np.testing.assert_array_equal(reference.body_rpy_acceleration[:2], channels[2, 3:])
+    assert abs(reference.body_rpy_rate[1]) > 0.0  # the plans lean the flywheel after the CoM's jump
