@@ -86,8 +86,9 @@ class ForceRegularisation:
     """
 
     def __init__(self, base_weight: float, leaving_weight: float, forces_per_foot: int) -> None:
-        if base_weight <= 0.0 or leaving_weight < 0.0:
-            raise ValueError("force regularisation weights must be > 0 (base) and >= 0 (leaving)")
+        if not (base_weight > 0.0 and leaving_weight >= 0.0):  # NaN refused too
+            raise ValueError(f"force regularisation weights must be > 0 (base) and >= 0 (leaving), got base "
+                             f"{base_weight!r} and leaving {leaving_weight!r}")
         self.base_weight = base_weight
         self.leaving_weight = leaving_weight
         self.forces_per_foot = forces_per_foot

@@ -108,9 +108,23 @@ def test_no_planned_momentum_no_task(robot: RobotModel) -> None:
     assert not h.any() and not g.any()
 
 
+def test_zero_gain_tracks_the_rate_alone(robot: RobotModel) -> None:
+    """K = 0 is allowed: the target is the planned rate less the drift, whatever the momentum."""
+    q, v = _state(robot, 4)
+    robot.update(q, v)
+    rate, momentum = np.array([1.0, -3.0, 0.2]), np.array([0.4, 0.1, -0.2])
+    task = CentroidalAngularMomentumTask(0.5, 0.0)
+    task.apply_command(_stand_command(robot, rate, momentum))
+    _, g = task.compute_qp_objective(robot)
+    target = np.linalg.lstsq(robot.centroidal_map[3:].T, -g, rcond=None)[0] / 0.5
+    np.testing.assert_allclose(target, rate - robot.centroidal_angular_drift(), rtol=0, atol=1e-10)
+
+
 def test_negative_gain_or_axis_share_is_refused(robot: RobotModel) -> None:
     with pytest.raises(InvalidTaskParameter, match="gain"):
         CentroidalAngularMomentumTask(1.0, -1.0)
+    with pytest.raises(InvalidTaskParameter, match="gain must be >= 0, got nan"):
+        CentroidalAngularMomentumTask(1.0, float("nan"))
     with pytest.raises(InvalidTaskParameter, match="axes"):
         CentroidalAngularMomentumTask(1.0, 1.0, (0.0, -1.0, 0.0))
 

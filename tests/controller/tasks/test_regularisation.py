@@ -45,8 +45,10 @@ def test_force_weights_are_base_over_load_capped(robot) -> None:
         h, g = reg.compute_qp_objective(robot)
         np.testing.assert_allclose(np.diag(h), np.repeat(expected, per_foot), rtol=1e-14)  # measured 0
         assert not (h - np.diag(np.diag(h))).any() and not g.any()
-    with pytest.raises(ValueError):
-        ForceRegularisation(0.0, 1.0, per_foot)
+    for bad in ((0.0, 1.0), (-1e-3, 1.0), (float("nan"), 1.0), (1e-3, -0.5), (1e-3, float("nan"))):
+        with pytest.raises(ValueError, match="force regularisation weights"):
+            ForceRegularisation(*bad, per_foot)
+    ForceRegularisation(1e-3, 0.0, per_foot)  # no extra weight on a leaving foot: allowed
 
 
 def test_force_weights_are_written_into_a_new_buffer_even_for_unchanged_loads(robot) -> None:
