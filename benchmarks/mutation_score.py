@@ -92,7 +92,7 @@ TEST_STAGES: dict[str, list[list[str]]] = {
     "planner": [PYTEST + ["tests/planner"]],
     "controller": [PYTEST + ["tests/controller"], PYTEST + ["tests/scenarios/test_wbc_behaviour.py"]],
     "scenarios": [PYTEST + ["tests/scenarios/test_nmpc_reference.py"], PYTEST + ["tests/scenarios"]],
-    "sim": [PYTEST + ["tests/sim"], PYTEST + ["tests/scenarios"]],
+    "sim": [PYTEST + ["tests/sim", "tests/model"], PYTEST + ["tests/scenarios"]],
 }
 """Per top-level package, the test commands a mutant runs against, in order; the next runs only if one passes."""
 

@@ -11,7 +11,7 @@ import numpy as np
 from controller.locomotion import LocomotionController
 from controller.robot_model import RobotModel
 from controller.standing_reference import StandingReference
-from sim.closed_loop import ClosedLoop, Ending
+from sim.closed_loop import ClosedLoop, Ending, LoopOutcome
 from sim.push import PushSchedule
 from sim.scene import ROBOT_XML, load_model, reset_to_keyframe
 from sim.state import mujoco_to_pinocchio
@@ -164,3 +164,8 @@ def test_the_measured_state_carries_the_models_momentum_and_the_base_rate_in_wor
     elapsed = time.perf_counter() - start
     assert len(checks) == 20 and all(checks)
     assert 0.0 < outcome.wall_time_s <= elapsed
+
+
+def test_the_real_time_factor_is_simulated_over_wall_time():
+    assert LoopOutcome(10.0, 4.0, None, 10000).real_time_factor == 2.5
+    assert math.isnan(LoopOutcome(10.0, 0.0, None, 10000).real_time_factor)

@@ -84,3 +84,21 @@ def test_the_contact_threshold_is_any_finite_non_negative_force(mj_model):
     weight = ContactSensor(mj_model).measure(data).total_normal_force
     assert ContactSensor(mj_model, min_normal_force=0.25 * weight).measure(data).left.in_contact  # each foot ~half
     assert not ContactSensor(mj_model, min_normal_force=2.0 * weight).measure(data).left.in_contact
+
+
+def test_a_foot_counts_as_in_contact_above_five_newtons_by_default(mj_model):
+    """The default threshold, ``DEFAULT_MIN_NORMAL_FORCE``: the left sole's sensor written by hand with 4.5 N and
+    then 5.5 N of normal force (the sensor gives the wrench on the environment) at the sole site."""
+    from sim.scene import SOLE_CONTACT_SENSOR_DIM, SOLE_CONTACT_SENSORS
+
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_forward(mj_model, data)
+    sensor = ContactSensor(mj_model)
+    start = sensor._sensor_start(mj_model, SOLE_CONTACT_SENSORS["left"], SOLE_CONTACT_SENSOR_DIM)
+    site = data.site("l_sole").xpos.copy()
+    for normal, in_contact in ((4.5, False), (5.0, False), (5.5, True)):
+        data.sensordata[start:start + 10] = [1.0, 0.0, 0.0, -normal, 0.0, 0.0, 0.0, *site]
+        forces, cops = sensor.sole_cops(data)
+        assert forces[0] == normal and (cops[0] is not None) == in_contact, normal
+        if in_contact:
+            np.testing.assert_allclose(cops[0], site, rtol=0, atol=1e-15)

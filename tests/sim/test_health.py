@@ -6,6 +6,7 @@ import math
 
 import mujoco
 import numpy as np
+import pytest
 
 from sim.health import HealthLimits, HealthMonitor
 from sim.scene import load_model, reset_to_keyframe
@@ -50,3 +51,9 @@ def test_non_finite_state_and_torque_are_reasons():
     assert "non-finite MuJoCo state" in monitor.check_state(data)
     assert monitor.check_torque(np.zeros(3), 0.5) is None
     assert "non-finite joint torques" in monitor.check_torque(np.array([0.0, math.inf, 0.0]), 0.5)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("inf"), float("nan")])
+def test_the_base_speed_bound_is_a_finite_positive_speed(bad):
+    with pytest.raises(ValueError, match="max_base_speed_mps must be > 0"):
+        HealthLimits(max_base_speed_mps=bad)

@@ -36,3 +36,24 @@ def test_qp_rate_is_the_centroidal_momentum_derivative(robot, mj_model) -> None:
     values = [pin.computeCentroidalMomentum(robot.model, data, pin.integrate(robot.model, q, t * v + 0.5 * t * t * a),
                                             v + t * a).angular.copy() for t in (step, -step)]
     np.testing.assert_allclose(sampler.qp_rate(q, v, a), (values[0] - values[1]) / (2 * step), rtol=0, atol=1e-5)
+
+
+def test_the_planned_cmp_offset_is_the_plans_rate_over_its_normal_force(robot, mj_model) -> None:
+    """The plan's CoP - CMP is (-L_dot_y, L_dot_x) / (m (g + c_z_ddot)) with the plan's vertical acceleration."""
+    import mujoco
+    from types import SimpleNamespace
+
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_resetDataKeyframe(mj_model, data, mj_model.key("stand").id)
+    mujoco.mj_forward(mj_model, data)
+    rate = np.array([1.0, -2.0, 0.3])
+    tick = SimpleNamespace(
+        robot=SimpleNamespace(mass=30.0, gravity=9.81, centroidal_momentum=np.zeros(6), q=None, v=None),
+        reference=SimpleNamespace(angular_momentum_rate=rate, angular_momentum=None,
+                                  com_acceleration=np.array([0.0, 0.0, 1.5])),
+        measured=SimpleNamespace(com_position=np.array([0.0, 0.0, 0.5])),
+        output=SimpleNamespace(ok=False), data=data)
+    sample = MomentumSampler(mj_model, robot.model).sample(tick)
+    normal = 30.0 * (9.81 + 1.5)
+    np.testing.assert_allclose(sample.cmp_offset_ref, [2.0 / normal, 1.0 / normal], rtol=1e-15)
+    assert np.isnan(sample.angular_momentum_rate_qp).all()  # a fallback tick has no QP solution

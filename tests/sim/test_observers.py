@@ -71,6 +71,15 @@ def test_slip_observer_measures_each_stance_from_where_it_settled():
     assert figures.max_foot_slip_per_step_m[0] == pytest.approx(0.0009, abs=1e-9)
 
 
+def test_slip_observer_reports_no_slip_before_a_stance_settled():
+    """A run that ends before any sole settles (a fall within the settle time) slipped nowhere: 0, no periods."""
+    observer = SlipObserver(settle_s=0.02)
+    for index in range(10):  # 10 ms of stance, shorter than the settle time
+        observer.on_tick(_tick(time=0.001 * index, soles=SOLES.copy()))
+    figures = observer.report()
+    assert figures.max_foot_slip_m == 0.0 and figures.max_foot_slip_per_step_m == ()
+
+
 def test_support_cop_observer_margin_in_the_stance_sole_frame():
     observer = SupportCopObserver(np.array([[0.10, 0.05], [0.10, 0.05]]))
     observer.on_tick(_tick())  # double support: not counted

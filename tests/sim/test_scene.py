@@ -32,6 +32,15 @@ def test_stairs_scene_builds():
     assert {"stair_0", "stair_1", "stair_2"} <= names
 
 
+def test_stairs_treads_are_a_step_deep_and_the_last_continues_as_the_landing():
+    from sim.scene import stairs_terrain
+
+    stairs = stairs_terrain(first_edge_x=0.45, step_depth=0.30, step_height=0.05, num_steps=3, top_length=2.0)
+    extents = [(box.center[0] - box.half_size[0], box.center[0] + box.half_size[0]) for box in stairs.boxes]
+    np.testing.assert_allclose(extents, [(0.45, 0.75), (0.75, 1.05), (1.05, 3.05)], rtol=0, atol=1e-12)
+    assert [box.center[2] + box.half_size[2] for box in stairs.boxes] == pytest.approx([0.05, 0.10, 0.15])
+
+
 def test_terrain_ground_height_ignores_ceilings():
     from sim.scene import Terrain, ceiling_terrain, stairs_terrain
 
