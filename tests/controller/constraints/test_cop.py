@@ -49,3 +49,13 @@ def test_bounds_follow_the_loads_tick_after_tick() -> None:
         state.loads = np.array(loads)
         cop.write(state, c, lower, upper)
         np.testing.assert_array_equal(upper[8:], np.array(loads) * MAX_FACTOR)
+
+
+def test_a_state_without_loads_loads_both_feet_fully() -> None:
+    """A ConstraintState built without loads has both feet at full load: the CoP rows of (1, 1)."""
+    layout = ContactLayout(35, 4, MG)
+    constraint = CopSupportConstraint(layout, MAX_FACTOR, MIN_FORCE)
+    default = constraint.compute_qp_constraints(ConstraintState(None, None, None, None))
+    explicit = constraint.compute_qp_constraints(ConstraintState(None, None, None, None, loads=np.ones(2)))
+    for got, expected in zip(default, explicit):
+        np.testing.assert_array_equal(got, expected)

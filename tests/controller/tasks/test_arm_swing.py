@@ -60,6 +60,20 @@ def test_objective_is_a_joint_space_pd(robot: RobotModel) -> None:
     np.testing.assert_allclose(-g[rows], [GAINS.kp * 0.2, 0.0, 0.0], rtol=0, atol=1e-12)
 
 
+def test_the_error_reads_each_arm_joints_own_position(robot: RobotModel) -> None:
+    """With every joint off its reference by a different amount, each row's b is kp (target - q) of its own joint
+    (q holds a joint at its velocity index + 1, past the base's quaternion)."""
+    task = _task(robot)
+    q = robot.q_reference.copy()
+    q[7:] += np.linspace(0.01, 0.3, robot.nv - 6)
+    robot.update(q, np.zeros(robot.nv))
+    task.set_body_angles(np.array([0.05, 0.1, 0.0]), np.zeros(3), np.zeros(3))
+    _, g = task.compute_qp_objective(robot)
+    rows = [j.velocity_index for j in task.joints]
+    expected = [GAINS.kp * (target - q[j.velocity_index + 1]) for target, j in zip(task.position, task.joints)]
+    np.testing.assert_allclose(-g[rows], expected, rtol=0, atol=1e-12)
+
+
 def test_factory_builds_it_from_the_configured_joints(robot: RobotModel) -> None:
     config = WbcConfig(arm_swing=(ArmSwingRatio("LShSag", pitch=1.0), ArmSwingRatio("RShSag", pitch=1.0)))
     task = build_tasks(config, robot)[-1]
