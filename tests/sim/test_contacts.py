@@ -102,3 +102,12 @@ def test_a_foot_counts_as_in_contact_above_five_newtons_by_default(mj_model):
         assert forces[0] == normal and (cops[0] is not None) == in_contact, normal
         if in_contact:
             np.testing.assert_allclose(cops[0], site, rtol=0, atol=1e-15)
+
+
+def test_the_sensor_lookup_finds_the_models_first_sensor_too(mj_model):
+    """Sensor id 0 is a sensor like any other: its values start at its address (an id < 0 is a missing one)."""
+    name = mujoco.mj_id2name(mj_model, mujoco.mjtObj.mjOBJ_SENSOR, 0)
+    dim = int(mj_model.sensor_dim[0])
+    assert ContactSensor._sensor_start(mj_model, name, dim) == int(mj_model.sensor_adr[0])
+    with pytest.raises(ValueError, match="no contact sensor 'missing'"):
+        ContactSensor._sensor_start(mj_model, "missing", dim)

@@ -41,3 +41,17 @@ def test_a_torso_upside_down_is_a_tilt_even_past_the_cosines_range(mj_model):
         assert (fall is not None) is tilted
         if tilted:
             assert fall.kind == "torso_tilt" and f"{math.degrees(math.pi):.1f} deg" in str(fall)
+
+
+def test_a_pelvis_at_the_height_bound_is_not_a_fall_and_just_below_it_is(mj_model):
+    """The pelvis falls when it is below ``min_pelvis_height`` above the lower sole, not at it."""
+    detector = FallDetector(mj_model)
+    data = settle(mj_model, 0.2)
+    pelvis = mj_model.body(detector.config.pelvis_body).id
+    lower_sole = min(float(data.site(name).xpos[2]) for name in ("l_sole", "r_sole"))
+    bound = detector.config.min_pelvis_height
+    data.xpos[pelvis, 2] = lower_sole + bound
+    assert float(data.xpos[pelvis, 2]) - lower_sole == bound  # exactly the bound, to the last bit
+    assert detector.check(data) is None
+    data.xpos[pelvis, 2] = lower_sole + bound - 1e-6
+    assert detector.check(data).kind == "pelvis_height"

@@ -56,4 +56,5 @@ def test_the_planned_cmp_offset_is_the_plans_rate_over_its_normal_force(robot, m
     sample = MomentumSampler(mj_model, robot.model).sample(tick)
     normal = 30.0 * (9.81 + 1.5)
     np.testing.assert_allclose(sample.cmp_offset_ref, [2.0 / normal, 1.0 / normal], rtol=1e-15)
-    assert np.isnan(sample.angular_momentum_rate_qp).all()  # a fallback tick has no QP solution
+    qp_rate = sample.angular_momentum_rate_qp  # a fallback tick has no QP solution: NaN on the three axes
+    assert qp_rate.shape == (3,) and np.isnan(qp_rate).all()

@@ -154,10 +154,12 @@ def test_stance_foot_is_the_only_contact_or_the_later_lift_off():
     assert stance_foot(_reference((True, True), liftoff=(3.0, 2.0))) == 0
 
 
-@pytest.mark.parametrize("stance, com_y, sign", [(0, 0.0, 1.0), (1, 0.0, -1.0), (0, 0.02, 1.0), (1, -0.09, 1.0)],
-                         ids=["left-of-com", "right-of-com", "left-near", "right-beyond"])
+@pytest.mark.parametrize("stance, com_y, sign", [(0, 0.0, 1.0), (1, 0.0, -1.0), (0, 0.02, 1.0), (1, -0.09, 1.0),
+                                                (0, float(SOLES[0, 1]), 1.0)],
+                         ids=["left-of-com", "right-of-com", "left-near", "right-beyond", "under-the-com"])
 def test_the_push_observer_notes_the_stance_foot_and_its_side_of_the_com(stance, com_y, sign):
-    """At a push's first tick: the foot in contact, and +1 when it is left of the CoM (world y), -1 when right."""
+    """At a push's first tick: the foot in contact, and +1 when it is left of the CoM (world y) or under it, -1 when
+    right."""
     from sim.observers import PushContact, PushObserver
     from sim.push import Push
 
