@@ -68,9 +68,14 @@ def test_quintic_fade_is_the_quintic_through_its_boundary_conditions():
             np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
 
 
-def make_source() -> NmpcReference:
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
+def _stepping_gait() -> GaitSchedule:
+    """Stepping in place from 0.6 s: 0.8 s steps with 20 % double support, the left foot first."""
+    return GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
                         first_support_foot="left", start_time=0.6)
+
+
+def make_source() -> NmpcReference:
+    gait = _stepping_gait()
     return NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=4,
                          loop=NmpcLoopConfig(body_angle_feedback=True))
 
@@ -133,18 +138,26 @@ def test_bad_bridge_choice_is_refused_naming_it(field, value):
         NmpcLoopConfig(**{field: value})
 
 
+def _drive(source: NmpcReference, ticks: int, com_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0),
+           from_s: float = 0.1):
+    """``ticks`` ms of the bridge with the measured CoM at the origin, at rest and from ``from_s`` moving at
+    ``com_velocity`` [m/s] (a push no plan foresaw), both feet loaded; the last reference."""
+    moving = np.array(com_velocity, dtype=float)
+    reference = None
+    for tick in range(ticks):
+        t = tick * 0.001
+        velocity = moving if t >= from_s else np.zeros(3)
+        reference = source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity.copy(), SOLES,
+                                                      np.array([150.0, 150.0]), np.zeros(3)))
+    return reference
+
+
 def _run_bridge(loop: NmpcLoopConfig, ticks: int = 250, pitch_push: float = 0.0) -> NmpcReference:
     """The bridge over ``ticks`` ms of stepping in place; from 0.1 s the measured CoM moves forward at
     ``pitch_push`` m/s, so the plans lean the flywheel."""
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
-    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2, loop=loop)
-    for tick in range(ticks):
-        t = tick * 0.001
-        velocity = np.array([pitch_push if t >= 0.1 else 0.0, 0.0, 0.0])
-        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES, np.array([150.0, 150.0]),
-                                 np.zeros(3))
-        source.reference(t, measured)
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), _stepping_gait(), SOLES, num_steps=2,
+                           loop=loop)
+    _drive(source, ticks, (pitch_push, 0.0, 0.0))
     return source
 
 
@@ -198,15 +211,9 @@ def test_blend_body_pitch_fades_the_new_plans_pitch_or_takes_it_as_planned():
 def test_the_reference_carries_the_planned_flywheel_momentum_with_hip(strategies):
     """I theta_dot of the reference's flywheel (what the QP's angular-momentum task tracks, and the recording's
     planned momentum) with the hip strategy on, None with it off."""
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
     config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names(strategies))
-    source = NmpcReference(config, gait, SOLES, num_steps=2)
-    for tick in range(301):  # from 0.1 s the CoM moves forward at 0.4 m/s: the plans turn the flywheel
-        t = tick * 0.001
-        velocity = np.array([0.4 if t >= 0.1 else 0.0, 0.0, 0.0])
-        reference = source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
-                                                      np.array([150.0, 150.0]), np.zeros(3)))
+    source = NmpcReference(config, _stepping_gait(), SOLES, num_steps=2)
+    reference = _drive(source, 301, (0.4, 0.0, 0.0))  # from 0.1 s at 0.4 m/s forward: the plans turn the flywheel
     acceleration = reference.body_rpy_acceleration  # the feed-forward rate is the flywheel's I theta_dd
     np.testing.assert_allclose(reference.angular_momentum_rate, [config.inertia_x * acceleration[0],
                                                                  config.inertia_y * acceleration[1], 0.0])
@@ -223,8 +230,7 @@ def test_the_measured_body_rates_are_the_filtered_finite_differences():
     """The rates fed back to the NMPC: the first-order filter (time constant ``rate_filter_time_constant``) of the
     measured body angles' finite differences, tick by tick, on a roll and pitch ramp."""
     loop = NmpcLoopConfig(rate_filter_time_constant=0.01)
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
+    gait = _stepping_gait()
     source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2, loop=loop)
     ramp = np.array([-0.2, 0.5])  # [rad/s]
     expected, dt = np.zeros(2), 0.001
@@ -242,8 +248,7 @@ def test_the_measured_body_rates_are_the_filtered_finite_differences():
 
 @pytest.mark.parametrize("feedback", [True, False])
 def test_body_angle_feedback_switch(feedback):
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
+    gait = _stepping_gait()
     source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2,
                            loop=NmpcLoopConfig(body_angle_feedback=feedback))
     tilted = np.array([0.0, 0.1, 0.0])  # a measured pitch the plan never asked for
@@ -263,8 +268,7 @@ def test_the_bridge_hands_over_the_right_feet_and_sides_over_two_steps():
     """Scripted stance over two steps (0.6-1.4 s on the left, 1.4-2.2 s on the right): at every NMPC update the
     planner gets the current stance sole as its support, the other sole as the trailing foot only while it is still
     down (the double support at the start of the step), and the controller gets the matching contact flags."""
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
+    gait = _stepping_gait()
     source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=3)
     soles = SOLES + np.array([[0.01, 0.002, 0.0], [-0.02, -0.003, 0.0]])  # distinct measured soles
     seen = []
@@ -346,17 +350,10 @@ def test_with_the_slack_switch_the_momentum_is_carried_only_while_the_plan_needs
                                                                                        carried):
     """Standing, the plan needs no CoP slack; after 0.2 s of a measured 0.8 m/s forward CoM velocity it does
     (19 mm at 0.3 s) and turns the pitch flywheel; the roll, which needs no slack on y, is not handed over."""
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
     config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names("ankle,hip"))
-    source = NmpcReference(config, gait, SOLES, num_steps=2,
+    source = NmpcReference(config, _stepping_gait(), SOLES, num_steps=2,
                            loop=NmpcLoopConfig(momentum_only_with_slack=slack_only))
-    for tick in range(301):
-        t = tick * 0.001
-        com_velocity = np.array([velocity if t >= 0.1 else 0.0, 0.0, 0.0])
-        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), com_velocity, SOLES, np.array([150.0, 150.0]),
-                                 np.zeros(3))
-        reference = source.reference(t, measured)
+    reference = _drive(source, 301, (velocity, 0.0, 0.0))
     assert bool(np.abs(source.plan.slacks[:2]).max() > 0.0) == (velocity > 0.0)
     if not carried:
         assert reference.angular_momentum is None
@@ -373,16 +370,10 @@ def test_with_the_slack_switch_the_momentum_is_carried_only_while_the_plan_needs
 def test_with_the_slack_switch_a_lateral_push_hands_over_the_roll_only():
     """After 0.2 s of a measured 0.5 m/s lateral CoM velocity the plan needs CoP slack on y, not on x: the roll of
     its flywheel momentum is handed over, the pitch is not (it reads zero)."""
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
     config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names("ankle,hip"))
-    source = NmpcReference(config, gait, SOLES, num_steps=2, loop=NmpcLoopConfig(momentum_only_with_slack=True))
-    for tick in range(301):
-        t = tick * 0.001
-        com_velocity = np.array([0.0, 0.5 if t >= 0.1 else 0.0, 0.0])
-        measured = MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), com_velocity, SOLES, np.array([150.0, 150.0]),
-                                 np.zeros(3))
-        reference = source.reference(t, measured)
+    source = NmpcReference(config, _stepping_gait(), SOLES, num_steps=2,
+                           loop=NmpcLoopConfig(momentum_only_with_slack=True))
+    reference = _drive(source, 301, (0.0, 0.5, 0.0))
     assert np.abs(source.plan.slacks[2:]).max() > 0.0 and not np.abs(source.plan.slacks[:2]).max() > 0.0
     assert reference.angular_momentum_axes == (True, False, True)
     assert reference.angular_momentum[1] == 0.0 and abs(reference.body_rpy_rate[0]) > 0.01
@@ -430,15 +421,9 @@ def _record_dcm_errors(source: NmpcReference) -> list:
 def test_each_update_records_how_far_the_dcm_ran_from_the_plan_and_the_report_its_largest():
     """The measured CoM jumps to 0.3 m/s forward at 0.1 s, which no plan foresaw: the update records the DCM's
     distance from the reference (NaN at the first update), the report and its JSON the largest."""
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
-    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2)
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), _stepping_gait(), SOLES, num_steps=2)
     seen = _record_dcm_errors(source)
-    for tick in range(250):
-        t = tick * 0.001
-        velocity = np.array([0.3 if t >= 0.1 else 0.0, 0.0, 0.0])
-        source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
-                                          np.array([150.0, 150.0]), np.zeros(3)))
+    _drive(source, 250, (0.3, 0.0, 0.0))
     series = source.report().series
     assert len(seen) == series.t.size == 3 and seen[0] is None
     assert np.isnan(series.dcm_error[0]).all()
@@ -452,10 +437,8 @@ def test_each_update_records_how_far_the_dcm_ran_from_the_plan_and_the_report_it
 
 def test_the_step_timing_search_is_triggered_by_the_distance_of_the_dcm_from_the_plan():
     """The step-timing search gets |dcm_error| (0 before a plan)."""
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
     config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names("ankle,step,timing"))
-    source = NmpcReference(config, gait, SOLES, num_steps=2)
+    source = NmpcReference(config, _stepping_gait(), SOLES, num_steps=2)
     seen = _record_dcm_errors(source)
     distances: list[float] = []
     original = source.timing.update
@@ -465,11 +448,7 @@ def test_the_step_timing_search_is_triggered_by_the_distance_of_the_dcm_from_the
         return original(nmpc, state, dcm_error_m)
 
     source.timing.update = update
-    for tick in range(150):
-        t = tick * 0.001
-        velocity = np.array([0.3 if t >= 0.05 else 0.0, 0.0, 0.0])
-        source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
-                                          np.array([150.0, 150.0]), np.zeros(3)))
+    _drive(source, 150, (0.3, 0.0, 0.0), from_s=0.05)
     assert distances[0] == 0.0 and seen[0] is None
     assert distances[1:] == [float(np.linalg.norm(error)) for error in seen[1:]] and distances[1] > 0.01
 
@@ -486,9 +465,7 @@ def test_retiming_keeps_the_references_end_at_the_last_steps_touchdown():
 
 def _shortened_gait() -> GaitSchedule:
     """Stepping in place from 0.6 s with steps 0, 1 and 2 of 0.8, 0.6 and 0.7 s (later ones 0.8 s)."""
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
-    return gait.with_step_timing(0, 1.4, next_duration=0.6).with_step_timing(1, 2.0, next_duration=0.7)
+    return _stepping_gait().with_step_timing(0, 1.4, next_duration=0.6).with_step_timing(1, 2.0, next_duration=0.7)
 
 
 def test_each_update_records_the_plans_first_cop_and_its_steps_times():
@@ -496,11 +473,7 @@ def test_each_update_records_the_plans_first_cop_and_its_steps_times():
     touch-down and next step's duration of the gait it planned for, here one whose next steps were shortened."""
     gait = _shortened_gait()
     source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2)
-    for tick in range(250):
-        t = tick * 0.001
-        velocity = np.array([0.3 if t >= 0.1 else 0.0, 0.0, 0.0])
-        source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
-                                          np.array([150.0, 150.0]), np.zeros(3)))
+    _drive(source, 250, (0.3, 0.0, 0.0))
     record, plan = source.updates[-1], source.plan
     np.testing.assert_array_equal(record.planned_cop, plan.cop[0])
     assert not np.array_equal(plan.cop[0], plan.cop[1])  # the pushed CoM moves the CoP between samples
@@ -557,15 +530,9 @@ def test_a_timing_decision_retimes_the_contact_schedule_only_when_it_moves_a_ste
 def test_the_reference_holds_the_initial_yaw_at_rest_and_gives_the_plans_body_angles():
     """The NMPC plans roll and pitch only: the body's yaw reference is the initial yaw, with zero rate and
     acceleration (and no yaw momentum rate); roll and pitch, their rates and accelerations are the plan's."""
-    gait = GaitSchedule(step_period=0.8, double_support_fraction=0.2, step_length=0.0, step_width=0.1452,
-                        first_support_foot="left", start_time=0.6)
-    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), gait, SOLES, num_steps=2,
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), _stepping_gait(), SOLES, num_steps=2,
                            initial_yaw=0.3)
-    for tick in range(150):
-        t = tick * 0.001
-        velocity = np.array([0.3 if t >= 0.1 else 0.0, 0.0, 0.0])
-        reference = source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), velocity, SOLES,
-                                                      np.array([150.0, 150.0]), np.zeros(3)))
+    reference = _drive(source, 150, (0.3, 0.0, 0.0))
     channels = source._channels(0.149)
     assert reference.body_rpy[2] == 0.3 and reference.body_rpy_rate[2] == 0.0
     assert reference.body_rpy_acceleration[2] == 0.0 and reference.angular_momentum_rate[2] == 0.0
