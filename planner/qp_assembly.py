@@ -16,6 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from .constraints import ConstraintFamily
+from .jit import kernel
 from .problem import UpdateData
 from .qp_solvers import QpProblem
 
@@ -26,6 +27,42 @@ __all__ = ["QpAssembler", "RELAXED_BOUND"]
 
 RELAXED_BOUND = 1e20
 """Bound written into the relaxed state rows of a retried QP (ProxQP reads it as inf)."""
+
+
+@kernel
+def _copy_scaled_rows(rows, lower, upper, start, c, l, u, c_scaled, inv_norm, var_scale):  # pragma: no cover
+    """Rows ``start..`` of the buffers from a family's (rows, lower, upper), with their scaled copy (C D, each row
+    divided by its infinity norm, a zero row by 1) and the inverse norms. A NaN entry makes its row's norm NaN, as
+    numpy's maximum does."""
+    for r in range(rows.shape[0]):
+        row = start + r
+        l[row] = lower[r]
+        u[row] = upper[r]
+        norm = 0.0
+        for j in range(rows.shape[1]):
+            c[row, j] = rows[r, j]
+            scaled = rows[r, j] * var_scale[j]
+            c_scaled[row, j] = scaled
+            magnitude = abs(scaled)
+            if magnitude > norm or np.isnan(magnitude):  # a NaN stays: neither test passes after it
+                norm = magnitude
+        if norm == 0.0:
+            norm = 1.0
+        inverse = 1.0 / norm
+        inv_norm[row] = inverse
+        for j in range(rows.shape[1]):
+            c_scaled[row, j] = c_scaled[row, j] * inverse
+
+
+@kernel
+def _scaled_bounds(bounds, cx, inv_norm):  # pragma: no cover - compiled
+    """(lower, upper) of the scaled QP's rows: (bound - C X0) / ||row||."""
+    lower = np.empty(cx.size)
+    upper = np.empty(cx.size)
+    for i in range(cx.size):
+        lower[i] = (bounds[0, i] - cx[i]) * inv_norm[i]
+        upper[i] = (bounds[1, i] - cx[i]) * inv_norm[i]
+    return lower, upper
 
 
 def _row_slices(families: list[ConstraintFamily]) -> list[slice]:
@@ -94,11 +131,12 @@ class QpAssembler:
             self._b[sl] = lo
         for fam, sl in self._constant_in_rows:
             c, lo, hi = fam.rows(data, x0)
-            if not (ready and fam.constant_matrix):
-                self._c[sl] = c
-                self._scale_rows(sl)
-            self._l[sl] = lo
-            self._u[sl] = hi
+            if ready and fam.constant_matrix:
+                self._l[sl] = lo
+                self._u[sl] = hi
+            else:
+                _copy_scaled_rows(c, lo, hi, sl.start, self._c, self._l, self._u, self._c_scaled, self._c_inv_norm,
+                                  self._var_scale)
         if not ready:
             a_d = self._a * self._var_scale
             norm = np.max(np.abs(a_d), axis=1) if self._n_eq else np.ones(0)
@@ -111,27 +149,15 @@ class QpAssembler:
         """Rows linearised at the iterate x0 (the CoP rows (17))."""
         for fam, sl in self._iterate_in_rows:
             c, lo, hi = fam.rows(data, x0)
-            self._c[sl] = c
-            self._l[sl] = lo
-            self._u[sl] = hi
-            self._scale_rows(sl)
-
-    def _scale_rows(self, sl: slice) -> None:
-        """Scaled copy (C D, rows divided by their infinity norm) of the inequality rows ``sl``."""
-        c_d = self._c_scaled[sl]
-        np.multiply(self._c[sl], self._var_scale, out=c_d)
-        norm = np.maximum.reduce(np.abs(c_d), axis=1)  # what .max(axis=1) calls, without its wrapper
-        norm[norm == 0.0] = 1.0
-        inv_norm = self._c_inv_norm[sl]
-        np.divide(1.0, norm, out=inv_norm)
-        np.multiply(c_d, inv_norm[:, None], out=c_d)
+            _copy_scaled_rows(c, lo, hi, sl.start, self._c, self._l, self._u, self._c_scaled, self._c_inv_norm,
+                              self._var_scale)
 
     def step_problem(self, x0: np.ndarray, gradient: np.ndarray) -> QpProblem:
         """Scaled QP for the SQP step at iterate x0 (``gradient`` = H x0 + h of the cost), after the row assembly.
 
         The unknown is Y with Delta X = D Y; :meth:`unscale` maps the QP solution back to Delta X.
         """
-        lower, upper = (self._bounds - self._c @ x0) * self._c_inv_norm
+        lower, upper = _scaled_bounds(self._bounds, self._c @ x0, self._c_inv_norm)
         if self._n_eq:
             b_s = (self._b - self._a @ x0) * self._a_inv_norm
         else:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import QpSettings
+from .jit import kernel
 
 __all__ = ["QpProblem", "QpResult", "QpSolver", "ProxQpSolver", "QuadprogSolver", "DaqpSolver", "make_qp_solver",
            "QP_SOLVERS"]
@@ -21,6 +22,71 @@ __all__ = ["QpProblem", "QpResult", "QpSolver", "ProxQpSolver", "QuadprogSolver"
 def _all_finite(x: np.ndarray) -> bool:
     """``np.isfinite(x).all()``; counting is cheaper than the logical reduction on a QP-sized vector."""
     return np.count_nonzero(np.isfinite(x)) == x.size
+
+
+@kernel
+def _largest_violation(ax, b, cx, l, u, has_equalities, has_inequalities):  # pragma: no cover - compiled
+    """max |A x - b| (NaN-propagating, as numpy's maximum), then the Python maximum of it and max(l - C x), max(C x -
+    u): the violation of :meth:`QpProblem.max_violation` from the products A x and C x."""
+    viol = 0.0
+    if has_equalities:
+        viol = abs(ax[0] - b[0])
+        for i in range(1, ax.size):
+            v = abs(ax[i] - b[i])
+            if v > viol or np.isnan(v):
+                viol = v
+    if has_inequalities:
+        below = l[0] - cx[0]
+        above = cx[0] - u[0]
+        for i in range(1, cx.size):
+            v = l[i] - cx[i]
+            if v > below or np.isnan(v):
+                below = v
+            v = cx[i] - u[i]
+            if v > above or np.isnan(v):
+                above = v
+        if below > viol:  # Python's max(viol, below, above): the first of equals, a NaN only where it comes first
+            viol = below
+        if above > viol:
+            viol = above
+    return viol
+
+
+@kernel
+def _same_finite_bounds(l, u, pattern):  # pragma: no cover - compiled
+    """True when the finite entries of (l, u) are those marked in ``pattern`` (2 n_in,), as ``isfinite``."""
+    n_in = l.size
+    if pattern.size != 2 * n_in:
+        return False
+    for i in range(n_in):
+        if np.isfinite(l[i]) != pattern[i] or np.isfinite(u[i]) != pattern[n_in + i]:
+            return False
+    return True
+
+
+@kernel
+def _pack_quadprog(a, b, c, l, u, g, rows, cmat, bvec, neg_g):  # pragma: no cover - compiled
+    """quadprog's rows (C^T x >= b, transposed): A x = b first, then the rows of ``rows`` among [C; -C] (the finite
+    lower bounds, then the finite upper ones), with their right-hand sides l or -u; and -g."""
+    n_eq = a.shape[0]
+    n_in = c.shape[0]
+    for i in range(n_eq):
+        for j in range(a.shape[1]):
+            cmat[i, j] = a[i, j]
+        bvec[i] = b[i]
+    for k in range(rows.size):
+        row = rows[k]
+        out = n_eq + k
+        if row < n_in:
+            for j in range(c.shape[1]):
+                cmat[out, j] = c[row, j]
+            bvec[out] = l[row]
+        else:
+            for j in range(c.shape[1]):
+                cmat[out, j] = -c[row - n_in, j]
+            bvec[out] = -u[row - n_in]
+    for j in range(g.size):
+        neg_g[j] = -g[j]
 
 
 @dataclass
@@ -38,14 +104,10 @@ class QpProblem:
 
     def max_violation(self, x: np.ndarray) -> float:
         """Largest violation of the equality and inequality rows at x (0 when feasible)."""
-        largest = np.maximum.reduce  # what ndarray.max calls, without its wrapper
-        viol = 0.0
-        if self.A.shape[0]:
-            viol = float(largest(np.abs(self.A @ x - self.b)))
-        if self.C.shape[0]:
-            cx = self.C @ x
-            viol = max(viol, float(largest(self.l - cx)), float(largest(cx - self.u)))  # viol >= 0 bounds them below
-        return viol
+        n_eq, n_in = self.A.shape[0], self.C.shape[0]
+        ax = self.A @ x if n_eq else x
+        cx = self.C @ x if n_in else x
+        return float(_largest_violation(ax, self.b, cx, self.l, self.u, n_eq > 0, n_in > 0))
 
 
 @dataclass
@@ -166,26 +228,24 @@ class QuadprogSolver(QpSolver):
         self._quadprog = quadprog
         self._hessian_id: int | None = None
         self._r_inv: np.ndarray | None = None
-        self._pattern: tuple[bytes, int] | None = None
+        self._pattern: tuple[int, int] | None = None  # (equality rows, variables) of the buffers
+        self._finite = np.zeros(0, dtype=bool)
         self._rows = np.zeros(0, dtype=np.intp)
-        self._c_rows = np.zeros(0, dtype=np.intp)
-        self._signs = np.zeros(0)
-        self._n_lower = 0
         self._cmat = np.zeros((0, 0))
         self._bvec = np.zeros(0)
+        self._neg_g = np.zeros(0)
 
-    def _select_rows(self, finite: np.ndarray, n_eq: int, n_in: int, n: int) -> None:
-        """Rows of [C; C] (lower, upper) with a finite bound, their signs, and quadprog's buffers for them."""
-        key = (finite.tobytes(), n_eq)
-        if key == self._pattern and self._cmat.shape[1] == n:
+    def _select_rows(self, problem: QpProblem, n_eq: int, n: int) -> None:
+        """Rows of [C; C] (lower, upper) with a finite bound, and quadprog's buffers for them; kept while the finite
+        bounds, the equalities and the dimension stay."""
+        if self._pattern == (n_eq, n) and _same_finite_bounds(problem.l, problem.u, self._finite):
             return
-        self._rows = np.flatnonzero(finite)
-        self._c_rows = self._rows % max(n_in, 1)
-        self._signs = np.where(self._rows < n_in, 1.0, -1.0)
-        self._n_lower = int(np.count_nonzero(self._rows < n_in))
+        self._finite = np.isfinite(np.concatenate((problem.l, problem.u)))
+        self._rows = np.flatnonzero(self._finite)
         self._cmat = np.zeros((n_eq + self._rows.size, n))  # C-order (m, n): its transpose is quadprog's (n, m)
         self._bvec = np.zeros(n_eq + self._rows.size)
-        self._pattern = key
+        self._neg_g = np.zeros(n)
+        self._pattern = (n_eq, n)
 
     def solve(self, problem: QpProblem) -> QpResult:
         t0 = time.perf_counter()
@@ -197,18 +257,12 @@ class QuadprogSolver(QpSolver):
                 return self._failure(n, "hessian_not_positive_definite", t0)
             self._r_inv = np.asfortranarray(np.linalg.inv(chol.T))  # quadprog copies it into Fortran order
             self._hessian_id = problem.hessian_id
-        n_eq, n_in = problem.A.shape[0], problem.C.shape[0]
-        bounds = np.concatenate((problem.l, problem.u))
-        self._select_rows(np.isfinite(bounds), n_eq, n_in, n)
-        cmat, bvec, n_lo = self._cmat, self._bvec, self._n_lower
-        # rows: A x = b, then C x >= l, then -C x >= -u
-        cmat[:n_eq] = problem.A
-        np.take(problem.C, self._c_rows, axis=0, out=cmat[n_eq:], mode="clip")  # valid rows: no buffered copy
-        np.negative(cmat[n_eq + n_lo:], out=cmat[n_eq + n_lo:])
-        bvec[:n_eq] = problem.b
-        np.multiply(bounds[self._rows], self._signs, out=bvec[n_eq:])
+        n_eq = problem.A.shape[0]
+        self._select_rows(problem, n_eq, n)
+        _pack_quadprog(problem.A, problem.b, problem.C, problem.l, problem.u, problem.g, self._rows, self._cmat,
+                       self._bvec, self._neg_g)
         try:
-            out = self._quadprog.solve_qp(self._r_inv, -problem.g, cmat.T, bvec, n_eq, factorized=True)
+            out = self._quadprog.solve_qp(self._r_inv, self._neg_g, self._cmat.T, self._bvec, n_eq, factorized=True)
         except ValueError as exc:
             return self._failure(n, f"infeasible: {exc}", t0)
         x = np.asarray(out[0], dtype=float)

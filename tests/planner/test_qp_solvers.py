@@ -71,6 +71,7 @@ def test_quadprog_reused_row_selection_follows_the_pattern_of_finite_bounds() ->
     for index, (n, n_eq, lower, upper) in enumerate([(5, 1, [-1.0, -np.inf, -1.0], [1.0, 1.0, np.inf]),
                                   (5, 1, [-1.0, -np.inf, -1.0], [1.0, 1.0, np.inf]),
                                   (5, 0, [-np.inf, -1.0, -1.0], [1.0, np.inf, 1.0]),
+                                  (5, 0, [-np.inf, -1.0, -np.inf], [1.0, np.inf, 1.0]),  # the pattern alone
                                   (6, 2, [-1.0, -1.0, -1.0, -np.inf], [1.0, 1.0, 1.0, 0.5])]):
         m = rng.normal(size=(n, n))
         problem = QpProblem(m @ m.T + n * np.eye(n), rng.normal(size=n), rng.normal(size=(n_eq, n)),
@@ -79,6 +80,35 @@ def test_quadprog_reused_row_selection_follows_the_pattern_of_finite_bounds() ->
         result = solver.solve(problem)
         assert result.success
         np.testing.assert_allclose(result.x, _quadprog_reference(problem), rtol=0, atol=1e-12)  # measured 6e-17
+
+
+def _numpy_violation(problem: QpProblem, x: np.ndarray) -> float:
+    """The largest row violation written with numpy's reductions and Python's max."""
+    viol = float(np.max(np.abs(problem.A @ x - problem.b))) if problem.A.shape[0] else 0.0
+    if problem.C.shape[0]:
+        cx = problem.C @ x
+        viol = max(viol, float(np.max(problem.l - cx)), float(np.max(cx - problem.u)))
+    return viol
+
+
+@pytest.mark.parametrize("n_eq, n_in", [(2, 5), (0, 5), (2, 0), (0, 0), (1, 1)])
+def test_the_largest_violation_is_numpys_and_pythons_maximum_nan_included(n_eq: int, n_in: int) -> None:
+    rng = np.random.default_rng(n_eq + 7 * n_in)
+    n = 4
+    for trial in range(30):
+        problem = QpProblem(np.eye(n), np.zeros(n), rng.normal(size=(n_eq, n)), rng.normal(size=n_eq),
+                            rng.normal(size=(n_in, n)), rng.normal(size=n_in) - 1.0, rng.normal(size=n_in) + 1.0)
+        if n_in:
+            problem.l[rng.random(n_in) < 0.3] = -np.inf
+            problem.u[rng.random(n_in) < 0.3] = np.inf
+        x = rng.normal(size=n)
+        if trial % 3 == 1 and n_eq:
+            problem.b[rng.integers(n_eq)] = np.nan  # a NaN among the equalities comes first: it is the answer
+        if trial % 3 == 2 and n_in:
+            problem.u[rng.integers(n_in)] = np.nan  # among the upper rows: Python's max keeps what came before
+        expected = _numpy_violation(problem, x)
+        got = problem.max_violation(x)
+        assert (np.isnan(got) and np.isnan(expected)) or got == expected
 
 
 def test_daqp_workspace_is_updated_warm_and_starts_cold_after_a_failure() -> None:

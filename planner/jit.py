@@ -1,0 +1,18 @@
+"""The decorator of the planner's compiled kernels (numba).
+
+A kernel does the element-wise work of a hot path in one call where numpy needs a dozen (each numpy call costs
+1-2 us at these sizes, the arithmetic a few ns). Kernels keep IEEE semantics (no fast-math, no fused
+multiply-add), so an element-wise kernel gives the bits numpy gives; the matrix products stay numpy's (BLAS), so
+a path with a kernel gives the bits of the path without it. Compiled code is cached next to the sources
+(``__pycache__``): only the first run on a machine compiles.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+__all__ = ["kernel"]
+
+kernel = njit(cache=True, nogil=True, error_model="numpy")
+"""Compile a function of scalars and numpy arrays (``@kernel``); numpy's error model: a division by zero gives
+inf or NaN, as numpy does, never an exception."""
