@@ -20,8 +20,9 @@ from .config import (
     Strategies,
 )
 from .constraints import dcm_offset_bounds
-from .gait import GaitSchedule, HorizonSchedule, horizon_schedule, lip_reference, periodic_lip_state
+from .gait import GaitSchedule, HorizonSchedule, horizon_schedule, periodic_lip_state
 from .ipf_model import cop, dcm, natural_frequency
+from .lip_reference import lip_reference
 from .nmpc import Nmpc, NmpcState
 from .plan import Plan, PlanSample, PlanStats
 from .prediction import PredictionMatrices, prediction_matrices

@@ -13,6 +13,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from .config import NmpcWeights
+from .jit import kernel
 from .prediction import PredictionMatrices
 from .problem import DecisionLayout, UpdateData
 
@@ -25,6 +26,30 @@ __all__ = [
     "SlackCost",
     "default_cost_terms",
 ]
+
+
+@kernel
+def _weighted_residual(free, reference, weights):  # pragma: no cover - compiled
+    """(w r, w r r) of the residual r = free - reference^T (N_h, 5) of the five channels (``reference`` (5, N_h), or
+    empty for a zero reference), w the channels' weights."""
+    weighted, squares = np.empty(free.shape), np.empty(free.shape)
+    for i in range(free.shape[0]):
+        for c in range(free.shape[1]):
+            residual = free[i, c] - reference[c, i] if reference.size else free[i, c]
+            weighted[i, c] = residual * weights[c]
+            squares[i, c] = weights[c] * residual * residual
+    return weighted, squares
+
+
+@kernel
+def _acceleration_gradient(per_sample, size):  # pragma: no cover - compiled
+    """The gradient over X (5) whose acceleration entries are ``per_sample`` (N_h, 5) by channel, zero elsewhere."""
+    g = np.zeros(size)
+    n = per_sample.shape[0]
+    for c in range(per_sample.shape[1]):
+        for i in range(n):
+            g[c * n + i] = per_sample[i, c]
+    return g
 
 
 class CostTerm(ABC):
@@ -73,6 +98,7 @@ class _PredictedChannelCost(CostTerm):
         self.prediction = prediction
         self.weights = np.asarray(weights, dtype=float)
         self._from_state, self._from_input = from_state, from_input
+        self._no_reference = np.zeros((0, 0))
         super().__init__(layout)
 
     def _build_hessian(self, out: np.ndarray) -> None:
@@ -92,14 +118,11 @@ class _PredictedChannelCost(CostTerm):
         return self.gradient_and_constant(data)[1]
 
     def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
-        residual = self._from_state @ data.x_hat.T  # (Nh, 5) free response
         reference = self._reference(data)
-        if reference is not None:
-            residual = residual - reference.T
-        g = np.zeros(self.layout.size)
-        acc_view = g[self.layout.all_acc].reshape(-1, self._from_input.shape[1])  # all_acc is a slice: a view of g
-        acc_view[...] = (self._from_input.T @ (residual * self.weights)).T
-        return g, float(0.5 * (self.weights * residual * residual).sum())
+        weighted, squares = _weighted_residual(self._from_state @ data.x_hat.T,  # (Nh, 5) free response
+                                               self._no_reference if reference is None else reference, self.weights)
+        g = _acceleration_gradient(self._from_input.T @ weighted, self.layout.size)
+        return g, float(0.5 * squares.sum())
 
 
 class PositionTrackingCost(_PredictedChannelCost):

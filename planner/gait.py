@@ -16,13 +16,14 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from .jit import kernel
+
 __all__ = [
     "SIDES",
     "GaitSchedule",
     "HorizonSchedule",
     "handover_weights",
     "horizon_schedule",
-    "lip_reference",
     "periodic_lip_state",
 ]
 
@@ -41,12 +42,10 @@ class _HorizonGrid:
 
     Attributes:
         sample_offsets: (N_h,) i dt, i = 1..N_h: the sample times after the update [s].
-        future_columns: (1, N_f) 1..N_f, the future step of each column of E_c.
         step_sides_left: (N_f + 1,) True where those steps stand on the left foot.
     """
 
     sample_offsets: np.ndarray
-    future_columns: np.ndarray
     step_sides_left: np.ndarray
 
 
@@ -64,11 +63,9 @@ def _horizon_grid(horizon_steps: int, num_future_steps: int, dt: float, first_le
     offsets = np.arange(num_future_steps + 1)
     grid = _HorizonGrid(
         sample_offsets=_sample_offsets(horizon_steps, dt),
-        future_columns=np.arange(1, num_future_steps + 1)[None, :],
         step_sides_left=(offsets % 2 == 0) == first_left,
     )
-    for array in (grid.future_columns, grid.step_sides_left):
-        array.setflags(write=False)
+    grid.step_sides_left.setflags(write=False)
     return grid
 
 
@@ -146,6 +143,7 @@ class GaitSchedule:
             if np.any(knots[:, 1] <= 0.0) or not np.all(np.isfinite(knots)):
                 raise ValueError(f"GaitSchedule.com_height_schedule heights must be > 0, got {knots[:, 1]!r}")
             object.__setattr__(self, "_hc_knots", knots)
+        object.__setattr__(self, "_ends_array", ends.reshape(-1))  # the step ends as the compiled mapping reads them
         # caches of the reference footsteps (not fields: a frozen gait never changes them)
         object.__setattr__(self, "_offsets_cache", {})
         object.__setattr__(self, "_heights_cache", {})
@@ -347,6 +345,33 @@ class HorizonSchedule:
     step_durations: np.ndarray
 
 
+@kernel
+def _sample_steps(times, ends, period, start_time, current, num_future_steps):  # pragma: no cover - compiled
+    """For each time: its step (:meth:`GaitSchedule.step_index`'s vectorised rule, element by element) relative to
+    the step ``current`` (never before it), the future footstep it stands on (0: the current one, at most N_f) and
+    the rows of e_c (15) and E_c (16); with the number of times in the current step and the largest offset."""
+    n = times.size
+    offset, foot = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    e_c, big_e_c = np.empty(n), np.zeros((n, num_future_steps))
+    in_current, largest = 0, 0
+    for i in range(n):
+        t = times[i]
+        if ends.size == 0:
+            index = int(max(np.floor((t - start_time) / period + _TIME_TOLERANCE), 0.0))
+        else:
+            done = np.searchsorted(ends, t + _TIME_TOLERANCE, side="right")
+            later = ends.size + int(max(np.floor((t - ends[-1]) / period + _TIME_TOLERANCE), 0.0))
+            index = done if done < ends.size else later
+        offset[i] = max(index - current, 0)
+        foot[i] = min(offset[i], num_future_steps)
+        e_c[i] = 1.0 if foot[i] == 0 else 0.0
+        if foot[i] > 0:
+            big_e_c[i, foot[i] - 1] = 1.0
+        in_current += offset[i] == 0
+        largest = max(largest, offset[i])
+    return offset, foot, e_c, big_e_c, in_current, largest
+
+
 def horizon_schedule(
     gait: GaitSchedule,
     time: float,
@@ -374,20 +399,17 @@ def horizon_schedule(
     sample_times = time + grid.sample_offsets
     current = gait.step_index(time)
     # step of each interval (its midpoint), relative to the current step
-    step_offset = np.maximum(gait.step_index(sample_times - 0.5 * dt) - current, 0)
-    foot = np.minimum(step_offset, num_future_steps)
-    e_c = (foot == 0).astype(float)
-    E_c = (foot[:, None] == grid.future_columns).astype(float)
+    step_offset, foot, e_c, E_c, k_i, last_offset = _sample_steps(
+        sample_times - 0.5 * dt, gait._ends_array, gait.step_period, gait.start_time, current, num_future_steps)
     if handover_s > 0.0:
         _blend_handover(E_c, gait, current, sample_times, step_offset, foot, handover_s)
-    k_i = int(horizon_steps - np.count_nonzero(step_offset))
     step_sides_left = grid.step_sides_left.copy()
     future_terrain = gait.next_terrain_heights(step_index, num_future_steps) - z_origin
     step_terrain = np.empty(num_future_steps + 1)  # the current step's, then the future ones
     step_terrain[0] = support_z - z_origin
     step_terrain[1:] = future_terrain
     time_remaining = float(gait.step_end_time(current) - time)
-    durations = [time_remaining] + [gait.step_duration(current + o) for o in range(1, int(step_offset.max()) + 1)]
+    durations = [time_remaining] + [gait.step_duration(current + o) for o in range(1, last_offset + 1)]
     return HorizonSchedule(
         sample_times=sample_times,
         step_offset=step_offset,
@@ -426,54 +448,6 @@ def _blend_handover(E_c: np.ndarray, gait: GaitSchedule, current: int, sample_ti
     E_c[rows, k - 1] = share
     previous = k >= 2
     E_c[rows[previous], k[previous] - 2] = 1.0 - share[previous]
-
-
-def lip_reference(
-    schedule: HorizonSchedule,
-    dt: float,
-    omega0: float,
-    com_xy: np.ndarray,
-    footholds_xy: np.ndarray,
-) -> np.ndarray:
-    """Horizontal CoM reference (N_h, 2) from the LIP two-point boundary problems (7)-(8).
-
-    During step o (o = 0 current) the LIP pivots about foothold F_o. The current step starts at the
-    actual CoM (8) and ends at the midpoint (F_0 + F_1) / 2; a future step o starts at (F_{o-1} + F_o) / 2
-    and ends at (F_o + F_{o+1}) / 2. Each segment is c(t) - F_o = A cosh(w t) + B sinh(w t), solved for
-    A, B from its two boundary points. The steps last ``schedule.step_durations``.
-
-    Args:
-        footholds_xy: (M, 2) footholds F_0 (current support), F_1, ...; M >= max(step_offset) + 2.
-    """
-    offsets = schedule.step_offset
-    n_steps = schedule.step_durations.size  # max(step_offset) + 1
-    if footholds_xy.shape[0] < n_steps + 1:
-        raise ValueError(f"lip_reference needs {n_steps + 1} footholds, got {footholds_xy.shape[0]}")
-    f = footholds_xy[: n_steps + 1]
-    pivots = f[:-1]  # F_o of each step o
-    mids = 0.5 * (pivots + f[1:])  # end point of each step o = 0..n_steps-1
-    starts = np.concatenate((com_xy[None, :], mids[:-1]))
-    durations = schedule.step_durations[:n_steps].copy()
-    durations[0] = max(schedule.time_remaining, dt * _TIME_TOLERANCE)
-    later = durations[1:-1]
-    if not later.size:  # at most two steps: the later one starts when the current one ends
-        step_start = np.array([0.0, schedule.time_remaining + 0.0])
-    else:
-        if (later == later[0]).all():  # k T, as the fixed timing always computed it
-            elapsed = later[0] * np.arange(n_steps - 1)
-        else:
-            elapsed = np.concatenate([[0.0], np.cumsum(later)])
-        step_start = np.concatenate([[0.0], schedule.time_remaining + elapsed])
-    segments = np.empty((n_steps, 3, 2))  # F_o, A, B of each step o, gathered per sample below in one indexing
-    segments[:, 0] = pivots
-    a = segments[:, 1]
-    np.subtract(starts, pivots, out=a)
-    ch = np.cosh(omega0 * durations)[:, None]
-    sh = np.sinh(omega0 * durations)[:, None]
-    segments[:, 2] = (mids - pivots - a * ch) / sh
-    phase = omega0 * (_sample_offsets(offsets.size, dt) - step_start[offsets])[:, None]  # w t in each segment
-    per_sample = segments[offsets]
-    return per_sample[:, 0] + per_sample[:, 1] * np.cosh(phase) + per_sample[:, 2] * np.sinh(phase)
 
 
 def periodic_lip_state(

@@ -5,12 +5,47 @@ from __future__ import annotations
 import numpy as np
 
 from .config import NmpcConfig
-from .ipf_model import cop as ipf_cop
+from .jit import kernel
 from .plan import Plan, PlanStats
 from .problem import DecisionLayout, UpdateData
 from .state import NmpcState
 
 __all__ = ["make_plan"]
+
+
+@kernel
+def _world_plan(origin, free_pos, driven_pos, free_vel, driven_vel, acc, support_rel, steps_rel, step_ref, refs,
+                mass, inertia_x, inertia_y, gravity):  # pragma: no cover - compiled
+    """The plan's world-frame arrays from the predictions (P_s x_hat and P_u x_dd of position and velocity, (N_h, 5)
+    each), the accelerations (5, N_h) and the re-based supports and footsteps: CoM position, velocity and
+    acceleration, body angle, rate and acceleration, the CoP of (1) at each sample, the supports, the footsteps and
+    their references, the CoM reference. Element by element in the order of :func:`planner.ipf_model.cop`."""
+    n = acc.shape[1]
+    com_pos, com_vel, com_acc = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+    theta, theta_rate, theta_acc = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    cop, support, com_ref = np.empty((n, 2)), np.empty((n, 3)), np.empty((n, 3))
+    steps, steps_ref = np.empty(steps_rel.shape), np.empty(step_ref.shape)
+    for i in range(n):
+        for c in range(3):
+            com_pos[i, c] = (free_pos[i, c] + driven_pos[i, c]) + origin[c]
+            com_vel[i, c] = free_vel[i, c] + driven_vel[i, c]
+            com_acc[i, c] = acc[c, i]
+            support[i, c] = support_rel[i, c] + origin[c]
+            com_ref[i, c] = refs[c, i] + origin[c]
+        for c in range(2):
+            theta[i, c] = free_pos[i, 3 + c] + driven_pos[i, 3 + c]
+            theta_rate[i, c] = free_vel[i, 3 + c] + driven_vel[i, 3 + c]
+            theta_acc[i, c] = acc[3 + c, i]
+        denom = gravity + acc[2, i]  # eq. (1)
+        height = com_pos[i, 2] - support[i, 2]
+        mass_denom = mass * denom
+        cop[i, 0] = (com_pos[i, 0] - height * acc[0, i] / denom) - inertia_y * acc[4, i] / mass_denom
+        cop[i, 1] = (com_pos[i, 1] - height * acc[1, i] / denom) + inertia_x * acc[3, i] / mass_denom
+    for k in range(steps_rel.shape[0]):
+        for c in range(3):
+            steps[k, c] = steps_rel[k, c] + origin[c]
+            steps_ref[k, c] = step_ref[k, c] + origin[c]
+    return com_pos, com_vel, com_acc, theta, theta_rate, theta_acc, cop, support, steps, steps_ref, com_ref
 
 
 def _final_dcm_offset(data: UpdateData, acc: np.ndarray, steps_rel: np.ndarray) -> np.ndarray:
@@ -35,22 +70,12 @@ def make_plan(
     p = data.prediction
     n = layout.horizon_steps
     acc = x[layout.all_acc].reshape(5, n)
-    pos = p.pps @ data.x_hat.T + p.ppu @ acc.T  # (Nh, 5)
-    vel = p.pvs @ data.x_hat.T + p.pvu @ acc.T
-    origin = data.origin
     steps_rel = x[layout.all_steps].reshape(3, layout.num_future_steps).T
     sched = data.schedule
-    support_rel = sched.E_c @ steps_rel  # e_c * 0 for the current foot (origin)
-    com_pos = pos[:, :3] + origin
-    com_acc = acc[:3].T.copy()
-    theta_acc = acc[3:].T.copy()
-    support = support_rel + origin
-    cop = ipf_cop(
-        com_pos, com_acc, theta_acc, support[:, 2],
-        mass=config.mass, inertia_x=config.inertia_x, inertia_y=config.inertia_y, gravity=config.gravity,
-    )
-    in_horizon = sched.step_end_in_horizon
-    com_ref = data.refs[:3].T + origin
+    (com_pos, com_vel, com_acc, theta, theta_rate, theta_acc, cop, support, steps, steps_ref, com_ref) = _world_plan(
+        data.origin, p.pps @ data.x_hat.T, p.ppu @ acc.T, p.pvs @ data.x_hat.T, p.pvu @ acc.T, acc,
+        sched.E_c @ steps_rel,  # e_c * 0 for the current foot (origin)
+        steps_rel, data.step_ref, data.refs, config.mass, config.inertia_x, config.inertia_y, config.gravity)
     return Plan(
         time=state.time,
         dt=config.dt,
@@ -60,20 +85,20 @@ def make_plan(
         theta0=state.theta.copy(),
         theta_rate0=state.theta_rate.copy(),
         com_pos=com_pos,
-        com_vel=vel[:, :3].copy(),
+        com_vel=com_vel,
         com_acc=com_acc,
-        theta=pos[:, 3:].copy(),
-        theta_rate=vel[:, 3:].copy(),
+        theta=theta,
+        theta_rate=theta_rate,
         theta_acc=theta_acc,
         cop=cop,
         support_location=support,
-        step_locations=steps_rel + origin,
-        step_locations_ref=data.step_ref + origin,
+        step_locations=steps,
+        step_locations_ref=steps_ref,
         com_ref=com_ref,
         slacks=x[layout.slacks].copy(),
         final_dcm_offset=_final_dcm_offset(data, acc, steps_rel),
         dcm_bounds=data.dcm_bounds.copy(),
-        final_dcm_in_horizon=bool(in_horizon),
+        final_dcm_in_horizon=bool(sched.step_end_in_horizon),
         step_index=state.step_index,
         support_side=state.support_side,
         stats=stats,

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .jit import kernel
+
 __all__ = ["PredictionMatrices", "prediction_matrices", "double_integrator"]
 
 
@@ -28,6 +30,33 @@ def double_integrator(dt: float) -> tuple[np.ndarray, np.ndarray]:
     a = np.array([[1.0, dt], [0.0, 1.0]])
     b = np.array([0.5 * dt * dt, dt])
     return a, b
+
+
+def _interval(tau: float, dt: float, n: int) -> int:
+    """Index of the interval that contains ``tau`` (s after the update), checked to be in (0, N_h dt]."""
+    if not 0.0 < tau <= n * dt * (1.0 + 1e-12):
+        raise ValueError(f"tau must be in (0, {n * dt!r}] s, got {tau!r} s")
+    return min(max(math.ceil(tau / dt - 1e-9) - 1, 0), n - 1)
+
+
+@kernel
+def _dcm_rows(pps, ppu, pvs, pvu, j, s, omega0):  # pragma: no cover - compiled
+    """The rows of :meth:`PredictionMatrices.dcm_rows_at` at s [s] into interval j: the rows of
+    :meth:`PredictionMatrices.rows_at`, element by element in their order, then x + x_dot / omega0."""
+    n = ppu.shape[0]
+    state = np.empty(2)
+    control = np.empty(n)
+    half_ss = 0.5 * s * s
+    for k in range(2):
+        pos_prev = (1.0 if k == 0 else 0.0) if j == 0 else pps[j - 1, k]
+        vel_prev = (0.0 if k == 0 else 1.0) if j == 0 else pvs[j - 1, k]
+        state[k] = (pos_prev + s * vel_prev) + vel_prev / omega0
+    for k in range(n):
+        pos_prev = 0.0 if j == 0 else ppu[j - 1, k]
+        vel_prev = 0.0 if j == 0 else pvu[j - 1, k]
+        unit = 1.0 if k == j else 0.0
+        control[k] = ((pos_prev + s * vel_prev) + half_ss * unit) + (vel_prev + s * unit) / omega0
+    return state, control
 
 
 @dataclass(frozen=True)
@@ -49,9 +78,7 @@ class PredictionMatrices:
         tau in (0, N_h dt], also between samples: the state of the previous sample advanced with the acceleration
         of the interval that contains tau. At tau = i dt they are row i - 1 of the matrices."""
         n, dt = self.horizon_steps, self.dt
-        if not 0.0 < tau <= n * dt * (1.0 + 1e-12):
-            raise ValueError(f"tau must be in (0, {n * dt!r}] s, got {tau!r} s")
-        j = min(max(math.ceil(tau / dt - 1e-9) - 1, 0), n - 1)  # interval containing tau
+        j = _interval(tau, dt, n)
         s = tau - j * dt
         if j == 0:
             pps_prev, pvs_prev = np.array([1.0, 0.0]), np.array([0.0, 1.0])
@@ -70,8 +97,8 @@ class PredictionMatrices:
         last = self.__dict__.get("_last_dcm_rows")
         if last is not None and last[0] == (tau, omega0):
             return last[1]
-        pps, ppu, pvs, pvu = self.rows_at(tau)
-        rows = (pps + pvs / omega0, ppu + pvu / omega0)
+        j = _interval(tau, self.dt, self.horizon_steps)
+        rows = _dcm_rows(self.pps, self.ppu, self.pvs, self.pvu, j, tau - j * self.dt, omega0)
         for row in rows:
             row.setflags(write=False)
         object.__setattr__(self, "_last_dcm_rows", ((tau, omega0), rows))  # a cache, not a field: frozen holds

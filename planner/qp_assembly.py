@@ -55,14 +55,20 @@ def _copy_scaled_rows(rows, lower, upper, start, c, l, u, c_scaled, inv_norm, va
 
 
 @kernel
-def _scaled_bounds(bounds, cx, inv_norm):  # pragma: no cover - compiled
-    """(lower, upper) of the scaled QP's rows: (bound - C X0) / ||row||."""
-    lower = np.empty(cx.size)
-    upper = np.empty(cx.size)
+def _scaled_step(bounds, cx, c_inv_norm, b, ax, a_inv_norm, gradient, var_scale):  # pragma: no cover - compiled
+    """(lower, upper, b, g) of the scaled QP of a step at X0 from the products C X0 and A X0: (bound - C X0) and
+    (b - A X0) divided by their row's norm, and the gradient times D."""
+    lower, upper = np.empty(cx.size), np.empty(cx.size)
     for i in range(cx.size):
-        lower[i] = (bounds[0, i] - cx[i]) * inv_norm[i]
-        upper[i] = (bounds[1, i] - cx[i]) * inv_norm[i]
-    return lower, upper
+        lower[i] = (bounds[0, i] - cx[i]) * c_inv_norm[i]
+        upper[i] = (bounds[1, i] - cx[i]) * c_inv_norm[i]
+    b_scaled = np.empty(ax.size)
+    for i in range(ax.size):
+        b_scaled[i] = (b[i] - ax[i]) * a_inv_norm[i]
+    g_scaled = np.empty(gradient.size)
+    for j in range(gradient.size):
+        g_scaled[j] = gradient[j] * var_scale[j]
+    return lower, upper, b_scaled, g_scaled
 
 
 def _row_slices(families: list[ConstraintFamily]) -> list[slice]:
@@ -157,14 +163,11 @@ class QpAssembler:
 
         The unknown is Y with Delta X = D Y; :meth:`unscale` maps the QP solution back to Delta X.
         """
-        lower, upper = _scaled_bounds(self._bounds, self._c @ x0, self._c_inv_norm)
-        if self._n_eq:
-            b_s = (self._b - self._a @ x0) * self._a_inv_norm
-        else:
-            b_s = self._b
+        lower, upper, b_s, g_s = _scaled_step(self._bounds, self._c @ x0, self._c_inv_norm, self._b, self._a @ x0,
+                                              self._a_inv_norm, gradient, self._var_scale)
         return QpProblem(
-            H=self._hessian_scaled, g=gradient * self._var_scale, A=self._a_scaled, b=b_s, C=self._c_scaled,
-            l=lower, u=upper, hessian_id=self._hessian_token,
+            H=self._hessian_scaled, g=g_s, A=self._a_scaled, b=b_s, C=self._c_scaled, l=lower, u=upper,
+            hessian_id=self._hessian_token,
         )
 
     def relaxed(self, problem: QpProblem) -> QpProblem:

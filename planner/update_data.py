@@ -7,8 +7,9 @@ import numpy as np
 
 from .config import NmpcConfig
 from .constraints import dcm_offset_bounds
-from .gait import GaitSchedule, HorizonSchedule, horizon_schedule, lip_reference
+from .gait import GaitSchedule, HorizonSchedule, horizon_schedule
 from .ipf_model import natural_frequency
+from .lip_reference import lip_reference
 from .prediction import PredictionMatrices
 from .problem import DecisionLayout, UpdateData
 from .state import NmpcState

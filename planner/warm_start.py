@@ -11,9 +11,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .jit import kernel
 from .problem import DecisionLayout, UpdateData
 
 __all__ = ["PreviousSolution", "WarmStart"]
+
+
+@kernel
+def _iterate(horizon_steps, acc, shift, slacks, warm_steps, future_terrain):  # pragma: no cover - compiled
+    """X0 (5): the accelerations (5, N_h) shifted by ``shift`` samples (the last one repeated), the footsteps
+    ``warm_steps`` (N_f, 3) with their heights on the terrain, the slacks; zero accelerations and slacks where
+    ``acc`` and ``slacks`` are empty (no previous solution)."""
+    n, nf = horizon_steps, warm_steps.shape[0]
+    x = np.zeros(5 * n + 3 * nf + 4)
+    if acc.shape[1]:
+        for c in range(5):
+            for i in range(n):
+                x[c * n + i] = acc[c, min(i + shift, n - 1)]
+    for k in range(nf):
+        x[5 * n + k] = warm_steps[k, 0]
+        x[5 * n + nf + k] = warm_steps[k, 1]
+        x[5 * n + 2 * nf + k] = future_terrain[k]
+    for j in range(slacks.size):
+        x[5 * n + 3 * nf + j] = slacks[j]
+    return x
 
 
 @dataclass
@@ -43,6 +64,8 @@ class WarmStart:
         self.dt = dt
         #: the previous update's solution, None before the first update or after :meth:`reset`
         self.previous: PreviousSolution | None = None
+        self._no_acc = np.zeros((5, 0))  # the first iterate: zero accelerations and slacks
+        self._no_slacks = np.zeros(0)
 
     def reset(self) -> None:
         """Forget the previous solution."""
@@ -84,18 +107,10 @@ class WarmStart:
         """X0: previous accelerations shifted to ``time``, previous slacks, the footsteps of ``data.warm_steps``
         on the terrain (zeros for the accelerations and slacks without a previous solution)."""
         lay = self.layout
-        n = lay.horizon_steps
-        x = np.zeros(lay.size)
         prev = self.previous
-        if prev is not None:
-            shift = int(round((time - prev.time) / self.dt))
-            shift = min(max(shift, 0), n)
-            acc = prev.acc
-            if shift:
-                acc = np.concatenate([acc[:, shift:], np.repeat(acc[:, -1:], shift, axis=1)], axis=1)
-            x[lay.all_acc] = acc.ravel()
-            x[lay.slacks] = prev.slacks
-        steps = data.warm_steps.copy()
-        steps[:, 2] = data.schedule.future_terrain
-        x[lay.all_steps] = steps.T.ravel()
-        return x
+        if prev is None:
+            acc, shift, slacks = self._no_acc, 0, self._no_slacks
+        else:
+            acc, slacks = prev.acc, prev.slacks
+            shift = min(max(int(round((time - prev.time) / self.dt)), 0), lay.horizon_steps)
+        return _iterate(lay.horizon_steps, acc, shift, slacks, data.warm_steps, data.schedule.future_terrain)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ..config import NmpcConfig, NmpcLimits
+from ..jit import kernel
 from ..prediction import PredictionMatrices
 from ..problem import DecisionLayout, UpdateData
 from .base import ConstraintFamily, Rows
@@ -34,6 +35,23 @@ def dcm_offset_bounds(limits: NmpcLimits, step_period: float, omega0: float, sup
     return np.array([bx_min, bx_max, by_min, by_max])
 
 
+@kernel
+def _dcm_offset_rows(input_row, offsets, dcm_bounds, step_x, step_y, size):  # pragma: no cover - compiled
+    """(C, lower, upper) of (10) for x and y: the final DCM's input row on the axis' accelerations, -1 on its first
+    footstep, the bounds (11) less the free response's final DCM (``offsets``)."""
+    n = input_row.size
+    c = np.zeros((2, size))
+    lower, upper = np.empty(2), np.empty(2)
+    for axis in range(2):
+        for j in range(n):
+            c[axis, axis * n + j] = input_row[j]
+        lower[axis] = dcm_bounds[2 * axis] - offsets[axis]
+        upper[axis] = dcm_bounds[2 * axis + 1] - offsets[axis]
+    c[0, step_x] = -1.0
+    c[1, step_y] = -1.0
+    return c, lower, upper
+
+
 class DcmOffsetConstraint(ConstraintFamily):
     """b^min <= (c(t_e) + c_dot(t_e) / w0) - d_1 <= b^max, x and y, when the step end t_e is in the horizon.
 
@@ -45,23 +63,22 @@ class DcmOffsetConstraint(ConstraintFamily):
 
     def __init__(self, layout: DecisionLayout, prediction: PredictionMatrices, config: NmpcConfig) -> None:
         super().__init__(layout, prediction, config)
-        #: bounds of inactive rows (the step end beyond the horizon), copied for each update
-        self._unbounded = np.array([[-np.inf, -np.inf], [np.inf, np.inf]])
+        #: the rows while the step's end lies beyond the horizon: no bound (read-only)
+        self._inactive = (self._zeros(), np.full(2, -np.inf), np.full(2, np.inf))
+        for array in self._inactive:
+            array.setflags(write=False)
+        self._offsets = np.zeros(2)
 
     @property
     def num_rows(self) -> int:
         return 2
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
+        if not data.schedule.step_end_in_horizon:
+            return self._inactive
+        state_row, input_row = self.prediction.dcm_rows_at(data.schedule.time_remaining, data.omega0)
+        self._offsets[0] = state_row @ data.x_hat[0]  # the free response's final DCM, x and y
+        self._offsets[1] = state_row @ data.x_hat[1]
         lay = self.layout
-        c = self._zeros()
-        lower, upper = self._unbounded.copy()
-        if data.schedule.step_end_in_horizon:
-            state_row, input_row = self.prediction.dcm_rows_at(data.schedule.time_remaining, data.omega0)
-            for axis in (0, 1):  # x, y
-                c[axis, lay.acc(axis)] = input_row
-                c[axis, lay.step(axis).start] = -1.0
-                offset = state_row @ data.x_hat[axis]
-                lower[axis] = data.dcm_bounds[2 * axis] - offset
-                upper[axis] = data.dcm_bounds[2 * axis + 1] - offset
-        return c, lower, upper
+        return _dcm_offset_rows(input_row, self._offsets, data.dcm_bounds, lay.step(0).start, lay.step(1).start,
+                                lay.size)

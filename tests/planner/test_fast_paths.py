@@ -121,3 +121,122 @@ def test_cop_of_eq1_keeps_the_stacked_shape() -> None:
     denom = 9.81 + 0.2
     expected_x = 0.1 - (0.8 - 0.05) * 0.5 / denom - 2.0 * -0.6 / (30.0 * denom)
     assert point[0] == expected_x and np.all(rows == point)
+
+
+def test_dcm_rows_have_the_bits_of_the_rows_at_tau() -> None:
+    """The compiled DCM rows are x + x_dot / omega0 of :meth:`rows_at`, bit for bit, on and between the samples."""
+    from planner.prediction import prediction_matrices
+
+    p = prediction_matrices(0.1, 10)
+    rng = np.random.default_rng(8)
+    for tau in [0.1, 0.04, 1.0, 0.35, *rng.uniform(1e-3, 1.0, 20)]:
+        omega0 = float(rng.uniform(2.5, 5.0))
+        pps, ppu, pvs, pvu = p.rows_at(float(tau))
+        state_row, input_row = p.dcm_rows_at(float(tau), omega0)
+        assert _bitwise_equal(state_row, pps + pvs / omega0)
+        assert _bitwise_equal(input_row, ppu + pvu / omega0)
+
+
+def test_the_plan_has_the_bits_of_the_numpy_formulas() -> None:
+    """The compiled world-frame plan: the predictions plus the origin, the CoP of eq. (1) by :func:`planner.cop`,
+    the supports and footsteps, bit for bit, on a walking update with a push's velocity."""
+    nmpc, _, _ = _nmpc_data(10, 2)
+    cfg, lay = nmpc.config, nmpc.layout
+    plan = nmpc.update(walking_state(cfg, nmpc.gait, time=0.1, extra_velocity=(0.4, -0.2)))
+    data, x, p = nmpc.last_data, nmpc.last_solution, nmpc.prediction
+    acc = x[lay.all_acc].reshape(5, -1)
+    pos = p.pps @ data.x_hat.T + p.ppu @ acc.T
+    vel = p.pvs @ data.x_hat.T + p.pvu @ acc.T
+    steps_rel = x[lay.all_steps].reshape(3, -1).T
+    support = data.schedule.E_c @ steps_rel + data.origin
+    com_pos = pos[:, :3] + data.origin
+    expected_cop = cop(com_pos, acc[:3].T.copy(), acc[3:].T.copy(), support[:, 2], mass=cfg.mass,
+                       inertia_x=cfg.inertia_x, inertia_y=cfg.inertia_y, gravity=cfg.gravity)
+    for got, expected in [(plan.com_pos, com_pos), (plan.com_vel, vel[:, :3]), (plan.com_acc, acc[:3].T),
+                          (plan.theta, pos[:, 3:]), (plan.theta_rate, vel[:, 3:]), (plan.theta_acc, acc[3:].T),
+                          (plan.cop, expected_cop), (plan.support_location, support),
+                          (plan.step_locations, steps_rel + data.origin),
+                          (plan.step_locations_ref, data.step_ref + data.origin),
+                          (plan.com_ref, data.refs[:3].T + data.origin)]:
+        assert _bitwise_equal(got, np.ascontiguousarray(expected))
+
+
+def test_the_predicted_channel_costs_have_the_bits_of_the_numpy_formulas() -> None:
+    """Gradient and constant of the position-tracking and velocity terms of (4), compiled, against numpy's products
+    and sums (the first term tracks the references, the second a zero reference)."""
+    from planner.costs import PositionTrackingCost, VelocityRegularisationCost
+
+    nmpc, data, _ = _nmpc_data(10, 2)
+    terms = [t for t in nmpc.cost_terms if isinstance(t, (PositionTrackingCost, VelocityRegularisationCost))]
+    assert len(terms) == 2
+    for term, reference in zip(terms, (data.refs, None)):
+        residual = term._from_state @ data.x_hat.T
+        if reference is not None:
+            residual = residual - reference.T
+        expected = np.zeros(nmpc.layout.size)
+        expected[nmpc.layout.all_acc] = (term._from_input.T @ (residual * term.weights)).T.ravel()
+        gradient, constant = term.gradient_and_constant(data)
+        assert _bitwise_equal(gradient, expected)
+        assert constant == float(0.5 * (term.weights * residual * residual).sum())
+
+
+def _numpy_lip_reference(schedule, dt: float, omega0: float, com_xy: np.ndarray, footholds_xy: np.ndarray) -> np.ndarray:
+    """(7)-(8) with numpy's array operations (the implementation before the compiled one)."""
+    offsets = schedule.step_offset
+    n_steps = schedule.step_durations.size
+    f = footholds_xy[: n_steps + 1]
+    pivots = f[:-1]
+    mids = 0.5 * (pivots + f[1:])
+    starts = np.concatenate((com_xy[None, :], mids[:-1]))
+    durations = schedule.step_durations[:n_steps].copy()
+    durations[0] = max(schedule.time_remaining, dt * 1e-9)
+    later = durations[1:-1]
+    if not later.size:
+        step_start = np.array([0.0, schedule.time_remaining + 0.0])
+    else:
+        if (later == later[0]).all():
+            elapsed = later[0] * np.arange(n_steps - 1)
+        else:
+            elapsed = np.concatenate([[0.0], np.cumsum(later)])
+        step_start = np.concatenate([[0.0], schedule.time_remaining + elapsed])
+    a = starts - pivots
+    ch = np.cosh(omega0 * durations)[:, None]
+    sh = np.sinh(omega0 * durations)[:, None]
+    b = (mids - pivots - a * ch) / sh
+    phase = omega0 * (np.arange(1, offsets.size + 1) * dt - step_start[offsets])[:, None]
+    return pivots[offsets] + a[offsets] * np.cosh(phase) + b[offsets] * np.sinh(phase)
+
+
+@pytest.mark.parametrize("step_ends", [(), (0.55,), (0.55, 0.9), (0.3, 0.62, 0.95)])
+def test_the_lip_reference_has_the_bits_of_numpys_array_formulas(step_ends: tuple[float, ...]) -> None:
+    """Over horizons of one to several steps, equal and adapted durations (the two ways the step starts are summed)."""
+    from planner import horizon_schedule, lip_reference
+
+    rng = np.random.default_rng(len(step_ends))
+    for period, time in [(0.4, 0.05), (0.4, 0.37), (0.25, 0.1), (1.2, 0.2), (0.3, 0.5)]:
+        gait = GaitSchedule(step_period=period, step_ends=step_ends)
+        sched = horizon_schedule(gait, time, gait.step_index(time), "left", 0.0, 0.1, 10, 2, 0.8)
+        footholds = rng.normal(0.0, 0.2, (sched.step_durations.size + 1, 2))
+        com_xy = rng.normal(0.0, 0.05, 2)
+        omega0 = float(rng.uniform(3.0, 4.0))
+        assert _bitwise_equal(lip_reference(sched, 0.1, omega0, com_xy, footholds),
+                              _numpy_lip_reference(sched, 0.1, omega0, com_xy, footholds))
+
+
+@pytest.mark.parametrize("step_ends", [(), (0.55,), (0.3, 0.62, 0.95)])
+def test_the_compiled_sample_mapping_follows_the_gaits_step_index(step_ends: tuple[float, ...]) -> None:
+    """The footstep mapping's steps are :meth:`GaitSchedule.step_index` of the interval midpoints (times on and near
+    the step boundaries, before the start and past the adapted steps), e_c and E_c the rows of (15)-(16)."""
+    from planner.gait import _sample_steps
+
+    gait = GaitSchedule(step_period=0.25, start_time=0.1, step_ends=step_ends)
+    times = np.concatenate([np.linspace(-0.2, 2.0, 97), [0.35, 0.55, 0.62, 0.95, 0.95 - 5e-10, 1.2]])
+    for current in (0, 1, 3):
+        offset, foot, e_c, big_e_c, in_current, largest = _sample_steps(times, gait._ends_array, gait.step_period,
+                                                                      gait.start_time, current, 2)
+        expected = np.maximum(gait.step_index(times) - current, 0)
+        np.testing.assert_array_equal(offset, expected)
+        np.testing.assert_array_equal(foot, np.minimum(expected, 2))
+        np.testing.assert_array_equal(e_c, (foot == 0).astype(float))
+        np.testing.assert_array_equal(big_e_c, (foot[:, None] == np.arange(1, 3)[None, :]).astype(float))
+        assert (in_current, largest) == (int(np.count_nonzero(expected == 0)), int(expected.max()))

@@ -78,3 +78,21 @@ def test_after_a_support_switch_the_first_footstep_is_the_previous_second_one() 
     first_world = data.warm_steps[0, :2] + data.origin[:2]
     np.testing.assert_allclose(first_world, before.step_locations[1, :2], rtol=0, atol=1e-16)
     assert data.prev_next_step is None
+
+
+def test_the_first_iterate_has_zero_accelerations_and_a_late_one_the_last_acceleration_throughout() -> None:
+    cfg = NmpcConfig.finite_feet()
+    gait = GaitSchedule()
+    nmpc = Nmpc(cfg, gait)
+    layout = nmpc.layout
+    warm = WarmStart(layout, cfg.dt)
+    data = nmpc.build_data(walking_state(cfg, gait, time=0.2))
+    first = warm.initial_iterate(0.2, data)
+    assert not first[layout.all_acc].any() and not first[layout.slacks].any()
+    np.testing.assert_array_equal(first[layout.step(0)], data.warm_steps[:, 0])
+    np.testing.assert_array_equal(first[layout.step(1)], data.warm_steps[:, 1])
+    x = np.arange(layout.size, dtype=float)
+    warm.remember(0.0, 0, x, np.zeros((cfg.num_future_steps, 3)))
+    late = warm.initial_iterate(0.2 + 5.0, data)  # more samples than the horizon: the last one everywhere
+    acc = x[layout.all_acc].reshape(5, -1)
+    np.testing.assert_array_equal(late[layout.all_acc].reshape(5, -1), np.repeat(acc[:, -1:], layout.horizon_steps, 1))
