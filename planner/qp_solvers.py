@@ -14,6 +14,7 @@ import numpy as np
 
 from .config import QpSettings
 from .jit import kernel
+from .quadprog_call import QPGEN2_ERRORS, Qpgen2Call, load_qpgen2
 
 __all__ = ["QpProblem", "QpResult", "QpSolver", "ProxQpSolver", "QuadprogSolver", "DaqpSolver", "make_qp_solver",
            "QP_SOLVERS"]
@@ -217,15 +218,18 @@ class ProxQpSolver(QpSolver):
 class QuadprogSolver(QpSolver):
     """quadprog (Goldfarb-Idnani dual active set). The Cholesky factor of an unchanged Hessian is reused, and so
     are the row selection of the finite bounds and the buffers of quadprog's constraint matrix (C^T x >= b) while
-    the pattern of finite bounds and the dimensions do not change."""
+    the pattern of finite bounds and the dimensions do not change. quadprog's routine is called on those buffers
+    (:class:`~planner.quadprog_call.Qpgen2Call`, the bits of ``quadprog.solve_qp`` without its per-call copies);
+    ``quadprog.solve_qp`` where the installed quadprog does not export it (``direct=False`` forces that path)."""
 
     name = "quadprog"
 
-    def __init__(self, settings: QpSettings) -> None:
+    def __init__(self, settings: QpSettings, direct: bool = True) -> None:
         super().__init__(settings)
         import quadprog
 
         self._quadprog = quadprog
+        self._routine = load_qpgen2() if direct else None
         self._hessian_id: int | None = None
         self._r_inv: np.ndarray | None = None
         self._pattern: tuple[int, int] | None = None  # (equality rows, variables) of the buffers
@@ -234,6 +238,12 @@ class QuadprogSolver(QpSolver):
         self._cmat = np.zeros((0, 0))
         self._bvec = np.zeros(0)
         self._neg_g = np.zeros(0)
+        self._call: Qpgen2Call | None = None
+
+    @property
+    def calls_the_routine(self) -> bool:
+        """True when solves call quadprog's routine on the kept buffers, False when they go through its wrapper."""
+        return self._routine is not None
 
     def _select_rows(self, problem: QpProblem, n_eq: int, n: int) -> None:
         """Rows of [C; C] (lower, upper) with a finite bound, and quadprog's buffers for them; kept while the finite
@@ -242,9 +252,13 @@ class QuadprogSolver(QpSolver):
             return
         self._finite = np.isfinite(np.concatenate((problem.l, problem.u)))
         self._rows = np.flatnonzero(self._finite)
-        self._cmat = np.zeros((n_eq + self._rows.size, n))  # C-order (m, n): its transpose is quadprog's (n, m)
-        self._bvec = np.zeros(n_eq + self._rows.size)
-        self._neg_g = np.zeros(n)
+        m = n_eq + self._rows.size
+        self._call = Qpgen2Call(self._routine, n, m) if self._routine is not None and m else None
+        if self._call is not None:  # the routine reads the call's buffers
+            self._cmat, self._bvec, self._neg_g = self._call.constraints, self._call.bounds, self._call.linear
+        else:
+            self._cmat = np.zeros((m, n))  # C-order (m, n): its transpose is quadprog's (n, m)
+            self._bvec, self._neg_g = np.zeros(m), np.zeros(n)
         self._pattern = (n_eq, n)
 
     def solve(self, problem: QpProblem) -> QpResult:
@@ -261,14 +275,19 @@ class QuadprogSolver(QpSolver):
         self._select_rows(problem, n_eq, n)
         _pack_quadprog(problem.A, problem.b, problem.C, problem.l, problem.u, problem.g, self._rows, self._cmat,
                        self._bvec, self._neg_g)
-        try:
-            out = self._quadprog.solve_qp(self._r_inv, self._neg_g, self._cmat.T, self._bvec, n_eq, factorized=True)
-        except ValueError as exc:
-            return self._failure(n, f"infeasible: {exc}", t0)
-        x = np.asarray(out[0], dtype=float)
+        if self._call is not None:
+            code, x, iterations = self._call.solve(self._r_inv, n_eq)
+            if code:
+                return self._failure(n, f"infeasible: {QPGEN2_ERRORS.get(code, f'error {code}')}", t0)
+        else:
+            try:
+                out = self._quadprog.solve_qp(self._r_inv, self._neg_g, self._cmat.T, self._bvec, n_eq, factorized=True)
+            except ValueError as exc:
+                return self._failure(n, f"infeasible: {exc}", t0)
+            x, iterations = np.asarray(out[0], dtype=float), int(out[3][0])
         if not _all_finite(x):
             return self._failure(n, "non_finite", t0)
-        return QpResult(x, True, "solved", int(out[3][0]), time.perf_counter() - t0)
+        return QpResult(x, True, "solved", iterations, time.perf_counter() - t0)
 
 
 class DaqpSolver(QpSolver):

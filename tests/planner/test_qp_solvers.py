@@ -190,3 +190,38 @@ def test_daqp_follows_a_change_of_the_equality_count_at_the_same_number_of_rows(
         assert result.success
         np.testing.assert_allclose(p.A @ result.x, p.b, rtol=0, atol=1e-12)
         np.testing.assert_allclose(result.x, QuadprogSolver(QpSettings()).solve(p).x, rtol=0, atol=1e-10)
+
+
+def test_quadprogs_routine_called_directly_gives_the_bits_and_statuses_of_its_wrapper() -> None:
+    """The solver calls quadprog's qpgen2_ on its own buffers: the same solution bits, iteration counts and failure
+    statuses as through ``quadprog.solve_qp``, over feasible, infeasible and not positive definite problems, one
+    solver object each (its buffers kept across solves, rebuilt when the pattern of finite bounds changes)."""
+    from planner.quadprog_call import load_qpgen2
+
+    assert load_qpgen2() is not None, "the installed quadprog exports no qpgen2_: every solve pays its wrapper"
+    rng = np.random.default_rng(11)
+    direct, wrapped = QuadprogSolver(QpSettings()), QuadprogSolver(QpSettings(), direct=False)
+    assert direct.calls_the_routine and not wrapped.calls_the_routine
+    statuses = set()
+    for trial in range(60):
+        n, n_eq, n_in = 8, int(rng.integers(0, 3)), 12
+        m = rng.normal(size=(n, n))
+        h = m @ m.T + (0.1 if trial % 7 else -50.0) * np.eye(n)  # every 7th indefinite
+        lower, upper = rng.normal(size=n_in) - 1.0, rng.normal(size=n_in) + 1.0
+        lower[rng.random(n_in) < 0.3] = -np.inf
+        upper[rng.random(n_in) < 0.3] = np.inf
+        if trial % 5 == 4:
+            lower[0], upper[0] = 1.0, -1.0  # inconsistent
+        problem = QpProblem(h, rng.normal(size=n), rng.normal(size=(n_eq, n)), rng.normal(size=n_eq),
+                            rng.normal(size=(n_in, n)), lower, upper, hessian_id=trial)
+        for _ in range(2):  # the second solve reuses the factor of the Hessian and the buffers
+            a, b = direct.solve(problem), wrapped.solve(problem)
+            assert (a.success, a.status, a.iterations) == (b.success, b.status, b.iterations)
+            assert _bitwise(a.x, b.x)
+            statuses.add(a.status)
+    assert statuses == {"solved", "infeasible: constraints are inconsistent, no solution",
+                        "hessian_not_positive_definite"}
+
+
+def _bitwise(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and bool(np.all(a.view(np.uint64) == b.view(np.uint64)))
