@@ -1,0 +1,122 @@
+"""Instructions per NMPC update, by library: the update's cost counted, not timed.
+
+The NMPC benchmark's stepping in place (``benchmarks/nmpc_timing.py``: N_s = 3 SQP iterations forced, quadprog)
+runs under ``valgrind --tool=callgrind`` twice, for ``--short`` and ``--long`` simulated seconds, and the difference
+of each library's own instructions is divided by the updates between them (imports, set-up and the loading of the
+compiled kernels, cached by a first run outside valgrind, cancel). The groups are those of ``benchmarks/controller_instructions.py``, with the compiled
+kernels (numba's code, which has no object file) as their own group. A count does not move with the machine's
+load, so a revision compares with this tree on a shared machine:
+
+    python benchmarks/nmpc_instructions.py [--baseline REV] [--json out.json]
+
+Needs valgrind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from benchmark_revisions import check_revision, export  # noqa: E402
+from controller_instructions import _run, group_of, self_instructions  # noqa: E402
+
+UPDATES_PER_SECOND = 10
+"""NMPC updates per simulated second (the 10 Hz of the paper)."""
+RUN_SCRIPT = '''
+import sys
+from dataclasses import replace
+tree, duration = sys.argv[1], float(sys.argv[2])
+sys.path[:0] = [tree, tree + "/benchmarks"]
+from nmpc_timing import stepping_in_place_scenario
+from scenarios.ipf import simulate_ipf
+scenario = stepping_in_place_scenario()
+config = scenario.config.with_(sqp_max_iterations=3, sqp_epsilon=0.0, sqp_termination="fixed_count")
+simulate_ipf(replace(scenario, config=config), duration, "quadprog")
+'''
+"""Runs the stepping-in-place NMPC benchmark for the given simulated time with the code of the tree given."""
+
+
+def kernel_group(object_file: str) -> str:
+    """:func:`group_of`, with the code that has no object file (numba's kernels) as its own group."""
+    return "compiled kernels (numba)" if object_file in ("???", "") else group_of(object_file)
+
+
+def count(tree: Path, work: Path, short_s: float, long_s: float) -> dict[str, float]:
+    """Instructions per update of each group, for the NMPC of ``tree`` (both runs at once)."""
+    script = work / "run.py"
+    script.write_text(RUN_SCRIPT)
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}
+
+    def run(duration: float) -> Counter:
+        out = work / f"callgrind.{duration}.out"
+        _run(f"running {duration} s of the NMPC with {tree} under valgrind",
+             ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, str(script), str(tree),
+              str(duration)], env)
+        return self_instructions(out)
+
+    # one run outside valgrind first: the compiled kernels are then loaded from numba's cache by both runs alike
+    _run(f"warming the kernels' cache of {tree}", [sys.executable, str(script), str(tree), str(short_s)], env)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        short, long = pool.map(run, (short_s, long_s))
+    updates = round((long_s - short_s) * UPDATES_PER_SECOND)
+    groups: Counter = Counter()
+    for name in set(short) | set(long):
+        groups[kernel_group(name)] += long.get(name, 0) - short.get(name, 0)
+    return {group: n / updates for group, n in groups.most_common() if abs(n) / updates >= 1.0}
+
+
+def _print(label: str, groups: dict[str, float]) -> None:
+    total = sum(groups.values())
+    print(f"{label}: {total / 1e3:.0f} k instructions per NMPC update")
+    for group, value in groups.items():
+        print(f"  {group:26s} {value / 1e3:8.1f} k  {100.0 * value / total:5.1f} %")
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--short", type=float, default=1.0, help="simulated time of the shorter run [s]")
+    parser.add_argument("--long", type=float, default=4.0, help="simulated time of the longer run [s]")
+    parser.add_argument("--baseline", default=None, help="also count this git revision, at the same time")
+    parser.add_argument("--json", type=Path, default=None, help="write the figures here")
+    args = parser.parse_args(argv)
+    if not 0.0 < args.short < args.long:
+        parser.error(f"--short and --long must satisfy 0 < short < long, got {args.short} and {args.long}")
+    if args.baseline is not None:
+        check_revision(args.baseline)
+    if shutil.which("valgrind") is None:
+        raise SystemExit("nmpc_instructions: valgrind not found (Debian: apt install valgrind)")
+    with tempfile.TemporaryDirectory(prefix="nmpc-instructions-") as scratch:
+        scratch_dir = Path(scratch)
+        trees = {"this tree": ROOT}
+        if args.baseline is not None:
+            trees[args.baseline] = export(args.baseline, scratch_dir)
+        results = {}
+        for index, (label, tree) in enumerate(trees.items()):  # each count runs its two runs at once
+            work = scratch_dir / f"work{index}"
+            work.mkdir()
+            results[label] = count(tree, work, args.short, args.long)
+    for label, groups in results.items():
+        _print(label, groups)
+    result = {"short_s": args.short, "long_s": args.long, "scenario": "NMPC stepping in place, N_s = 3 forced, quadprog",
+              "instructions_per_update": {label: {"total": sum(groups.values()), "by_group": groups}
+                                          for label, groups in results.items()}}
+    if args.baseline is not None:
+        ratio = sum(results["this tree"].values()) / sum(results[args.baseline].values())
+        result["ratio_to_baseline"] = ratio
+        print(f"this tree / {args.baseline}: {ratio:.3f}")
+    if args.json is not None:
+        args.json.write_text(json.dumps(result, indent=2))
+    return result
+
+
+if __name__ == "__main__":
+    main()
