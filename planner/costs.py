@@ -29,16 +29,14 @@ __all__ = [
 
 
 @kernel
-def _weighted_residual(free, reference, weights):  # pragma: no cover - compiled
-    """(w r, w r r) of the residual r = free - reference^T (N_h, 5) of the five channels (``reference`` (5, N_h), or
-    empty for a zero reference), w the channels' weights."""
-    weighted, squares = np.empty(free.shape), np.empty(free.shape)
+def _weighted_residual(free, reference, weights, weighted, squares):  # pragma: no cover - compiled
+    """w r and w r r into ``weighted`` and ``squares``, of the residual r = free - reference^T (N_h, 5) of the five
+    channels (``reference`` (5, N_h), or empty for a zero reference), w the channels' weights."""
     for i in range(free.shape[0]):
         for c in range(free.shape[1]):
             residual = free[i, c] - reference[c, i] if reference.size else free[i, c]
             weighted[i, c] = residual * weights[c]
             squares[i, c] = weights[c] * residual * residual
-    return weighted, squares
 
 
 @kernel
@@ -49,6 +47,18 @@ def _acceleration_gradient(per_sample, size):  # pragma: no cover - compiled
     for c in range(per_sample.shape[1]):
         for i in range(n):
             g[c * n + i] = per_sample[i, c]
+    return g
+
+
+@kernel
+def _footstep_terms(step_ref, weights, start, size, squares):  # pragma: no cover - compiled
+    """The gradient -delta d_ref over X (5) (zero but the footsteps), and delta d_ref d_ref into ``squares``."""
+    g = np.zeros(size)
+    nf = step_ref.shape[0]
+    for k in range(nf):
+        for axis in range(3):
+            g[start + axis * nf + k] = -(step_ref[k, axis] * weights[axis])
+            squares[k, axis] = weights[axis] * step_ref[k, axis] * step_ref[k, axis]
     return g
 
 
@@ -99,6 +109,8 @@ class _PredictedChannelCost(CostTerm):
         self.weights = np.asarray(weights, dtype=float)
         self._from_state, self._from_input = from_state, from_input
         self._no_reference = np.zeros((0, 0))
+        n = from_input.shape[1]
+        self._weighted, self._squares = np.zeros((n, 5)), np.zeros((n, 5))  # w r and w r r of each update
         super().__init__(layout)
 
     def _build_hessian(self, out: np.ndarray) -> None:
@@ -119,10 +131,11 @@ class _PredictedChannelCost(CostTerm):
 
     def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
         reference = self._reference(data)
-        weighted, squares = _weighted_residual(self._from_state @ data.x_hat.T,  # (Nh, 5) free response
-                                               self._no_reference if reference is None else reference, self.weights)
+        weighted, squares = self._weighted, self._squares
+        _weighted_residual(self._from_state @ data.x_hat.T,  # (Nh, 5) free response
+                           self._no_reference if reference is None else reference, self.weights, weighted, squares)
         g = _acceleration_gradient(self._from_input.T @ weighted, self.layout.size)
-        return g, float(0.5 * squares.sum())
+        return g, float(0.5 * np.add.reduce(squares, axis=None))  # what .sum() calls
 
 
 class PositionTrackingCost(_PredictedChannelCost):
@@ -175,6 +188,7 @@ class FootstepTrackingCost(CostTerm):
 
     def __init__(self, layout: DecisionLayout, weights: NmpcWeights) -> None:
         self.weights = np.asarray(weights.delta, dtype=float)
+        self._squares = np.zeros((layout.num_future_steps, 3))  # delta d_ref d_ref of each update
         super().__init__(layout)
 
     def _build_hessian(self, out: np.ndarray) -> None:
@@ -183,12 +197,15 @@ class FootstepTrackingCost(CostTerm):
         out[idx, idx] = diag
 
     def gradient(self, data: UpdateData) -> np.ndarray:
-        g = np.zeros(self.layout.size)
-        g[self.layout.all_steps] = -(data.step_ref * self.weights).T.ravel()
-        return g
+        return self.gradient_and_constant(data)[0]
 
     def constant(self, data: UpdateData) -> float:
-        return float(0.5 * (self.weights * data.step_ref * data.step_ref).sum())
+        return self.gradient_and_constant(data)[1]
+
+    def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
+        squares = self._squares
+        g = _footstep_terms(data.step_ref, self.weights, self.layout.all_steps.start, self.layout.size, squares)
+        return g, float(0.5 * np.add.reduce(squares, axis=None))  # what .sum() calls
 
 
 class SlackCost(_QuadraticOnlyCost):

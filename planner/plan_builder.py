@@ -15,17 +15,15 @@ __all__ = ["make_plan"]
 
 @kernel
 def _world_plan(origin, free_pos, driven_pos, free_vel, driven_vel, acc, support_rel, steps_rel, step_ref, refs,
-                mass, inertia_x, inertia_y, gravity):  # pragma: no cover - compiled
+                mass, inertia_x, inertia_y, gravity, three, two, steps):  # pragma: no cover - compiled
     """The plan's world-frame arrays from the predictions (P_s x_hat and P_u x_dd of position and velocity, (N_h, 5)
-    each), the accelerations (5, N_h) and the re-based supports and footsteps: CoM position, velocity and
-    acceleration, body angle, rate and acceleration, the CoP of (1) at each sample, the supports, the footsteps and
-    their references, the CoM reference. Element by element in the order of :func:`planner.ipf_model.cop`."""
-    n = acc.shape[1]
-    com_pos, com_vel, com_acc = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
-    theta, theta_rate, theta_acc = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
-    cop, support, com_ref = np.empty((n, 2)), np.empty((n, 3)), np.empty((n, 3))
-    steps, steps_ref = np.empty(steps_rel.shape), np.empty(step_ref.shape)
-    for i in range(n):
+    each), the accelerations (5, N_h) and the re-based supports and footsteps, written into ``three`` (5, N_h, 3):
+    CoM position, velocity, acceleration, the supports, the CoM reference; ``two`` (4, N_h, 2): body angle, rate,
+    acceleration, the CoP of (1) at each sample; ``steps`` (2, N_f, 3): the footsteps and their references. Element
+    by element in the order of :func:`planner.ipf_model.cop`."""
+    com_pos, com_vel, com_acc, support, com_ref = three[0], three[1], three[2], three[3], three[4]
+    theta, theta_rate, theta_acc, cop = two[0], two[1], two[2], two[3]
+    for i in range(acc.shape[1]):
         for c in range(3):
             com_pos[i, c] = (free_pos[i, c] + driven_pos[i, c]) + origin[c]
             com_vel[i, c] = free_vel[i, c] + driven_vel[i, c]
@@ -43,9 +41,8 @@ def _world_plan(origin, free_pos, driven_pos, free_vel, driven_vel, acc, support
         cop[i, 1] = (com_pos[i, 1] - height * acc[1, i] / denom) + inertia_x * acc[3, i] / mass_denom
     for k in range(steps_rel.shape[0]):
         for c in range(3):
-            steps[k, c] = steps_rel[k, c] + origin[c]
-            steps_ref[k, c] = step_ref[k, c] + origin[c]
-    return com_pos, com_vel, com_acc, theta, theta_rate, theta_acc, cop, support, steps, steps_ref, com_ref
+            steps[0, k, c] = steps_rel[k, c] + origin[c]
+            steps[1, k, c] = step_ref[k, c] + origin[c]
 
 
 def _final_dcm_offset(data: UpdateData, acc: np.ndarray, steps_rel: np.ndarray) -> np.ndarray:
@@ -72,10 +69,14 @@ def make_plan(
     acc = x[layout.all_acc].reshape(5, n)
     steps_rel = x[layout.all_steps].reshape(3, layout.num_future_steps).T
     sched = data.schedule
-    (com_pos, com_vel, com_acc, theta, theta_rate, theta_acc, cop, support, steps, steps_ref, com_ref) = _world_plan(
-        data.origin, p.pps @ data.x_hat.T, p.ppu @ acc.T, p.pvs @ data.x_hat.T, p.pvu @ acc.T, acc,
-        sched.E_c @ steps_rel,  # e_c * 0 for the current foot (origin)
-        steps_rel, data.step_ref, data.refs, config.mass, config.inertia_x, config.inertia_y, config.gravity)
+    three, two, footsteps = np.empty((5, n, 3)), np.empty((4, n, 2)), np.empty((2, layout.num_future_steps, 3))
+    _world_plan(data.origin, p.pps @ data.x_hat.T, p.ppu @ acc.T, p.pvs @ data.x_hat.T, p.pvu @ acc.T, acc,
+                sched.E_c @ steps_rel,  # e_c * 0 for the current foot (origin)
+                steps_rel, data.step_ref, data.refs, config.mass, config.inertia_x, config.inertia_y, config.gravity,
+                three, two, footsteps)
+    com_pos, com_vel, com_acc, support, com_ref = three
+    theta, theta_rate, theta_acc, cop = two
+    steps, steps_ref = footsteps
     return Plan(
         time=state.time,
         dt=config.dt,

@@ -55,20 +55,17 @@ def _copy_scaled_rows(rows, lower, upper, start, c, l, u, c_scaled, inv_norm, va
 
 
 @kernel
-def _scaled_step(bounds, cx, c_inv_norm, b, ax, a_inv_norm, gradient, var_scale):  # pragma: no cover - compiled
-    """(lower, upper, b, g) of the scaled QP of a step at X0 from the products C X0 and A X0: (bound - C X0) and
-    (b - A X0) divided by their row's norm, and the gradient times D."""
-    lower, upper = np.empty(cx.size), np.empty(cx.size)
+def _scaled_step(bounds, cx, c_inv_norm, b, ax, a_inv_norm, gradient, var_scale, lower, upper, b_scaled,
+                 g_scaled):  # pragma: no cover - compiled
+    """(lower, upper, b, g) of the scaled QP of a step at X0, from the products C X0 and A X0, into the last four:
+    (bound - C X0) and (b - A X0) divided by their row's norm, and the gradient times D."""
     for i in range(cx.size):
         lower[i] = (bounds[0, i] - cx[i]) * c_inv_norm[i]
         upper[i] = (bounds[1, i] - cx[i]) * c_inv_norm[i]
-    b_scaled = np.empty(ax.size)
     for i in range(ax.size):
         b_scaled[i] = (b[i] - ax[i]) * a_inv_norm[i]
-    g_scaled = np.empty(gradient.size)
     for j in range(gradient.size):
         g_scaled[j] = gradient[j] * var_scale[j]
-    return lower, upper, b_scaled, g_scaled
 
 
 def _row_slices(families: list[ConstraintFamily]) -> list[slice]:
@@ -121,6 +118,9 @@ class QpAssembler:
         self._a_scaled = np.zeros((self._n_eq, nt))
         self._a_inv_norm = np.ones(self._n_eq)
         self._constant_rows_ready = False
+        #: the scaled step's lower and upper bounds, equality targets and gradient (the problem's, overwritten by the
+        #: next step, as its row matrices are)
+        self._step_data = (np.zeros(self._n_in), np.zeros(self._n_in), np.zeros(self._n_eq), np.zeros(nt))
 
     @property
     def can_relax(self) -> bool:
@@ -161,10 +161,12 @@ class QpAssembler:
     def step_problem(self, x0: np.ndarray, gradient: np.ndarray) -> QpProblem:
         """Scaled QP for the SQP step at iterate x0 (``gradient`` = H x0 + h of the cost), after the row assembly.
 
-        The unknown is Y with Delta X = D Y; :meth:`unscale` maps the QP solution back to Delta X.
+        The unknown is Y with Delta X = D Y; :meth:`unscale` maps the QP solution back to Delta X. The problem's arrays
+        are the assembler's: the next assembly overwrites them (a problem kept for later is copied).
         """
-        lower, upper, b_s, g_s = _scaled_step(self._bounds, self._c @ x0, self._c_inv_norm, self._b, self._a @ x0,
-                                              self._a_inv_norm, gradient, self._var_scale)
+        lower, upper, b_s, g_s = self._step_data
+        _scaled_step(self._bounds, self._c @ x0, self._c_inv_norm, self._b, self._a @ x0, self._a_inv_norm, gradient,
+                     self._var_scale, lower, upper, b_s, g_s)
         return QpProblem(
             H=self._hessian_scaled, g=g_s, A=self._a_scaled, b=b_s, C=self._c_scaled, l=lower, u=upper,
             hessian_id=self._hessian_token,

@@ -18,6 +18,7 @@ import numpy as np
 
 from .config import NmpcConfig
 from .constraints import ConstraintFamily
+from .jit import kernel
 from .plan import PlanStats
 from .problem import BLOCK_NAMES, DecisionLayout, UpdateData
 from .qp_assembly import QpAssembler
@@ -25,6 +26,39 @@ from .qp_solvers import QpProblem, QpResult, QpSolver
 from .status import NmpcStatus
 
 __all__ = ["Termination", "StepOutcome", "StepSolver", "SqpLoop"]
+
+
+@kernel
+def _block_maxima(dx, starts, end):  # pragma: no cover - compiled
+    """max |dx| over each block [starts[k], starts[k + 1]) (the last one to ``end``); a NaN in a block is its
+    maximum, as numpy's maximum gives."""
+    maxima = np.empty(starts.size)
+    for k in range(starts.size):
+        stop = starts[k + 1] if k + 1 < starts.size else end
+        largest = abs(dx[starts[k]])
+        for i in range(starts[k] + 1, stop):
+            v = abs(dx[i])
+            if v > largest or np.isnan(v):
+                largest = v
+            if np.isnan(largest):
+                break
+        maxima[k] = largest
+    return maxima
+
+
+@kernel
+def _termination_values(dx, starts, end, free_blocks, max_rule):  # pragma: no cover - compiled
+    """(epsilon of (12), max over the free blocks) of dx: max |dx| of each block, then the min (or the max) over the
+    free ones; (NaN, NaN) when a free block holds a NaN."""
+    maxima = _block_maxima(dx, starts, end)
+    largest = maxima[free_blocks[0]]
+    smallest = largest
+    for k in free_blocks:
+        if np.isnan(maxima[k]):
+            return maxima[k], maxima[k]
+        largest = max(largest, maxima[k])
+        smallest = min(smallest, maxima[k])
+    return (largest if max_rule else smallest), largest
 
 
 class Termination:
@@ -45,7 +79,7 @@ class Termination:
         free = np.array([not (eq is not None and np.linalg.matrix_rank(eq[:, b]) == b.stop - b.start) for b in blocks])
         #: (8,) True for the blocks of (12) not fully fixed by the equality rows
         self.free_mask = free if free.any() else np.ones_like(free)
-        self._free_blocks = np.flatnonzero(self.free_mask).tolist()
+        self._free_blocks = np.flatnonzero(self.free_mask)
 
     @property
     def free_block_names(self) -> tuple[str, ...]:
@@ -54,17 +88,13 @@ class Termination:
 
     def block_maxima(self, dx: np.ndarray) -> np.ndarray:
         """max |Delta X| of each of the 8 channel blocks of (12)."""
-        return np.maximum.reduceat(np.abs(dx[: self._block_end]), self._block_starts)
+        return _block_maxima(dx, self._block_starts, self._block_end)
 
     def values(self, dx: np.ndarray) -> tuple[float, float]:
         """(epsilon of (12) under the configured rule, max over the free blocks) of the step dx."""
-        maxima = self.block_maxima(dx).tolist()  # a handful of blocks: Python floats, max and min are exact
-        per_block = [maxima[i] for i in self._free_blocks]
-        nan = next((v for v in per_block if math.isnan(v)), None)
-        if nan is not None:  # numpy's max and min propagate a NaN
-            return nan, nan
-        delta_max = max(per_block)
-        return (delta_max if self._max_rule else min(per_block)), delta_max
+        epsilon, delta_max = _termination_values(dx, self._block_starts, self._block_end, self._free_blocks,
+                                                 self._max_rule)
+        return float(epsilon), float(delta_max)
 
 
 @dataclass

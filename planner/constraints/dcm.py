@@ -36,20 +36,15 @@ def dcm_offset_bounds(limits: NmpcLimits, step_period: float, omega0: float, sup
 
 
 @kernel
-def _dcm_offset_rows(input_row, offsets, dcm_bounds, step_x, step_y, size):  # pragma: no cover - compiled
-    """(C, lower, upper) of (10) for x and y: the final DCM's input row on the axis' accelerations, -1 on its first
-    footstep, the bounds (11) less the free response's final DCM (``offsets``)."""
+def _dcm_offset_rows(input_row, offsets, dcm_bounds, c, lower, upper):  # pragma: no cover - compiled
+    """(10) for x and y into (c, lower, upper): the final DCM's input row on the axis' accelerations (the footstep
+    entries of ``c`` hold their -1), the bounds (11) less the free response's final DCM (``offsets``)."""
     n = input_row.size
-    c = np.zeros((2, size))
-    lower, upper = np.empty(2), np.empty(2)
     for axis in range(2):
         for j in range(n):
             c[axis, axis * n + j] = input_row[j]
         lower[axis] = dcm_bounds[2 * axis] - offsets[axis]
         upper[axis] = dcm_bounds[2 * axis + 1] - offsets[axis]
-    c[0, step_x] = -1.0
-    c[1, step_y] = -1.0
-    return c, lower, upper
 
 
 class DcmOffsetConstraint(ConstraintFamily):
@@ -68,6 +63,10 @@ class DcmOffsetConstraint(ConstraintFamily):
         for array in self._inactive:
             array.setflags(write=False)
         self._offsets = np.zeros(2)
+        #: the active rows' buffers, overwritten by each update: -1 on the next footstep (x, y) is constant
+        self._c, self._lower, self._upper = self._zeros(), np.zeros(2), np.zeros(2)
+        self._c[0, layout.step(0).start] = -1.0
+        self._c[1, layout.step(1).start] = -1.0
 
     @property
     def num_rows(self) -> int:
@@ -79,6 +78,5 @@ class DcmOffsetConstraint(ConstraintFamily):
         state_row, input_row = self.prediction.dcm_rows_at(data.schedule.time_remaining, data.omega0)
         self._offsets[0] = state_row @ data.x_hat[0]  # the free response's final DCM, x and y
         self._offsets[1] = state_row @ data.x_hat[1]
-        lay = self.layout
-        return _dcm_offset_rows(input_row, self._offsets, data.dcm_bounds, lay.step(0).start, lay.step(1).start,
-                                lay.size)
+        _dcm_offset_rows(input_row, self._offsets, data.dcm_bounds, self._c, self._lower, self._upper)
+        return self._c, self._lower, self._upper

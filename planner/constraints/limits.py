@@ -9,6 +9,7 @@ from typing import Callable
 import numpy as np
 
 from ..config import NmpcConfig
+from ..jit import kernel
 from ..prediction import PredictionMatrices
 from ..problem import DecisionLayout, UpdateData
 from .base import ConstraintFamily, Rows
@@ -24,6 +25,23 @@ __all__ = [
     "SlackSignConstraint",
     "side_bounds",
 ]
+
+
+@kernel
+def _shifted_bounds(lower, upper, free, out_lower, out_upper):  # pragma: no cover - compiled
+    """lower - free and upper - free into the outputs: bounds on P_u x_dd from bounds on P_s x_hat + P_u x_dd."""
+    for i in range(free.size):
+        out_lower[i] = lower[i] - free[i]
+        out_upper[i] = upper[i] - free[i]
+
+
+@kernel
+def _height_band(sample_terrain, com_height, free_height, band, out_lower, out_upper):  # pragma: no cover - compiled
+    """The band's bounds on P_pu c_z_dd: (terrain + h_c - P_ps x_hat) -+ band."""
+    for i in range(free_height.size):
+        centre = sample_terrain[i] + com_height[i] - free_height[i]
+        out_lower[i] = centre - band
+        out_upper[i] = centre + band
 
 
 class FootstepRangeConstraint(ConstraintFamily):
@@ -92,6 +110,7 @@ class ComHeightBandConstraint(ConstraintFamily):
         self._c = self._zeros()
         self._c[:, layout.acc(2)] = prediction.ppu
         self._c.setflags(write=False)
+        self._lower, self._upper = np.zeros(layout.horizon_steps), np.zeros(layout.horizon_steps)  # per update
 
     @property
     def num_rows(self) -> int:
@@ -99,9 +118,9 @@ class ComHeightBandConstraint(ConstraintFamily):
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
         sch = data.schedule
-        centre = sch.sample_terrain + sch.com_height - self.prediction.pps @ data.x_hat[2]
-        band = self.config.limits.com_height_band
-        return self._c, centre - band, centre + band
+        _height_band(sch.sample_terrain, sch.com_height, self.prediction.pps @ data.x_hat[2],
+                     self.config.limits.com_height_band, self._lower, self._upper)
+        return self._c, self._lower, self._upper
 
 
 class VerticalAccelerationConstraint(ConstraintFamily):
@@ -175,6 +194,7 @@ class BodyAngleConstraint(ConstraintFamily):
         self._c[2 * n :, layout.acc(4)] = rows
         self._c.setflags(write=False)
         self._bounds_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self._free, self._lower, self._upper = np.zeros(4 * n), np.zeros(4 * n), np.zeros(4 * n)  # per update
 
     @property
     def num_rows(self) -> int:
@@ -182,8 +202,11 @@ class BodyAngleConstraint(ConstraintFamily):
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
         lower, upper = _cached_bounds(self._bounds_cache, data.schedule.sample_left, self._bounds)
-        free = np.concatenate([self._pps_all @ data.x_hat[3], self._pps_all @ data.x_hat[4]])  # roll, pitch
-        return self._c, lower - free, upper - free
+        n2 = self._pps_all.shape[0]
+        self._free[:n2] = self._pps_all @ data.x_hat[3]  # roll, pitch
+        self._free[n2:] = self._pps_all @ data.x_hat[4]
+        _shifted_bounds(lower, upper, self._free, self._lower, self._upper)
+        return self._c, self._lower, self._upper
 
     def _bounds(self, sample_left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Angle bounds of the rows before the free response is subtracted."""

@@ -112,6 +112,32 @@ def test_termination_value_propagates_a_nan() -> None:
     assert np.isnan(eps) and np.isnan(delta_max)
 
 
+@pytest.mark.parametrize("rule", ["min_block", "max_block"])
+def test_termination_values_are_numpys_block_maxima_and_pythons_min_and_max(rule: str) -> None:
+    """(12) under both rules, compiled, against numpy's maximum.reduceat and Python's min and max over the free
+    blocks (hip off: the body-angle blocks are fixed, and a NaN in them does not count)."""
+    from planner import Strategies
+    from planner.sqp import Termination
+
+    cfg = NmpcConfig.finite_feet(strategies=Strategies(ankle=True, hip=False, step=True, height=True))
+    nmpc = Nmpc(cfg.with_(sqp_termination=rule), GaitSchedule(step_period=0.4))
+    termination: Termination = nmpc._termination
+    blocks = nmpc.layout.blocks()
+    starts = np.array([b.start for b in blocks])
+    free = np.flatnonzero(termination.free_mask)
+    assert free.size < len(blocks)  # the fixed blocks are left out
+    rng = np.random.default_rng(3)
+    for trial in range(20):
+        dx = rng.normal(0.0, 10.0 ** rng.uniform(-9, 0), nmpc.layout.size)
+        if trial % 4 == 1:
+            dx[blocks[3].start + 2] = np.nan  # in a fixed block
+        maxima = np.maximum.reduceat(np.abs(dx[: blocks[-1].stop]), starts)
+        assert _bitwise_equal(termination.block_maxima(dx), maxima)
+        per_block = maxima[free].tolist()
+        expected = (max(per_block) if rule == "max_block" else min(per_block)), max(per_block)
+        assert termination.values(dx) == expected
+
+
 def test_cop_of_eq1_keeps_the_stacked_shape() -> None:
     args = {"mass": 30.0, "inertia_x": 1.0, "inertia_y": 2.0, "gravity": 9.81}
     point = cop(np.array([0.1, 0.2, 0.8]), np.array([0.5, -0.3, 0.2]), np.array([0.4, -0.6]), 0.05, **args)
@@ -240,3 +266,43 @@ def test_the_compiled_sample_mapping_follows_the_gaits_step_index(step_ends: tup
         np.testing.assert_array_equal(e_c, (foot == 0).astype(float))
         np.testing.assert_array_equal(big_e_c, (foot[:, None] == np.arange(1, 3)[None, :]).astype(float))
         assert (in_current, largest) == (int(np.count_nonzero(expected == 0)), int(expected.max()))
+
+
+def test_the_state_bound_rows_and_the_footstep_cost_have_the_bits_of_numpys_formulas() -> None:
+    """The compiled bounds of the CoM height band and the body angles, the DCM rows (10) and the footstep-tracking
+    term of (4), against the numpy expressions they replace, on an update with a measured body rotation."""
+    from planner.constraints import BodyAngleConstraint, ComHeightBandConstraint, DcmOffsetConstraint
+    from planner.costs import FootstepTrackingCost
+
+    nmpc, _, _ = _nmpc_data(10, 2)
+    state = walking_state(nmpc.config, nmpc.gait, time=0.1, extra_velocity=(0.2, -0.1))
+    data = nmpc.build_data(replace(state, theta=np.array([0.03, -0.05]), theta_rate=np.array([0.4, -0.7])))
+    p, x0 = nmpc.prediction, np.zeros(nmpc.layout.size)
+    families = {type(f): f for f in nmpc.inequalities}
+    band = families[ComHeightBandConstraint]
+    _, lower, upper = band.rows(data, x0)
+    centre = data.schedule.sample_terrain + data.schedule.com_height - p.pps @ data.x_hat[2]
+    h = nmpc.config.limits.com_height_band
+    assert _bitwise_equal(lower, centre - h) and _bitwise_equal(upper, centre + h)
+    angles = families[BodyAngleConstraint]
+    _, lower, upper = angles.rows(data, x0)
+    fixed_lower, fixed_upper = angles._bounds(data.schedule.sample_left)
+    free = np.concatenate([angles._pps_all @ data.x_hat[3], angles._pps_all @ data.x_hat[4]])
+    assert _bitwise_equal(lower, fixed_lower - free) and _bitwise_equal(upper, fixed_upper - free)
+    assert data.schedule.step_end_in_horizon
+    c, lower, upper = families[DcmOffsetConstraint].rows(data, x0)
+    state_row, input_row = p.dcm_rows_at(data.schedule.time_remaining, data.omega0)
+    lay = nmpc.layout
+    for axis in (0, 1):
+        expected = np.zeros(lay.size)
+        expected[lay.acc(axis)] = input_row
+        expected[lay.step(axis).start] = -1.0
+        assert _bitwise_equal(c[axis], expected)
+        offset = state_row @ data.x_hat[axis]
+        assert lower[axis] == data.dcm_bounds[2 * axis] - offset and upper[axis] == data.dcm_bounds[2 * axis + 1] - offset
+    term = next(t for t in nmpc.cost_terms if isinstance(t, FootstepTrackingCost))
+    gradient, constant = term.gradient_and_constant(data)
+    expected = np.zeros(lay.size)
+    expected[lay.all_steps] = -(data.step_ref * term.weights).T.ravel()
+    assert _bitwise_equal(gradient, expected)
+    assert constant == float(0.5 * (term.weights * data.step_ref * data.step_ref).sum())
