@@ -150,11 +150,28 @@ def count(tree: Path, work: Path, ticks: int, warmup: int) -> dict[str, float]:
     return per_tick(short, long, ticks)
 
 
-def _print(label: str, groups: dict[str, float]) -> None:
+def _print(label: str, groups: dict[str, float], unit: str) -> None:
     total = sum(groups.values())
-    print(f"{label}: {total / 1e3:.0f} k instructions per controller tick")
+    print(f"{label}: {total / 1e3:.0f} k instructions per {unit}")
     for group, value in groups.items():
-        print(f"  {group:24s} {value / 1e3:8.1f} k  {100.0 * value / total:5.1f} %")
+        print(f"  {group:26s} {value / 1e3:8.1f} k  {100.0 * value / total:5.1f} %")
+
+
+def report(results: dict[str, dict[str, float]], unit: str, key: str, settings: dict, baseline: str | None,
+           json_path: Path | None) -> dict:
+    """Print each tree's instructions per ``unit`` by group (and this tree's ratio to ``baseline``'s) and return them
+    with ``settings`` under ``key``, written to ``json_path`` when given."""
+    for label, groups in results.items():
+        _print(label, groups, unit)
+    result = {**settings, key: {label: {"total": sum(groups.values()), "by_group": groups}
+                                for label, groups in results.items()}}
+    if baseline is not None:
+        ratio = sum(results["this tree"].values()) / sum(results[baseline].values())
+        result["ratio_to_baseline"] = ratio
+        print(f"this tree / {baseline}: {ratio:.3f}")
+    if json_path is not None:
+        json_path.write_text(json.dumps(result, indent=2))
+    return result
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -182,19 +199,8 @@ def main(argv: list[str] | None = None) -> dict:
             futures = {label: pool.submit(count, tree, works[label], args.ticks, args.warmup)
                        for label, tree in trees.items()}
             results = {label: future.result() for label, future in futures.items()}
-    for label, groups in results.items():
-        _print(label, groups)
-    result = {"ticks": args.ticks, "warmup": args.warmup, "scenario": "push without a push (stepping in place)",
-              "instructions_per_tick": {label: {"total": sum(groups.values()), "by_group": groups}
-                                        for label, groups in results.items()}}
-    if args.baseline is not None:
-        ratio = sum(results["this tree"].values()) / sum(results[args.baseline].values())
-        result["ratio_to_baseline"] = ratio
-        print(f"this tree / {args.baseline}: {ratio:.3f}")
-    if args.json is not None:
-        args.json.write_text(json.dumps(result, indent=2))
-    return result
-
+    settings = {"ticks": args.ticks, "warmup": args.warmup, "scenario": "push without a push (stepping in place)"}
+    return report(results, "controller tick", "instructions_per_tick", settings, args.baseline, args.json)
 
 if __name__ == "__main__":
     main()

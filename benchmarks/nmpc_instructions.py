@@ -15,7 +15,6 @@ Needs valgrind.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import sys
@@ -27,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from benchmark_revisions import check_revision, export  # noqa: E402
-from controller_instructions import _run, group_of, self_instructions  # noqa: E402
+from controller_instructions import _run, group_of, report, self_instructions  # noqa: E402
 
 UPDATES_PER_SECOND = 10
 """NMPC updates per simulated second (the 10 Hz of the paper)."""
@@ -74,13 +73,6 @@ def count(tree: Path, work: Path, short_s: float, long_s: float) -> dict[str, fl
     return {group: n / updates for group, n in groups.most_common() if abs(n) / updates >= 1.0}
 
 
-def _print(label: str, groups: dict[str, float]) -> None:
-    total = sum(groups.values())
-    print(f"{label}: {total / 1e3:.0f} k instructions per NMPC update")
-    for group, value in groups.items():
-        print(f"  {group:26s} {value / 1e3:8.1f} k  {100.0 * value / total:5.1f} %")
-
-
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--short", type=float, default=1.0, help="simulated time of the shorter run [s]")
@@ -104,19 +96,9 @@ def main(argv: list[str] | None = None) -> dict:
             work = scratch_dir / f"work{index}"
             work.mkdir()
             results[label] = count(tree, work, args.short, args.long)
-    for label, groups in results.items():
-        _print(label, groups)
-    result = {"short_s": args.short, "long_s": args.long, "scenario": "NMPC stepping in place, N_s = 3 forced, quadprog",
-              "instructions_per_update": {label: {"total": sum(groups.values()), "by_group": groups}
-                                          for label, groups in results.items()}}
-    if args.baseline is not None:
-        ratio = sum(results["this tree"].values()) / sum(results[args.baseline].values())
-        result["ratio_to_baseline"] = ratio
-        print(f"this tree / {args.baseline}: {ratio:.3f}")
-    if args.json is not None:
-        args.json.write_text(json.dumps(result, indent=2))
-    return result
-
+    settings = {"short_s": args.short, "long_s": args.long,
+                "scenario": "NMPC stepping in place, N_s = 3 forced, quadprog"}
+    return report(results, "NMPC update", "instructions_per_update", settings, args.baseline, args.json)
 
 if __name__ == "__main__":
     main()

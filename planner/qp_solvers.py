@@ -253,12 +253,15 @@ class QuadprogSolver(QpSolver):
         self._finite = np.isfinite(np.concatenate((problem.l, problem.u)))
         self._rows = np.flatnonzero(self._finite)
         m = n_eq + self._rows.size
-        self._call = Qpgen2Call(self._routine, n, m) if self._routine is not None and m else None
-        if self._call is not None:  # the routine reads the call's buffers
-            self._cmat, self._bvec, self._neg_g = self._call.constraints, self._call.bounds, self._call.linear
-        else:
+        capacity = n_eq + self._finite.size  # every bound finite
+        if self._routine is None or not m:
+            self._call = None
             self._cmat = np.zeros((m, n))  # C-order (m, n): its transpose is quadprog's (n, m)
             self._bvec, self._neg_g = np.zeros(m), np.zeros(n)
+        else:  # the routine reads the call's buffers, made once for every pattern of this size
+            if self._call is None or self._call.n != n or self._call.capacity < capacity:
+                self._call = Qpgen2Call(self._routine, n, capacity)
+            self._cmat, self._bvec, self._neg_g = self._call.constraints[:m], self._call.bounds[:m], self._call.linear
         self._pattern = (n_eq, n)
 
     def solve(self, problem: QpProblem) -> QpResult:
@@ -276,7 +279,7 @@ class QuadprogSolver(QpSolver):
         _pack_quadprog(problem.A, problem.b, problem.C, problem.l, problem.u, problem.g, self._rows, self._cmat,
                        self._bvec, self._neg_g)
         if self._call is not None:
-            code, x, iterations = self._call.solve(self._r_inv, n_eq)
+            code, x, iterations = self._call.solve(self._r_inv, self._bvec.size, n_eq)
             if code:
                 return self._failure(n, f"infeasible: {QPGEN2_ERRORS.get(code, f'error {code}')}", t0)
         else:

@@ -53,40 +53,48 @@ def _reset(r_inv_t, factor_t, sol, lagr, crval, iact, nact, iters, work):  # pra
 
 
 class Qpgen2Call:
-    """The buffers of quadprog's routine for ``n`` variables and ``m`` constraint rows (m >= 1), and the call.
+    """The buffers of quadprog's routine for ``n`` variables and up to ``capacity`` constraint rows, and the call.
 
-    The caller writes :attr:`constraints` ((m, n), C-order: quadprog's (n, m) matrix in Fortran order),
-    :attr:`bounds` (m,) and :attr:`linear` (n,) (the ``a`` of quadprog's 1/2 x^T G x - a^T x) before each
-    :meth:`solve`; the routine may overwrite them.
+    Before each :meth:`solve` of a QP with m rows (1 <= m <= capacity) the caller writes the first m rows of
+    :attr:`constraints` ((capacity, n), C-order: row i is column i of quadprog's (n, m) matrix in Fortran order), the
+    first m entries of :attr:`bounds` and :attr:`linear` (n,) (the ``a`` of quadprog's 1/2 x^T G x - a^T x); the
+    routine may overwrite them. The buffers (and the pointers handed to the routine) are made once: numpy's
+    ``ctypes`` addresses cost more than a solve.
     """
 
-    def __init__(self, routine: ctypes._CFuncPtr, n: int, m: int) -> None:
-        if m < 1:
-            raise ValueError(f"quadprog's routine needs at least one constraint row, got {m}")
+    def __init__(self, routine: ctypes._CFuncPtr, n: int, capacity: int) -> None:
         self._routine = routine
-        self.n, self.m = n, m
-        self.constraints = np.zeros((m, n))
-        self.bounds = np.zeros(m)
+        self.n, self.capacity = n, capacity
+        self.constraints = np.zeros((capacity, n))
+        self.bounds = np.zeros(capacity)
         self.linear = np.zeros(n)
         self._factor_t = np.zeros((n, n))  # the Fortran-ordered factor's memory, as its C-ordered transpose
         self._sol = np.zeros(n)
-        self._lagr = np.zeros(m)
+        self._lagr = np.zeros(capacity)
         self._crval = np.zeros(1)
-        self._iact = np.zeros(m, dtype=np.int32)
+        self._iact = np.zeros(capacity, dtype=np.int32)
         self._nact = np.zeros(1, dtype=np.int32)
         self._iters = np.zeros(2, dtype=np.int32)
-        r = min(n, m)
-        self._work = np.zeros(2 * n + 2 * m + r * (r + 5) // 2)
+        self._work = np.zeros(self._work_size(capacity))
         address = ctypes.c_void_p
         self._pointers = tuple(address(a.ctypes.data) for a in (
             self._factor_t, self.linear, self._sol, self._lagr, self._crval, self.constraints, self.bounds, self._iact,
             self._nact, self._iters, self._work))
 
-    def solve(self, r_inv: np.ndarray, equalities: int) -> tuple[int, np.ndarray, int]:
+    def _work_size(self, m: int) -> int:
+        """The length of the work array the wrapper allocates for m rows."""
+        r = min(self.n, m)
+        return 2 * self.n + 2 * m + r * (r + 5) // 2
+
+    def solve(self, r_inv: np.ndarray, rows: int, equalities: int) -> tuple[int, np.ndarray, int]:
         """(error code (0: solved, else a key of :data:`QPGEN2_ERRORS`), solution (a new array), iterations) of the
-        QP with the factor R^-1 (n, n) of its Hessian (Fortran order) and the first ``equalities`` rows as
-        equalities."""
-        _reset(r_inv.T, self._factor_t, self._sol, self._lagr, self._crval, self._iact, self._nact, self._iters, self._work)
+        QP of the first ``rows`` rows, the first ``equalities`` of them equalities, with the factor R^-1 (n, n) of
+        its Hessian in Fortran order."""
+        if not 1 <= rows <= self.capacity:
+            raise ValueError(f"quadprog's routine takes 1 to {self.capacity} rows here, got {rows}")
+        m = rows
+        _reset(r_inv.T, self._factor_t, self._sol, self._lagr[:m], self._crval, self._iact[:m], self._nact,
+               self._iters, self._work[: self._work_size(m)])
         g, a, sol, lagr, crval, c, b, iact, nact, iters, work = self._pointers
-        code = self._routine(g, a, self.n, sol, lagr, crval, c, b, self.m, equalities, iact, nact, iters, work, 1)
+        code = self._routine(g, a, self.n, sol, lagr, crval, c, b, m, equalities, iact, nact, iters, work, 1)
         return int(code), self._sol.copy(), int(self._iters[0])

@@ -158,6 +158,51 @@ def test_controller_instructions_replays_the_controller_under_callgrind(tmp_path
     assert counted["total"] == pytest.approx(sum(counted["by_group"].values()))
 
 
+def test_nmpc_instructions_counts_the_kernels_apart_and_refuses_bad_durations(monkeypatch) -> None:
+    bench = _load("nmpc_instructions")
+    assert bench.kernel_group("???") == "compiled kernels (numba)"
+    assert bench.kernel_group("/site-packages/quadprog.cpython-311-x86_64-linux-gnu.so") == "quadprog"
+    for bad in (["--short", "0"], ["--short", "2", "--long", "2"], ["--long", "-1"]):
+        with pytest.raises(SystemExit):
+            bench.main(bad)
+    with pytest.raises(SystemExit, match="--baseline 'no-such-revision' is not a commit"):
+        bench.main(["--baseline", "no-such-revision"])
+    monkeypatch.setattr(bench.shutil, "which", lambda name: None)
+    with pytest.raises(SystemExit, match="valgrind"):
+        bench.main([])
+
+
+def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_between(monkeypatch, tmp_path) -> None:
+    """The two runs of each tree (their simulated times from --short and --long), the warm-up run outside
+    valgrind, the per-update difference by group, the baseline's ratio, all in the JSON (valgrind replaced)."""
+    bench = _load("nmpc_instructions")
+    commands = []
+
+    def fake_run(what, command, env):
+        commands.append(command)
+        if command[0] == "valgrind":
+            duration = float(command[-1])
+            out = Path(next(a for a in command if a.startswith("--callgrind-out-file=")).split("=", 1)[1])
+            per_update = 3000 if command[-2] == str(bench.ROOT) else 6000
+            out.write_text("")  # parsed by the stub below
+            seen[out] = {"/x/quadprog.so": int(500 + per_update * duration * 10), "???": int(40 * duration * 10)}
+
+    seen: dict = {}
+    monkeypatch.setattr(bench, "_run", fake_run)
+    monkeypatch.setattr(bench, "self_instructions", lambda out: __import__("collections").Counter(seen[out]))
+    monkeypatch.setattr(bench.shutil, "which", lambda name: "/usr/bin/" + name)
+    out = tmp_path / "nmpc.json"
+    result = bench.main(["--short", "0.5", "--long", "2.5", "--baseline", "HEAD", "--json", str(out)])
+    assert json.loads(out.read_text()) == json.loads(json.dumps(result))
+    assert (result["short_s"], result["long_s"]) == (0.5, 2.5)
+    this = result["instructions_per_update"]["this tree"]["by_group"]
+    assert this == {"quadprog": 3000.0, "compiled kernels (numba)": 40.0}
+    assert result["ratio_to_baseline"] == pytest.approx(3040.0 / 6040.0)
+    warmups = [c for c in commands if c[0] != "valgrind"]
+    assert len(warmups) == 2 and {c[-1] for c in warmups} == {"0.5"}  # one per tree, before its counted runs
+    assert sorted(float(c[-1]) for c in commands if c[0] == "valgrind") == [0.5, 0.5, 2.5, 2.5]
+
+
 def test_same_results_finds_the_first_differing_tick_and_field() -> None:
     compare = _load("same_results").compare
     base = {"verdict": np.array("recovered"), "torque": np.zeros((5, 2)), "v_dot": np.full((5, 3), np.nan)}

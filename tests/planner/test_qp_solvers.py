@@ -225,3 +225,19 @@ def test_quadprogs_routine_called_directly_gives_the_bits_and_statuses_of_its_wr
 
 def _bitwise(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and bool(np.all(a.view(np.uint64) == b.view(np.uint64)))
+
+
+def test_the_routines_buffers_take_only_the_rows_they_were_made_for() -> None:
+    from planner.quadprog_call import Qpgen2Call, load_qpgen2
+
+    call = Qpgen2Call(load_qpgen2(), 4, 6)
+    r_inv = np.asfortranarray(np.eye(4))
+    for rows in (0, 7):
+        with pytest.raises(ValueError, match=f"1 to 6 rows here, got {rows}"):
+            call.solve(r_inv, rows, 0)
+    call.constraints[:1] = np.eye(4)[:1]
+    call.bounds[:1] = 2.0  # x_0 >= 2
+    call.linear[:] = 0.0
+    code, x, iterations = call.solve(r_inv, 1, 0)
+    assert code == 0 and iterations == 2
+    np.testing.assert_allclose(x, [2.0, 0.0, 0.0, 0.0], atol=1e-15)
