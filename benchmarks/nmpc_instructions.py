@@ -1,9 +1,9 @@
 """Instructions per NMPC update, by library: the update's cost counted, not timed.
 
 The NMPC benchmark's stepping in place (``benchmarks/nmpc_timing.py``: N_s = 3 SQP iterations forced, quadprog)
-runs under ``valgrind --tool=callgrind`` twice, for ``--short`` and ``--long`` simulated seconds, and the difference
-of each library's own instructions is divided by the updates between them (imports, set-up and the loading of the
-compiled kernels, cached by a first run outside valgrind, cancel). The groups are those of ``benchmarks/controller_instructions.py``, with the compiled
+runs under ``valgrind --tool=callgrind`` twice, for ``--short`` and ``--long`` simulated seconds, each after the same
+priming run of ``--long`` seconds, and the difference of each library's own instructions is divided by the updates
+between them (imports, set-up, the priming run and the loading of the compiled kernels in it cancel). The groups are those of ``benchmarks/controller_instructions.py``, with the compiled
 kernels (numba's code, which has no object file) as their own group. A count does not move with the machine's
 load, so a revision compares with this tree on a shared machine:
 
@@ -33,15 +33,18 @@ UPDATES_PER_SECOND = 10
 RUN_SCRIPT = '''
 import sys
 from dataclasses import replace
-tree, duration = sys.argv[1], float(sys.argv[2])
+tree, prime, duration = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
 sys.path[:0] = [tree, tree + "/benchmarks"]
 from nmpc_timing import stepping_in_place_scenario
 from scenarios.ipf import simulate_ipf
 scenario = stepping_in_place_scenario()
-config = scenario.config.with_(sqp_max_iterations=3, sqp_epsilon=0.0, sqp_termination="fixed_count")
-simulate_ipf(replace(scenario, config=config), duration, "quadprog")
+scenario = replace(scenario, config=scenario.config.with_(sqp_max_iterations=3, sqp_epsilon=0.0,
+                                                          sqp_termination="fixed_count"))
+simulate_ipf(scenario, prime, "quadprog")  # every kernel the runs call is loaded (or compiled) here
+simulate_ipf(scenario, duration, "quadprog")
 '''
-"""Runs the stepping-in-place NMPC benchmark for the given simulated time with the code of the tree given."""
+"""Runs the stepping-in-place NMPC benchmark, first for ``prime`` then for ``duration`` simulated seconds, with the
+code of the tree given."""
 
 
 def kernel_group(object_file: str) -> str:
@@ -59,11 +62,12 @@ def count(tree: Path, work: Path, short_s: float, long_s: float) -> dict[str, fl
         out = work / f"callgrind.{duration}.out"
         _run(f"running {duration} s of the NMPC with {tree} under valgrind",
              ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, str(script), str(tree),
-              str(duration)], env)
+              str(long_s), str(duration)], env)
         return self_instructions(out)
 
-    # one run outside valgrind first: the compiled kernels are then loaded from numba's cache by both runs alike
-    _run(f"warming the kernels' cache of {tree}", [sys.executable, str(script), str(tree), str(short_s)], env)
+    # a first run outside valgrind compiles what numba's cache lacks; each counted run primes itself with the long
+    # run, so that both load the same kernels before the runs whose difference is counted
+    _run(f"warming the kernels' cache of {tree}", [sys.executable, str(script), str(tree), str(long_s), "0.1"], env)
     with ThreadPoolExecutor(max_workers=2) as pool:
         short, long = pool.map(run, (short_s, long_s))
     updates = round((long_s - short_s) * UPDATES_PER_SECOND)
@@ -76,7 +80,7 @@ def count(tree: Path, work: Path, short_s: float, long_s: float) -> dict[str, fl
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--short", type=float, default=1.0, help="simulated time of the shorter run [s]")
-    parser.add_argument("--long", type=float, default=4.0, help="simulated time of the longer run [s]")
+    parser.add_argument("--long", type=float, default=3.0, help="simulated time of the longer run [s]")
     parser.add_argument("--baseline", default=None, help="also count this git revision, at the same time")
     parser.add_argument("--json", type=Path, default=None, help="write the figures here")
     args = parser.parse_args(argv)

@@ -173,8 +173,9 @@ def test_nmpc_instructions_counts_the_kernels_apart_and_refuses_bad_durations(mo
 
 
 def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_between(monkeypatch, tmp_path) -> None:
-    """The two runs of each tree (their simulated times from --short and --long), the warm-up run outside
-    valgrind, the per-update difference by group, the baseline's ratio, all in the JSON (valgrind replaced)."""
+    """The two runs of each tree (their simulated times from --short and --long, each primed with the long run), the
+    warm-up run outside valgrind, the per-update difference by group, the baseline's ratio, all in the JSON
+    (valgrind replaced)."""
     bench = _load("nmpc_instructions")
     commands = []
 
@@ -183,7 +184,8 @@ def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_bet
         if command[0] == "valgrind":
             duration = float(command[-1])
             out = Path(next(a for a in command if a.startswith("--callgrind-out-file=")).split("=", 1)[1])
-            per_update = 3000 if command[-2] == str(bench.ROOT) else 6000
+            assert command[-2] == "2.5"  # primed with the long run
+            per_update = 3000 if command[-3] == str(bench.ROOT) else 6000
             out.write_text("")  # parsed by the stub below
             seen[out] = {"/x/quadprog.so": int(500 + per_update * duration * 10), "???": int(40 * duration * 10)}
 
@@ -199,7 +201,7 @@ def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_bet
     assert this == {"quadprog": 3000.0, "compiled kernels (numba)": 40.0}
     assert result["ratio_to_baseline"] == pytest.approx(3040.0 / 6040.0)
     warmups = [c for c in commands if c[0] != "valgrind"]
-    assert len(warmups) == 2 and {c[-1] for c in warmups} == {"0.5"}  # one per tree, before its counted runs
+    assert len(warmups) == 2 and {tuple(c[-2:]) for c in warmups} == {("2.5", "0.1")}  # one per tree, first
     assert sorted(float(c[-1]) for c in commands if c[0] == "valgrind") == [0.5, 0.5, 2.5, 2.5]
 
 
