@@ -18,8 +18,9 @@ search fork from one such worker paused at their push (:mod:`scenarios.push_bran
 memory image, and ends bit for bit as the whole run in a fresh worker does.
 
 The workers are forked from a fork server (Linux), itself started fresh under the same two settings, that has
-imported the simulation stack once (:data:`PRELOADED_MODULES`): a worker then starts in milliseconds instead of
-the second or so of a spawned interpreter importing MuJoCo, Pinocchio and ProxQP, and every worker starts from
+imported the simulation stack once and loaded the NMPC's compiled kernels (:data:`PRELOADED_MODULES`): a worker
+then starts in milliseconds instead of the second or two of a spawned interpreter importing MuJoCo, Pinocchio
+and ProxQP and loading the kernels, and every worker starts from
 the same memory image, so runs stay repeatable to the last bit. Where there is no fork server, workers are spawned.
 """
 
@@ -34,8 +35,9 @@ import sys
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 
-PRELOADED_MODULES = ("scenarios.run",)
-"""Modules the fork server imports once for all its workers (the closed loop and everything below it)."""
+PRELOADED_MODULES = ("scenarios.preload",)
+"""Modules the fork server imports once for all its workers (the closed loop and everything below it, and the
+NMPC's compiled kernels loaded)."""
 HASH_SEED = "0"
 """The hash seed given to the workers."""
 ADDR_NO_RANDOMIZE = 0x0040000
