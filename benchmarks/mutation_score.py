@@ -81,10 +81,15 @@ CONTROL_PATH_GROUPS: dict[str, list[str]] = {
 }
 """The control path: what ``--sample`` draws from by default, and what the score target is about."""
 BEYOND_CONTROL_PATH_GROUPS: dict[str, list[str]] = {
+    "planner, the rest of the update (costs, plan, prediction, gait, LIP reference, QP back-ends)": [
+        "planner/costs.py", "planner/plan_builder.py", "planner/prediction.py", "planner/gait.py",
+        "planner/lip_reference.py", "planner/qp_solvers.py", "planner/quadprog_call.py",
+    ],
     "the bridge (scenarios/nmpc_reference.py)": ["scenarios/nmpc_reference.py"],
     "sim/": ["sim/*.py"],
 }
-"""Modules ``--modules`` may name besides the control path's: the NMPC-to-controller bridge and the simulation."""
+"""Modules ``--modules`` may name besides the control path's: the rest of the NMPC's update, the NMPC-to-controller
+bridge and the simulation."""
 GROUPS = {**CONTROL_PATH_GROUPS, **BEYOND_CONTROL_PATH_GROUPS}
 
 PYTEST = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m", "not slow and not gate"]
