@@ -27,7 +27,7 @@ def _segments(footholds, com_xy, step_durations, time_remaining, min_duration, o
             starts_off[o, k] = start - pivots[o, k]
     durations = step_durations.copy()
     durations[0] = max(time_remaining, min_duration)
-    step_start = np.zeros(n_steps + 1 if n_steps < 3 else n_steps)
+    step_start = np.zeros(n_steps + 1)  # the start of each step after the update (one spare entry)
     if n_steps < 3:  # at most two steps: the later one starts when the current one ends
         step_start[1] = time_remaining + 0.0
     else:

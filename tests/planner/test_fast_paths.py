@@ -247,6 +247,10 @@ def test_the_lip_reference_has_the_bits_of_numpys_array_formulas(step_ends: tupl
         omega0 = float(rng.uniform(3.0, 4.0))
         assert _bitwise_equal(lip_reference(sched, 0.1, omega0, com_xy, footholds),
                               _numpy_lip_reference(sched, 0.1, omega0, com_xy, footholds))
+        ending = replace(sched, time_remaining=0.0)  # the current step ends at the update: its shortest duration
+        reference = lip_reference(ending, 0.1, omega0, com_xy, footholds)
+        assert np.isfinite(reference).all()
+        assert _bitwise_equal(reference, _numpy_lip_reference(ending, 0.1, omega0, com_xy, footholds))
 
 
 @pytest.mark.parametrize("step_ends", [(), (0.55,), (0.3, 0.62, 0.95)])
@@ -306,3 +310,26 @@ def test_the_state_bound_rows_and_the_footstep_cost_have_the_bits_of_numpys_form
     expected[lay.all_steps] = -(data.step_ref * term.weights).T.ravel()
     assert _bitwise_equal(gradient, expected)
     assert constant == float(0.5 * (term.weights * data.step_ref * data.step_ref).sum())
+
+
+def test_the_rows_scaling_has_the_bits_of_numpys_and_scales_a_zero_row_by_one() -> None:
+    """Each row times D, divided by its infinity norm (a zero row by 1, a row with a NaN made all NaN), as numpy's
+    formulas give it; the rows and their bounds copied at their place in the buffers."""
+    from planner.qp_assembly import _copy_scaled_rows
+
+    rng = np.random.default_rng(12)
+    rows = rng.normal(size=(5, 4))
+    rows[1] = 0.0
+    rows[3, 2] = np.nan
+    lower, upper = rng.normal(size=5) - 1.0, rng.normal(size=5) + 1.0
+    var_scale = rng.uniform(0.5, 2.0, 4)
+    c, c_scaled = np.full((7, 4), 9.0), np.full((7, 4), 9.0)
+    l, u, inv_norm = np.full(7, 9.0), np.full(7, 9.0), np.full(7, 9.0)
+    _copy_scaled_rows(rows, lower, upper, 2, c, l, u, c_scaled, inv_norm, var_scale)
+    scaled = rows * var_scale
+    norm = np.maximum.reduce(np.abs(scaled), axis=1)
+    norm[norm == 0.0] = 1.0
+    assert _bitwise_equal(inv_norm[2:], 1.0 / norm) and inv_norm[3] == 1.0
+    assert _bitwise_equal(c_scaled[2:], scaled * (1.0 / norm)[:, None])
+    assert _bitwise_equal(c[2:], rows) and _bitwise_equal(l[2:], lower) and _bitwise_equal(u[2:], upper)
+    assert (c[:2] == 9.0).all() and (c_scaled[:2] == 9.0).all() and (inv_norm[:2] == 9.0).all()

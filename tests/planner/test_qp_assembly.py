@@ -65,3 +65,20 @@ def test_relaxed_copy_drops_only_the_state_bound_rows() -> None:
     np.testing.assert_array_equal(relaxed.u[~dropped], upper[~dropped])
     np.testing.assert_array_equal(problem.l, lower)  # the original problem is left as it was
     np.testing.assert_array_equal(problem.u, upper)
+
+
+def test_every_scaled_row_has_a_unit_infinity_norm() -> None:
+    """After Jacobi scaling each equality and inequality row is divided by its infinity norm (a zero row by 1), with
+    the strategies off too (their held-channel equalities), so that no row's scale depends on the weights."""
+    from planner import Strategies
+
+    for strategies in (Strategies(), Strategies(ankle=True, hip=False, step=False, height=False)):
+        cfg = NmpcConfig.finite_feet(strategies=strategies)
+        nmpc, assembler, data, hessian, gradient = _assembler_and_data(cfg)
+        x0 = np.zeros(nmpc.layout.size)
+        assembler.assemble_constant_rows(data, x0)
+        assembler.assemble_iterate_rows(data, x0)
+        problem = assembler.step_problem(x0, hessian @ x0 + gradient)
+        for rows in (problem.A, problem.C):
+            norms = np.max(np.abs(rows), axis=1)
+            assert rows.shape[0] and np.all((np.abs(norms - 1.0) <= 1e-15) | (norms == 0.0)), norms
