@@ -157,6 +157,22 @@ def _print(label: str, groups: dict[str, float], unit: str) -> None:
         print(f"  {group:26s} {value / 1e3:8.1f} k  {100.0 * value / total:5.1f} %")
 
 
+def check_tools(benchmark: str, baseline: str | None) -> None:
+    """Refuse, naming what is missing, before anything runs: an unknown ``--baseline`` revision, no valgrind."""
+    if baseline is not None:
+        check_revision(baseline)
+    if shutil.which("valgrind") is None:
+        raise SystemExit(f"{benchmark}: valgrind not found (Debian: apt install valgrind)")
+
+
+def trees_to_count(baseline: str | None, scratch: Path) -> dict[str, Path]:
+    """This tree, and the baseline revision exported under ``scratch`` when given, by label."""
+    trees = {"this tree": ROOT}
+    if baseline is not None:
+        trees[baseline] = export(baseline, scratch)
+    return trees
+
+
 def report(results: dict[str, dict[str, float]], unit: str, key: str, settings: dict, baseline: str | None,
            json_path: Path | None) -> dict:
     """Print each tree's instructions per ``unit`` by group (and this tree's ratio to ``baseline``'s) and return them
@@ -183,15 +199,10 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     if args.ticks < 1 or args.warmup < 1:
         parser.error(f"--ticks and --warmup must be >= 1, got {args.ticks} and {args.warmup}")
-    if args.baseline is not None:
-        check_revision(args.baseline)
-    if shutil.which("valgrind") is None:
-        raise SystemExit("controller_instructions: valgrind not found (Debian: apt install valgrind)")
+    check_tools("controller_instructions", args.baseline)
     with tempfile.TemporaryDirectory(prefix="controller-instructions-") as scratch:
         scratch_dir = Path(scratch)
-        trees = {"this tree": ROOT}
-        if args.baseline is not None:
-            trees[args.baseline] = export(args.baseline, scratch_dir)
+        trees = trees_to_count(args.baseline, scratch_dir)
         works = {label: scratch_dir / f"work{index}" for index, label in enumerate(trees)}
         for work in works.values():
             work.mkdir()

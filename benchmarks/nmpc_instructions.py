@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import sys
 import tempfile
 from collections import Counter
@@ -25,8 +24,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from benchmark_revisions import check_revision, export  # noqa: E402
-from controller_instructions import _run, group_of, report, self_instructions  # noqa: E402
+from controller_instructions import (  # noqa: E402
+    _run, check_tools, group_of, report, self_instructions, trees_to_count)
 
 UPDATES_PER_SECOND = 10
 """NMPC updates per simulated second (the 10 Hz of the paper)."""
@@ -86,15 +85,10 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     if not 0.0 < args.short < args.long:
         parser.error(f"--short and --long must satisfy 0 < short < long, got {args.short} and {args.long}")
-    if args.baseline is not None:
-        check_revision(args.baseline)
-    if shutil.which("valgrind") is None:
-        raise SystemExit("nmpc_instructions: valgrind not found (Debian: apt install valgrind)")
+    check_tools("nmpc_instructions", args.baseline)
     with tempfile.TemporaryDirectory(prefix="nmpc-instructions-") as scratch:
         scratch_dir = Path(scratch)
-        trees = {"this tree": ROOT}
-        if args.baseline is not None:
-            trees[args.baseline] = export(args.baseline, scratch_dir)
+        trees = trees_to_count(args.baseline, scratch_dir)
         results = {}
         for index, (label, tree) in enumerate(trees.items()):  # each count runs its two runs at once
             work = scratch_dir / f"work{index}"

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -102,16 +103,20 @@ def test_controller_instructions_counts_each_librarys_own_instructions(tmp_path)
     assert bench.per_tick(own, longer, 4) == {"daqp": 100.0}
 
 
-def test_controller_instructions_refuses_without_valgrind_or_with_no_ticks(monkeypatch) -> None:
-    bench = _load("controller_instructions")
-    for bad in (["--ticks", "0"], ["--warmup", "0"]):
+def _refuses(bench, monkeypatch, bad_options: list[list[str]], good_options: list[str]) -> None:
+    """An instruction-count benchmark refuses each of ``bad_options``, an unknown baseline, and no valgrind."""
+    for bad in bad_options:
         with pytest.raises(SystemExit):
             bench.main(bad)
     with pytest.raises(SystemExit, match="--baseline 'no-such-revision' is not a commit"):
         bench.main(["--baseline", "no-such-revision"])
-    monkeypatch.setattr(bench.shutil, "which", lambda name: None)
+    monkeypatch.setattr(shutil, "which", lambda name: None)
     with pytest.raises(SystemExit, match="valgrind"):
-        bench.main(["--ticks", "5"])
+        bench.main(good_options)
+
+
+def test_controller_instructions_refuses_without_valgrind_or_with_no_ticks(monkeypatch) -> None:
+    _refuses(_load("controller_instructions"), monkeypatch, [["--ticks", "0"], ["--warmup", "0"]], ["--ticks", "5"])
 
 
 def test_controller_instructions_options_reach_the_counts_and_the_json(monkeypatch, tmp_path) -> None:
@@ -125,7 +130,7 @@ def test_controller_instructions_options_reach_the_counts_and_the_json(monkeypat
         return {"daqp": 200.0 if tree == bench.ROOT else 100.0, "numpy": 50.0}
 
     monkeypatch.setattr(bench, "count", fake_count)
-    monkeypatch.setattr(bench.shutil, "which", lambda name: "/usr/bin/" + name)
+    monkeypatch.setattr(shutil, "which", lambda name: "/usr/bin/" + name)
     out = tmp_path / "instructions.json"
     bench.main(["--ticks", "7", "--warmup", "3", "--baseline", "HEAD", "--json", str(out)])
     written = json.loads(out.read_text())
@@ -142,8 +147,6 @@ def test_controller_instructions_options_reach_the_counts_and_the_json(monkeypat
 
 @pytest.mark.slow
 def test_controller_instructions_replays_the_controller_under_callgrind(tmp_path) -> None:
-    import shutil
-
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind is not installed")
     bench = _load("controller_instructions")
@@ -162,14 +165,7 @@ def test_nmpc_instructions_counts_the_kernels_apart_and_refuses_bad_durations(mo
     bench = _load("nmpc_instructions")
     assert bench.kernel_group("???") == "compiled kernels (numba)"
     assert bench.kernel_group("/site-packages/quadprog.cpython-311-x86_64-linux-gnu.so") == "quadprog"
-    for bad in (["--short", "0"], ["--short", "2", "--long", "2"], ["--long", "-1"]):
-        with pytest.raises(SystemExit):
-            bench.main(bad)
-    with pytest.raises(SystemExit, match="--baseline 'no-such-revision' is not a commit"):
-        bench.main(["--baseline", "no-such-revision"])
-    monkeypatch.setattr(bench.shutil, "which", lambda name: None)
-    with pytest.raises(SystemExit, match="valgrind"):
-        bench.main([])
+    _refuses(bench, monkeypatch, [["--short", "0"], ["--short", "2", "--long", "2"], ["--long", "-1"]], [])
 
 
 def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_between(monkeypatch, tmp_path) -> None:
@@ -192,7 +188,7 @@ def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_bet
     seen: dict = {}
     monkeypatch.setattr(bench, "_run", fake_run)
     monkeypatch.setattr(bench, "self_instructions", lambda out: __import__("collections").Counter(seen[out]))
-    monkeypatch.setattr(bench.shutil, "which", lambda name: "/usr/bin/" + name)
+    monkeypatch.setattr(shutil, "which", lambda name: "/usr/bin/" + name)
     out = tmp_path / "nmpc.json"
     result = bench.main(["--short", "0.5", "--long", "2.5", "--baseline", "HEAD", "--json", str(out)])
     assert json.loads(out.read_text()) == json.loads(json.dumps(result))
