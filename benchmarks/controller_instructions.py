@@ -26,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 from collections import Counter
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -157,20 +158,32 @@ def _print(label: str, groups: dict[str, float], unit: str) -> None:
         print(f"  {group:26s} {value / 1e3:8.1f} k  {100.0 * value / total:5.1f} %")
 
 
-def check_tools(benchmark: str, baseline: str | None) -> None:
-    """Refuse, naming what is missing, before anything runs: an unknown ``--baseline`` revision, no valgrind."""
+def add_revision_options(parser: argparse.ArgumentParser) -> None:
+    """The options every instruction count takes: ``--baseline`` and ``--json``."""
+    parser.add_argument("--baseline", default=None, help="also count this git revision, at the same time")
+    parser.add_argument("--json", type=Path, default=None, help="write the figures here")
+
+
+def count_trees(benchmark: str, baseline: str | None, count_tree: Callable[[Path, Path], dict[str, float]],
+                at_once: bool) -> dict[str, dict[str, float]]:
+    """``count_tree(tree, work)`` of this tree and, when given, of the ``baseline`` revision (exported), by label;
+    the trees counted at once (``at_once``) or one after the other. Refuses, naming what is missing, before anything
+    runs: an unknown revision, no valgrind."""
     if baseline is not None:
         check_revision(baseline)
     if shutil.which("valgrind") is None:
         raise SystemExit(f"{benchmark}: valgrind not found (Debian: apt install valgrind)")
-
-
-def trees_to_count(baseline: str | None, scratch: Path) -> dict[str, Path]:
-    """This tree, and the baseline revision exported under ``scratch`` when given, by label."""
-    trees = {"this tree": ROOT}
-    if baseline is not None:
-        trees[baseline] = export(baseline, scratch)
-    return trees
+    with tempfile.TemporaryDirectory(prefix=f"{benchmark.replace('_', '-')}-") as scratch:
+        scratch_dir = Path(scratch)
+        trees = {"this tree": ROOT}
+        if baseline is not None:
+            trees[baseline] = export(baseline, scratch_dir)
+        works = {label: scratch_dir / f"work{index}" for index, label in enumerate(trees)}
+        for work in works.values():
+            work.mkdir()
+        with ThreadPoolExecutor(max_workers=len(trees) if at_once else 1) as pool:
+            futures = {label: pool.submit(count_tree, tree, works[label]) for label, tree in trees.items()}
+            return {label: future.result() for label, future in futures.items()}
 
 
 def report(results: dict[str, dict[str, float]], unit: str, key: str, settings: dict, baseline: str | None,
@@ -194,22 +207,12 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=400, help="ticks counted (the difference of two replays)")
     parser.add_argument("--warmup", type=int, default=50, help="ticks of the shorter replay")
-    parser.add_argument("--baseline", default=None, help="also count this git revision, at the same time")
-    parser.add_argument("--json", type=Path, default=None, help="write the figures here")
+    add_revision_options(parser)
     args = parser.parse_args(argv)
     if args.ticks < 1 or args.warmup < 1:
         parser.error(f"--ticks and --warmup must be >= 1, got {args.ticks} and {args.warmup}")
-    check_tools("controller_instructions", args.baseline)
-    with tempfile.TemporaryDirectory(prefix="controller-instructions-") as scratch:
-        scratch_dir = Path(scratch)
-        trees = trees_to_count(args.baseline, scratch_dir)
-        works = {label: scratch_dir / f"work{index}" for index, label in enumerate(trees)}
-        for work in works.values():
-            work.mkdir()
-        with ThreadPoolExecutor(max_workers=len(trees)) as pool:
-            futures = {label: pool.submit(count, tree, works[label], args.ticks, args.warmup)
-                       for label, tree in trees.items()}
-            results = {label: future.result() for label, future in futures.items()}
+    results = count_trees("controller_instructions", args.baseline,
+                          lambda tree, work: count(tree, work, args.ticks, args.warmup), at_once=True)
     settings = {"ticks": args.ticks, "warmup": args.warmup, "scenario": "push without a push (stepping in place)"}
     return report(results, "controller tick", "instructions_per_tick", settings, args.baseline, args.json)
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -25,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from controller_instructions import (  # noqa: E402
-    _run, check_tools, group_of, report, self_instructions, trees_to_count)
+    _run, add_revision_options, count_trees, group_of, report, self_instructions)
 
 UPDATES_PER_SECOND = 10
 """NMPC updates per simulated second (the 10 Hz of the paper)."""
@@ -80,20 +79,13 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--short", type=float, default=1.0, help="simulated time of the shorter run [s]")
     parser.add_argument("--long", type=float, default=3.0, help="simulated time of the longer run [s]")
-    parser.add_argument("--baseline", default=None, help="also count this git revision, at the same time")
-    parser.add_argument("--json", type=Path, default=None, help="write the figures here")
+    add_revision_options(parser)
     args = parser.parse_args(argv)
     if not 0.0 < args.short < args.long:
         parser.error(f"--short and --long must satisfy 0 < short < long, got {args.short} and {args.long}")
-    check_tools("nmpc_instructions", args.baseline)
-    with tempfile.TemporaryDirectory(prefix="nmpc-instructions-") as scratch:
-        scratch_dir = Path(scratch)
-        trees = trees_to_count(args.baseline, scratch_dir)
-        results = {}
-        for index, (label, tree) in enumerate(trees.items()):  # each count runs its two runs at once
-            work = scratch_dir / f"work{index}"
-            work.mkdir()
-            results[label] = count(tree, work, args.short, args.long)
+    # one tree after the other: each count runs its two runs at once
+    results = count_trees("nmpc_instructions", args.baseline,
+                          lambda tree, work: count(tree, work, args.short, args.long), at_once=False)
     settings = {"short_s": args.short, "long_s": args.long,
                 "scenario": "NMPC stepping in place, N_s = 3 forced, quadprog"}
     return report(results, "NMPC update", "instructions_per_update", settings, args.baseline, args.json)

@@ -160,12 +160,8 @@ class GaitSchedule:
                 return len(ends) + max(math.floor((float(t) - ends[-1]) / period + _TIME_TOLERANCE), 0)
             return max(math.floor((float(t) - self.start_time) / period + _TIME_TOLERANCE), 0)
         t_arr = np.asarray(t, dtype=float)
-        if not ends:
-            raw = np.floor((t_arr - self.start_time) / period + _TIME_TOLERANCE)
-            return np.maximum(raw, 0.0).astype(int)
-        done = np.searchsorted(np.asarray(ends), t_arr + _TIME_TOLERANCE, side="right")
-        later = len(ends) + np.maximum(np.floor((t_arr - ends[-1]) / period + _TIME_TOLERANCE), 0.0).astype(int)
-        return np.where(done < len(ends), done, later)
+        indices = _step_indices(t_arr.ravel(), self._ends_array, period, self.start_time)
+        return indices.reshape(t_arr.shape)
 
     def step_end_time(self, j: int) -> float:
         """End time of step j [s]."""
@@ -346,23 +342,37 @@ class HorizonSchedule:
 
 
 @kernel
+def _step_index(t, ends, period, start_time):  # pragma: no cover - compiled
+    """The step active at time ``t`` (a time on a boundary is in the later one): the adapted steps' ends, then the
+    period T."""
+    if ends.size == 0:
+        return int(max(np.floor((t - start_time) / period + _TIME_TOLERANCE), 0.0))
+    done = np.searchsorted(ends, t + _TIME_TOLERANCE, side="right")
+    if done < ends.size:
+        return done
+    return ends.size + int(max(np.floor((t - ends[-1]) / period + _TIME_TOLERANCE), 0.0))
+
+
+@kernel
+def _step_indices(times, ends, period, start_time):  # pragma: no cover - compiled
+    """:func:`_step_index` of each of ``times`` (1-D)."""
+    out = np.empty(times.size, dtype=np.int64)
+    for i in range(times.size):
+        out[i] = _step_index(times[i], ends, period, start_time)
+    return out
+
+
+@kernel
 def _sample_steps(times, ends, period, start_time, current, num_future_steps):  # pragma: no cover - compiled
-    """For each time: its step (:meth:`GaitSchedule.step_index`'s vectorised rule, element by element) relative to
-    the step ``current`` (never before it), the future footstep it stands on (0: the current one, at most N_f) and
-    the rows of e_c (15) and E_c (16); with the number of times in the current step and the largest offset."""
+    """For each time: its step (:func:`_step_index`) relative to the step ``current`` (never before it), the future
+    footstep it stands on (0: the current one, at most N_f) and the rows of e_c (15) and E_c (16); with the number
+    of times in the current step and the largest offset."""
     n = times.size
     offset, foot = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
     e_c, big_e_c = np.empty(n), np.zeros((n, num_future_steps))
     in_current, largest = 0, 0
     for i in range(n):
-        t = times[i]
-        if ends.size == 0:
-            index = int(max(np.floor((t - start_time) / period + _TIME_TOLERANCE), 0.0))
-        else:
-            done = np.searchsorted(ends, t + _TIME_TOLERANCE, side="right")
-            later = ends.size + int(max(np.floor((t - ends[-1]) / period + _TIME_TOLERANCE), 0.0))
-            index = done if done < ends.size else later
-        offset[i] = max(index - current, 0)
+        offset[i] = max(_step_index(times[i], ends, period, start_time) - current, 0)
         foot[i] = min(offset[i], num_future_steps)
         e_c[i] = 1.0 if foot[i] == 0 else 0.0
         if foot[i] > 0:

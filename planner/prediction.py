@@ -40,23 +40,31 @@ def _interval(tau: float, dt: float, n: int) -> int:
 
 
 @kernel
-def _dcm_rows(pps, ppu, pvs, pvu, j, s, omega0):  # pragma: no cover - compiled
-    """The rows of :meth:`PredictionMatrices.dcm_rows_at` at s [s] into interval j: the rows of
-    :meth:`PredictionMatrices.rows_at`, element by element in their order, then x + x_dot / omega0."""
+def _advanced_rows(pps, ppu, pvs, pvu, j, s, state_pos, input_pos, state_vel, input_vel):  # pragma: no cover
+    """The rows of :meth:`PredictionMatrices.rows_at` at s [s] into interval j, into the four outputs: the state of
+    the previous sample (the current state for j = 0) advanced with the acceleration of interval j."""
     n = ppu.shape[0]
-    state = np.empty(2)
-    control = np.empty(n)
     half_ss = 0.5 * s * s
     for k in range(2):
         pos_prev = (1.0 if k == 0 else 0.0) if j == 0 else pps[j - 1, k]
         vel_prev = (0.0 if k == 0 else 1.0) if j == 0 else pvs[j - 1, k]
-        state[k] = (pos_prev + s * vel_prev) + vel_prev / omega0
+        state_pos[k] = pos_prev + s * vel_prev
+        state_vel[k] = vel_prev
     for k in range(n):
         pos_prev = 0.0 if j == 0 else ppu[j - 1, k]
         vel_prev = 0.0 if j == 0 else pvu[j - 1, k]
         unit = 1.0 if k == j else 0.0
-        control[k] = ((pos_prev + s * vel_prev) + half_ss * unit) + (vel_prev + s * unit) / omega0
-    return state, control
+        input_pos[k] = (pos_prev + s * vel_prev) + half_ss * unit
+        input_vel[k] = vel_prev + s * unit
+
+
+@kernel
+def _dcm_rows(pps, ppu, pvs, pvu, j, s, omega0):  # pragma: no cover - compiled
+    """The rows of :meth:`PredictionMatrices.dcm_rows_at`: :func:`_advanced_rows`, then x + x_dot / omega0."""
+    n = ppu.shape[0]
+    state_pos, state_vel, input_pos, input_vel = np.empty(2), np.empty(2), np.empty(n), np.empty(n)
+    _advanced_rows(pps, ppu, pvs, pvu, j, s, state_pos, input_pos, state_vel, input_vel)
+    return state_pos + state_vel / omega0, input_pos + input_vel / omega0
 
 
 @dataclass(frozen=True)
@@ -79,16 +87,9 @@ class PredictionMatrices:
         of the interval that contains tau. At tau = i dt they are row i - 1 of the matrices."""
         n, dt = self.horizon_steps, self.dt
         j = _interval(tau, dt, n)
-        s = tau - j * dt
-        if j == 0:
-            pps_prev, pvs_prev = np.array([1.0, 0.0]), np.array([0.0, 1.0])
-            ppu_prev, pvu_prev = np.zeros(n), np.zeros(n)
-        else:
-            pps_prev, pvs_prev, ppu_prev, pvu_prev = self.pps[j - 1], self.pvs[j - 1], self.ppu[j - 1], self.pvu[j - 1]
-        unit = np.zeros(n)
-        unit[j] = 1.0
-        return (pps_prev + s * pvs_prev, ppu_prev + s * pvu_prev + 0.5 * s * s * unit,
-                pvs_prev.copy(), pvu_prev + s * unit)
+        rows = (np.empty(2), np.empty(n), np.empty(2), np.empty(n))  # pps, ppu, pvs, pvu
+        _advanced_rows(self.pps, self.ppu, self.pvs, self.pvu, j, tau - j * dt, *rows)
+        return rows
 
     def dcm_rows_at(self, tau: float, omega0: float) -> tuple[np.ndarray, np.ndarray]:
         """Rows (state (2,), input (N_h,)) of the DCM x + x_dot / omega0 at time ``tau`` (see :meth:`rows_at`):
