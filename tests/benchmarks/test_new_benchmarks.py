@@ -228,3 +228,30 @@ def test_same_results_compares_a_run_of_this_tree_with_a_revision(tmp_path) -> N
         bench.main(["--cases", "walk-on-the-moon"])
     with pytest.raises(SystemExit, match="--baseline 'no-such-revision' is not a commit"):
         bench.main(["--baseline", "no-such-revision", "--cases", "stand"])
+
+
+def test_nmpc_qp_parts_replays_the_recorded_qps_and_counts_their_rows(tmp_path) -> None:
+    from planner.qp_solvers import QuadprogSolver
+
+    solve = QuadprogSolver.solve
+    bench = _load("nmpc_qp_parts")
+    out = bench.main(["--duration", "0.35", "--json", str(tmp_path / "parts.json")])
+    assert json.loads((tmp_path / "parts.json").read_text()) == json.loads(json.dumps(out))
+    assert QuadprogSolver.solve is solve  # the recording is undone
+    config = bench.stepping_in_place_scenario().config
+    rows = out["rows"]
+    assert out["qps"] >= 6 and out["qps"] % 3 == 0  # N_s = 3 QPs per update, forced
+    assert rows["variables"] == 5 * config.horizon_steps + 3 * config.num_future_steps + 4
+    assert rows["inequality_rows"] > rows["single_variable_rows"] > 0
+    assert rows["equality_rows"] + rows["inequality_rows"] <= rows["quadprog_rows_median"]
+    # within an update only the linearised CoP rows (17) change: 4 per sample
+    assert rows["rows_changed_between_iterations_median"] == 4 * config.horizon_steps
+    for figures in (out["quadprog"], out["daqp"]):
+        assert all(value >= 0.0 for value in figures.values())
+
+
+def test_nmpc_qp_parts_refuses_a_run_too_short_to_replay() -> None:
+    bench = _load("nmpc_qp_parts")
+    for duration in ("0", "-1", "0.1"):
+        with pytest.raises(SystemExit):
+            bench.main(["--duration", duration])
