@@ -33,12 +33,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from nmpc_timing import stepping_in_place_scenario  # noqa: E402
-from planner.qp_solvers import QpProblem, QuadprogSolver  # noqa: E402
+from planner.qp_solvers import DaqpSolver, QpProblem, QuadprogSolver  # noqa: E402
 from scenarios.ipf import simulate_ipf  # noqa: E402
-
-DAQP_EQUALITY_SENSE = 5
-"""DAQP's constraint sense of an equality row: active and immutable (as ``DaqpSolver``)."""
-
 
 def record_qps(duration_s: float | None) -> tuple[list[QpProblem], object]:
     """Copies of the QPs quadprog solves in the stepping-in-place run (N_s = 3 forced), in order, and the
@@ -85,7 +81,7 @@ def time_daqp(problems: list[QpProblem], settings) -> dict:
     first = problems[0]
     n_eq = first.A.shape[0]
     sense = np.zeros(n_eq + first.C.shape[0], dtype=np.intc)
-    sense[:n_eq] = DAQP_EQUALITY_SENSE
+    sense[:n_eq] = DaqpSolver._EQUALITY_SENSE  # the solver's own senses and exit flags
     model = daqp.Model()
     model.settings = {"primal_tol": settings.daqp_primal_tol, "iter_limit": settings.daqp_iter_limit}
     with_rows, without_rows, solves, iterations = [], [], [], []
@@ -103,7 +99,7 @@ def time_daqp(problems: list[QpProblem], settings) -> dict:
         _, _, flag, info = model.solve()
         solves.append(time.perf_counter() - start)
         iterations.append(int(info["iterations"]))
-        if flag not in (1, 2):
+        if flag not in DaqpSolver._SOLVED_FLAGS:
             raise RuntimeError(f"DAQP failed on recorded QP {k} (exit flag {flag})")
         start = time.perf_counter()
         model.update(f=gradient, bupper=upper, blower=lower)

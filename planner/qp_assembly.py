@@ -32,8 +32,8 @@ RELAXED_BOUND = 1e20
 @kernel
 def _copy_scaled_rows(rows, lower, upper, start, c, l, u, c_scaled, inv_norm, var_scale):  # pragma: no cover
     """Rows ``start..`` of the buffers from a family's (rows, lower, upper), with their scaled copy (C D, each row
-    divided by its infinity norm, a zero row by 1) and the inverse norms. A NaN entry makes its row's norm NaN, as
-    numpy's maximum does."""
+    divided by its infinity norm, a zero row by 1) and the inverse norms: the inequality rows, and the equality rows
+    (their l and u both b). A NaN entry makes its row's norm NaN, as numpy's maximum does."""
     for r in range(rows.shape[0]):
         row = start + r
         l[row] = lower[r]
@@ -132,9 +132,11 @@ class QpAssembler:
         ready = self._constant_rows_ready
         for fam, sl in self._eq_rows:
             c, lo, _ = fam.rows(data, x0)
-            if not (ready and fam.constant_matrix):
-                self._a[sl] = c
-            self._b[sl] = lo
+            if ready and fam.constant_matrix:
+                self._b[sl] = lo
+            else:  # the targets b are both "bounds" of an equality row
+                _copy_scaled_rows(c, lo, lo, sl.start, self._a, self._b, self._b, self._a_scaled, self._a_inv_norm,
+                                  self._var_scale)
         for fam, sl in self._constant_in_rows:
             c, lo, hi = fam.rows(data, x0)
             if ready and fam.constant_matrix:
@@ -143,13 +145,7 @@ class QpAssembler:
             else:
                 _copy_scaled_rows(c, lo, hi, sl.start, self._c, self._l, self._u, self._c_scaled, self._c_inv_norm,
                                   self._var_scale)
-        if not ready:
-            a_d = self._a * self._var_scale
-            norm = np.max(np.abs(a_d), axis=1) if self._n_eq else np.ones(0)
-            norm[norm == 0.0] = 1.0
-            self._a_inv_norm = 1.0 / norm
-            self._a_scaled = a_d * self._a_inv_norm[:, None]
-            self._constant_rows_ready = True
+        self._constant_rows_ready = True
 
     def assemble_iterate_rows(self, data: UpdateData, x0: np.ndarray) -> None:
         """Rows linearised at the iterate x0 (the CoP rows (17))."""
