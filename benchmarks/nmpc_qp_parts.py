@@ -4,10 +4,12 @@ Records every QP of ``benchmarks/nmpc_timing.py``'s stepping-in-place run (N_s =
 loop's back-end), then replays them in order, pinned to one core:
 
 - quadprog: the solver's call (its routine on the kept buffers, the Hessian's factor reused);
-- DAQP, through one ``daqp.Model`` as ``planner.qp_solvers.DaqpSolver`` uses it: the update that hands it the
-  rows (DAQP then transforms every row, M = A R^-1, and rescales it), the solve from the previous active set,
-  and the same update without the rows (the gradient and bounds only: what an update costs when no row is
-  transformed again);
+- DAQP handed the QP as it is, through one ``daqp.Model``: the update that hands it the rows (DAQP then
+  transforms every row, M = A R^-1, and rescales it), the solve from the previous active set, and the same update
+  without the rows (the gradient and bounds only: what an update costs when no row is transformed again);
+- ``planner.qp_solvers.DaqpSolver``, which hands DAQP the least-distance form (``planner.least_distance``: only
+  the rows that changed transformed, H = I): its whole solve, and its parts (the form's load, DAQP's update and
+  solve, the map back to x);
 - the rows: how many, how many quadprog gets (each finite bound a row of its own), their non-zeros, how many bound
   a single variable, and how many change from one SQP iteration of an update to the next.
 
@@ -33,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from nmpc_timing import stepping_in_place_scenario  # noqa: E402
+from planner.least_distance import LeastDistanceForm  # noqa: E402
 from planner.qp_solvers import DaqpSolver, QpProblem, QuadprogSolver  # noqa: E402
 from scenarios.ipf import simulate_ipf  # noqa: E402
 
@@ -108,6 +111,59 @@ def time_daqp(problems: list[QpProblem], settings) -> dict:
             "update_without_rows_us": _median_us(without_rows[1:]), "iterations_median": statistics.median(iterations)}
 
 
+def time_daqp_solver(problems: list[QpProblem], settings) -> dict:
+    """Median time of ``DaqpSolver``'s solve of each recorded QP, replayed in order through one solver, and of its
+    parts, timed around the same calls (``LeastDistanceForm.load`` and ``solution``, DAQP's update and solve)."""
+    parts: dict[str, list[float]] = {"load": [], "update": [], "daqp_solve": [], "solution": []}
+    timed = {"load": (LeastDistanceForm, "load"), "solution": (LeastDistanceForm, "solution")}
+    originals = {name: getattr(owner, attr) for name, (owner, attr) in timed.items()}
+
+    def timer(name, call):
+        def wrapped(*args, **kwargs):
+            start = time.perf_counter()
+            out = call(*args, **kwargs)
+            parts[name].append(time.perf_counter() - start)
+            return out
+        return wrapped
+
+    solver = DaqpSolver(settings)
+    seconds, iterations, transformed = [], [], []
+    for name, (owner, attr) in timed.items():
+        setattr(owner, attr, timer(name, originals[name]))
+    try:
+        for k, problem in enumerate(problems):
+            if solver._model is not None and not hasattr(solver._model, "_timed"):
+                model = solver._model
+                solver._model = _TimedModel(model, timer("update", model.update), timer("daqp_solve", model.solve))
+            start = time.perf_counter()
+            result = solver.solve(problem)
+            seconds.append(time.perf_counter() - start)
+            if not result.success:
+                raise RuntimeError(f"DaqpSolver failed on recorded QP {k} ({result.status})")
+            iterations.append(result.iterations)
+            transformed.append(solver._form.rows_transformed)
+    finally:
+        for name, (owner, attr) in timed.items():
+            setattr(owner, attr, originals[name])
+    out = {"solve_us": _median_us(seconds[1:]), "iterations_median": statistics.median(iterations),
+           "rows_transformed_median": float(statistics.median(transformed[1:]))}
+    out.update({f"{name}_us": _median_us(values[1:] if name in ("load", "solution") else values)
+                for name, values in parts.items()})
+    return out
+
+
+class _TimedModel:
+    """A ``daqp.Model`` whose update and solve are timed (the model's other attributes pass through)."""
+
+    _timed = True
+
+    def __init__(self, model, update, solve) -> None:
+        self._model, self.update, self.solve = model, update, solve
+
+    def __getattr__(self, name):
+        return getattr(self._model, name)
+
+
 def row_figures(problems: list[QpProblem], iterations_per_update: int = 3) -> dict:
     """What the rows are: counts, quadprog's rows, non-zeros, single-variable rows, rows changed between the SQP
     iterations of one update."""
@@ -137,8 +193,8 @@ def main(argv: list[str] | None = None) -> dict:
     if len(problems) < 4:
         parser.error(f"the run solved {len(problems)} QPs; a replay needs at least 4 (a longer --duration)")
     out = {"qps": len(problems), "rows": row_figures(problems), "quadprog": time_quadprog(problems, settings),
-           "daqp": time_daqp(problems, settings)}
-    rows, quadprog, daqp = out["rows"], out["quadprog"], out["daqp"]
+           "daqp": time_daqp(problems, settings), "daqp_solver": time_daqp_solver(problems, settings)}
+    rows, quadprog, daqp, form = out["rows"], out["quadprog"], out["daqp"], out["daqp_solver"]
     print(f"{out['qps']} QPs: {rows['variables']} variables, {rows['equality_rows']} equality and "
           f"{rows['inequality_rows']} inequality rows ({rows['quadprog_rows_median']:.0f} for quadprog), "
           f"{rows['row_nonzeros_median']:.1f} non-zeros per row (median, at most {rows['row_nonzeros_max']}), "
@@ -147,6 +203,10 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"quadprog: {quadprog['solve_us']:.1f} us per QP ({quadprog['iterations_median']:.0f} iterations)")
     print(f"DAQP: update with the rows {daqp['update_with_rows_us']:.1f} us, solve {daqp['solve_us']:.1f} us "
           f"({daqp['iterations_median']:.0f} iterations), update without the rows {daqp['update_without_rows_us']:.1f} us")
+    print(f"DaqpSolver (least-distance form): {form['solve_us']:.1f} us per QP ({form['iterations_median']:.0f} "
+          f"iterations, {form['rows_transformed_median']:.0f} rows transformed): the form's load {form['load_us']:.1f}, "
+          f"DAQP's update {form['update_us']:.1f} and solve {form['daqp_solve_us']:.1f}, the map back "
+          f"{form['solution_us']:.1f} us")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
     return out

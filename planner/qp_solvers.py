@@ -14,6 +14,7 @@ import numpy as np
 
 from .config import QpSettings
 from .jit import kernel
+from .least_distance import LeastDistanceForm
 from .quadprog_call import QPGEN2_ERRORS, Qpgen2Call, load_qpgen2
 
 __all__ = ["QpProblem", "QpResult", "QpSolver", "ProxQpSolver", "QuadprogSolver", "DaqpSolver", "make_qp_solver",
@@ -296,10 +297,11 @@ class QuadprogSolver(QpSolver):
 class DaqpSolver(QpSolver):
     """DAQP (dual active set) through one ``daqp.Model`` workspace: set up once, then only updated.
 
-    The rows are [A; C] with the equalities as immutable active rows. An update hands DAQP the new gradient,
-    rows and bounds (and the Hessian only when ``hessian_id`` changed) and keeps the previous solve's active
-    set as the warm start: the SQP's iterations and the 10 Hz updates change it little. After a failed solve
-    the next one starts cold. The workspace is set up again when the dimensions change.
+    DAQP is handed the QP in least-distance form (:class:`~planner.least_distance.LeastDistanceForm`): rows
+    M = [A; C] R^-1, transformed here only where they changed since the previous solve, and H = I, for which DAQP
+    transforms no row itself. The equalities are immutable active rows. An update keeps the previous solve's
+    active set as the warm start: the SQP's iterations and the 10 Hz updates change it little. After a failed
+    solve the next one starts cold. The workspace is set up again when the dimensions change.
     """
 
     name = "daqp"
@@ -314,70 +316,51 @@ class DaqpSolver(QpSolver):
 
         self._daqp = daqp
         self._model = None
-        self._dims: tuple[int, int, int] | None = None
-        self._hessian_id: int | None = None
+        self._form: LeastDistanceForm | None = None
         self._cold = True
-        self._rows = self._hessian = np.zeros((0, 0))
-        self._upper = self._lower = self._gradient = np.zeros(0)
         self._cold_sense = np.zeros(0, dtype=np.intc)
         """The senses of a cold start (copied at each use: DAQP keeps its active set in the array it is given)."""
 
     def _allocate(self, dims: tuple[int, int, int]) -> None:
-        """Buffers DAQP reads (writable, rows [A; C]) for problems of ``dims``; the workspace is set up anew."""
+        """The least-distance form of problems of ``dims``; the workspace is set up anew."""
         n, n_eq, n_in = dims
-        self._hessian, self._gradient = np.empty((n, n)), np.empty(n)
-        self._rows = np.empty((n_eq + n_in, n))
-        self._upper, self._lower = np.empty(n_eq + n_in), np.empty(n_eq + n_in)
+        self._form = LeastDistanceForm(n, n_eq, n_in)
         self._cold_sense = np.zeros(n_eq + n_in, dtype=np.intc)
         self._cold_sense[:n_eq] = self._EQUALITY_SENSE
-        self._dims, self._model = dims, None
+        self._model = None
 
-    def _stack(self, problem: QpProblem, n_eq: int) -> None:
-        """Copy the problem into the buffers."""
-        self._gradient[:] = problem.g
-        self._rows[:n_eq] = problem.A
-        self._rows[n_eq:] = problem.C
-        self._upper[:n_eq] = problem.b
-        self._lower[:n_eq] = problem.b
-        self._upper[n_eq:] = problem.u
-        self._lower[n_eq:] = problem.l
-
-    def _load(self, problem: QpProblem) -> int:
-        """Hand the problem to the workspace (set up, or updated); DAQP's exit flag of that step."""
+    def _load(self, rows: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> int:
+        """Hand the least-distance form to the workspace (set up, or updated); DAQP's exit flag of that step."""
+        form = self._form
         if self._model is None:
             self._model = self._daqp.Model()
             self._model.settings = {"primal_tol": self.settings.daqp_primal_tol,
                                     "iter_limit": self.settings.daqp_iter_limit}
             self._cold = False
-            self._hessian[:] = problem.H
-            return int(self._model.setup(self._hessian, self._gradient, self._rows, self._upper, self._lower,
+            return int(self._model.setup(form.identity, form.zero_gradient, rows, upper, lower,
                                          self._cold_sense.copy())[0])
-        same_h = problem.hessian_id is not None and problem.hessian_id == self._hessian_id
-        if not same_h:
-            self._hessian[:] = problem.H
         sense = self._cold_sense.copy() if self._cold else None  # None: the previous active set is the warm start
         self._cold = False
-        return int(self._model.update(H=None if same_h else self._hessian, f=self._gradient, A=self._rows,
-                                      bupper=self._upper, blower=self._lower, sense=sense))
+        return int(self._model.update(A=rows, bupper=upper, blower=lower, sense=sense))
 
     def solve(self, problem: QpProblem) -> QpResult:
         t0 = time.perf_counter()
         n = problem.H.shape[0]
         dims = (n, problem.A.shape[0], problem.C.shape[0])
-        if dims != self._dims:
+        if self._form is None or dims != self._form.dims:
             self._allocate(dims)
-        self._stack(problem, dims[1])
-        flag = self._load(problem)
-        self._hessian_id = problem.hessian_id
+        if not self._form.factor(problem.H, problem.hessian_id):
+            return self._failure(n, "hessian_not_positive_definite", t0)
+        flag = self._load(*self._form.load(problem.A, problem.b, problem.C, problem.l, problem.u, problem.g))
         if flag < 0:
             self._model, self._cold = None, True
             return self._failure(n, f"daqp setup exit flag {flag}", t0)
-        x, _, flag, info = self._model.solve()
-        x = np.asarray(x, dtype=float)
+        y, _, flag, info = self._model.solve()
+        x = self._form.solution(np.asarray(y, dtype=float))
         if flag not in self._SOLVED_FLAGS or not _all_finite(x):
             self._cold = True
             return self._failure(n, f"daqp exit flag {flag}", t0, int(info["iterations"]))
-        return QpResult(x.copy(), True, "solved", int(info["iterations"]), time.perf_counter() - t0)
+        return QpResult(x, True, "solved", int(info["iterations"]), time.perf_counter() - t0)
 
 
 QP_SOLVERS: dict[str, type[QpSolver]] = {"proxqp": ProxQpSolver, "quadprog": QuadprogSolver, "daqp": DaqpSolver}

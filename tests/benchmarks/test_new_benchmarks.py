@@ -246,7 +246,9 @@ def test_nmpc_qp_parts_replays_the_recorded_qps_and_counts_their_rows(tmp_path) 
     assert rows["equality_rows"] + rows["inequality_rows"] <= rows["quadprog_rows_median"]
     # within an update only the linearised CoP rows (17) change: 4 per sample
     assert rows["rows_changed_between_iterations_median"] == 4 * config.horizon_steps
-    for figures in (out["quadprog"], out["daqp"]):
+    # the least-distance form transforms only those rows again, from one QP to the next
+    assert out["daqp_solver"]["rows_transformed_median"] == 4 * config.horizon_steps
+    for figures in (out["quadprog"], out["daqp"], out["daqp_solver"]):
         assert all(value >= 0.0 for value in figures.values())
 
 

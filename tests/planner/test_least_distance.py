@@ -1,0 +1,90 @@
+"""The least-distance form (planner/least_distance.py): its rows, bounds and solution map are the QP's, only the rows
+that changed are transformed again, and a new Hessian is factored again."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.least_distance import LeastDistanceForm
+
+
+def _qp(rng: np.random.Generator, n: int = 7, n_eq: int = 2, n_in: int = 9):
+    m = rng.normal(size=(n, n))
+    h = m @ m.T + n * np.eye(n)
+    a, c = rng.normal(size=(n_eq, n)), rng.normal(size=(n_in, n))
+    c[:, rng.random(size=n) < 0.4] = 0.0  # sparse columns, as the NMPC's rows are
+    l, u = -rng.random(n_in), rng.random(n_in)
+    l[0], u[1] = -np.inf, np.inf
+    return h, rng.normal(size=n), a, rng.normal(size=n_eq), c, l, u
+
+
+def test_rows_bounds_and_solution_are_the_qps_in_least_distance_form() -> None:
+    rng = np.random.default_rng(0)
+    h, g, a, b, c, l, u = _qp(rng)
+    form = LeastDistanceForm(h.shape[0], b.size, l.size)
+    assert form.factor(h, hessian_id=1)
+    rows, lower, upper = form.load(a, b, c, l, u, g)
+    r = np.linalg.cholesky(h).T  # H = R^T R
+    v = np.linalg.solve(r.T, g)
+    expected_rows = np.vstack([a, c]) @ np.linalg.inv(r)
+    np.testing.assert_allclose(rows, expected_rows, rtol=0, atol=1e-13)
+    shift = expected_rows @ v
+    np.testing.assert_allclose(lower, np.concatenate([b, l]) + shift, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(upper, np.concatenate([b, u]) + shift, rtol=0, atol=1e-13)
+    assert lower[b.size] == -np.inf and upper[b.size + 1] == np.inf
+    # the cost 1/2 x^T H x + g^T x is 1/2 |y|^2 - 1/2 |v|^2 at y = R x + v, and the map takes y back to x
+    x = rng.normal(size=h.shape[0])
+    y = r @ x + v
+    np.testing.assert_allclose(form.solution(y), x, rtol=0, atol=1e-12)
+    assert np.isclose(0.5 * x @ h @ x + g @ x, 0.5 * y @ y - 0.5 * v @ v, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(rows @ y, np.vstack([a, c]) @ x + shift, rtol=0, atol=1e-12)
+
+
+def test_only_changed_rows_are_transformed_and_the_result_is_a_fresh_forms() -> None:
+    rng = np.random.default_rng(1)
+    h, g, a, b, c, l, u = _qp(rng)
+    form = LeastDistanceForm(h.shape[0], b.size, l.size)
+    form.factor(h, hessian_id=3)
+    form.load(a, b, c, l, u, g)
+    assert form.rows_transformed == b.size + l.size
+    form.load(a, b, c, l + 0.1, u, g + 1.0)  # bounds and gradient only: no row again
+    assert form.rows_transformed == 0
+    c2 = c.copy()
+    c2[[2, 5]] += rng.normal(size=(2, h.shape[0]))
+    rows, lower, upper = form.load(a, b, c2, l, u, g)
+    assert form.rows_transformed == 2
+    fresh = LeastDistanceForm(h.shape[0], b.size, l.size)
+    fresh.factor(h, hessian_id=3)
+    expected = fresh.load(a, b, c2, l, u, g)
+    for got, want in zip((rows, lower, upper), expected):
+        np.testing.assert_array_equal(got, want)  # the same products of the same rows: the same bits
+
+
+def test_a_new_hessian_is_factored_again_and_every_row_transformed() -> None:
+    rng = np.random.default_rng(2)
+    h, g, a, b, c, l, u = _qp(rng)
+    form = LeastDistanceForm(h.shape[0], b.size, l.size)
+    form.factor(h, hessian_id=5)
+    form.load(a, b, c, l, u, g)
+    form.factor(4.0 * h, hessian_id=5)  # the same identity: the factor is kept (the caller's contract)
+    form.load(a, b, c, l, u, g)
+    assert form.rows_transformed == 0
+    assert form.factor(4.0 * h, hessian_id=6)
+    rows, _, _ = form.load(a, b, c, l, u, g)
+    assert form.rows_transformed == b.size + l.size
+    np.testing.assert_allclose(rows, np.vstack([a, c]) @ np.linalg.inv(2.0 * np.linalg.cholesky(h).T), rtol=0,
+                               atol=1e-13)
+    assert form.factor(4.0 * h, hessian_id=None)  # no identity: factored at every call
+    assert not form.factor(-h, hessian_id=7)
+
+
+def test_a_nan_row_is_transformed_at_every_load_and_reaches_the_rows() -> None:
+    rng = np.random.default_rng(3)
+    h, g, a, b, c, l, u = _qp(rng)
+    c[4, 0] = np.nan
+    form = LeastDistanceForm(h.shape[0], b.size, l.size)
+    form.factor(h, hessian_id=0)
+    form.load(a, b, c, l, u, g)
+    rows, _, _ = form.load(a, b, c, l, u, g)
+    assert form.rows_transformed == 1
+    assert np.isnan(rows[b.size + 4]).any() and np.isfinite(np.delete(rows, b.size + 4, axis=0)).all()
