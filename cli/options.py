@@ -154,7 +154,7 @@ def add_solver_options(parser: argparse.ArgumentParser, nmpc: bool) -> None:
     group = parser.add_argument_group("QP solvers (default: the closed loop's, docs/tuning.md)")
     if nmpc:
         group.add_argument("--nmpc-solver", choices=QP_SOLVER_NAMES, default=None,
-                           help="the QP back-end of the NMPC's SQP (default quadprog; NMPC only)")
+                           help="the QP back-end of the NMPC's SQP (default daqp; NMPC only)")
     group.add_argument("--wbc-solver", choices=WBC_QP_BACKENDS, default=None,
                        help="the whole-body QP's back-end (default daqp)")
 

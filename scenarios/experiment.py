@@ -50,7 +50,7 @@ class Experiment:
         push_delta_v_mps: give the push the force that changes the robot's velocity by this much over its
             duration, m dv / T, instead of its own force [m/s].
         nmpc_solver: the QP back-end of the NMPC's SQP (``planner.config.QP_SOLVER_NAMES``; None: the closed
-            loop's, quadprog); only with the NMPC.
+            loop's, DAQP); only with the NMPC.
         wbc_solver: the whole-body QP's back-end (``controller.config.WBC_QP_BACKENDS``; None: the closed loop's,
             DAQP).
     """

@@ -19,7 +19,7 @@ Schema (units in the key names; ``gates/default.toml`` is the project's own gate
     scenario = "push"                 # a max-push scenario (default push, point-feet with point feet)
     seed = 0                          # int (default 0)
     nmpc_solver = "proxqp"            # "quadprog" | "proxqp" | "daqp": the NMPC's QP back-end (default the
-                                      # closed loop's, quadprog); not with planner "lip"
+                                      # closed loop's, daqp); not with planner "lip"
     wbc_solver = "proxqp"             # "daqp" | "proxqp": the whole-body QP's (default the closed loop's, daqp)
     # kind "max_push": exactly one of
     min_force_N = 195.0               # float >= 0 [N]: the max push must be at least this

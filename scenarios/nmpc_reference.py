@@ -70,7 +70,7 @@ class NmpcLoopConfig:
     update_period: float = 0.1
     blend_time: float = 0.3
     rate_filter_time_constant: float = 0.01
-    solver: str = "quadprog"
+    solver: str = "daqp"
     body_angle_feedback: bool = False
     blend_body_pitch: bool = False
     momentum_only_with_slack: bool = False

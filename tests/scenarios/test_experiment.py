@@ -40,7 +40,7 @@ def test_strategies_and_weights_reach_the_nmpc_only():
 
 def test_the_solvers_asked_for_reach_the_nmpc_and_the_whole_body_qp():
     default = resolve(Experiment("push"), WEIGHT_N).config
-    assert (default.bridge.solver, default.wbc.solver.backend) == ("quadprog", "daqp")
+    assert (default.bridge.solver, default.wbc.solver.backend) == ("daqp", "daqp")
     asked = resolve(Experiment("push", nmpc_solver="proxqp", wbc_solver="proxqp"), WEIGHT_N).config
     assert (asked.bridge.solver, asked.wbc.solver.backend) == ("proxqp", "proxqp")
     assert asked.wbc.weights == default.wbc.weights and asked.nmpc == default.nmpc  # nothing else changes

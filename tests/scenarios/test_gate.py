@@ -160,7 +160,7 @@ def test_the_gates_json_names_the_solvers_each_search_and_run_ran():
     config = gate(text)
     document = gate_json(run(text), config)
     assert [search["solvers"] for search in document["searches"]] == [
-        {"nmpc": "proxqp", "whole_body": "proxqp"}, {"nmpc": "quadprog", "whole_body": "daqp"}]
+        {"nmpc": "proxqp", "whole_body": "proxqp"}, {"nmpc": "daqp", "whole_body": "daqp"}]
     assert [r["solvers"] for r in document["runs"]] == [{"nmpc": None, "whole_body": "proxqp"}]
 
 

@@ -82,7 +82,7 @@ def test_a_search_json_names_the_solvers_its_trials_run():
         return Trial(force, Verdict.RECOVERED if force < 50.0 else Verdict.FELL)
 
     default = find_max_push(MaxPushQuery(), verdict).to_json()
-    assert default["solvers"] == {"nmpc": "quadprog", "whole_body": "daqp"}
+    assert default["solvers"] == {"nmpc": "daqp", "whole_body": "daqp"}
     asked = find_max_push(MaxPushQuery(nmpc_solver="proxqp", wbc_solver="proxqp"), verdict).to_json()
     assert asked["solvers"] == {"nmpc": "proxqp", "whole_body": "proxqp"}
     lip = find_max_push(MaxPushQuery(planner="lip", wbc_solver="proxqp"), verdict).to_json()
