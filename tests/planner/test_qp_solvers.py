@@ -241,3 +241,22 @@ def test_the_routines_buffers_take_only_the_rows_they_were_made_for() -> None:
     code, x, iterations = call.solve(r_inv, 1, 0)
     assert code == 0 and iterations == 2
     np.testing.assert_allclose(x, [2.0, 0.0, 0.0, 0.0], atol=1e-15)
+
+
+def test_daqp_reports_a_hessian_that_is_not_positive_definite_and_recovers_at_the_next_problem() -> None:
+    """The least-distance form needs the Hessian's Cholesky factor: an indefinite Hessian is a reported failure
+    (finite x), and the next, positive definite, problem of the same solver is solved as a fresh solver solves it."""
+    rng = np.random.default_rng(9)
+    n = 5
+    rows = rng.normal(size=(3, n))
+    bad = QpProblem(np.diag([1.0, 1.0, -1.0, 1.0, 1.0]), rng.normal(size=n), np.zeros((0, n)), np.zeros(0), rows,
+                    -np.ones(3), np.ones(3), hessian_id=1)
+    good = QpProblem(np.eye(n) * 3.0, rng.normal(size=n), np.zeros((0, n)), np.zeros(0), rows, -np.ones(3),
+                     np.ones(3), hessian_id=1)  # the same identity as the failed one's: it must be factored anyway
+    solver = DaqpSolver(QpSettings())
+    failed = solver.solve(bad)
+    assert not failed.success and failed.status == "hessian_not_positive_definite"
+    assert np.all(np.isfinite(failed.x))
+    result = solver.solve(good)
+    assert result.success
+    np.testing.assert_allclose(result.x, QuadprogSolver(QpSettings()).solve(good).x, rtol=0, atol=1e-12)
