@@ -83,7 +83,7 @@ CONTROL_PATH_GROUPS: dict[str, list[str]] = {
 BEYOND_CONTROL_PATH_GROUPS: dict[str, list[str]] = {
     "planner, the rest of the update (costs, plan, prediction, gait, LIP reference, QP back-ends)": [
         "planner/costs.py", "planner/plan_builder.py", "planner/prediction.py", "planner/gait.py",
-        "planner/lip_reference.py", "planner/qp_solvers.py", "planner/quadprog_call.py",
+        "planner/lip_reference.py", "planner/qp_solvers.py", "planner/quadprog_call.py", "planner/least_distance.py",
     ],
     "the bridge (scenarios/nmpc_reference.py)": ["scenarios/nmpc_reference.py"],
     "sim/": ["sim/*.py"],

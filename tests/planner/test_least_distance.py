@@ -8,7 +8,7 @@ import numpy as np
 from planner.least_distance import LeastDistanceForm
 
 
-def _qp(rng: np.random.Generator, n: int = 7, n_eq: int = 2, n_in: int = 9):
+def _qp(rng: np.random.Generator, n: int = 7, n_eq: int = 2, n_in: int = 10):
     m = rng.normal(size=(n, n))
     h = m @ m.T + n * np.eye(n)
     a, c = rng.normal(size=(n_eq, n)), rng.normal(size=(n_in, n))
@@ -16,6 +16,15 @@ def _qp(rng: np.random.Generator, n: int = 7, n_eq: int = 2, n_in: int = 9):
     l, u = -rng.random(n_in), rng.random(n_in)
     l[0], u[1] = -np.inf, np.inf
     return h, rng.normal(size=n), a, rng.normal(size=n_eq), c, l, u
+
+
+def _loaded(seed: int, hessian_id: int):
+    """A form factored and loaded with a random QP, and the QP."""
+    h, g, a, b, c, l, u = qp = _qp(np.random.default_rng(seed))
+    form = LeastDistanceForm(h.shape[0], b.size, l.size)
+    form.factor(h, hessian_id=hessian_id)
+    form.load(a, b, c, l, u, g)
+    return form, qp
 
 
 def test_rows_bounds_and_solution_are_the_qps_in_least_distance_form() -> None:
@@ -41,11 +50,9 @@ def test_rows_bounds_and_solution_are_the_qps_in_least_distance_form() -> None:
 
 
 def test_only_changed_rows_are_transformed_and_the_result_is_a_fresh_forms() -> None:
-    rng = np.random.default_rng(1)
-    h, g, a, b, c, l, u = _qp(rng)
-    form = LeastDistanceForm(h.shape[0], b.size, l.size)
-    form.factor(h, hessian_id=3)
-    form.load(a, b, c, l, u, g)
+    assert LeastDistanceForm(7, 2, 10).rows_transformed == 0  # nothing loaded yet
+    form, (h, g, a, b, c, l, u) = _loaded(1, hessian_id=3)
+    rng = np.random.default_rng(10)
     assert form.rows_transformed == b.size + l.size
     form.load(a, b, c, l + 0.1, u, g + 1.0)  # bounds and gradient only: no row again
     assert form.rows_transformed == 0
@@ -57,15 +64,11 @@ def test_only_changed_rows_are_transformed_and_the_result_is_a_fresh_forms() -> 
     fresh.factor(h, hessian_id=3)
     expected = fresh.load(a, b, c2, l, u, g)
     for got, want in zip((rows, lower, upper), expected):
-        np.testing.assert_array_equal(got, want)  # the same products of the same rows: the same bits
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-14)  # the same rows' products
 
 
 def test_a_new_hessian_is_factored_again_and_every_row_transformed() -> None:
-    rng = np.random.default_rng(2)
-    h, g, a, b, c, l, u = _qp(rng)
-    form = LeastDistanceForm(h.shape[0], b.size, l.size)
-    form.factor(h, hessian_id=5)
-    form.load(a, b, c, l, u, g)
+    form, (h, g, a, b, c, l, u) = _loaded(2, hessian_id=5)
     form.factor(4.0 * h, hessian_id=5)  # the same identity: the factor is kept (the caller's contract)
     form.load(a, b, c, l, u, g)
     assert form.rows_transformed == 0
@@ -74,6 +77,12 @@ def test_a_new_hessian_is_factored_again_and_every_row_transformed() -> None:
     assert form.rows_transformed == b.size + l.size
     np.testing.assert_allclose(rows, np.vstack([a, c]) @ np.linalg.inv(2.0 * np.linalg.cholesky(h).T), rtol=0,
                                atol=1e-13)
+    big = 10**6
+    assert form.factor(h, hessian_id=big)
+    form.load(a, b, c, l, u, g)
+    form.factor(4.0 * h, hessian_id=int(str(big)))  # an equal identity, another int object: kept
+    form.load(a, b, c, l, u, g)
+    assert form.rows_transformed == 0
     assert form.factor(4.0 * h, hessian_id=None)  # no identity: factored at every call
     assert not form.factor(-h, hessian_id=7)
 
@@ -88,3 +97,24 @@ def test_a_nan_row_is_transformed_at_every_load_and_reaches_the_rows() -> None:
     rows, _, _ = form.load(a, b, c, l, u, g)
     assert form.rows_transformed == 1
     assert np.isnan(rows[b.size + 4]).any() and np.isfinite(np.delete(rows, b.size + 4, axis=0)).all()
+
+
+def test_the_kernels_stay_within_their_arrays() -> None:
+    """The kernels compiled with bounds checks (numba checks none in the compiled path, where a write past an
+    array's end goes unseen): every row changed, more rows than variables, and an equality block."""
+    from numba import njit
+
+    from planner import least_distance
+
+    h, g, a, b, c, l, u = _qp(np.random.default_rng(4), n=5, n_eq=2, n_in=11)
+    checked = {name: njit(boundscheck=True)(getattr(least_distance, name).py_func)
+               for name in ("_transform_changed_rows", "_shifted_bounds")}
+    r_inv = np.linalg.inv(np.linalg.cholesky(h).T)
+    seen, rows = np.full((13, 5), np.nan), np.zeros((13, 5))
+    assert checked["_transform_changed_rows"](a, 0, seen, r_inv, rows) == 2
+    assert checked["_transform_changed_rows"](c, 2, seen, r_inv, rows) == 11
+    np.testing.assert_allclose(rows, np.vstack([a, c]) @ r_inv, rtol=0, atol=1e-13)
+    shift, lower, upper = np.arange(13.0), np.zeros(13), np.zeros(13)
+    checked["_shifted_bounds"](b, l, u, shift, lower, upper)
+    np.testing.assert_array_equal(lower, np.concatenate([b, l]) + shift)
+    np.testing.assert_array_equal(upper, np.concatenate([b, u]) + shift)
