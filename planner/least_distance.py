@@ -49,16 +49,25 @@ def _transform_changed_rows(rows, start, seen, r_inv, m):  # pragma: no cover - 
 
 
 @kernel
-def _shifted_bounds(b, l, u, shift, lower, upper):  # pragma: no cover - compiled
-    """The least-distance form's bounds: b (both bounds of an equality), l and u, each row's shifted by ``shift``
-    (rows [A; C]); infinite bounds stay infinite."""
+def _load(a, b, c, l, u, g, seen, r_inv, m, v, h_inv_g, lower, upper):  # pragma: no cover - compiled
+    """The least-distance form of the QP (a, b, c, l, u, g) on the factor R^-1 into m, v = R^-T g, H^-1 g = R^-1 v
+    and the bounds: b (both bounds of an equality), l and u, each shifted by its row times H^-1 g (= M v, from the
+    sparse rows as given); infinite bounds stay infinite. The number of rows transformed."""
     n_eq = b.size
-    for i in range(n_eq):
-        lower[i] = b[i] + shift[i]
-        upper[i] = b[i] + shift[i]
-    for i in range(l.size):
-        lower[n_eq + i] = l[i] + shift[n_eq + i]
-        upper[n_eq + i] = u[i] + shift[n_eq + i]
+    count = _transform_changed_rows(a, 0, seen, r_inv, m) + _transform_changed_rows(c, n_eq, seen, r_inv, m)
+    v[:] = np.dot(g, r_inv)
+    h_inv_g[:] = np.dot(r_inv, v)
+    if n_eq > 0:
+        shift = np.dot(a, h_inv_g)
+        for i in range(n_eq):
+            lower[i] = b[i] + shift[i]
+            upper[i] = b[i] + shift[i]
+    if l.size > 0:
+        shift = np.dot(c, h_inv_g)
+        for i in range(l.size):
+            lower[n_eq + i] = l[i] + shift[i]
+            upper[n_eq + i] = u[i] + shift[i]
+    return count
 
 
 class LeastDistanceForm:
@@ -82,7 +91,6 @@ class LeastDistanceForm:
         self._r_inv = np.zeros((n, n))
         self._v = np.zeros(n)
         self._h_inv_g = np.zeros(n)  # H^-1 g = R^-1 v, so that M v = [A; C] H^-1 g
-        self._shift = np.zeros(n_eq + n_in)
         self._hessian_id: int | None = None
         self.rows_transformed = 0
         """How many rows the last load transformed."""
@@ -105,14 +113,8 @@ class LeastDistanceForm:
     def load(self, a: np.ndarray, b: np.ndarray, c: np.ndarray, l: np.ndarray, u: np.ndarray,
              g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M, lower, upper) of the QP with rows (a, c), bounds (b; l, u) and gradient g, on the last factor."""
-        n_eq = b.size
-        self.rows_transformed = (_transform_changed_rows(a, 0, self._seen, self._r_inv, self.rows)
-                                 + _transform_changed_rows(c, n_eq, self._seen, self._r_inv, self.rows))
-        np.dot(g, self._r_inv, out=self._v)  # v = R^-T g
-        np.dot(self._r_inv, self._v, out=self._h_inv_g)  # H^-1 g
-        np.dot(a, self._h_inv_g, out=self._shift[:n_eq])  # M v, from the sparse rows as given
-        np.dot(c, self._h_inv_g, out=self._shift[n_eq:])
-        _shifted_bounds(b, l, u, self._shift, self.lower, self.upper)
+        self.rows_transformed = _load(a, b, c, l, u, g, self._seen, self._r_inv, self.rows, self._v, self._h_inv_g,
+                                      self.lower, self.upper)
         return self.rows, self.lower, self.upper
 
     def solution(self, y: np.ndarray) -> np.ndarray:

@@ -108,13 +108,14 @@ def test_the_kernels_stay_within_their_arrays() -> None:
 
     h, g, a, b, c, l, u = _qp(np.random.default_rng(4), n=5, n_eq=2, n_in=11)
     checked = {name: njit(boundscheck=True)(getattr(least_distance, name).py_func)
-               for name in ("_transform_changed_rows", "_shifted_bounds")}
+               for name in ("_transform_changed_rows", "_load")}
     r_inv = np.linalg.inv(np.linalg.cholesky(h).T)
     seen, rows = np.full((13, 5), np.nan), np.zeros((13, 5))
     assert checked["_transform_changed_rows"](a, 0, seen, r_inv, rows) == 2
     assert checked["_transform_changed_rows"](c, 2, seen, r_inv, rows) == 11
     np.testing.assert_allclose(rows, np.vstack([a, c]) @ r_inv, rtol=0, atol=1e-13)
-    shift, lower, upper = np.arange(13.0), np.zeros(13), np.zeros(13)
-    checked["_shifted_bounds"](b, l, u, shift, lower, upper)
-    np.testing.assert_array_equal(lower, np.concatenate([b, l]) + shift)
-    np.testing.assert_array_equal(upper, np.concatenate([b, u]) + shift)
+    seen[:], v, h_inv_g, lower, upper = np.nan, np.zeros(5), np.zeros(5), np.zeros(13), np.zeros(13)
+    assert checked["_load"](a, b, c, l, u, g, seen, r_inv, rows, v, h_inv_g, lower, upper) == 13
+    shift = np.vstack([a, c]) @ np.linalg.solve(h, g)
+    np.testing.assert_allclose(lower, np.concatenate([b, l]) + shift, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(upper, np.concatenate([b, u]) + shift, rtol=0, atol=1e-13)
