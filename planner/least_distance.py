@@ -57,16 +57,14 @@ def _load(a, b, c, l, u, g, seen, r_inv, m, v, h_inv_g, lower, upper):  # pragma
     count = _transform_changed_rows(a, 0, seen, r_inv, m) + _transform_changed_rows(c, n_eq, seen, r_inv, m)
     v[:] = np.dot(g, r_inv)
     h_inv_g[:] = np.dot(r_inv, v)
-    if n_eq > 0:
-        shift = np.dot(a, h_inv_g)
-        for i in range(n_eq):
-            lower[i] = b[i] + shift[i]
-            upper[i] = b[i] + shift[i]
-    if l.size > 0:
-        shift = np.dot(c, h_inv_g)
-        for i in range(l.size):
-            lower[n_eq + i] = l[i] + shift[i]
-            upper[n_eq + i] = u[i] + shift[i]
+    shift = np.dot(a, h_inv_g)
+    for i in range(n_eq):
+        lower[i] = b[i] + shift[i]
+        upper[i] = b[i] + shift[i]
+    shift = np.dot(c, h_inv_g)
+    for i in range(l.size):
+        lower[n_eq + i] = l[i] + shift[i]
+        upper[n_eq + i] = u[i] + shift[i]
     return count
 
 
