@@ -341,7 +341,8 @@ class DaqpSolver(QpSolver):
                                          self._cold_sense.copy())[0])
         sense = self._cold_sense.copy() if self._cold else None  # None: the previous active set is the warm start
         self._cold = False
-        return int(self._model.update(A=rows, bupper=upper, blower=lower, sense=sense))
+        same_rows = form.rows_transformed == 0  # DAQP's scaled copy of the rows holds: only the bounds are new
+        return int(self._model.update(A=None if same_rows else rows, bupper=upper, blower=lower, sense=sense))
 
     def solve(self, problem: QpProblem) -> QpResult:
         t0 = time.perf_counter()

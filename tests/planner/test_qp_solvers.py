@@ -260,3 +260,22 @@ def test_daqp_reports_a_hessian_that_is_not_positive_definite_and_recovers_at_th
     result = solver.solve(good)
     assert result.success
     np.testing.assert_allclose(result.x, QuadprogSolver(QpSettings()).solve(good).x, rtol=0, atol=1e-12)
+
+
+def test_daqp_hands_over_only_the_bounds_when_no_row_changed() -> None:
+    """A problem with the previous one's rows and other bounds (as the SQP's relaxed retry): no row is transformed
+    or handed to DAQP again, and the solution is a fresh solver's; then new rows are taken up again."""
+    rng = np.random.default_rng(10)
+    n, m = 6, 8
+    h = np.eye(n) * 2.0 + 0.1
+    rows = rng.normal(size=(m, n))
+
+    def problem(bound: float, c: np.ndarray) -> QpProblem:
+        return QpProblem(h, rng.normal(size=n), np.eye(n)[:1], np.array([0.1]), c, -bound * np.ones(m),
+                         bound * np.ones(m), hessian_id=0)
+
+    solver = DaqpSolver(QpSettings())
+    for p, transformed in ((problem(0.3, rows), m + 1), (problem(0.05, rows), 0), (problem(0.2, rows + 0.1), m)):
+        result = solver.solve(p)
+        assert result.success and solver._form.rows_transformed == transformed
+        np.testing.assert_allclose(result.x, QuadprogSolver(QpSettings()).solve(p).x, rtol=0, atol=1e-12)
