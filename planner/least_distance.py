@@ -7,9 +7,9 @@ x = R^-1 (y - v) and v = R^-T g,
 
 A dual active-set solver (DAQP) forms M itself at every update, one triangular product per row (0.6-1.3 us a row
 for the NMPC's 134 rows, 85-90 % of its QP: ``docs/speed.md``). Between the SQP iterations of an NMPC update only
-the CoP rows (17) change, and the rows are sparse, so :class:`LeastDistanceForm` keeps M and transforms only the
-rows that differ from the ones it last saw, over their non-zeros; the solver is then handed M with H = I, for which
-DAQP forms nothing (its diagonal-Hessian path). The solution is mapped back by :meth:`LeastDistanceForm.solution`.
+the CoP rows (17) change, so :class:`LeastDistanceForm` keeps M and transforms only the rows that differ from the
+ones it last saw, in one matrix product; the solver is then handed M with H = I, for which DAQP forms nothing (its
+diagonal-Hessian path). The solution is mapped back by :meth:`LeastDistanceForm.solution`.
 """
 
 from __future__ import annotations
