@@ -14,7 +14,7 @@ import numpy as np
 
 from .config import QpSettings
 from .jit import kernel
-from .least_distance import LeastDistanceForm
+from .least_distance import LeastDistanceForm, inverse_upper_factor
 from .quadprog_call import QPGEN2_ERRORS, Qpgen2Call, load_qpgen2
 
 __all__ = ["QpProblem", "QpResult", "QpSolver", "ProxQpSolver", "QuadprogSolver", "DaqpSolver", "make_qp_solver",
@@ -269,11 +269,10 @@ class QuadprogSolver(QpSolver):
         t0 = time.perf_counter()
         n = problem.H.shape[0]
         if self._r_inv is None or problem.hessian_id is None or problem.hessian_id != self._hessian_id:
-            try:
-                chol = np.linalg.cholesky(problem.H)  # H = L L^T, R = L^T
-            except np.linalg.LinAlgError:
+            r_inv = inverse_upper_factor(problem.H)
+            if r_inv is None:
                 return self._failure(n, "hessian_not_positive_definite", t0)
-            self._r_inv = np.asfortranarray(np.linalg.inv(chol.T))  # quadprog copies it into Fortran order
+            self._r_inv = np.asfortranarray(r_inv)  # quadprog copies it into Fortran order
             self._hessian_id = problem.hessian_id
         n_eq = problem.A.shape[0]
         self._select_rows(problem, n_eq, n)

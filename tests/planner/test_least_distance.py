@@ -111,11 +111,13 @@ def test_the_kernels_stay_within_their_arrays() -> None:
                for name in ("_transform_changed_rows", "_load")}
     r_inv = np.linalg.inv(np.linalg.cholesky(h).T)
     seen, rows = np.full((13, 5), np.nan), np.zeros((13, 5))
-    assert checked["_transform_changed_rows"](a, 0, seen, r_inv, rows) == 2
-    assert checked["_transform_changed_rows"](c, 2, seen, r_inv, rows) == 11
+    scratch = (np.zeros(13, np.int64), np.zeros((13, 5)), np.zeros((13, 5)))
+    assert checked["_transform_changed_rows"](a, 0, seen, r_inv, rows, *scratch) == 2
+    assert checked["_transform_changed_rows"](c, 2, seen, r_inv, rows, *scratch) == 11
     np.testing.assert_allclose(rows, np.vstack([a, c]) @ r_inv, rtol=0, atol=1e-13)
     seen[:], v, h_inv_g, lower, upper = np.nan, np.zeros(5), np.zeros(5), np.zeros(13), np.zeros(13)
-    assert checked["_load"](a, b, c, l, u, g, seen, r_inv, rows, v, h_inv_g, lower, upper) == 13
+    assert checked["_load"](a, b, c, l, u, g, seen, r_inv, rows, *scratch, v, h_inv_g, np.zeros(13), lower,
+                            upper) == 13
     shift = np.vstack([a, c]) @ np.linalg.solve(h, g)
     np.testing.assert_allclose(lower, np.concatenate([b, l]) + shift, rtol=0, atol=1e-13)
     np.testing.assert_allclose(upper, np.concatenate([b, u]) + shift, rtol=0, atol=1e-13)
