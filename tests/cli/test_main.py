@@ -233,6 +233,16 @@ def test_the_solver_options_reach_the_run_and_its_json(tmp_path):
     assert out.returncode == 0 and "whole-body QP  proxqp," in out.stdout
 
 
+def test_the_nmpc_runs_on_daqp_by_default_and_on_the_solver_asked_for(tmp_path):
+    """The closed loop's NMPC back-end is DAQP with quadprog as its backup; --nmpc-solver quadprog runs quadprog
+    alone (its backup would be itself): both read back from the run's JSON."""
+    default = run_json(tmp_path, "push", "--push-force", "0", "--duration", "0.5")
+    assert (default["nmpc_qp_solver"], default["nmpc_backup_qp_solver"]) == ("daqp", "quadprog")
+    asked = run_json(tmp_path, "push", "--push-force", "0", "--duration", "0.5", "--nmpc-solver", "quadprog")
+    assert (asked["nmpc_qp_solver"], asked["nmpc_backup_qp_solver"]) == ("quadprog", None)
+    assert asked["nmpc_updates"] == default["nmpc_updates"] > 0
+
+
 def test_max_push_solver_options_reach_every_search():
     from cli.requests import max_push_queries
     from cli.options import build_parser
