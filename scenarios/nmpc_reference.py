@@ -32,6 +32,7 @@ from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan
 from planner.ipf_model import natural_frequency
 from planner.qp_solvers import QP_SOLVERS
 from planner.step_timing import StepTimingSearch
+from planner.warm_up import load_kernels_once
 from scenarios.nmpc_report import NmpcReport, NmpcUpdateRecord
 
 SIDE_INDEX = {"left": LEFT, "right": RIGHT}
@@ -174,6 +175,9 @@ class NmpcReference:
         self.gait = gait
         self.loop = loop
         self.nmpc = Nmpc(nmpc_config, gait, solver=loop.solver)
+        backup = nmpc_config.qp.backup_solver
+        load_kernels_once(nmpc_config, gait, initial_soles,
+                          tuple(dict.fromkeys(name for name in (loop.solver, backup) if name is not None)))
         self.timing = StepTimingSearch(nmpc_config.step_timing) if nmpc_config.strategies.timing else None
         self.initial_yaw = float(initial_yaw)
         self.initial_soles = np.asarray(initial_soles, dtype=float).copy()

@@ -1,0 +1,78 @@
+"""The NMPC's compiled kernels are loaded before a closed loop starts, not in its first updates."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner import warm_up
+from planner.config import NmpcConfig
+from planner.gait import GaitSchedule
+
+ROOT = Path(__file__).resolve().parents[2]
+
+_COUNT_LOADS_IN_THE_LOOP = textwrap.dedent("""
+    import sys
+    sys.path.insert(0, {root!r})
+    import numba.core.dispatcher as dispatcher
+    import sim.closed_loop as closed_loop
+    from planner.warm_up import kernels_loaded
+
+    loads, in_loop = [], [False]
+    compile_for_args = dispatcher._DispatcherBase._compile_for_args
+
+    def counted(self, *args, **kwargs):
+        if in_loop[0]:
+            loads.append(self.py_func.__qualname__)
+        return compile_for_args(self, *args, **kwargs)
+
+    run = closed_loop.ClosedLoop.run
+
+    def watched(self, *args, **kwargs):
+        in_loop[0] = True
+        try:
+            return run(self, *args, **kwargs)
+        finally:
+            in_loop[0] = False
+
+    dispatcher._DispatcherBase._compile_for_args = counted
+    closed_loop.ClosedLoop.run = watched
+    from scenarios import Experiment, run_experiment
+
+    assert not kernels_loaded()
+    result = run_experiment(Experiment("step-in-place", duration_s=0.35, record_series=False))
+    assert result.loop.outcome.ticks == 350, result.loop.outcome
+    print("loaded in the loop:", ",".join(sorted(set(loads))))
+""")
+
+
+@pytest.mark.slow
+def test_a_stepping_run_in_a_fresh_process_loads_no_kernel_inside_its_loop():
+    """The default closed loop (step timing, the forward pitch-rate bound, double supports with the trailing
+    foot down) loads every kernel variant its NMPC updates use before the loop's clock starts."""
+    out = subprocess.run([sys.executable, "-c", _COUNT_LOADS_IN_THE_LOOP.format(root=str(ROOT))],
+                         capture_output=True, text=True, check=True, cwd=ROOT).stdout
+    assert "loaded in the loop: \n" in out, out
+
+
+def test_load_kernels_once_is_a_no_op_once_kernels_are_loaded(monkeypatch):
+    calls = []
+    monkeypatch.setattr(warm_up, "_warm_up", lambda *args: calls.append(args))
+    monkeypatch.setattr(warm_up, "_LOADED", [True])
+    warm_up.load_kernels_once(NmpcConfig.finite_feet(), GaitSchedule(), np.zeros((2, 3)))
+    assert calls == []
+    monkeypatch.setattr(warm_up, "_LOADED", [False])
+    warm_up.load_kernels_once(NmpcConfig.finite_feet(), GaitSchedule(), np.zeros((2, 3)))
+    assert len(calls) == 1
+
+
+def test_the_warm_up_leaves_the_process_marked_loaded(monkeypatch):
+    monkeypatch.setattr(warm_up, "_LOADED", [False])
+    soles = np.array([[0.0, 0.0725, 0.0], [0.0, -0.0725, 0.0]])
+    warm_up.load_kernels_once(NmpcConfig.finite_feet(), GaitSchedule(), soles, ("quadprog",))
+    assert warm_up.kernels_loaded()
