@@ -2,9 +2,10 @@
 
 Runs ``python run_sim.py push`` (stepping in place, 150 N forward at 2.4 s, the NMPC at 10 Hz, 10 s) in this
 process, ``--repeat`` times, and reports the median over the runs of: the real-time factor (simulated time over
-the loop's wall time, MuJoCo included), the whole tick, the controller's parts (model update, QP build, QP
-solve), the reference source (NMPC updates included) and the rest of the tick, outside the controller (state
-conversion, contact sensing, observers, pushes, the MuJoCo step and the checks). Pin it to one core:
+the loop's wall time, MuJoCo included), the wall times of the loop and of the whole run (its set-up included),
+the whole tick, the controller's parts (model update, QP build, QP solve), the reference source (NMPC updates
+included) and the rest of the tick, outside the controller (state conversion, contact sensing, observers, pushes,
+the MuJoCo step and the checks). Pin it to one core:
 
     taskset -c 1 python benchmarks/loop_timing.py --repeat 3 --json out.json
 
@@ -18,6 +19,7 @@ import argparse
 import json
 import statistics
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -33,13 +35,18 @@ TARGET_CONTROLLER_US = 110.0
 
 
 def one_run() -> dict:
-    """Figures of one push run (the run JSON's names)."""
+    """Figures of one push run (the run JSON's names), and the wall times of the loop and of the whole run (its
+    set-up included: the model, the controller, the NMPC and, in a fresh process, the loading of its kernels)."""
+    start = time.perf_counter()
     result = run_experiment(Experiment("push", record_series=False))
+    run_time_s = time.perf_counter() - start
     loop = result.loop
     timing = loop.timing
     return {
         "verdict": result.verdict.value,
         "real_time_factor": loop.outcome.real_time_factor,
+        "loop_wall_time_s": loop.outcome.wall_time_s,
+        "run_wall_time_s": run_time_s,
         "tick_us": timing.tick_us.median,
         "model_update_us": timing.kinematics_dynamics_us.median,
         "qp_build_us": timing.qp_build_us.median,
@@ -62,7 +69,8 @@ def main(argv: list[str] | None = None) -> dict:
     numeric = [key for key, value in runs[0].items() if isinstance(value, float)]
     median = {key: statistics.median(run[key] for run in runs) for key in numeric}
     print(f"push 150 N, {args.repeat} run(s), verdicts {', '.join(run['verdict'] for run in runs)}")
-    print(f"real-time factor {median['real_time_factor']:.2f} (target >= {TARGET_REAL_TIME_FACTOR:g})")
+    print(f"real-time factor {median['real_time_factor']:.2f} (target >= {TARGET_REAL_TIME_FACTOR:g}); wall time of the "
+          f"loop {median['loop_wall_time_s']:.2f} s, of the whole run {median['run_wall_time_s']:.2f} s")
     print(f"tick {median['tick_us']:.0f} us: model update {median['model_update_us']:.0f}, QP build "
           f"{median['qp_build_us']:.0f}, QP solve {median['qp_solve_us']:.0f} (together {median['controller_us']:.0f}, "
           f"target <= {TARGET_CONTROLLER_US:g}), reference {median['reference_us']:.0f}, outside the controller "
