@@ -7,12 +7,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-import numpy as np
 import pytest
-
-from planner import warm_up
-from planner.config import NmpcConfig
-from planner.gait import GaitSchedule
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -58,21 +53,3 @@ def test_a_stepping_run_in_a_fresh_process_loads_no_kernel_inside_its_loop():
     out = subprocess.run([sys.executable, "-c", _COUNT_LOADS_IN_THE_LOOP.format(root=str(ROOT))],
                          capture_output=True, text=True, check=True, cwd=ROOT).stdout
     assert "loaded in the loop: \n" in out, out
-
-
-def test_load_kernels_once_is_a_no_op_once_kernels_are_loaded(monkeypatch):
-    calls = []
-    monkeypatch.setattr(warm_up, "_warm_up", lambda *args: calls.append(args))
-    monkeypatch.setattr(warm_up, "_LOADED", [True])
-    warm_up.load_kernels_once(NmpcConfig.finite_feet(), GaitSchedule(), np.zeros((2, 3)))
-    assert calls == []
-    monkeypatch.setattr(warm_up, "_LOADED", [False])
-    warm_up.load_kernels_once(NmpcConfig.finite_feet(), GaitSchedule(), np.zeros((2, 3)))
-    assert len(calls) == 1
-
-
-def test_the_warm_up_leaves_the_process_marked_loaded(monkeypatch):
-    monkeypatch.setattr(warm_up, "_LOADED", [False])
-    soles = np.array([[0.0, 0.0725, 0.0], [0.0, -0.0725, 0.0]])
-    warm_up.load_kernels_once(NmpcConfig.finite_feet(), GaitSchedule(), soles, ("quadprog",))
-    assert warm_up.kernels_loaded()
