@@ -1,7 +1,7 @@
 """Where the time of one NMPC QP goes, per back-end: the QPs of the stepping-in-place benchmark, replayed.
 
-Records every QP of ``benchmarks/nmpc_timing.py``'s stepping-in-place run (N_s = 3 forced, quadprog, the closed
-loop's back-end), then replays them in order, pinned to one core:
+Records every QP of ``benchmarks/nmpc_timing.py``'s stepping-in-place run (N_s = 3 forced, solved by quadprog,
+DAQP's backup in the closed loop), then replays them in order, pinned to one core:
 
 - quadprog: the solver's call (its routine on the kept buffers, the Hessian's factor reused);
 - DAQP handed the QP as it is, through one ``daqp.Model``: the update that hands it the rows (DAQP then
@@ -38,6 +38,7 @@ from nmpc_timing import stepping_in_place_scenario  # noqa: E402
 from planner.least_distance import LeastDistanceForm  # noqa: E402
 from planner.qp_solvers import DaqpSolver, QpProblem, QuadprogSolver  # noqa: E402
 from scenarios.ipf import simulate_ipf  # noqa: E402
+
 
 def record_qps(duration_s: float | None) -> tuple[list[QpProblem], object]:
     """Copies of the QPs quadprog solves in the stepping-in-place run (N_s = 3 forced), in order, and the

@@ -21,10 +21,13 @@ if TYPE_CHECKING:
 
 __all__ = ["kernels_loaded", "load_kernels", "load_kernels_once"]
 
-_LOADED = [False]
+_loaded = False
 """Whether this process (or the process it was forked from) has loaded the kernels."""
 _WARM_UP_SOLVERS = ("daqp", "quadprog")
-"""The active-set QP back-ends whose kernels are loaded: the closed loop's (DAQP) and its backup (quadprog)."""
+"""The active-set QP back-ends whose kernels are loaded by default: the closed loop's (DAQP) and its backup
+(quadprog)."""
+_DEFAULT_SOLES = ((0.0, 0.0725, 0.0), (0.0, -0.0725, 0.0))
+"""Left and right soles of the default warm-up [m]: the default gait's 0.145 m step width."""
 _DOUBLE_SUPPORT_FRACTION = 0.5
 """Where in the first double support of the gait the first warm-up update falls [-]."""
 _SINGLE_SUPPORT_FRACTION = 0.5
@@ -32,18 +35,26 @@ _SINGLE_SUPPORT_FRACTION = 0.5
 
 
 def kernels_loaded() -> bool:
-    """Whether this process, or the process it was forked from, has run :func:`load_kernels` or
-    :func:`load_kernels_once`."""
-    return _LOADED[0]
+    """Whether this process, or the process it was forked from, has run :func:`load_kernels`."""
+    return _loaded
 
 
-def _warm_up(config: NmpcConfig, gait: GaitSchedule, soles: np.ndarray, solvers: Sequence[str]) -> None:
-    """Two updates of ``config`` on ``gait`` per solver, from the robot standing on ``soles`` (2, 3) (left,
-    right): one in the first step's double support (the trailing foot down) and one, warm-started, in its single
-    support."""
+def load_kernels(config: NmpcConfig | None = None, gait: GaitSchedule | None = None,
+                 soles: np.ndarray | Sequence[Sequence[float]] = _DEFAULT_SOLES,
+                 solvers: Sequence[str] = _WARM_UP_SOLVERS) -> None:
+    """Two updates of ``config`` (default: the finite-feet NMPC) on ``gait`` (default: the default gait) with each
+    of ``solvers``, from the robot standing on ``soles`` (2, 3) (left, right): one in the first step's double
+    support (the trailing foot down) and one, warm-started, in its single support. The kernels of those updates
+    are loaded (compiled if the cache lacks them); throw-away NMPCs, so nothing of the caller's changes."""
+    global _loaded
+    from .config import NmpcConfig
+    from .gait import GaitSchedule
     from .nmpc import Nmpc
     from .state import NmpcState
 
+    config = NmpcConfig.finite_feet() if config is None else config
+    gait = GaitSchedule() if gait is None else gait
+    soles = np.asarray(soles, dtype=float)
     side = gait.support_side(0)
     support, trailing = (soles[0], soles[1]) if side == "left" else (soles[1], soles[0])
     com_pos = 0.5 * (soles[0] + soles[1]) + np.array([0.0, 0.0, config.com_height])
@@ -55,32 +66,13 @@ def _warm_up(config: NmpcConfig, gait: GaitSchedule, soles: np.ndarray, solvers:
         for time, trailing_foot in ((double_support, trailing), (single_support, None)):
             nmpc.update(NmpcState(time=time, com_pos=com_pos, com_vel=np.zeros(3), support_foot_pos=support,
                                   support_side=side, step_index=0, trailing_foot_pos=trailing_foot))
-    _LOADED[0] = True
-
-
-def load_kernels() -> None:
-    """Two NMPC updates of the default configuration (a first one and a warm-started one) with each active-set QP
-    back-end (DAQP, the closed loop's, and quadprog, its backup), from a state in the middle of a step: the kernels
-    of an update are loaded (compiled if the cache lacks them)."""
-    from .config import NmpcConfig
-    from .gait import GaitSchedule
-    from .nmpc import Nmpc
-    from .state import NmpcState
-
-    for solver in _WARM_UP_SOLVERS:
-        nmpc = Nmpc(NmpcConfig.finite_feet(), GaitSchedule(), solver=solver)
-        for time in (0.3, 0.4):
-            nmpc.update(NmpcState(time=time, com_pos=np.array([0.0, 0.02, 0.47]), com_vel=np.array([0.1, -0.05, 0.0]),
-                                  support_foot_pos=np.array([0.0, 0.0725, 0.0]), support_side="left",
-                                  step_index=0))
-    _LOADED[0] = True
+    _loaded = True
 
 
 def load_kernels_once(config: NmpcConfig, gait: GaitSchedule, soles: np.ndarray,
                       solvers: Sequence[str] = _WARM_UP_SOLVERS) -> None:
-    """Load the kernels of ``config``'s updates on ``gait`` (the robot standing on ``soles`` (2, 3), left and
-    right) with each of ``solvers``, unless this process has loaded kernels already (a worker of the fork server,
-    or a process that ran a loop before): the first closed loop of a process then pays the loading before its
-    loop, not in its first update. Throw-away NMPCs: nothing of the caller's changes."""
-    if not _LOADED[0]:
-        _warm_up(config, gait, np.asarray(soles, dtype=float), solvers)
+    """:func:`load_kernels` of ``config`` on ``gait``, unless this process has loaded kernels already (a worker of
+    the fork server, or a process that ran a loop before): the first closed loop of a process then pays the
+    loading before its loop, not in its first update."""
+    if not _loaded:
+        load_kernels(config, gait, soles, solvers)

@@ -175,9 +175,9 @@ class NmpcReference:
         self.gait = gait
         self.loop = loop
         self.nmpc = Nmpc(nmpc_config, gait, solver=loop.solver)
-        backup = nmpc_config.qp.backup_solver
+        backup = self.nmpc.backup_solver
         load_kernels_once(nmpc_config, gait, initial_soles,
-                          tuple(dict.fromkeys(name for name in (loop.solver, backup) if name is not None)))
+                          (self.nmpc.solver.name,) + (() if backup is None else (backup.name,)))
         self.timing = StepTimingSearch(nmpc_config.step_timing) if nmpc_config.strategies.timing else None
         self.initial_yaw = float(initial_yaw)
         self.initial_soles = np.asarray(initial_soles, dtype=float).copy()
