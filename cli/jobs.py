@@ -6,16 +6,17 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
+from cli.options import search_range
 from cli.outputs import OutputPlan, atomic_path, plan_outputs, write_json
 from cli.requests import closed_loop_experiment, max_push_queries, read_config
 from cli.summary import max_push_summary, run_summary
 from scenarios.errors import ConfigError
 from scenarios.experiment import Experiment
-from scenarios.max_push import MaxPushQuery, MaxPushResult, push_trial, sweep_max_push, with_mass
+from scenarios.max_push import MaxPushQuery, MaxPushResult, SearchRange, push_trial, sweep_max_push, with_mass
 from scenarios.registry import SCENARIOS, StandingScenario, SteppingScenario
 from scenarios.result import RunResult
 from scenarios.run import resolve_for_robot, robot_facts, run_experiment
@@ -159,19 +160,23 @@ class MaxPushJob:
     queries: list[MaxPushQuery]
     processes: int
     plan: OutputPlan
+    search: SearchRange = field(default_factory=SearchRange)
     label: str = "max-push"
 
     def run(self, progress: Callable[[float], None], stop: Callable[[], bool]) -> MaxPushOutcome:
         start = time.perf_counter()
-        results = sweep_max_push(self.queries, push_trial, processes=self.processes, progress=progress,
-                                 stop_requested=stop)
+        results = sweep_max_push(self.queries, push_trial, processes=self.processes,
+                                 max_force=self.search.max_force_N, resolution=self.search.resolution_N,
+                                 progress=progress, stop_requested=stop)
         return MaxPushOutcome(with_mass(results, robot_facts().mass_kg), time.perf_counter() - start, stop())
 
     def write(self, outcome: MaxPushOutcome) -> Files:
         files: Files = []
         if self.plan.json is not None:
             document = {"scenario": "max-push", "interrupted": outcome.interrupted,
-                        "wall_time_s": outcome.wall_time_s, "results": [r.to_json() for r in outcome.results]}
+                        "wall_time_s": outcome.wall_time_s, "max_force_N": self.search.max_force_N,
+                        "resolution_N": self.search.resolution_N,
+                        "results": [r.to_json() for r in outcome.results]}
             files.append(("figures", write_json(self.plan.json, document)))
         if self.plan.plot is not None:
             from viz import plot_max_push
@@ -182,7 +187,7 @@ class MaxPushJob:
         return files
 
     def summary(self, outcome: MaxPushOutcome, files: Files) -> str:
-        return max_push_summary(outcome.results, files, outcome.wall_time_s)
+        return max_push_summary(outcome.results, files, outcome.wall_time_s, self.search)
 
     def interrupted(self, outcome: MaxPushOutcome) -> bool:
         return outcome.interrupted
@@ -200,9 +205,10 @@ def make_job(args: argparse.Namespace, command_line: str) -> Job:
         return push_map_job(args, command_line)
     if args.command == "max-push":
         queries = max_push_queries(args)
+        search = search_range(args)
         for query in queries:  # refuse now what the search would refuse at its first run
-            resolve_for_robot(query.experiment(1.0))
-        return MaxPushJob(queries, args.processes or 2, plan_outputs(args, "max-push", recording=False))
+            resolve_for_robot(query.experiment(search.max_force_N))
+        return MaxPushJob(queries, args.processes or 2, plan_outputs(args, "max-push", recording=False), search)
     spec = SCENARIOS[args.command]
     if isinstance(spec, (SteppingScenario, StandingScenario)):
         experiment = closed_loop_experiment(args, spec, read_config(args))

@@ -16,7 +16,7 @@ from controller.config import WBC_QP_BACKENDS
 from planner import STRATEGY_NAMES, Strategies
 from planner.config import QP_SOLVER_NAMES
 from scenarios.experiment import PLANNERS
-from scenarios.max_push import MAX_PUSH_SCENARIOS
+from scenarios.max_push import DEFAULT_MAX_FORCE, DEFAULT_RESOLUTION, MAX_PUSH_SCENARIOS, SearchRange
 from scenarios.registry import DEFAULT_SCENARIO, PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S, SCENARIOS, Scenario
 from scenarios.registry import StandingScenario, SteppingScenario
 from sim.scene import FEET_TYPES
@@ -149,6 +149,25 @@ def _nmpc(parser: argparse.ArgumentParser, feet_default: str, strategies_default
                              f"(default {strategies_default}; without timing, the paper's fixed step timing)")
 
 
+def add_search_options(parser: argparse.ArgumentParser) -> None:
+    """--max-force and --resolution of a max-push search, in a group of their own (:func:`search_range`)."""
+    search = parser.add_argument_group("search")
+    search.add_argument("--max-force", type=non_negative, metavar="N",
+                        help=f"upper end of the searched range [N] (default {DEFAULT_MAX_FORCE:g})")
+    search.add_argument("--resolution", type=non_negative, metavar="N",
+                        help=f"final bracket width [N] (default {DEFAULT_RESOLUTION:g})")
+
+
+def search_range(args: argparse.Namespace) -> SearchRange:
+    """The search range of the parsed --max-force and --resolution, the defaults for those not given.
+
+    Raises:
+        ConfigError: a range that is no positive force, or a resolution outside (0, max force), named.
+    """
+    max_force = DEFAULT_MAX_FORCE if args.max_force is None else args.max_force
+    return SearchRange(max_force, DEFAULT_RESOLUTION if args.resolution is None else args.resolution)
+
+
 def add_solver_options(parser: argparse.ArgumentParser, nmpc: bool) -> None:
     """--nmpc-solver (with ``nmpc``) and --wbc-solver, in a group of their own."""
     group = parser.add_argument_group("QP solvers (default: the closed loop's, docs/tuning.md)")
@@ -197,9 +216,11 @@ def _scenario_parser(sub, spec: Scenario) -> None:
 
 def _max_push_parser(sub) -> None:
     parser = sub.add_parser(
-        MAX_PUSH, help="largest recovered push while stepping in place (bisection to 5 N in [0, 400] N)",
-        description="Largest recovered 0.1 s pelvis push of the push scenario, found by bracketing and bisection "
-                    "to 5 N in [0, 400] N; every force tried and its verdict are listed.")
+        MAX_PUSH, help=f"largest recovered push while stepping in place (bisection to {DEFAULT_RESOLUTION:g} N in "
+                       f"[0, {DEFAULT_MAX_FORCE:g}] N)",
+        description=f"Largest recovered 0.1 s pelvis push of the push scenario, found by bracketing and bisection "
+                    f"(by default to {DEFAULT_RESOLUTION:g} N in [0, {DEFAULT_MAX_FORCE:g}] N); every force tried "
+                    f"and its verdict are listed.")
     parser.add_argument("--push-direction", type=directions, metavar="DEG[,DEG...]",
                         help="push direction(s) [deg], 0 = +x forward, 90 = +y left (default 0)")
     start = parser.add_mutually_exclusive_group()
@@ -214,6 +235,7 @@ def _max_push_parser(sub) -> None:
     parser.add_argument("--seed", type=int, metavar="N", help="seed of the initial perturbation (default 0)")
     parser.add_argument("--processes", type=positive_int, metavar="N", help="worker processes (default 2, the cores)")
     add_solver_options(parser, nmpc=True)
+    add_search_options(parser)
     _outputs(parser, recording=False)
 
 

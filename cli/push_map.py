@@ -85,7 +85,7 @@ def planners(text: str) -> list[str]:
 
 def add_push_map_parser(sub: Any) -> None:
     """Register ``push-map`` and its options."""
-    from cli.options import add_solver_options, non_negative, positive_int, positive_time
+    from cli.options import add_search_options, add_solver_options, positive_int, positive_time
 
     parser = sub.add_parser(
         PUSH_MAP, help="push-recovery capability map: max push over a grid of directions and step phases",
@@ -110,10 +110,7 @@ def add_push_map_parser(sub: Any) -> None:
     what.add_argument("--push-duration", type=positive_time, metavar="S",
                       help=f"push length [s] (default {PUSH_TEST_DURATION_S:g})")
     add_solver_options(parser, nmpc=True)
-    search = parser.add_argument_group("search")
-    search.add_argument("--max-force", type=non_negative, metavar="N", help="upper end of the searched range [N] "
-                                                                            "(default 400)")
-    search.add_argument("--resolution", type=non_negative, metavar="N", help="final bracket width [N] (default 5)")
+    add_search_options(parser)
     engine = parser.add_argument_group("engine")
     engine.add_argument("--engine", choices=ENGINES, default=None,
                         help="local: a process pool, one process per core (default); ray: Ray tasks")
@@ -169,13 +166,12 @@ def _check_runnable(sets: list[MapSet], grid: PushMapGrid, search: SearchRange) 
 def push_map_job(args: argparse.Namespace, command_line: str = "") -> "PushMapJob":
     """The job of the parsed options, every option applied or refused (ConfigError naming it)."""
     from cli.gate import available_cores
+    from cli.options import search_range
 
     engine = args.engine or "local"
     check_engine(engine, args.ray_address)
     grid = PushMapGrid(args.directions or DEFAULT_DIRECTIONS, args.phases or DEFAULT_PHASES)
-    defaults = SearchRange()
-    search = SearchRange(defaults.max_force_N if args.max_force is None else args.max_force,
-                         defaults.resolution_N if args.resolution is None else args.resolution)
+    search = search_range(args)
     sets = _map_sets(args)
     mass_kg = _check_runnable(sets, grid, search)
     folder, store = _output_folder(args)

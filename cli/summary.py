@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from scenarios.max_push import MaxPushResult, solvers_text
+from scenarios.max_push import MaxPushResult, SearchRange, solvers_text
 from scenarios.result import RunResult
 
 if TYPE_CHECKING:
@@ -105,9 +105,11 @@ def _max_push_line(result: MaxPushResult) -> str:
 
 
 def max_push_summary(results: Sequence[MaxPushResult], files: Sequence[tuple[str, Path]] = (),
-                     wall_time_s: float | None = None) -> str:
-    """The summary of a max-push search."""
-    lines = ["max-push:", *(_max_push_line(result) for result in results)]
+                     wall_time_s: float | None = None, search: SearchRange | None = None) -> str:
+    """The summary of a max-push search (``search``: its range, named in the header when given)."""
+    header = "max-push:" if search is None else \
+        f"max-push (to {search.resolution_N:g} N in [0, {search.max_force_N:g}] N):"
+    lines = [header, *(_max_push_line(result) for result in results)]
     if wall_time_s is not None:
         lines.append(f"  wall time {wall_time_s:.1f} s")
     lines += [f"  {label}: {path}" for label, path in files]

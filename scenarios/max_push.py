@@ -260,6 +260,22 @@ def check_search_range(max_force: float, resolution: float, names: tuple[str, st
         raise ConfigError(f"{resolution_name} must be in (0, {max_name} {max_force:g}) N, got {resolution!r} N")
 
 
+@dataclass(frozen=True)
+class SearchRange:
+    """The force range and resolution of a max-push search (of each cell of a push map).
+
+    Attributes:
+        max_force_N: upper end of the searched range [N].
+        resolution_N: final bracket width [N].
+    """
+
+    max_force_N: float = DEFAULT_MAX_FORCE
+    resolution_N: float = DEFAULT_RESOLUTION
+
+    def __post_init__(self) -> None:
+        check_search_range(self.max_force_N, self.resolution_N, names=("--max-force", "--resolution"))
+
+
 def _check_search(max_force: float, resolution: float, parallel_candidates: int) -> None:
     check_search_range(max_force, resolution)
     if parallel_candidates < 1:

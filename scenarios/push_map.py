@@ -30,8 +30,8 @@ import numpy as np
 
 from planner import Strategies
 from scenarios.errors import ConfigError
-from scenarios.max_push import (DEFAULT_MAX_FORCE, DEFAULT_RESOLUTION, MaxPushQuery, MaxPushResult, Trial,
-                                TrialRunner, bisect_side_by_side, check_search_range, solvers_text)
+from scenarios.max_push import (MaxPushQuery, MaxPushResult, SearchRange, Trial, TrialRunner, bisect_side_by_side,
+                                solvers_text)
 from scenarios.push_map_store import CellStore, cell_configuration, code_version
 from scenarios.registry import PUSH_TEST_DURATION_S, PUSH_TEST_TIME_S
 from scenarios.result import Verdict
@@ -122,22 +122,6 @@ class MapSet:
         asked for."""
         who = self.query(0.0, 0.0).strategies_label or f"{self.planner} baseline"
         return f"{who}, {self.feet} feet, {self.scenario}{solvers_text(self.nmpc_solver, self.wbc_solver)}"
-
-
-@dataclass(frozen=True)
-class SearchRange:
-    """The force range and resolution of every cell's search.
-
-    Attributes:
-        max_force_N: upper end of the searched range [N].
-        resolution_N: final bracket width [N].
-    """
-
-    max_force_N: float = DEFAULT_MAX_FORCE
-    resolution_N: float = DEFAULT_RESOLUTION
-
-    def __post_init__(self) -> None:
-        check_search_range(self.max_force_N, self.resolution_N, names=("--max-force", "--resolution"))
 
 
 def cell_json(result: MaxPushResult) -> dict[str, Any]:

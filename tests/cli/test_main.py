@@ -87,6 +87,11 @@ def test_help_lists_scenarios_and_a_scenarios_help_its_defaults():
         (("push", "--planner", "lip", "--nmpc-solver", "proxqp"), "--nmpc-solver ([solvers] nmpc) applies to the NMPC only"),
         (("max-push", "--planner", "lip", "--nmpc-solver", "proxqp"), "--nmpc-solver applies to the NMPC only"),
         (("max-push", "--wbc-solver", "osqp"), "--wbc-solver: invalid choice: 'osqp'"),
+        (("max-push", "--resolution", "0"), "--resolution must be in (0, --max-force 400) N, got 0.0 N"),
+        (("max-push", "--resolution", "-1"), "--resolution: must be >= 0"),
+        (("max-push", "--max-force", "50", "--resolution", "60"), "--resolution must be in (0, --max-force 50) N"),
+        (("max-push", "--max-force", "0"), "--max-force must be a positive force, got 0.0 N"),
+        (("max-push", "--max-force", "1e9"), "times the robot's weight"),
     ],
 )
 def test_bad_input_is_refused_in_one_line_before_the_run(capsys, args, message):
@@ -241,6 +246,28 @@ def test_the_nmpc_runs_on_daqp_by_default_and_on_the_solver_asked_for(tmp_path):
     asked = run_json(tmp_path, "push", "--push-force", "0", "--duration", "0.5", "--nmpc-solver", "quadprog")
     assert (asked["nmpc_qp_solver"], asked["nmpc_backup_qp_solver"]) == ("quadprog", None)
     assert asked["nmpc_updates"] == default["nmpc_updates"] > 0
+
+
+@pytest.mark.parametrize(("args", "max_force", "resolution"),
+                         [((), 400.0, 5.0), (("--resolution", "1", "--max-force", "300"), 300.0, 1.0)])
+def test_max_push_search_range_reaches_the_search_and_its_json(monkeypatch, tmp_path, capsys, args, max_force,
+                                                                resolution):
+    """``max-push --max-force / --resolution`` set the search's range (the push map's defaults without them), and
+    the JSON and the summary name it."""
+    seen: dict = {}
+
+    def sweep(queries, run, **options):
+        seen.update(options)
+        return []
+
+    monkeypatch.setattr("cli.jobs.sweep_max_push", sweep)
+    path = tmp_path / "search.json"
+    status, out, err = run_main(capsys, "max-push", *args, "--json", str(path), "--no-output")
+    assert status == 0, out + err
+    assert (seen["max_force"], seen["resolution"]) == (max_force, resolution)
+    document = json.loads(path.read_text())
+    assert (document["max_force_N"], document["resolution_N"]) == (max_force, resolution)
+    assert f"to {resolution:g} N in [0, {max_force:g}] N" in out
 
 
 def test_max_push_solver_options_reach_every_search():
