@@ -7,6 +7,7 @@ import importlib.util
 import json
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,7 @@ BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
 def _load(name: str):
     spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # a dataclass looks its module up while it is being defined
     spec.loader.exec_module(module)
     return module
 
@@ -257,3 +259,36 @@ def test_nmpc_qp_parts_refuses_a_run_too_short_to_replay() -> None:
     for duration in ("0", "-1", "0.1"):
         with pytest.raises(SystemExit):
             bench.main(["--duration", duration])
+
+
+def test_hip_targets_brackets_each_gain_and_says_whether_the_target_is_certain(tmp_path, monkeypatch) -> None:
+    """Each target's gain and the range its two search brackets allow, from the searches side by side in the
+    benchmark's order (baseline, then with the hip); the queries carry the issue's strategy sets."""
+    from scenarios.max_push import MaxPushResult
+
+    bench = _load("hip_targets")
+    figures = {  # (direction, with hip, step) -> (max push, smallest force fallen)
+        (0.0, False, False): (143.8, 144.6), (0.0, True, False): (164.5, 165.3),
+        (0.0, False, True): (185.1, 185.9), (0.0, True, True): (180.4, 181.2),
+        (90.0, False, False): (68.0, 68.8), (90.0, True, False): (78.1, 78.9),
+        (270.0, False, False): (44.5, 45.3), (270.0, True, False): (53.9, 54.7),
+    }
+    seen = {}
+
+    def sweep(queries, run, **options):
+        seen.update(options)
+        return [MaxPushResult(q, figures[key][0], fallen_above_N=figures[key][1])
+                for q in queries for key in [(q.direction_deg, q.strategies.hip, q.strategies.step)]]
+
+    monkeypatch.setattr(bench, "sweep_max_push", sweep)
+    out = bench.main(["--resolution", "1", "--processes", "1", "--json", str(tmp_path / "hip.json")])
+    assert json.loads((tmp_path / "hip.json").read_text()) == json.loads(json.dumps(out))
+    assert seen["resolution"] == 1.0 and seen["processes"] == 1
+    forward, stepping, inward, outward = out["targets"]
+    assert forward["gain_N"] == pytest.approx(20.7) and forward["met"] and not forward["certain"]
+    assert forward["gain_range_N"] == pytest.approx([19.9, 21.5])
+    assert stepping["gain_N"] == pytest.approx(-4.7) and not stepping["met"] and stepping["certain"]
+    assert inward["met"] and not inward["certain"]  # +10.1 N, between +9.3 and +10.9
+    assert not outward["met"] and not outward["certain"]  # +9.4 N, between +8.6 and +10.2
+    assert (forward["baseline"], forward["with_hip"]) == ("ankle", "ankle,hip")
+    assert (stepping["baseline"], stepping["with_hip"]) == ("ankle,step", "ankle,hip,step")
