@@ -11,7 +11,8 @@ Four pairs, each at the paper's push (0.1 s at 2.4 s while stepping in place):
 | outward (270 deg) | ankle | ankle, hip | >= +10 N |
 
 Each figure is the largest force recovered; the true limit lies between it and the force that fell after it, so
-the gain is bracketed too (``gain_range_N``): the smallest and largest gain the two brackets allow. ``met`` compares
+the gain is bracketed too (``gain_range_N``): the smallest and largest gain the two brackets allow (None
+where a search recovered its range's end: no bound on that side). ``met`` compares
 the measured gain with the target, ``certain`` says whether the whole range lies on the same side. The searches
 run on ``--processes`` workers (8 searches of 9-11 trials: about 2.5 min on 2 cores at 1 N):
 
@@ -29,8 +30,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from planner import Strategies  # noqa: E402
-from scenarios.max_push import (DEFAULT_MAX_FORCE, MaxPushQuery, MaxPushResult, SearchRange, push_trial,  # noqa: E402
-                                sweep_max_push)
+from scenarios.max_push import MaxPushQuery, MaxPushResult, SearchRange, push_trial, sweep_max_push  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -65,24 +65,21 @@ TARGETS = (
 """The issue's targets, in its order."""
 
 
-def _upper(result: MaxPushResult) -> float:
-    """The force above which the search's limit lies no higher: the smallest force that fell (the range's end if
-    none did) [N]."""
-    return DEFAULT_MAX_FORCE if result.fallen_above_N is None else result.fallen_above_N
-
-
 def target_row(target: Target, baseline: MaxPushResult, with_hip: MaxPushResult) -> dict:
-    """The figures of one target from its two searches."""
+    """The figures of one target from its two searches. A search whose range's end recovered has no upper bound on
+    its limit, so the gain's range is open on that side (None)."""
     gain = with_hip.max_push_N - baseline.max_push_N
-    lowest, highest = with_hip.max_push_N - _upper(baseline), _upper(with_hip) - baseline.max_push_N
+    lowest = None if baseline.fallen_above_N is None else with_hip.max_push_N - baseline.fallen_above_N
+    highest = None if with_hip.fallen_above_N is None else with_hip.fallen_above_N - baseline.max_push_N
     met = gain >= target.min_gain_N
+    certain = (lowest is not None and lowest >= target.min_gain_N) if met else \
+        (highest is not None and highest < target.min_gain_N)
     return {
         "target": target.name, "direction_deg": target.direction_deg, "min_gain_N": target.min_gain_N,
         "baseline": target.baseline.label, "baseline_N": baseline.max_push_N,
         "baseline_fell_N": baseline.fallen_above_N, "with_hip": target.with_hip.label,
         "with_hip_N": with_hip.max_push_N, "with_hip_fell_N": with_hip.fallen_above_N, "gain_N": gain,
-        "gain_range_N": [lowest, highest], "met": met,
-        "certain": (lowest >= target.min_gain_N) if met else (highest < target.min_gain_N),
+        "gain_range_N": [lowest, highest], "met": met, "certain": certain,
     }
 
 
@@ -100,10 +97,10 @@ def main(argv: list[str] | None = None) -> dict:
     rows = [target_row(target, results[2 * k], results[2 * k + 1]) for k, target in enumerate(TARGETS)]
     print(f"max-push searches to {search.resolution_N:g} N, {args.processes} process(es)")
     for row in rows:
-        low, high = row["gain_range_N"]
+        low, high = ("?" if value is None else f"{value:+.1f}" for value in row["gain_range_N"])
         verdict = ("met" if row["met"] else "missed") + ("" if row["certain"] else " (within the brackets)")
         print(f"{row['target']:62s} {row['baseline_N']:6.1f} -> {row['with_hip_N']:6.1f} N: gain {row['gain_N']:+6.1f} N "
-              f"({low:+.1f} .. {high:+.1f}), target {row['min_gain_N']:+.0f} N: {verdict}")
+              f"({low} .. {high}), target {row['min_gain_N']:+.0f} N: {verdict}")
     out = {"resolution_N": search.resolution_N, "max_force_N": search.max_force_N, "processes": args.processes,
            "targets": rows, "searches": [result.to_json() for result in results]}
     if args.json:

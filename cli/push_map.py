@@ -21,7 +21,7 @@ from cli.outputs import RUNS_DIR, _check_writable, atomic_path, write_json
 from cli.progress import write_line
 from scenarios.errors import ConfigError
 from scenarios.experiment import PLANNERS
-from scenarios.max_push import MaxPushResult, TrialRunner, push_trial
+from scenarios.max_push import DEFAULT_MAX_FORCE, DEFAULT_RESOLUTION, MaxPushResult, TrialRunner, push_trial
 from scenarios.push_map import (DEFAULT_DIRECTIONS, DEFAULT_PHASES, PUSH_MAP_SCENARIOS, MapSet, PushMap,
                                 PushMapGrid, PushMapOutcome, SearchRange, run_push_maps)
 from scenarios.push_map_engines import ENGINES, check_engine, open_engine
@@ -89,7 +89,8 @@ def add_push_map_parser(sub: Any) -> None:
 
     parser = sub.add_parser(
         PUSH_MAP, help="push-recovery capability map: max push over a grid of directions and step phases",
-        description="Max-push search (bisection in [0, 400] N to 5 N, the max-push verdict) of every cell of a "
+        description=f"Max-push search (bisection, by default in [0, {DEFAULT_MAX_FORCE:g}] N to "
+                    f"{DEFAULT_RESOLUTION:g} N, the max-push verdict) of every cell of a "
                     "grid of push directions and step phases, cells in parallel, every finished cell stored at "
                     "once (a rerun resumes); writes map.json, map.csv and a polar heat map.")
     grid = parser.add_argument_group("grid")

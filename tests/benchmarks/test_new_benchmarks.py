@@ -292,3 +292,16 @@ def test_hip_targets_brackets_each_gain_and_says_whether_the_target_is_certain(t
     assert not outward["met"] and not outward["certain"]  # +9.4 N, between +8.6 and +10.2
     assert (forward["baseline"], forward["with_hip"]) == ("ankle", "ankle,hip")
     assert (stepping["baseline"], stepping["with_hip"]) == ("ankle,step", "ankle,hip,step")
+
+
+def test_hip_targets_leaves_the_gain_range_open_where_a_search_recovered_its_ranges_end() -> None:
+    from scenarios.max_push import MaxPushQuery, MaxPushResult
+
+    bench = _load("hip_targets")
+    target = bench.TARGETS[0]
+    baseline = MaxPushResult(MaxPushQuery(strategies=target.baseline), 143.8, fallen_above_N=144.6)
+    unbounded = MaxPushResult(MaxPushQuery(strategies=target.with_hip), 400.0, fallen_above_N=None)
+    row = bench.target_row(target, baseline, unbounded)
+    assert row["gain_range_N"] == [pytest.approx(255.4), None] and row["met"] and row["certain"]
+    row = bench.target_row(target, MaxPushResult(MaxPushQuery(strategies=target.baseline), 400.0), unbounded)
+    assert row["gain_range_N"] == [None, None] and not row["met"] and not row["certain"]

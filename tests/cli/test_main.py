@@ -248,25 +248,38 @@ def test_the_nmpc_runs_on_daqp_by_default_and_on_the_solver_asked_for(tmp_path):
     assert asked["nmpc_updates"] == default["nmpc_updates"] > 0
 
 
+def _synthetic_trial(query, force_N: float):
+    """A trial that recovers up to 123 N (no simulation)."""
+    from scenarios.max_push import Trial
+    from scenarios.result import Verdict
+
+    return Trial(force_N, Verdict.RECOVERED if force_N <= 123.0 else Verdict.FELL, "synthetic")
+
+
 @pytest.mark.parametrize(("args", "max_force", "resolution"),
                          [((), 400.0, 5.0), (("--resolution", "1", "--max-force", "300"), 300.0, 1.0)])
-def test_max_push_search_range_reaches_the_search_and_its_json(monkeypatch, tmp_path, capsys, args, max_force,
-                                                                resolution):
-    """``max-push --max-force / --resolution`` set the search's range (the push map's defaults without them), and
-    the JSON and the summary name it."""
-    seen: dict = {}
+def test_max_push_search_range_changes_the_search_and_its_json(monkeypatch, tmp_path, capsys, args, max_force,
+                                                               resolution):
+    """``max-push --max-force / --resolution`` set the search's range (the push map's defaults without them): the
+    search tries the range's end and stops at a bracket no wider than the resolution, and the JSON and the summary
+    name the range."""
+    import contextlib
 
-    def sweep(queries, run, **options):
-        seen.update(options)
-        return []
+    import scenarios.push_branches
+    from scenarios.max_push import _InlineExecutor
 
-    monkeypatch.setattr("cli.jobs.sweep_max_push", sweep)
+    monkeypatch.setattr("cli.jobs.push_trial", _synthetic_trial)
+    monkeypatch.setattr(scenarios.push_branches, "trial_pool", lambda processes: contextlib.nullcontext(_InlineExecutor()))
     path = tmp_path / "search.json"
-    status, out, err = run_main(capsys, "max-push", *args, "--json", str(path), "--no-output")
+    status, out, err = run_main(capsys, "max-push", *args, "--processes", "1", "--json", str(path), "--no-output")
     assert status == 0, out + err
-    assert (seen["max_force"], seen["resolution"]) == (max_force, resolution)
     document = json.loads(path.read_text())
     assert (document["max_force_N"], document["resolution_N"]) == (max_force, resolution)
+    (result,) = document["results"]
+    assert [force for force, _ in result["tried"][:2]] == [0.0, max_force]
+    assert result["max_push_N"] <= 123.0 < result["fallen_above_N"]
+    assert result["fallen_above_N"] - result["max_push_N"] <= resolution
+    assert result["fallen_above_N"] - result["max_push_N"] > resolution / 2.0  # no bisection step more than asked
     assert f"to {resolution:g} N in [0, {max_force:g}] N" in out
 
 
