@@ -13,8 +13,12 @@ Four pairs, each at the paper's push (0.1 s at 2.4 s while stepping in place):
 Each figure is the largest force recovered; the true limit lies between it and the force that fell after it, so
 the gain is bracketed too (``gain_range_N``): the smallest and largest gain the two brackets allow (None
 where a search recovered its range's end: no bound on that side). ``met`` compares
-the measured gain with the target, ``certain`` says whether the whole range lies on the same side. The searches
-run on ``--processes`` workers (8 searches of 9-11 trials: about 2.5 min on 2 cores at 1 N):
+the measured gain with the target, ``certain`` says whether the whole range lies on the same side. Each target
+that asks for a gain also gets the ceiling of the flywheel the closed loop runs for it (``ceiling_N``,
+:func:`planner.flywheel_bound.flywheel_push_bound`, as ``benchmarks/hip_bound.py``): the most push the flywheel
+can add with the CoP at the sole's edge, leaning from the push's first instant and from one NMPC update later;
+``above_ceiling`` says that the target asks for more than the first. The searches run on ``--processes``
+workers (8 searches of 9-11 trials: about 2.5 min on 2 cores at 1 N):
 
     python benchmarks/hip_targets.py --resolution 1 --json out.json
 """
@@ -30,7 +34,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from planner import Strategies  # noqa: E402
+from planner.flywheel_bound import flywheel_push_bound, lean_flywheel  # noqa: E402
+from scenarios.config import ClosedLoopConfig  # noqa: E402
 from scenarios.max_push import MaxPushQuery, MaxPushResult, SearchRange, push_trial, sweep_max_push  # noqa: E402
+from scenarios.registry import DEFAULT_PUSH  # noqa: E402
+from scenarios.run import robot_facts  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -65,6 +73,22 @@ TARGETS = (
 """The issue's targets, in its order."""
 
 
+def flywheel_ceiling(target: Target) -> dict | None:
+    """The most push [N] the closed loop's flywheel for ``target.with_hip`` can add in the target's direction, at
+    the push's start and one NMPC update later; None for a target that asks for no gain (with stepping the
+    question is whether the hip costs, not how much it can buy)."""
+    if target.min_gain_N <= 0.0:
+        return None
+    config = ClosedLoopConfig().for_strategies(target.with_hip)
+    nmpc, facts = config.nmpc, robot_facts()
+    flywheel = lean_flywheel(nmpc, target.direction_deg)
+    at_push, one_update_later = (
+        flywheel_push_bound(flywheel, facts.mass_kg, nmpc.com_height, facts.gravity, DEFAULT_PUSH.duration_s,
+                            latency).push_force_N
+        for latency in (0.0, config.bridge.update_period))
+    return {"at_push_N": at_push, "one_update_later_N": one_update_later}
+
+
 def target_row(target: Target, baseline: MaxPushResult, with_hip: MaxPushResult) -> dict:
     """The figures of one target from its two searches. A search whose range's end recovered has no upper bound on
     its limit, so the gain's range is open on that side (None)."""
@@ -83,6 +107,12 @@ def target_row(target: Target, baseline: MaxPushResult, with_hip: MaxPushResult)
     }
 
 
+def with_ceiling(row: dict, ceiling: dict | None) -> dict:
+    """``row`` with the flywheel's ceiling and whether the target lies above it (None without a ceiling)."""
+    above = None if ceiling is None else row["min_gain_N"] > ceiling["at_push_N"]
+    return {**row, "ceiling_N": ceiling, "above_ceiling": above}
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolution", type=float, default=1.0, help="final bracket width of each search [N]")
@@ -94,13 +124,18 @@ def main(argv: list[str] | None = None) -> dict:
                for target in TARGETS for strategies in (target.baseline, target.with_hip)]
     results = sweep_max_push(queries, push_trial, processes=args.processes, max_force=search.max_force_N,
                              resolution=search.resolution_N)
-    rows = [target_row(target, results[2 * k], results[2 * k + 1]) for k, target in enumerate(TARGETS)]
+    rows = [with_ceiling(target_row(target, results[2 * k], results[2 * k + 1]), flywheel_ceiling(target))
+            for k, target in enumerate(TARGETS)]
     print(f"max-push searches to {search.resolution_N:g} N, {args.processes} process(es)")
     for row in rows:
         low, high = ("?" if value is None else f"{value:+.1f}" for value in row["gain_range_N"])
         verdict = ("met" if row["met"] else "missed") + ("" if row["certain"] else " (within the brackets)")
+        ceiling = row["ceiling_N"]
+        limit = "" if ceiling is None else (
+            f"; flywheel ceiling +{ceiling['at_push_N']:.1f} N (+{ceiling['one_update_later_N']:.1f} N one update "
+            f"later){', below the target' if row['above_ceiling'] else ''}")
         print(f"{row['target']:62s} {row['baseline_N']:6.1f} -> {row['with_hip_N']:6.1f} N: gain {row['gain_N']:+6.1f} N "
-              f"({low} .. {high}), target {row['min_gain_N']:+.0f} N: {verdict}")
+              f"({low} .. {high}), target {row['min_gain_N']:+.0f} N: {verdict}{limit}")
     out = {"resolution_N": search.resolution_N, "max_force_N": search.max_force_N, "processes": args.processes,
            "targets": rows, "searches": [result.to_json() for result in results]}
     if args.json:

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.config import NmpcConfig
+
 
 @dataclass(frozen=True)
 class Flywheel1D:
@@ -104,4 +106,21 @@ def flywheel_push_bound(flywheel: Flywheel1D, mass: float, com_height: float, gr
     return FlywheelPushBound(gain, held, push_force, 2.0 * t_1)
 
 
-__all__ = ["Flywheel1D", "FlywheelPushBound", "flywheel_push_bound", "reach_and_hold_angle"]
+def lean_flywheel(nmpc: NmpcConfig, direction_deg: float) -> Flywheel1D:
+    """The axis of ``nmpc``'s flywheel that a push towards ``direction_deg`` (0, 90, 180 or 270 deg) makes it
+    lean, with its bounds in the push's favour: the upper body leans the way it is pushed (pitch forward for
+    0 deg, roll towards +y, a negative roll, for 90 deg). The roll's bounds are given on the left foot and
+    mirrored on the right one, so a lateral lean takes the larger of the two sides' (either stance foot)."""
+    limits = nmpc.limits
+    if direction_deg in (0.0, 180.0):
+        forward = direction_deg == 0.0
+        angle = limits.pitch_range[1] if forward else -limits.pitch_range[0]
+        torque = limits.pitch_torque_range[1] if forward else -limits.pitch_torque_range[0]
+        return Flywheel1D(nmpc.inertia_y, angle, torque)
+    if direction_deg in (90.0, 270.0):
+        (low, high), (torque_low, torque_high) = limits.roll_range, limits.roll_torque_range
+        return Flywheel1D(nmpc.inertia_x, max(-low, high), max(-torque_low, torque_high))
+    raise ValueError(f"a flywheel ceiling is defined for pushes at 0, 90, 180 or 270 deg, got {direction_deg!r}")
+
+
+__all__ = ["Flywheel1D", "FlywheelPushBound", "flywheel_push_bound", "lean_flywheel", "reach_and_hold_angle"]

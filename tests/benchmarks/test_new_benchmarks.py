@@ -292,6 +292,17 @@ def test_hip_targets_brackets_each_gain_and_says_whether_the_target_is_certain(t
     assert not outward["met"] and not outward["certain"]  # +9.4 N, between +8.6 and +10.2
     assert (forward["baseline"], forward["with_hip"]) == ("ankle", "ankle,hip")
     assert (stepping["baseline"], stepping["with_hip"]) == ("ankle,step", "ankle,hip,step")
+    # the ceilings are benchmarks/hip_bound.py's for the closed loop's flywheel (the model's pitch and roll)
+    bound = _load("hip_bound").main([])
+    by_name = {row["flywheel"]: row for row in bound["rows"]}
+    for row, name in ((forward, "pitch forward (derived; forward push)"), (inward, "roll (derived, either side)"),
+                      (outward, "roll (derived, either side)")):
+        assert row["ceiling_N"] == {
+            "at_push_N": pytest.approx(by_name[name]["at the push"]["push_force_N"]),
+            "one_update_later_N": pytest.approx(by_name[name]["one NMPC update later"]["push_force_N"])}
+        assert row["above_ceiling"] == (row["min_gain_N"] > row["ceiling_N"]["at_push_N"])
+    assert stepping["ceiling_N"] is None and stepping["above_ceiling"] is None
+    assert forward["above_ceiling"] and not inward["above_ceiling"]  # +20 N over 19.8 N; +10 N under 17.3 N
 
 
 def test_hip_targets_leaves_the_gain_range_open_where_a_search_recovered_its_ranges_end() -> None:

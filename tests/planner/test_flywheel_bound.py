@@ -6,7 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from planner.flywheel_bound import Flywheel1D, flywheel_push_bound, reach_and_hold_angle
+from planner import NmpcConfig
+from planner.config import NmpcLimits
+from planner.flywheel_bound import Flywheel1D, flywheel_push_bound, lean_flywheel, reach_and_hold_angle
 
 MASS, HEIGHT, GRAVITY, PUSH_S = 30.85, 0.47, 9.81, 0.1
 OMEGA = math.sqrt(GRAVITY / HEIGHT)
@@ -133,3 +135,19 @@ def test_bad_flywheel_is_refused_by_name(field, value):
 def test_bad_arguments_are_refused_by_name(name, args):
     with pytest.raises(ValueError, match=name):
         flywheel_push_bound(PITCH, *args)
+
+
+def test_lean_flywheel_leans_the_way_of_the_push_within_its_bounds_in_the_push_s_favour() -> None:
+    """Pitch forward for 0 deg and backward for 180 deg; a lateral push takes the larger roll bound of the two
+    stance feet (the left foot's bounds are mirrored on the right one); other directions are refused."""
+    limits = NmpcLimits(pitch_range=(-0.2, 0.7), pitch_torque_range=(-20.0, 30.0), roll_range=(-0.1, 0.3),
+                        roll_torque_range=(-50.0, 40.0))
+    nmpc = NmpcConfig(limits=limits, inertia_x=0.5, inertia_y=0.3)
+    forward, backward = lean_flywheel(nmpc, 0.0), lean_flywheel(nmpc, 180.0)
+    assert (forward.inertia, forward.angle_max, forward.torque) == (0.3, 0.7, 30.0)
+    assert (backward.angle_max, backward.torque) == (0.2, 20.0)
+    for direction in (90.0, 270.0):
+        lateral = lean_flywheel(nmpc, direction)
+        assert (lateral.inertia, lateral.angle_max, lateral.torque) == (0.5, 0.3, 50.0)
+    with pytest.raises(ValueError, match="45"):
+        lean_flywheel(nmpc, 45.0)
