@@ -1,9 +1,19 @@
 """Revisions of this repository for the benchmarks that compare against one (``--baseline``): checked before
-anything runs, then exported with ``git archive`` into a scratch directory."""
+anything runs, then exported with ``git archive`` into a scratch directory; and the paired runs of two trees.
+
+On a shared, noisy machine two runs back to back can differ by 2x. So a paired benchmark runs the two trees *at
+the same time*, each pinned to its own core, and swaps the cores in the next round (:func:`round_cores`): both
+see the same load, and the ratio of a round holds where absolute times do not (:func:`run_at_once`).
+"""
 
 from __future__ import annotations
 
+import argparse
+import os
+import shutil
 import subprocess
+import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,3 +39,48 @@ def export(revision: str, into: Path) -> Path:
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision], check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
     return tree
+
+
+POLL_INTERVAL_S = 0.05
+"""How often the paired runs are looked at [s] (the resolution of their wall times)."""
+
+
+def pinning_cores(parser: argparse.ArgumentParser) -> tuple[int, int]:
+    """The two cores the paired runs are pinned to (the first two this process may use).
+
+    Raises:
+        SystemExit: through ``parser.error``, without Linux, ``taskset`` or two cores.
+    """
+    if not sys.platform.startswith("linux") or shutil.which("taskset") is None:
+        parser.error("needs Linux and taskset (each tree is pinned to its own core)")
+    cores = sorted(os.sched_getaffinity(0))
+    if len(cores) < 2:
+        parser.error(f"needs two cores, this process may use {len(cores)}")
+    return cores[0], cores[1]
+
+
+def round_cores(index: int, cores: tuple[int, int]) -> dict[str, int]:
+    """The core of each tree (``baseline``, ``this``) in round ``index`` (0, 1, ...): swapped every round."""
+    first, second = cores
+    return {"baseline": first, "this": second} if index % 2 == 0 else {"baseline": second, "this": first}
+
+
+def run_at_once(argvs: dict[str, list[str]], trees: dict[str, Path], cores: dict[str, int],
+                logs: dict[str, Path]) -> tuple[dict[str, float], dict[str, int]]:
+    """Start ``argvs[name]`` in ``trees[name]`` for every name at once, pinned to ``cores[name]``, its output into
+    ``logs[name]``; wait for all. Returns each run's wall time [s] (to its own end) and exit code."""
+    processes, started = {}, {}
+    for name, argv in argvs.items():
+        log = open(logs[name], "w")  # noqa: SIM115 - closed when the run ends
+        started[name] = time.perf_counter()
+        processes[name] = (subprocess.Popen(["taskset", "-c", str(cores[name]), *argv], cwd=trees[name], stdout=log,
+                                            stderr=subprocess.STDOUT), log)
+    wall, codes = {}, {}
+    while len(codes) < len(processes):  # each run's own end, whichever ends first
+        for name, (process, log) in processes.items():
+            if name not in codes and process.poll() is not None:
+                wall[name] = time.perf_counter() - started[name]
+                codes[name] = process.returncode
+                log.close()
+        time.sleep(POLL_INTERVAL_S)
+    return wall, codes

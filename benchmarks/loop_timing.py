@@ -9,6 +9,16 @@ the MuJoCo step and the checks). Pin it to one core:
 
     taskset -c 1 python benchmarks/loop_timing.py --repeat 3 --json out.json
 
+With ``--baseline REV`` it compares this tree against the revision REV, paired (``benchmark_revisions``): both
+trees run this script at the same time, each pinned to its own core, the cores swapped every round
+(``--rounds``); each round gives the ratio of every figure, this tree over the baseline, and their geometric mean
+over the rounds is reported: a core that runs slower than the other for a while (a shared machine's cores do,
+by up to 1.6x) weighs on both trees in turn, and over an even number of rounds a steady difference between the
+cores cancels. The baseline runs this script (copied into
+its exported tree), so both are measured the same way; each tree first loads its compiled kernels, untimed:
+
+    python benchmarks/loop_timing.py --baseline 9f37b41 --rounds 4 --json out.json
+
 Targets (the speed issue): real-time factor >= 3 on one core; outside the controller <= 80 us per tick;
 model update + build + solve <= 110 us.
 """
@@ -17,12 +27,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from scenarios import Experiment, run_experiment  # noqa: E402
 
@@ -58,13 +71,85 @@ def one_run() -> dict:
     }
 
 
+PAIRED_FIGURES = ("real_time_factor", "tick_us", "controller_us", "reference_us", "outside_controller_us",
+                  "nmpc_update_ms")
+"""The figures whose ratio (this tree over the baseline) a paired round reports."""
+WARM_UP = ("import importlib.util\n"
+           "if importlib.util.find_spec('planner.warm_up'):\n"
+           "    import planner.warm_up\n"
+           "    planner.warm_up.load_kernels()\n")
+"""What each tree runs once before the paired rounds: its compiled kernels loaded (compiled into its cache the
+first time), so that no round times a compilation (a revision without kernels runs nothing)."""
+
+
+def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
+    """This tree against ``args.baseline``, ``args.rounds`` paired rounds of ``args.repeat`` runs per tree (the
+    script runs alone in each tree: the pairing's helpers are imported here, a baseline's copy may not have them)."""
+    from benchmark_revisions import export, round_cores, run_at_once
+
+    here = Path(__file__).resolve()
+    rounds = []
+    with tempfile.TemporaryDirectory(prefix="loop-timing-") as scratch_name:
+        scratch = Path(scratch_name)
+        trees = {"baseline": export(args.baseline, scratch), "this": here.parent.parent}
+        shutil.copyfile(here, trees["baseline"] / "benchmarks" / here.name)
+        logs = {name: scratch / f"{name}-warm-up.log" for name in trees}
+        run_at_once({name: [sys.executable, "-c", WARM_UP] for name in trees}, trees, round_cores(0, cores), logs)
+        for index in range(args.rounds):
+            outputs = {name: scratch / f"{name}-{index}.json" for name in trees}
+            argvs = {name: [sys.executable, str(Path("benchmarks") / here.name), "--repeat", str(args.repeat),
+                            "--json", str(outputs[name])] for name in trees}
+            core_of = round_cores(index, cores)
+            _, codes = run_at_once(argvs, trees, core_of, {name: scratch / f"{name}-{index}.log" for name in trees})
+            medians = {name: json.loads(outputs[name].read_text())["median"] if outputs[name].exists() else None
+                       for name in trees}
+            ratios = None if None in medians.values() else {
+                key: medians["this"][key] / medians["baseline"][key] for key in PAIRED_FIGURES}
+            rounds.append({"cores": core_of, "exit_codes": codes, "medians": medians, "ratios": ratios})
+            _print_round(index, rounds[-1])
+    complete = [r["ratios"] for r in rounds if r["ratios"] is not None]
+    mean_ratios = {key: statistics.geometric_mean(r[key] for r in complete) for key in PAIRED_FIGURES} \
+        if complete else None
+    if mean_ratios is not None:
+        print(f"this tree over {args.baseline}, geometric mean of {len(complete)} round(s): "
+              + ", ".join(f"{key} {value:.3f}x" for key, value in mean_ratios.items()))
+    return {"baseline": args.baseline, "repeat": args.repeat, "rounds": rounds, "mean_ratios": mean_ratios}
+
+
+def _print_round(index: int, outcome: dict) -> None:
+    """One line per paired round: each tree's real-time factor and tick, and their ratios."""
+    medians, ratios, cores = outcome["medians"], outcome["ratios"], outcome["cores"]
+    if ratios is None:
+        print(f"round {index + 1}: no figures from {[n for n, m in medians.items() if m is None]} "
+              f"(exit codes {outcome['exit_codes']})")
+        return
+    base, this = medians["baseline"], medians["this"]
+    print(f"round {index + 1}: baseline (core {cores['baseline']}) real-time factor {base['real_time_factor']:.2f}, "
+          f"tick {base['tick_us']:.0f} us; this tree (core {cores['this']}) {this['real_time_factor']:.2f}, "
+          f"{this['tick_us']:.0f} us; ratios real-time factor {ratios['real_time_factor']:.3f}x, "
+          f"tick {ratios['tick_us']:.3f}x")
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs; the median of each figure is reported")
+    parser.add_argument("--baseline", help="git revision to compare against, paired (both trees at once, one core "
+                        "each, swapped every round)")
+    parser.add_argument("--rounds", type=int, default=2, help="paired rounds with --baseline (default 2)")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
     if args.repeat < 1:
         parser.error(f"--repeat must be >= 1, got {args.repeat}")
+    if args.rounds < 1:
+        parser.error(f"--rounds must be >= 1, got {args.rounds}")
+    if args.baseline is not None:
+        from benchmark_revisions import check_revision, pinning_cores
+
+        check_revision(args.baseline)
+        out = paired(args, pinning_cores(parser))
+        if args.json:
+            args.json.write_text(json.dumps(out, indent=2))
+        return out
     runs = [one_run() for _ in range(args.repeat)]
     numeric = [key for key, value in runs[0].items() if isinstance(value, float)]
     median = {key: statistics.median(run[key] for run in runs) for key in numeric}

@@ -1,10 +1,9 @@
 """Wall time of a max-push search or of the push gate, this tree against a baseline revision, paired.
 
 The speed issue's wall-time targets (``max-push --push-direction 0`` and the CI push gate halved) compare two
-trees on a shared, noisy machine, where two runs back to back can differ by 2x. So the two trees run *at the same
-time*, each pinned to its own core with one worker process (``--processes 1``), and the cores are swapped in the
-next round: both see the same load, and the ratio of a round holds where absolute times do not. The baseline is
-exported with ``git archive`` into a temporary directory and run with this interpreter.
+trees on a shared, noisy machine, so the two trees run paired (``benchmark_revisions``): at the same time, each
+pinned to its own core with one worker process (``--processes 1``), the cores swapped in the next round. The
+baseline is exported with ``git archive`` into a temporary directory and run with this interpreter.
 
     python benchmarks/search_wall_time.py --baseline accf3ae --command max-push --rounds 2 --json out.json
     python benchmarks/search_wall_time.py --baseline accf3ae --command gate
@@ -17,25 +16,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from benchmark_revisions import check_revision, export  # noqa: E402
+from benchmark_revisions import check_revision, export, pinning_cores, round_cores, run_at_once  # noqa: E402
 COMMANDS = {
     "max-push": ["max-push", "--push-direction", "0", "--processes", "1", "--no-output"],
     "gate": ["gate", "--processes", "1", "--no-output"],
 }
 """The run_sim.py command lines timed (one worker process each)."""
-POLL_INTERVAL_S = 0.05
-"""How often the runs are looked at [s] (the resolution of their wall times)."""
 TARGET_RATIO = 0.5
 """Speed-issue target: this tree's wall time over the baseline's (halved)."""
 
@@ -53,22 +46,9 @@ def _figures(command: str, path: Path) -> object:
 
 def run_pair(command: str, trees: dict[str, Path], cores: dict[str, int], scratch: Path, round_index: int) -> dict:
     """Run ``command`` in every tree at once, tree ``name`` pinned to ``cores[name]``; wall times and figures."""
-    processes, started, outputs = {}, {}, {}
-    for name, tree in trees.items():
-        outputs[name] = scratch / f"{name}-{round_index}.json"
-        argv = ["taskset", "-c", str(cores[name]), sys.executable, "run_sim.py", *COMMANDS[command],
-                "--json", str(outputs[name])]
-        log = open(scratch / f"{name}-{round_index}.log", "w")  # noqa: SIM115 - closed when the run ends
-        started[name] = time.perf_counter()
-        processes[name] = (subprocess.Popen(argv, cwd=tree, stdout=log, stderr=subprocess.STDOUT), log)
-    wall, codes = {}, {}
-    while len(codes) < len(processes):  # each run's own end, whichever ends first
-        for name, (process, log) in processes.items():
-            if name not in codes and process.poll() is not None:
-                wall[name] = time.perf_counter() - started[name]
-                codes[name] = process.returncode
-                log.close()
-        time.sleep(POLL_INTERVAL_S)
+    outputs = {name: scratch / f"{name}-{round_index}.json" for name in trees}
+    argvs = {name: [sys.executable, "run_sim.py", *COMMANDS[command], "--json", str(outputs[name])] for name in trees}
+    wall, codes = run_at_once(argvs, trees, cores, {name: scratch / f"{name}-{round_index}.log" for name in trees})
     return {"wall_s": wall, "cores": dict(cores), "exit_codes": codes,
             "figures": {name: _figures(command, outputs[name]) for name in trees}}
 
@@ -84,17 +64,13 @@ def main(argv: list[str] | None = None) -> dict:
     if args.rounds < 1:
         parser.error(f"--rounds must be >= 1, got {args.rounds}")
     check_revision(args.baseline)
-    if not sys.platform.startswith("linux") or shutil.which("taskset") is None:
-        parser.error("needs Linux and taskset (each tree is pinned to its own core)")
-    if len(os.sched_getaffinity(0)) < 2:
-        parser.error(f"needs two cores, this process may use {len(os.sched_getaffinity(0))}")
-    first, second = sorted(os.sched_getaffinity(0))[:2]
+    pair = pinning_cores(parser)
     with tempfile.TemporaryDirectory(prefix="search-wall-time-") as scratch_name:
         scratch = Path(scratch_name)
         trees = {"baseline": export(args.baseline, scratch), "this": ROOT}
         rounds = []
         for index in range(args.rounds):
-            cores = {"baseline": first, "this": second} if index % 2 == 0 else {"baseline": second, "this": first}
+            cores = round_cores(index, pair)
             outcome = run_pair(args.command, trees, cores, scratch, index)
             outcome["ratio"] = outcome["wall_s"]["this"] / outcome["wall_s"]["baseline"]
             rounds.append(outcome)

@@ -316,3 +316,44 @@ def test_hip_targets_leaves_the_gain_range_open_where_a_search_recovered_its_ran
     assert row["gain_range_N"] == [pytest.approx(255.4), None] and row["met"] and row["certain"]
     row = bench.target_row(target, MaxPushResult(MaxPushQuery(strategies=target.baseline), 400.0), unbounded)
     assert row["gain_range_N"] == [None, None] and not row["met"] and not row["certain"]
+
+
+def test_loop_timing_pairs_the_trees_swaps_their_cores_and_means_the_ratios(tmp_path, monkeypatch) -> None:
+    """With --baseline both trees load their kernels first, then run the script at once each round, pinned to
+    swapped cores; the baseline runs this tree's copy of the script; each round's ratios, this over baseline, and
+    their geometric mean are reported (a steady difference between the cores cancels over two rounds)."""
+    bench = _load("loop_timing")
+    import benchmark_revisions
+
+    here = (BENCHMARKS / "loop_timing.py").read_text()
+    calls = []
+    core_speed = {0: 1.0, 1: 1.25}  # core 1 takes 1.25x as long; the tree under test is 0.8x the baseline
+
+    def run_at_once(argvs, trees, cores, logs):
+        calls.append({name: (argv, cores[name]) for name, argv in argvs.items()})
+        assert (trees["baseline"] / "benchmarks" / "loop_timing.py").read_text() == here
+        for name, argv in argvs.items():
+            if "--json" in argv:
+                tick = 500.0 * core_speed[cores[name]] * (0.8 if name == "this" else 1.0)
+                median = {key: tick * 1e-3 for key in bench.PAIRED_FIGURES}
+                median.update(tick_us=tick, real_time_factor=1e3 / tick)
+                Path(argv[argv.index("--json") + 1]).write_text(json.dumps({"median": median}))
+        return {name: 1.0 for name in argvs}, {name: 0 for name in argvs}
+
+    monkeypatch.setattr(benchmark_revisions, "run_at_once", run_at_once)
+    monkeypatch.setattr(benchmark_revisions, "pinning_cores", lambda parser: (0, 1))
+    out = bench.main(["--baseline", "HEAD", "--rounds", "2", "--repeat", "1", "--json", str(tmp_path / "pair.json")])
+    assert json.loads((tmp_path / "pair.json").read_text()) == json.loads(json.dumps(out))
+    warm_up, *rounds = calls
+    assert all(argv[-2:] == ["-c", bench.WARM_UP] for argv, _ in warm_up.values())
+    assert [{name: core for name, (_, core) in call.items()} for call in rounds] == [
+        {"baseline": 0, "this": 1}, {"baseline": 1, "this": 0}]
+    assert all(argv[1:5] == ["benchmarks/loop_timing.py", "--repeat", "1", "--json"]
+               for call in rounds for argv, _ in call.values())
+    assert [r["ratios"]["tick_us"] for r in out["rounds"]] == pytest.approx([1.0, 0.64])
+    assert out["mean_ratios"]["tick_us"] == pytest.approx(0.8)
+    assert out["mean_ratios"]["real_time_factor"] == pytest.approx(1.25)
+    with pytest.raises(SystemExit, match="--baseline 'no-such-revision' is not a commit"):
+        bench.main(["--baseline", "no-such-revision"])
+    with pytest.raises(SystemExit):
+        bench.main(["--rounds", "0"])
