@@ -84,3 +84,19 @@ def run_at_once(argvs: dict[str, list[str]], trees: dict[str, Path], cores: dict
                 log.close()
         time.sleep(POLL_INTERVAL_S)
     return wall, codes
+
+
+WARM_UP = ("import importlib.util\n"
+           "if importlib.util.find_spec('planner.warm_up'):\n"
+           "    import planner.warm_up\n"
+           "    planner.warm_up.load_kernels()\n")
+"""What each tree runs once before the paired rounds: its compiled kernels loaded (compiled into its cache the
+first time: an exported tree has none), so that no round times a compilation (a revision without kernels runs
+nothing)."""
+
+
+def warm_up(trees: dict[str, Path], cores: tuple[int, int], logs: Path) -> dict[str, int]:
+    """Run :data:`WARM_UP` in every tree at once (untimed); the exit codes (a log per tree in ``logs``)."""
+    _, codes = run_at_once({name: [sys.executable, "-c", WARM_UP] for name in trees}, trees, round_cores(0, cores),
+                           {name: logs / f"{name}-warm-up.log" for name in trees})
+    return codes

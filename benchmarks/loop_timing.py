@@ -74,18 +74,10 @@ def one_run() -> dict:
 PAIRED_FIGURES = ("real_time_factor", "tick_us", "controller_us", "reference_us", "outside_controller_us",
                   "nmpc_update_ms")
 """The figures whose ratio (this tree over the baseline) a paired round reports."""
-WARM_UP = ("import importlib.util\n"
-           "if importlib.util.find_spec('planner.warm_up'):\n"
-           "    import planner.warm_up\n"
-           "    planner.warm_up.load_kernels()\n")
-"""What each tree runs once before the paired rounds: its compiled kernels loaded (compiled into its cache the
-first time), so that no round times a compilation (a revision without kernels runs nothing)."""
-
-
 def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
     """This tree against ``args.baseline``, ``args.rounds`` paired rounds of ``args.repeat`` runs per tree (the
     script runs alone in each tree: the pairing's helpers are imported here, a baseline's copy may not have them)."""
-    from benchmark_revisions import export, round_cores, run_at_once
+    from benchmark_revisions import export, round_cores, run_at_once, warm_up
 
     here = Path(__file__).resolve()
     rounds = []
@@ -93,8 +85,7 @@ def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
         scratch = Path(scratch_name)
         trees = {"baseline": export(args.baseline, scratch), "this": here.parent.parent}
         shutil.copyfile(here, trees["baseline"] / "benchmarks" / here.name)
-        logs = {name: scratch / f"{name}-warm-up.log" for name in trees}
-        run_at_once({name: [sys.executable, "-c", WARM_UP] for name in trees}, trees, round_cores(0, cores), logs)
+        warm_up(trees, cores, scratch)
         for index in range(args.rounds):
             outputs = {name: scratch / f"{name}-{index}.json" for name in trees}
             argvs = {name: [sys.executable, str(Path("benchmarks") / here.name), "--repeat", str(args.repeat),

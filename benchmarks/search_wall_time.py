@@ -3,7 +3,8 @@
 The speed issue's wall-time targets (``max-push --push-direction 0`` and the CI push gate halved) compare two
 trees on a shared, noisy machine, so the two trees run paired (``benchmark_revisions``): at the same time, each
 pinned to its own core with one worker process (``--processes 1``), the cores swapped in the next round. The
-baseline is exported with ``git archive`` into a temporary directory and run with this interpreter.
+baseline is exported with ``git archive`` into a temporary directory and run with this interpreter; both trees
+first load their compiled kernels, untimed (the exported one compiles them into its cache).
 
     python benchmarks/search_wall_time.py --baseline accf3ae --command max-push --rounds 2 --json out.json
     python benchmarks/search_wall_time.py --baseline accf3ae --command gate
@@ -23,7 +24,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from benchmark_revisions import check_revision, export, pinning_cores, round_cores, run_at_once  # noqa: E402
+from benchmark_revisions import check_revision, export, pinning_cores, round_cores, run_at_once, warm_up  # noqa: E402
 COMMANDS = {
     "max-push": ["max-push", "--push-direction", "0", "--processes", "1", "--no-output"],
     "gate": ["gate", "--processes", "1", "--no-output"],
@@ -68,6 +69,7 @@ def main(argv: list[str] | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="search-wall-time-") as scratch_name:
         scratch = Path(scratch_name)
         trees = {"baseline": export(args.baseline, scratch), "this": ROOT}
+        warm_up(trees, pair, scratch)
         rounds = []
         for index in range(args.rounds):
             cores = round_cores(index, pair)

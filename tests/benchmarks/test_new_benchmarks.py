@@ -345,7 +345,7 @@ def test_loop_timing_pairs_the_trees_swaps_their_cores_and_means_the_ratios(tmp_
     out = bench.main(["--baseline", "HEAD", "--rounds", "2", "--repeat", "1", "--json", str(tmp_path / "pair.json")])
     assert json.loads((tmp_path / "pair.json").read_text()) == json.loads(json.dumps(out))
     warm_up, *rounds = calls
-    assert all(argv[-2:] == ["-c", bench.WARM_UP] for argv, _ in warm_up.values())
+    assert all(argv[-2:] == ["-c", benchmark_revisions.WARM_UP] for argv, _ in warm_up.values())
     assert [{name: core for name, (_, core) in call.items()} for call in rounds] == [
         {"baseline": 0, "this": 1}, {"baseline": 1, "this": 0}]
     assert all(argv[1:5] == ["benchmarks/loop_timing.py", "--repeat", "1", "--json"]
