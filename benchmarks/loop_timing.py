@@ -14,8 +14,8 @@ trees run this script at the same time, each pinned to its own core, the cores s
 (``--rounds``); each round gives the ratio of every figure, this tree over the baseline, and their geometric mean
 over the rounds is reported: a core that runs slower than the other for a while (a shared machine's cores do,
 by up to 1.6x) weighs on both trees in turn, and over an even number of rounds a steady difference between the
-cores cancels. The baseline runs this script (copied into
-its exported tree), so both are measured the same way; each tree first loads its compiled kernels, untimed:
+cores cancels. The baseline runs this script (copied into its exported tree), so both are measured the same
+way; each tree first loads its compiled kernels, untimed:
 
     python benchmarks/loop_timing.py --baseline 9f37b41 --rounds 4 --json out.json
 
@@ -74,6 +74,8 @@ def one_run() -> dict:
 PAIRED_FIGURES = ("real_time_factor", "tick_us", "controller_us", "reference_us", "outside_controller_us",
                   "nmpc_update_ms")
 """The figures whose ratio (this tree over the baseline) a paired round reports."""
+
+
 def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
     """This tree against ``args.baseline``, ``args.rounds`` paired rounds of ``args.repeat`` runs per tree (the
     script runs alone in each tree: the pairing's helpers are imported here, a baseline's copy may not have them)."""
