@@ -21,7 +21,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from planner import NmpcConfig  # noqa: E402
-from planner.flywheel_bound import Flywheel1D, flywheel_push_bound  # noqa: E402
+from planner.flywheel_bound import Flywheel1D, flywheel_push_bound, lean_flywheel  # noqa: E402
 from scenarios.flywheel import upper_body_flywheel  # noqa: E402
 from scenarios.nmpc_reference import NmpcLoopConfig  # noqa: E402
 from scenarios.registry import DEFAULT_PUSH  # noqa: E402
@@ -29,21 +29,21 @@ from scenarios.run import robot_facts  # noqa: E402
 
 
 def flywheels() -> dict[str, Flywheel1D]:
-    """The lean bounds of the closed loop's and the paper's flywheels, by name."""
-    derived, paper = upper_body_flywheel(), NmpcConfig()
+    """The lean bounds of the closed loop's and the paper's flywheels, by name: the closed loop's (the model's pitch
+    and roll) leaning the way of a push (:func:`~planner.flywheel_bound.lean_flywheel`), the paper's roll to each
+    of its two bounds apart (they differ)."""
+    paper = NmpcConfig()
+    derived = upper_body_flywheel().applied_to(paper, roll=True)
     limits = paper.limits
     return {
-        "pitch forward (derived; forward push)": Flywheel1D(derived.inertia_y, derived.pitch_range[1],
-                                                            derived.pitch_torque),
-        "pitch backward (derived; backward push)": Flywheel1D(derived.inertia_y, -derived.pitch_range[0],
-                                                              derived.pitch_torque),
-        "roll (derived, either side)": Flywheel1D(derived.inertia_x, max(-derived.roll_range[0], derived.roll_range[1]),
-                                                  derived.roll_torque),
+        "pitch forward (derived; forward push)": lean_flywheel(derived, 0.0),
+        "pitch backward (derived; backward push)": lean_flywheel(derived, 180.0),
+        "roll (derived, either side)": lean_flywheel(derived, 90.0),
         "roll to the lower bound (paper's, closed loop)": Flywheel1D(paper.inertia_x, -limits.roll_range[0],
                                                                      -limits.roll_torque_range[0]),
         "roll to the upper bound (paper's, closed loop)": Flywheel1D(paper.inertia_x, limits.roll_range[1],
                                                                      limits.roll_torque_range[1]),
-        "pitch (paper's, +-10 deg)": Flywheel1D(paper.inertia_y, limits.pitch_range[1], limits.pitch_torque_range[1]),
+        "pitch (paper's, +-10 deg)": lean_flywheel(paper, 0.0),
     }
 
 

@@ -36,9 +36,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from planner import Strategies  # noqa: E402
 from planner.flywheel_bound import flywheel_push_bound, lean_flywheel  # noqa: E402
 from scenarios.config import ClosedLoopConfig  # noqa: E402
+from scenarios.errors import ConfigError  # noqa: E402
 from scenarios.max_push import MaxPushQuery, MaxPushResult, SearchRange, push_trial, sweep_max_push  # noqa: E402
 from scenarios.registry import DEFAULT_PUSH  # noqa: E402
 from scenarios.run import robot_facts  # noqa: E402
+from sim.scene import RobotFacts  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -73,14 +75,14 @@ TARGETS = (
 """The issue's targets, in its order."""
 
 
-def flywheel_ceiling(target: Target) -> dict | None:
+def flywheel_ceiling(target: Target, facts: RobotFacts) -> dict | None:
     """The most push [N] the closed loop's flywheel for ``target.with_hip`` can add in the target's direction, at
-    the push's start and one NMPC update later; None for a target that asks for no gain (with stepping the
-    question is whether the hip costs, not how much it can buy)."""
+    the push's start and one NMPC update later, for the robot of ``facts``; None for a target that asks for no
+    gain (with stepping the question is whether the hip costs, not how much it can buy)."""
     if target.min_gain_N <= 0.0:
         return None
     config = ClosedLoopConfig().for_strategies(target.with_hip)
-    nmpc, facts = config.nmpc, robot_facts()
+    nmpc = config.nmpc
     flywheel = lean_flywheel(nmpc, target.direction_deg)
     at_push, one_update_later = (
         flywheel_push_bound(flywheel, facts.mass_kg, nmpc.com_height, facts.gravity, DEFAULT_PUSH.duration_s,
@@ -119,12 +121,18 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--processes", type=int, default=2, help="worker processes (default 2, the cores)")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
-    search = SearchRange(resolution_N=args.resolution)
+    if args.processes < 1:
+        parser.error(f"--processes must be >= 1, got {args.processes}")
+    try:
+        search = SearchRange(resolution_N=args.resolution)
+    except ConfigError as error:
+        parser.error(str(error))
+    facts = robot_facts()
     queries = [MaxPushQuery(direction_deg=target.direction_deg, strategies=strategies)
                for target in TARGETS for strategies in (target.baseline, target.with_hip)]
     results = sweep_max_push(queries, push_trial, processes=args.processes, max_force=search.max_force_N,
                              resolution=search.resolution_N)
-    rows = [with_ceiling(target_row(target, results[2 * k], results[2 * k + 1]), flywheel_ceiling(target))
+    rows = [with_ceiling(target_row(target, results[2 * k], results[2 * k + 1]), flywheel_ceiling(target, facts))
             for k, target in enumerate(TARGETS)]
     print(f"max-push searches to {search.resolution_N:g} N, {args.processes} process(es)")
     for row in rows:

@@ -87,7 +87,7 @@ def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
         scratch = Path(scratch_name)
         trees = {"baseline": export(args.baseline, scratch), "this": here.parent.parent}
         shutil.copyfile(here, trees["baseline"] / "benchmarks" / here.name)
-        warm_up(trees, cores, scratch)
+        warm_up_codes = warm_up(trees, cores, scratch)
         for index in range(args.rounds):
             outputs = {name: scratch / f"{name}-{index}.json" for name in trees}
             argvs = {name: [sys.executable, str(Path("benchmarks") / here.name), "--repeat", str(args.repeat),
@@ -106,7 +106,8 @@ def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
     if mean_ratios is not None:
         print(f"this tree over {args.baseline}, geometric mean of {len(complete)} round(s): "
               + ", ".join(f"{key} {value:.3f}x" for key, value in mean_ratios.items()))
-    return {"baseline": args.baseline, "repeat": args.repeat, "rounds": rounds, "mean_ratios": mean_ratios}
+    return {"baseline": args.baseline, "repeat": args.repeat, "warm_up_exit_codes": warm_up_codes, "rounds": rounds,
+            "mean_ratios": mean_ratios}
 
 
 def _print_round(index: int, outcome: dict) -> None:

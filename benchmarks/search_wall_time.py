@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="search-wall-time-") as scratch_name:
         scratch = Path(scratch_name)
         trees = {"baseline": export(args.baseline, scratch), "this": ROOT}
-        warm_up(trees, pair, scratch)
+        warm_up_codes = warm_up(trees, pair, scratch)
         rounds = []
         for index in range(args.rounds):
             cores = round_cores(index, pair)
@@ -83,7 +83,8 @@ def main(argv: list[str] | None = None) -> dict:
     ratio = statistics.median(r["ratio"] for r in rounds)
     print(f"{args.command}: this tree takes {ratio:.2f}x the wall time of {args.baseline} (median of {args.rounds}; "
           f"target <= {TARGET_RATIO:g})")
-    out = {"command": args.command, "baseline": args.baseline, "rounds": rounds, "median_ratio": ratio,
+    out = {"command": args.command, "baseline": args.baseline, "warm_up_exit_codes": warm_up_codes, "rounds": rounds,
+           "median_ratio": ratio,
            "target_ratio": TARGET_RATIO}
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))

@@ -284,6 +284,7 @@ def test_hip_targets_brackets_each_gain_and_says_whether_the_target_is_certain(t
     out = bench.main(["--resolution", "1", "--processes", "1", "--json", str(tmp_path / "hip.json")])
     assert json.loads((tmp_path / "hip.json").read_text()) == json.loads(json.dumps(out))
     assert seen["resolution"] == 1.0 and seen["processes"] == 1
+    assert (out["resolution_N"], out["processes"]) == (1.0, 1)  # read back from the JSON, as written
     forward, stepping, inward, outward = out["targets"]
     assert forward["gain_N"] == pytest.approx(20.7) and forward["met"] and not forward["certain"]
     assert forward["gain_range_N"] == pytest.approx([19.9, 21.5])
@@ -303,6 +304,19 @@ def test_hip_targets_brackets_each_gain_and_says_whether_the_target_is_certain(t
         assert row["above_ceiling"] == (row["min_gain_N"] > row["ceiling_N"]["at_push_N"])
     assert stepping["ceiling_N"] is None and stepping["above_ceiling"] is None
     assert forward["above_ceiling"] and not inward["above_ceiling"]  # +20 N over 19.8 N; +10 N under 17.3 N
+
+
+@pytest.mark.parametrize(("args", "message"), [(("--resolution", "0"), "--resolution must be in (0, --max-force 400) N"),
+                                              (("--resolution", "500"), "--resolution must be in (0, --max-force 400) N"),
+                                              (("--processes", "0"), "--processes must be >= 1, got 0")])
+def test_hip_targets_refuses_a_bad_option_in_one_line_before_any_search(monkeypatch, capsys, args, message) -> None:
+    bench = _load("hip_targets")
+    monkeypatch.setattr(bench, "sweep_max_push", lambda *a, **k: pytest.fail("a search ran"))
+    with pytest.raises(SystemExit) as exit_info:
+        bench.main(list(args))
+    assert exit_info.value.code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert message in error and "Traceback" not in error
 
 
 def test_hip_targets_leaves_the_gain_range_open_where_a_search_recovered_its_ranges_end() -> None:
@@ -344,6 +358,7 @@ def test_loop_timing_pairs_the_trees_swaps_their_cores_and_means_the_ratios(tmp_
     monkeypatch.setattr(benchmark_revisions, "pinning_cores", lambda parser: (0, 1))
     out = bench.main(["--baseline", "HEAD", "--rounds", "2", "--repeat", "1", "--json", str(tmp_path / "pair.json")])
     assert json.loads((tmp_path / "pair.json").read_text()) == json.loads(json.dumps(out))
+    assert out["warm_up_exit_codes"] == {"baseline": 0, "this": 0}
     warm_up, *rounds = calls
     assert all(argv[-2:] == ["-c", benchmark_revisions.WARM_UP] for argv, _ in warm_up.values())
     assert [{name: core for name, (_, core) in call.items()} for call in rounds] == [
