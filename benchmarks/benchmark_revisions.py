@@ -3,7 +3,8 @@ anything runs, then exported with ``git archive`` into a scratch directory; and 
 
 On a shared, noisy machine two runs back to back can differ by 2x. So a paired benchmark runs the two trees *at
 the same time*, each pinned to its own core, and swaps the cores in the next round (:func:`round_cores`): both
-see the same load, and the ratio of a round holds where absolute times do not (:func:`run_at_once`).
+see the same load, and the ratio of a round holds where absolute times do not (:func:`run_at_once`). The
+same pairing compares two Python interpreters on one tree (:func:`check_interpreter`).
 """
 
 from __future__ import annotations
@@ -39,6 +40,31 @@ def export(revision: str, into: Path) -> Path:
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision], check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
     return tree
+
+
+INTERPRETER_CHECK = "import mujoco, numpy, pinocchio, daqp, numba"
+"""What another interpreter must import to run this tree's benchmarks (a few of the project's dependencies)."""
+
+
+def check_interpreter(path: str) -> str:
+    """The absolute path of the Python interpreter ``path``, checked to import the project's dependencies.
+
+    Raises:
+        SystemExit: a one-line error naming ``--baseline-python`` when it does not exist, does not run, or lacks
+            the dependencies.
+    """
+    executable = shutil.which(path)
+    if executable is None:
+        raise SystemExit(f"--baseline-python {path!r} is not an executable")
+    executable = str(Path(executable).absolute())
+    try:
+        found = subprocess.run([executable, "-c", INTERPRETER_CHECK], capture_output=True, text=True, timeout=120)
+    except (OSError, subprocess.TimeoutExpired) as error:
+        raise SystemExit(f"--baseline-python {path!r} does not run: {error}") from None
+    if found.returncode != 0:
+        raise SystemExit(f"--baseline-python {path!r} cannot import the project's dependencies (install them with "
+                         f"'{path} -m pip install -e .')")
+    return executable
 
 
 POLL_INTERVAL_S = 0.05
@@ -95,8 +121,11 @@ first time: an exported tree has none), so that no round times a compilation (a 
 nothing)."""
 
 
-def warm_up(trees: dict[str, Path], cores: tuple[int, int], logs: Path) -> dict[str, int]:
-    """Run :data:`WARM_UP` in every tree at once (untimed); the exit codes (a log per tree in ``logs``)."""
-    _, codes = run_at_once({name: [sys.executable, "-c", WARM_UP] for name in trees}, trees, round_cores(0, cores),
-                           {name: logs / f"{name}-warm-up.log" for name in trees})
+def warm_up(trees: dict[str, Path], cores: tuple[int, int], logs: Path,
+            executables: dict[str, str] | None = None) -> dict[str, int]:
+    """Run :data:`WARM_UP` in every tree at once (untimed), each with its interpreter (``executables``, default
+    this one); the exit codes (a log per tree in ``logs``)."""
+    executables = executables or {}
+    _, codes = run_at_once({name: [executables.get(name, sys.executable), "-c", WARM_UP] for name in trees}, trees,
+                           round_cores(0, cores), {name: logs / f"{name}-warm-up.log" for name in trees})
     return codes

@@ -19,6 +19,12 @@ way; each tree first loads its compiled kernels, untimed:
 
     python benchmarks/loop_timing.py --baseline 9f37b41 --rounds 4 --json out.json
 
+With ``--baseline-python PATH`` the pairing compares two interpreters instead: this tree runs under PATH (which
+must have the project's dependencies installed) as the baseline, and under this interpreter. Every JSON gives the
+interpreter it ran under (``python``: version, path, whether it runs from a shared libpython):
+
+    python benchmarks/loop_timing.py --baseline-python ../other-venv/bin/python --rounds 6
+
 Targets (the speed issue): real-time factor >= 3 on one core; outside the controller <= 80 us per tick;
 model update + build + solve <= 110 us.
 """
@@ -27,9 +33,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import platform
 import shutil
 import statistics
 import sys
+import sysconfig
 import tempfile
 import time
 from pathlib import Path
@@ -71,43 +79,63 @@ def one_run() -> dict:
     }
 
 
+def interpreter() -> dict:
+    """The interpreter this process runs under: its version and path, whether it runs from a shared libpython (a
+    build configured with ``--enable-shared``; None where the process's memory map cannot be read) and its
+    configure arguments."""
+    maps = Path("/proc/self/maps")
+    shared = "libpython" in maps.read_text() if maps.exists() else None
+    return {"version": platform.python_version(), "executable": sys.executable, "libpython_shared": shared,
+            "configure_args": sysconfig.get_config_var("CONFIG_ARGS")}
+
+
 PAIRED_FIGURES = ("real_time_factor", "tick_us", "controller_us", "reference_us", "outside_controller_us",
                   "nmpc_update_ms")
 """The figures whose ratio (this tree over the baseline) a paired round reports."""
 
 
 def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
-    """This tree against ``args.baseline``, ``args.rounds`` paired rounds of ``args.repeat`` runs per tree (the
-    script runs alone in each tree: the pairing's helpers are imported here, a baseline's copy may not have them)."""
+    """This tree against ``args.baseline`` (a revision) or under ``args.baseline_python`` (an interpreter),
+    ``args.rounds`` paired rounds of ``args.repeat`` runs per side (the script runs alone in each tree: the
+    pairing's helpers are imported here, a baseline's copy may not have them)."""
     from benchmark_revisions import export, round_cores, run_at_once, warm_up
 
     here = Path(__file__).resolve()
+    executables = {"baseline": args.baseline_python or sys.executable, "this": sys.executable}
+    baseline = args.baseline if args.baseline is not None else args.baseline_python
     rounds = []
     with tempfile.TemporaryDirectory(prefix="loop-timing-") as scratch_name:
         scratch = Path(scratch_name)
-        trees = {"baseline": export(args.baseline, scratch), "this": here.parent.parent}
-        shutil.copyfile(here, trees["baseline"] / "benchmarks" / here.name)
-        warm_up_codes = warm_up(trees, cores, scratch)
+        if args.baseline is not None:
+            trees = {"baseline": export(args.baseline, scratch), "this": here.parent.parent}
+            shutil.copyfile(here, trees["baseline"] / "benchmarks" / here.name)
+        else:
+            trees = {"baseline": here.parent.parent, "this": here.parent.parent}
+        warm_up_codes = warm_up(trees, cores, scratch, executables)
         for index in range(args.rounds):
             outputs = {name: scratch / f"{name}-{index}.json" for name in trees}
-            argvs = {name: [sys.executable, str(Path("benchmarks") / here.name), "--repeat", str(args.repeat),
+            argvs = {name: [executables[name], str(Path("benchmarks") / here.name), "--repeat", str(args.repeat),
                             "--json", str(outputs[name])] for name in trees}
             core_of = round_cores(index, cores)
             _, codes = run_at_once(argvs, trees, core_of, {name: scratch / f"{name}-{index}.log" for name in trees})
-            medians = {name: json.loads(outputs[name].read_text())["median"] if outputs[name].exists() else None
+            figures = {name: json.loads(outputs[name].read_text()) if outputs[name].exists() else None
                        for name in trees}
+            medians = {name: None if figures[name] is None else figures[name]["median"] for name in trees}
+            interpreters = {name: None if figures[name] is None else figures[name].get("python") for name in trees}
             ratios = None if None in medians.values() else {
                 key: medians["this"][key] / medians["baseline"][key] for key in PAIRED_FIGURES}
-            rounds.append({"cores": core_of, "exit_codes": codes, "medians": medians, "ratios": ratios})
+            rounds.append({"cores": core_of, "exit_codes": codes, "medians": medians, "ratios": ratios,
+                           "python": interpreters})
             _print_round(index, rounds[-1])
     complete = [r["ratios"] for r in rounds if r["ratios"] is not None]
     mean_ratios = {key: statistics.geometric_mean(r[key] for r in complete) for key in PAIRED_FIGURES} \
         if complete else None
     if mean_ratios is not None:
-        print(f"this tree over {args.baseline}, geometric mean of {len(complete)} round(s): "
+        print(f"this {'tree' if args.baseline is not None else 'interpreter'} over {baseline}, geometric mean of "
+              f"{len(complete)} round(s): "
               + ", ".join(f"{key} {value:.3f}x" for key, value in mean_ratios.items()))
-    return {"baseline": args.baseline, "repeat": args.repeat, "warm_up_exit_codes": warm_up_codes, "rounds": rounds,
-            "mean_ratios": mean_ratios}
+    return {"baseline": args.baseline, "baseline_python": args.baseline_python, "repeat": args.repeat,
+            "warm_up_exit_codes": warm_up_codes, "rounds": rounds, "mean_ratios": mean_ratios}
 
 
 def _print_round(index: int, outcome: dict) -> None:
@@ -119,7 +147,7 @@ def _print_round(index: int, outcome: dict) -> None:
         return
     base, this = medians["baseline"], medians["this"]
     print(f"round {index + 1}: baseline (core {cores['baseline']}) real-time factor {base['real_time_factor']:.2f}, "
-          f"tick {base['tick_us']:.0f} us; this tree (core {cores['this']}) {this['real_time_factor']:.2f}, "
+          f"tick {base['tick_us']:.0f} us; this (core {cores['this']}) {this['real_time_factor']:.2f}, "
           f"{this['tick_us']:.0f} us; ratios real-time factor {ratios['real_time_factor']:.3f}x, "
           f"tick {ratios['tick_us']:.3f}x")
 
@@ -129,17 +157,25 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--repeat", type=int, default=3, help="runs; the median of each figure is reported")
     parser.add_argument("--baseline", help="git revision to compare against, paired (both trees at once, one core "
                         "each, swapped every round)")
-    parser.add_argument("--rounds", type=int, default=2, help="paired rounds with --baseline (default 2)")
+    parser.add_argument("--baseline-python", help="another Python interpreter (with the project's dependencies) to "
+                        "run this tree under, paired the same way")
+    parser.add_argument("--rounds", type=int, default=2, help="paired rounds with --baseline or --baseline-python "
+                        "(default 2)")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
     if args.repeat < 1:
         parser.error(f"--repeat must be >= 1, got {args.repeat}")
     if args.rounds < 1:
         parser.error(f"--rounds must be >= 1, got {args.rounds}")
-    if args.baseline is not None:
-        from benchmark_revisions import check_revision, pinning_cores
+    if args.baseline is not None and args.baseline_python is not None:
+        parser.error("--baseline and --baseline-python compare against different things: give one")
+    if args.baseline is not None or args.baseline_python is not None:
+        from benchmark_revisions import check_interpreter, check_revision, pinning_cores
 
-        check_revision(args.baseline)
+        if args.baseline is not None:
+            check_revision(args.baseline)
+        else:
+            args.baseline_python = check_interpreter(args.baseline_python)
         out = paired(args, pinning_cores(parser))
         if args.json:
             args.json.write_text(json.dumps(out, indent=2))
@@ -154,7 +190,7 @@ def main(argv: list[str] | None = None) -> dict:
           f"{median['qp_build_us']:.0f}, QP solve {median['qp_solve_us']:.0f} (together {median['controller_us']:.0f}, "
           f"target <= {TARGET_CONTROLLER_US:g}), reference {median['reference_us']:.0f}, outside the controller "
           f"{median['outside_controller_us']:.0f} (target <= {TARGET_OUTSIDE_CONTROLLER_US:g}) us (medians)")
-    out = {"runs": runs, "median": median,
+    out = {"runs": runs, "median": median, "python": interpreter(),
            "targets": {"real_time_factor": TARGET_REAL_TIME_FACTOR,
                        "outside_controller_us": TARGET_OUTSIDE_CONTROLLER_US, "controller_us": TARGET_CONTROLLER_US}}
     if args.json:

@@ -372,3 +372,61 @@ def test_loop_timing_pairs_the_trees_swaps_their_cores_and_means_the_ratios(tmp_
         bench.main(["--baseline", "no-such-revision"])
     with pytest.raises(SystemExit):
         bench.main(["--rounds", "0"])
+
+
+def test_loop_timing_pairs_two_interpreters_on_this_tree(tmp_path, monkeypatch) -> None:
+    """With --baseline-python the baseline is this tree run by the other interpreter: both sides load their
+    kernels and run the script with their own interpreter in this tree, on swapped cores; a missing interpreter,
+    one without the project's dependencies, or both baselines at once are refused in one line."""
+    bench = _load("loop_timing")
+    import benchmark_revisions
+
+    other = shutil.which("python3") or sys.executable
+    root = BENCHMARKS.parent
+    calls = []
+
+    def run_at_once(argvs, trees, cores, logs):
+        calls.append({name: (argv, cores[name]) for name, argv in argvs.items()})
+        assert trees == {"baseline": root, "this": root}
+        for name, argv in argvs.items():
+            if "--json" in argv:
+                tick = 600.0 if name == "baseline" else 480.0
+                median = {key: tick * 1e-3 for key in bench.PAIRED_FIGURES}
+                median.update(tick_us=tick, real_time_factor=1e3 / tick)
+                python = {"executable": argv[0]}
+                Path(argv[argv.index("--json") + 1]).write_text(json.dumps({"median": median, "python": python}))
+        return {name: 1.0 for name in argvs}, {name: 0 for name in argvs}
+
+    monkeypatch.setattr(benchmark_revisions, "run_at_once", run_at_once)
+    monkeypatch.setattr(benchmark_revisions, "pinning_cores", lambda parser: (0, 1))
+    monkeypatch.setattr(benchmark_revisions, "check_interpreter", lambda path: "/abs/other-python")
+    out = bench.main(["--baseline-python", other, "--rounds", "2", "--repeat", "1"])
+    warm_up, *rounds = calls
+    assert {name: argv[0] for name, (argv, _) in warm_up.items()} == {"baseline": "/abs/other-python",
+                                                                      "this": sys.executable}
+    assert all(call["baseline"][0][0] == "/abs/other-python" and call["this"][0][0] == sys.executable
+               for call in rounds)
+    assert [{name: core for name, (_, core) in call.items()} for call in rounds] == [
+        {"baseline": 0, "this": 1}, {"baseline": 1, "this": 0}]
+    assert out["baseline"] is None and out["baseline_python"] == "/abs/other-python"
+    assert out["rounds"][0]["python"] == {"baseline": {"executable": "/abs/other-python"},
+                                          "this": {"executable": sys.executable}}
+    assert out["mean_ratios"]["tick_us"] == pytest.approx(0.8)
+    with pytest.raises(SystemExit):
+        bench.main(["--baseline", "HEAD", "--baseline-python", other])
+
+
+def test_check_interpreter_refuses_what_cannot_run_the_benchmarks(tmp_path) -> None:
+    """An interpreter is taken when it imports the project's dependencies; a missing path, or one that cannot import
+    them, is refused with a one-line error that names --baseline-python."""
+    import benchmark_revisions
+
+    assert benchmark_revisions.check_interpreter(sys.executable) == str(Path(shutil.which(sys.executable)).absolute())
+    with pytest.raises(SystemExit, match=r"^--baseline-python '/no/such/python' is not an executable$"):
+        benchmark_revisions.check_interpreter("/no/such/python")
+    fake = tmp_path / "python"
+    fake.write_text("#!/bin/sh\nexit 1\n")
+    fake.chmod(0o755)
+    with pytest.raises(SystemExit, match="cannot import the project's dependencies") as refused:
+        benchmark_revisions.check_interpreter(str(fake))
+    assert "\n" not in str(refused.value)
