@@ -67,6 +67,18 @@ def check_interpreter(path: str) -> str:
     return executable
 
 
+def paired_sides(revision: str | None, python: str | None, scratch: Path) -> tuple[dict[str, Path], dict[str, str]]:
+    """The trees and interpreters of the two sides (``baseline``, ``this``) of a paired comparison: ``revision``
+    exported under ``scratch`` against this tree, both run by this interpreter; or, with ``revision`` None, this
+    tree twice, the baseline run by the interpreter ``python`` (checked by :func:`check_interpreter`)."""
+    if revision is not None:
+        return {"baseline": export(revision, scratch), "this": ROOT}, {"baseline": sys.executable,
+                                                                      "this": sys.executable}
+    if python is None:
+        raise ValueError("a paired comparison needs a revision or an interpreter")
+    return {"baseline": ROOT, "this": ROOT}, {"baseline": python, "this": sys.executable}
+
+
 POLL_INTERVAL_S = 0.05
 """How often the paired runs are looked at [s] (the resolution of their wall times)."""
 

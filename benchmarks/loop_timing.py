@@ -98,19 +98,16 @@ def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
     """This tree against ``args.baseline`` (a revision) or under ``args.baseline_python`` (an interpreter),
     ``args.rounds`` paired rounds of ``args.repeat`` runs per side (the script runs alone in each tree: the
     pairing's helpers are imported here, a baseline's copy may not have them)."""
-    from benchmark_revisions import export, round_cores, run_at_once, warm_up
+    from benchmark_revisions import paired_sides, round_cores, run_at_once, warm_up
 
     here = Path(__file__).resolve()
-    executables = {"baseline": args.baseline_python or sys.executable, "this": sys.executable}
     baseline = args.baseline if args.baseline is not None else args.baseline_python
     rounds = []
     with tempfile.TemporaryDirectory(prefix="loop-timing-") as scratch_name:
         scratch = Path(scratch_name)
+        trees, executables = paired_sides(args.baseline, args.baseline_python, scratch)
         if args.baseline is not None:
-            trees = {"baseline": export(args.baseline, scratch), "this": here.parent.parent}
             shutil.copyfile(here, trees["baseline"] / "benchmarks" / here.name)
-        else:
-            trees = {"baseline": here.parent.parent, "this": here.parent.parent}
         warm_up_codes = warm_up(trees, cores, scratch, executables)
         for index in range(args.rounds):
             outputs = {name: scratch / f"{name}-{index}.json" for name in trees}

@@ -1,4 +1,5 @@
-"""Wall time of a max-push search or of the push gate, this tree against a baseline revision, paired.
+"""Wall time of a max-push search or of the push gate, this tree against a baseline revision (or under another
+interpreter), paired.
 
 The speed issue's wall-time targets (``max-push --push-direction 0`` and the CI push gate halved) compare two
 trees on a shared, noisy machine, so the two trees run paired (``benchmark_revisions``): at the same time, each
@@ -8,6 +9,11 @@ first load their compiled kernels, untimed (the exported one compiles them into 
 
     python benchmarks/search_wall_time.py --baseline accf3ae --command max-push --rounds 2 --json out.json
     python benchmarks/search_wall_time.py --baseline accf3ae --command gate
+
+With ``--baseline-python PATH`` the baseline is this tree run by the interpreter PATH (with the project's
+dependencies installed) instead of a revision:
+
+    python benchmarks/search_wall_time.py --baseline-python ../other-venv/bin/python --command max-push
 
 Needs Linux, ``taskset`` and two cores. Prints each round's wall times and ratio, and the figures each tree
 measured (the max push, or the gate's checks), which must agree to a bisection step.
@@ -24,12 +30,23 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from benchmark_revisions import check_revision, export, pinning_cores, round_cores, run_at_once, warm_up  # noqa: E402
+from benchmark_revisions import (  # noqa: E402
+    check_interpreter,
+    check_revision,
+    paired_sides,
+    pinning_cores,
+    round_cores,
+    run_at_once,
+    warm_up,
+)
+
 COMMANDS = {
     "max-push": ["max-push", "--push-direction", "0", "--processes", "1", "--no-output"],
     "gate": ["gate", "--processes", "1", "--no-output"],
 }
 """The run_sim.py command lines timed (one worker process each)."""
+DEFAULT_BASELINE = "accf3ae"
+"""The revision compared against by default: the code the speed issue measured."""
 TARGET_RATIO = 0.5
 """Speed-issue target: this tree's wall time over the baseline's (halved)."""
 
@@ -45,10 +62,13 @@ def _figures(command: str, path: Path) -> object:
     return {check.get("name"): check.get("measured") for check in data.get("checks", [])}
 
 
-def run_pair(command: str, trees: dict[str, Path], cores: dict[str, int], scratch: Path, round_index: int) -> dict:
-    """Run ``command`` in every tree at once, tree ``name`` pinned to ``cores[name]``; wall times and figures."""
+def run_pair(command: str, trees: dict[str, Path], cores: dict[str, int], scratch: Path, round_index: int,
+             executables: dict[str, str] | None = None) -> dict:
+    """Run ``command`` in every tree at once, tree ``name`` pinned to ``cores[name]`` and run by
+    ``executables[name]`` (default this interpreter); wall times and figures."""
+    executables = executables or {}
     outputs = {name: scratch / f"{name}-{round_index}.json" for name in trees}
-    argvs = {name: [sys.executable, "run_sim.py", *COMMANDS[command], "--json", str(outputs[name])] for name in trees}
+    argvs = {name: [executables.get(name, sys.executable), "run_sim.py", *COMMANDS[command], "--json", str(outputs[name])] for name in trees}
     wall, codes = run_at_once(argvs, trees, cores, {name: scratch / f"{name}-{round_index}.log" for name in trees})
     return {"wall_s": wall, "cores": dict(cores), "exit_codes": codes,
             "figures": {name: _figures(command, outputs[name]) for name in trees}}
@@ -56,24 +76,33 @@ def run_pair(command: str, trees: dict[str, Path], cores: dict[str, int], scratc
 
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baseline", default="accf3ae", help="git revision to compare against (default accf3ae, "
-                        "the code the speed issue measured)")
+    parser.add_argument("--baseline", help=f"git revision to compare against (default {DEFAULT_BASELINE}, the code "
+                        "the speed issue measured)")
+    parser.add_argument("--baseline-python", help="another Python interpreter (with the project's dependencies) to "
+                        "run this tree under as the baseline, instead of a revision")
     parser.add_argument("--command", choices=sorted(COMMANDS), default="max-push", help="what is timed")
     parser.add_argument("--rounds", type=int, default=2, help="rounds, the cores swapped each round (default 2)")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
     if args.rounds < 1:
         parser.error(f"--rounds must be >= 1, got {args.rounds}")
-    check_revision(args.baseline)
+    if args.baseline is not None and args.baseline_python is not None:
+        parser.error("--baseline and --baseline-python compare against different things: give one")
+    if args.baseline_python is not None:
+        args.baseline_python = check_interpreter(args.baseline_python)
+    else:
+        args.baseline = args.baseline or DEFAULT_BASELINE
+        check_revision(args.baseline)
+    baseline = args.baseline if args.baseline is not None else args.baseline_python
     pair = pinning_cores(parser)
     with tempfile.TemporaryDirectory(prefix="search-wall-time-") as scratch_name:
         scratch = Path(scratch_name)
-        trees = {"baseline": export(args.baseline, scratch), "this": ROOT}
-        warm_up_codes = warm_up(trees, pair, scratch)
+        trees, executables = paired_sides(args.baseline, args.baseline_python, scratch)
+        warm_up_codes = warm_up(trees, pair, scratch, executables)
         rounds = []
         for index in range(args.rounds):
             cores = round_cores(index, pair)
-            outcome = run_pair(args.command, trees, cores, scratch, index)
+            outcome = run_pair(args.command, trees, cores, scratch, index, executables)
             outcome["ratio"] = outcome["wall_s"]["this"] / outcome["wall_s"]["baseline"]
             rounds.append(outcome)
             print(f"round {index + 1}: baseline {outcome['wall_s']['baseline']:.1f} s (core {cores['baseline']}), "
@@ -81,9 +110,10 @@ def main(argv: list[str] | None = None) -> dict:
                   f"figures {outcome['figures']['baseline']} -> {outcome['figures']['this']}"
                   + ("" if not any(outcome["exit_codes"].values()) else f"; exit codes {outcome['exit_codes']}"))
     ratio = statistics.median(r["ratio"] for r in rounds)
-    print(f"{args.command}: this tree takes {ratio:.2f}x the wall time of {args.baseline} (median of {args.rounds}; "
+    print(f"{args.command}: this tree takes {ratio:.2f}x the wall time of {baseline} (median of {args.rounds}; "
           f"target <= {TARGET_RATIO:g})")
-    out = {"command": args.command, "baseline": args.baseline, "warm_up_exit_codes": warm_up_codes, "rounds": rounds,
+    out = {"command": args.command, "baseline": args.baseline, "baseline_python": args.baseline_python,
+           "warm_up_exit_codes": warm_up_codes, "rounds": rounds,
            "median_ratio": ratio,
            "target_ratio": TARGET_RATIO}
     if args.json:

@@ -52,8 +52,12 @@ def test_g1_tick_runs_every_backend_and_support(tmp_path) -> None:
 
 def test_search_wall_time_exports_the_baseline_and_reads_each_commands_figures(tmp_path) -> None:
     bench = _load("search_wall_time")
-    tree = bench.export("HEAD", tmp_path)
+    import benchmark_revisions
+
+    trees, executables = benchmark_revisions.paired_sides("HEAD", None, tmp_path)
+    tree = trees["baseline"]
     assert (tree / "run_sim.py").is_file() and (tree / "scenarios" / "push_branches.py").is_file()
+    assert trees["this"] == BENCHMARKS.parent and executables == {"baseline": sys.executable, "this": sys.executable}
     max_push = tmp_path / "max_push.json"
     max_push.write_text(json.dumps({"results": [{"max_push_N": 256.2}, {"max_push_N": 87.5}]}))
     assert bench._figures("max-push", max_push) == [256.2, 87.5]
@@ -430,3 +434,32 @@ def test_check_interpreter_refuses_what_cannot_run_the_benchmarks(tmp_path) -> N
     with pytest.raises(SystemExit, match="cannot import the project's dependencies") as refused:
         benchmark_revisions.check_interpreter(str(fake))
     assert "\n" not in str(refused.value)
+
+
+def test_search_wall_time_pairs_two_interpreters_on_this_tree(tmp_path, monkeypatch) -> None:
+    """With --baseline-python the search runs in this tree under both interpreters, on swapped cores, and the
+    ratio is this interpreter's wall time over the other's; giving a revision too is refused."""
+    bench = _load("search_wall_time")
+    calls = []
+
+    def run_at_once(argvs, trees, cores, logs):
+        calls.append({name: (argv[0], trees[name], cores[name]) for name, argv in argvs.items()})
+        return {"baseline": 40.0, "this": 30.0}, {name: 0 for name in argvs}
+
+    monkeypatch.setattr(bench, "run_at_once", run_at_once)
+    monkeypatch.setattr(bench, "check_interpreter", lambda path: "/abs/other-python")
+    monkeypatch.setattr(bench, "pinning_cores", lambda parser: (0, 1))
+    import benchmark_revisions
+
+    monkeypatch.setattr(benchmark_revisions, "run_at_once", run_at_once)  # the warm-up's
+    out = bench.main(["--baseline-python", "other", "--rounds", "2"])
+    warm_up, *rounds = calls
+    root = BENCHMARKS.parent
+    assert all(call == {"baseline": ("/abs/other-python", root, core), "this": (sys.executable, root, 1 - core)}
+               for call, core in zip(rounds, (0, 1)))
+    assert {name: executable for name, (executable, _, _) in warm_up.items()} == {
+        "baseline": "/abs/other-python", "this": sys.executable}
+    assert out["baseline"] is None and out["baseline_python"] == "/abs/other-python"
+    assert out["median_ratio"] == pytest.approx(0.75)
+    with pytest.raises(SystemExit):
+        bench.main(["--baseline", "HEAD", "--baseline-python", "other"])
