@@ -94,6 +94,7 @@ def main(argv: list[str] | None = None) -> dict:
         args.baseline = args.baseline or DEFAULT_BASELINE
         check_revision(args.baseline)
     baseline = args.baseline if args.baseline is not None else args.baseline_python
+    this = "this tree" if args.baseline is not None else "this interpreter"
     pair = pinning_cores(parser)
     with tempfile.TemporaryDirectory(prefix="search-wall-time-") as scratch_name:
         scratch = Path(scratch_name)
@@ -106,11 +107,11 @@ def main(argv: list[str] | None = None) -> dict:
             outcome["ratio"] = outcome["wall_s"]["this"] / outcome["wall_s"]["baseline"]
             rounds.append(outcome)
             print(f"round {index + 1}: baseline {outcome['wall_s']['baseline']:.1f} s (core {cores['baseline']}), "
-                  f"this tree {outcome['wall_s']['this']:.1f} s (core {cores['this']}): {outcome['ratio']:.2f}x; "
+                  f"{this} {outcome['wall_s']['this']:.1f} s (core {cores['this']}): {outcome['ratio']:.2f}x; "
                   f"figures {outcome['figures']['baseline']} -> {outcome['figures']['this']}"
                   + ("" if not any(outcome["exit_codes"].values()) else f"; exit codes {outcome['exit_codes']}"))
     ratio = statistics.median(r["ratio"] for r in rounds)
-    print(f"{args.command}: this tree takes {ratio:.2f}x the wall time of {baseline} (median of {args.rounds}; "
+    print(f"{args.command}: {this} takes {ratio:.2f}x the wall time of {baseline} (median of {args.rounds}; "
           f"target <= {TARGET_RATIO:g})")
     out = {"command": args.command, "baseline": args.baseline, "baseline_python": args.baseline_python,
            "warm_up_exit_codes": warm_up_codes, "rounds": rounds,
