@@ -91,6 +91,9 @@ class NmpcWeights:
             Table II: d_z is held at the terrain height by an equality; its weight only keeps the Hessian
             positive definite (required by Goldfarb-Idnani).
         slack: CoP relaxation weight lambda_xi [cost / m^2] (one value for the four slacks).
+        consistency: plan-consistency weights kappa_x on each channel's accelerations' departure from the previous
+            plan's, shifted to this update (the warm start) [cost / (m/s^2)^2] or [cost / (rad/s^2)^2]. Not in
+            the paper's cost (4): zero, the default, leaves the term out.
     """
 
     alpha: tuple[float, float, float, float, float]
@@ -98,6 +101,7 @@ class NmpcWeights:
     gamma: tuple[float, float, float, float, float]
     delta: tuple[float, float, float]
     slack: float
+    consistency: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         for name, values, size in (
@@ -105,6 +109,7 @@ class NmpcWeights:
             ("beta", self.beta, 5),
             ("gamma", self.gamma, 5),
             ("delta", self.delta, 3),
+            ("consistency", self.consistency, 5),
         ):
             if len(values) != size:
                 raise ValueError(f"NmpcWeights.{name} needs {size} entries, got {len(values)}")

@@ -24,6 +24,7 @@ __all__ = [
     "AccelerationRegularisationCost",
     "FootstepTrackingCost",
     "SlackCost",
+    "PlanConsistencyCost",
     "default_cost_terms",
 ]
 
@@ -220,14 +221,45 @@ class SlackCost(_QuadraticOnlyCost):
         out[idx, idx] = self.weight
 
 
+class PlanConsistencyCost(CostTerm):
+    """sum_x kappa_x / 2 ||x_dd - x_dd,0||^2 over the channels, x_dd,0 the accelerations of the warm start X0 (the
+    previous plan shifted to this update; zero before the first): a plan that departs from the last one pays for
+    it, which damps the alternation of a channel's plan from one update to the next. Not in (4)."""
+
+    def __init__(self, layout: DecisionLayout, weights: NmpcWeights) -> None:
+        self.weights = np.asarray(weights.consistency, dtype=float)
+        self._diagonal = np.zeros(layout.size)
+        self._diagonal[layout.all_acc] = np.repeat(self.weights, layout.horizon_steps)
+        super().__init__(layout)
+
+    def _build_hessian(self, out: np.ndarray) -> None:
+        idx = np.arange(self.layout.size)
+        out[idx, idx] = self._diagonal
+
+    def gradient(self, data: UpdateData) -> np.ndarray:
+        return self.gradient_and_constant(data)[0]
+
+    def constant(self, data: UpdateData) -> float:
+        return self.gradient_and_constant(data)[1]
+
+    def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
+        if data.warm_iterate is None:
+            raise ValueError("PlanConsistencyCost needs the update's warm start (UpdateData.warm_iterate)")
+        weighted = self._diagonal * data.warm_iterate
+        return -weighted, float(0.5 * weighted @ data.warm_iterate)
+
+
 def default_cost_terms(
     layout: DecisionLayout, prediction: PredictionMatrices, weights: NmpcWeights
 ) -> list[CostTerm]:
-    """The five term families of (4)."""
-    return [
+    """The five term families of (4), and the plan-consistency term where its weights are not all zero."""
+    terms: list[CostTerm] = [
         PositionTrackingCost(layout, prediction, weights),
         VelocityRegularisationCost(layout, prediction, weights),
         AccelerationRegularisationCost(layout, weights),
         FootstepTrackingCost(layout, weights),
         SlackCost(layout, weights),
     ]
+    if any(weights.consistency):
+        terms.append(PlanConsistencyCost(layout, weights))
+    return terms

@@ -192,6 +192,7 @@ class Nmpc:
         gait = self.gait if gait is None else gait
         data = self.build_data(state, gait)
         x0 = self._warm.initial_iterate(state.time, data)
+        data.warm_iterate = x0
         self._assembler.assemble_constant_rows(data, x0)
         linear = [term.gradient_and_constant(data) for term in self.cost_terms]
         h_lin = sum(gradient for gradient, _ in linear)

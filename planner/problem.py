@@ -78,6 +78,8 @@ class UpdateData:
             references (8) and the warm start.
         cop_bounds: (4, Nh) per-sample CoP region (x upper, x lower, y upper, y lower) about each sample's support
             foot [m], or None for the constant region of the configuration (single support, the paper).
+        warm_iterate: X0, the previous solution shifted to this update (the SQP's first iterate; zero
+            accelerations before the first solution), set by the NMPC before the costs are evaluated; None until then.
     """
 
     origin: np.ndarray
@@ -92,3 +94,4 @@ class UpdateData:
     prediction: PredictionMatrices
     warm_steps: np.ndarray | None = None
     cop_bounds: np.ndarray | None = None
+    warm_iterate: np.ndarray | None = None

@@ -37,6 +37,10 @@ the next (docs/tuning.md)."""
 FLYWHEEL_POSITION_WEIGHT = 2e3
 """alpha of the body pitch in the closed loop's NMPC (Table II: 2e4) [cost / rad^2]: the upper body leans longer
 before it is brought back upright."""
+ROLL_PLAN_CONSISTENCY_WEIGHT = 300.0
+"""kappa of the body roll where the hip holds a push alone (``HipAlone.roll_plan_consistency``) [cost /
+(rad/s^2)^2]: the plan's roll accelerations pay for departing from the previous plan's, so the roll no longer
+alternates from one update to the next after an outward push (docs/tuning.md, "Seventh pass")."""
 FORWARD_PITCH_RATE_WITH_STEP = 1.0
 """Largest rate at which the NMPC may plan the upper body to lean forward where the hip and the step strategy are
 both on [rad/s] (``ClosedLoopConfig.forward_pitch_rate_with_step``): unbounded, the plan leans it at full speed and
@@ -88,15 +92,22 @@ class HipAlone:
         model_roll_flywheel: the NMPC's roll flywheel is the upper body's of the robot model
             (:func:`~scenarios.flywheel.upper_body_flywheel`: its inertia, angle and torque bounds) instead of the
             paper's (0.31 kg m^2, -5..10 deg).
+        roll_plan_consistency: the NMPC's plan-consistency weight on the roll's accelerations
+            (``NmpcWeights.consistency``) [cost / (rad/s^2)^2]; 0 leaves the term out.
     """
 
     body_angle_feedback: bool = True
     model_roll_flywheel: bool = True
+    roll_plan_consistency: float = ROLL_PLAN_CONSISTENCY_WEIGHT
 
     def __post_init__(self) -> None:
         for name in ("body_angle_feedback", "model_roll_flywheel"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"HipAlone.{name} must be a bool, got {getattr(self, name)!r}")
+        weight = self.roll_plan_consistency
+        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not (math.isfinite(weight)
+                                                                                    and weight >= 0.0):
+            raise ConfigError(f"HipAlone.roll_plan_consistency must be a finite number >= 0, got {weight!r}")
 
     def applied_to(self, config: "ClosedLoopConfig") -> "ClosedLoopConfig":
         """``config`` with these additions."""
@@ -104,6 +115,10 @@ class HipAlone:
             config = replace(config, bridge=replace(config.bridge, body_angle_feedback=True))
         if self.model_roll_flywheel:
             config = replace(config, nmpc=upper_body_flywheel().applied_to(config.nmpc, roll=True))
+        if self.roll_plan_consistency > 0.0:
+            weights = config.nmpc.weights
+            consistency = (*weights.consistency[:3], float(self.roll_plan_consistency), weights.consistency[4])
+            config = replace(config, nmpc=config.nmpc.with_(weights=replace(weights, consistency=consistency)))
         return config
 
 
@@ -145,7 +160,8 @@ class ClosedLoopConfig:
             it still cost the default strategies 9-12 N outward (docs/tuning.md). With the hip strategy off the
             task is never built.
         hip_alone: what the closed loop adds where the hip strategy holds a push without stepping (hip on, step
-            off): body-angle feedback to the NMPC and the model's roll flywheel (:class:`HipAlone`).
+            off): body-angle feedback to the NMPC, the model's roll flywheel and the roll's plan consistency
+            (:class:`HipAlone`).
         forward_pitch_rate_with_step: the NMPC's ``NmpcLimits.forward_pitch_rate_max`` where the hip and the step
             strategy are both on [rad/s] (inf: none): with stepping, a fast forward lean of the upper body costs
             more in the recovery steps than it buys before them.
@@ -242,7 +258,7 @@ scenario's takes these from that foot type's preset and keeps the scenario's oth
 
 CLOSED_LOOP_PRESETS: dict[str, ClosedLoopConfig] = {
     "finite-feet": ClosedLoopConfig(),
-    "point-feet": ClosedLoopConfig(nmpc=_point_feet_nmpc(), hip_alone=HipAlone(False, False)),
+    "point-feet": ClosedLoopConfig(nmpc=_point_feet_nmpc(), hip_alone=HipAlone(False, False, 0.0)),
     "stairs": _stairs(),
 }
 """Named closed-loop configurations: the production default, point feet, and the stairs' soft leg posture. Point

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from planner import GaitSchedule, Nmpc, NmpcConfig
 
@@ -61,3 +62,55 @@ def test_gradients_and_constants_give_eq4_itself() -> None:
             model += 0.5 * x @ term.hessian @ x + gradient @ x + constant
         direct = _cost_eq4(nmpc, data, x)
         assert abs(model - direct) <= 1e-14 * abs(direct)  # measured relative error 1.6e-16 (costs ~1e9)
+
+
+def _consistency_nmpc(weights: tuple[float, ...]) -> Nmpc:
+    from dataclasses import replace
+
+    cfg = NmpcConfig.finite_feet()
+    return Nmpc(cfg.with_(weights=replace(cfg.weights, consistency=weights)), GaitSchedule())
+
+
+def test_plan_consistency_is_the_accelerations_distance_to_the_warm_start() -> None:
+    """kappa / 2 ||x_dd - x_dd,0||^2 per channel, X0 the warm start: its model (H, g, constant) is that sum at any X,
+    it vanishes at X0, and it is built only where a weight is not zero (the paper's cost (4) has no such term)."""
+    from planner.costs import PlanConsistencyCost
+
+    assert not any(isinstance(t, PlanConsistencyCost) for t in Nmpc(NmpcConfig.finite_feet(), GaitSchedule()).cost_terms)
+    weights = (0.0, 0.0, 0.0, 300.0, 7.0)
+    nmpc = _consistency_nmpc(weights)
+    (term,) = [t for t in nmpc.cost_terms if isinstance(t, PlanConsistencyCost)]
+    cfg, lay = nmpc.config, nmpc.layout
+    data = nmpc.build_data(walking_state(cfg, GaitSchedule(), time=0.3))
+    rng = np.random.default_rng(5)
+    data.warm_iterate = x0 = rng.normal(0.0, 1.0, lay.size)
+    gradient, constant = term.gradient_and_constant(data)
+    for x in (rng.normal(0.0, 1.0, lay.size), x0):
+        direct = sum(0.5 * w * float(np.sum((x[lay.acc(c)] - x0[lay.acc(c)]) ** 2)) for c, w in enumerate(weights))
+        model = 0.5 * x @ term.hessian @ x + gradient @ x + constant
+        assert abs(model - direct) <= 1e-12 * max(1.0, direct)
+    np.testing.assert_allclose(term.hessian @ x0 + gradient, 0.0, atol=1e-12)  # its minimum is the warm start
+    outside = np.ones(lay.size, dtype=bool)
+    outside[lay.acc(3)] = outside[lay.acc(4)] = False
+    assert not np.any(term.hessian[outside]) and not np.any(gradient[outside])
+
+
+def test_plan_consistency_holds_the_plan_to_the_previous_one() -> None:
+    """The NMPC hands its warm start to the term: with a large weight on the roll, a second update's roll
+    accelerations stay at the first plan's shifted ones; the warm start is refused when missing."""
+    from planner.costs import PlanConsistencyCost
+
+    gait = GaitSchedule()
+    free, held = Nmpc(NmpcConfig.finite_feet(), gait), _consistency_nmpc((0.0, 0.0, 0.0, 1e9, 0.0))
+    state = walking_state(NmpcConfig.finite_feet(), gait, time=0.3, extra_velocity=(0.0, 0.3))
+    for nmpc in (free, held):
+        nmpc.update(state)
+    later = walking_state(NmpcConfig.finite_feet(), gait, time=0.4, extra_velocity=(0.0, -0.3))
+    roll = held.layout.acc(3)
+    x0 = held._warm.initial_iterate(later.time, held.build_data(later))
+    moved = {name: float(np.max(np.abs(nmpc.solve(later).x[roll] - x0[roll])))
+             for name, nmpc in (("free", free), ("held", held))}
+    assert moved["held"] < 1e-3 * moved["free"]
+    (term,) = [t for t in held.cost_terms if isinstance(t, PlanConsistencyCost)]
+    with pytest.raises(ValueError, match="warm start"):
+        term.gradient_and_constant(held.build_data(later))

@@ -9,11 +9,13 @@ angular-momentum task in the QP the measured centroidal angular momentum follows
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcLimits, NmpcState, Strategies
-from scenarios.config import ClosedLoopConfig
+from scenarios.config import ROLL_PLAN_CONSISTENCY_WEIGHT, ClosedLoopConfig
 from scenarios.flywheel import FlywheelDerivation, upper_body_flywheel
 
 PUSHED_VELOCITY = np.array([0.45, 0.0, 0.0])
@@ -66,8 +68,9 @@ def test_flywheel_is_the_upper_body_within_the_waist_limits(robot) -> None:
     ("ankle,hip,step", False), ("ankle,hip,step,height,timing", False), (None, False)])
 def test_where_the_hip_holds_alone_the_plan_starts_from_the_measured_upper_body_with_the_models_roll(
         strategies: str | None, hip_alone: bool) -> None:
-    """Hip on and step off: the bridge feeds the measured upper-body angles to the NMPC and the roll flywheel is the
-    model's; everywhere else (and with ``HipAlone`` switched off, and on point feet) neither."""
+    """Hip on and step off: the bridge feeds the measured upper-body angles to the NMPC, the roll flywheel is the
+    model's and the plan's roll pays for departing from the previous plan; everywhere else (and with ``HipAlone``
+    switched off, and on point feet) none of these."""
     from dataclasses import replace
 
     from scenarios.config import CLOSED_LOOP_PRESETS, HipAlone
@@ -75,7 +78,7 @@ def test_where_the_hip_holds_alone_the_plan_starts_from_the_measured_upper_body_
     flywheel = upper_body_flywheel()
     chosen = None if strategies is None else Strategies.from_names(strategies)
     for closed_loop, applies in ((ClosedLoopConfig(), hip_alone),
-                                 (replace(ClosedLoopConfig(), hip_alone=HipAlone(False, False)), False),
+                                 (replace(ClosedLoopConfig(), hip_alone=HipAlone(False, False, 0.0)), False),
                                  (CLOSED_LOOP_PRESETS["point-feet"], False)):
         config = closed_loop.for_strategies(chosen)
         assert config.bridge.body_angle_feedback is applies
@@ -83,9 +86,11 @@ def test_where_the_hip_holds_alone_the_plan_starts_from_the_measured_upper_body_
             assert config.nmpc.inertia_x == flywheel.inertia_x
             assert config.nmpc.limits.roll_range == flywheel.roll_range
             assert config.nmpc.limits.roll_torque_range == (-flywheel.roll_torque, flywheel.roll_torque)
+            assert config.nmpc.weights.consistency == (0.0, 0.0, 0.0, ROLL_PLAN_CONSISTENCY_WEIGHT, 0.0)
         else:
             assert config.nmpc.inertia_x == closed_loop.nmpc.inertia_x
             assert config.nmpc.limits.roll_range == closed_loop.nmpc.limits.roll_range
+            assert config.nmpc.weights.consistency == (0.0,) * 5
         # the pitch flywheel is the closed loop's either way
         assert config.nmpc.inertia_y == closed_loop.nmpc.inertia_y
     each = replace(ClosedLoopConfig(), hip_alone=HipAlone(model_roll_flywheel=False)).for_strategies(
@@ -94,6 +99,9 @@ def test_where_the_hip_holds_alone_the_plan_starts_from_the_measured_upper_body_
     each = replace(ClosedLoopConfig(), hip_alone=HipAlone(body_angle_feedback=False)).for_strategies(
         Strategies.from_names("ankle,hip"))
     assert not each.bridge.body_angle_feedback and each.nmpc.inertia_x == flywheel.inertia_x
+    each = replace(ClosedLoopConfig(), hip_alone=HipAlone(roll_plan_consistency=0.0)).for_strategies(
+        Strategies.from_names("ankle,hip"))
+    assert each.bridge.body_angle_feedback and each.nmpc.weights.consistency == (0.0,) * 5
 
 
 @pytest.mark.parametrize("scenario, feet, applies", [("push", "finite", True), ("push", "point", False),
@@ -121,6 +129,9 @@ def test_hip_alone_switches_that_are_not_bools_are_refused_by_name() -> None:
         HipAlone(model_roll_flywheel=1)
     with pytest.raises(ConfigError, match="ClosedLoopConfig.hip_alone"):
         ClosedLoopConfig(hip_alone=True)
+    for bad in (-1.0, math.nan, math.inf, True, "300"):
+        with pytest.raises(ConfigError, match="HipAlone.roll_plan_consistency"):
+            HipAlone(roll_plan_consistency=bad)
 
 
 @pytest.mark.parametrize("hip", [False, True])
