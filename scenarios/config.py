@@ -39,8 +39,8 @@ FLYWHEEL_POSITION_WEIGHT = 2e3
 before it is brought back upright."""
 ROLL_PLAN_CONSISTENCY_WEIGHT = 300.0
 """kappa of the body roll where the hip holds a push alone (``HipAlone.roll_plan_consistency``) [cost /
-(rad/s^2)^2]: the plan's roll accelerations pay for departing from the previous plan's, so the roll no longer
-alternates from one update to the next after an outward push (docs/tuning.md, "Seventh pass")."""
+(rad/s^2)^2]: the plan's roll accelerations pay for departing from the previous plan's, against the roll's
+alternation from one update to the next after an outward push (docs/tuning.md, "Seventh pass")."""
 FORWARD_PITCH_RATE_WITH_STEP = 1.0
 """Largest rate at which the NMPC may plan the upper body to lean forward where the hip and the step strategy are
 both on [rad/s] (``ClosedLoopConfig.forward_pitch_rate_with_step``): unbounded, the plan leans it at full speed and
