@@ -67,6 +67,25 @@ def check_interpreter(path: str) -> str:
     return executable
 
 
+def resolve_baseline(parser: argparse.ArgumentParser, revision: str | None, python: str | None,
+                     default_revision: str | None = None) -> tuple[str | None, str | None]:
+    """The baseline of a paired comparison, checked before anything runs: (``revision``, None), or (None, the
+    interpreter ``python`` as an absolute path); ``default_revision`` where neither is given.
+
+    Raises:
+        SystemExit: one line, when both are given (through ``parser.error``), or when the revision or the
+            interpreter is not usable (:func:`check_revision`, :func:`check_interpreter`).
+    """
+    if revision is not None and python is not None:
+        parser.error("--baseline and --baseline-python compare against different things: give one")
+    if python is not None:
+        return None, check_interpreter(python)
+    revision = revision if revision is not None else default_revision
+    if revision is not None:
+        check_revision(revision)
+    return revision, None
+
+
 def paired_sides(revision: str | None, python: str | None, scratch: Path) -> tuple[dict[str, Path], dict[str, str]]:
     """The trees and interpreters of the two sides (``baseline``, ``this``) of a paired comparison: ``revision``
     exported under ``scratch`` against this tree, both run by this interpreter; or, with ``revision`` None, this
@@ -133,11 +152,9 @@ first time: an exported tree has none), so that no round times a compilation (a 
 nothing)."""
 
 
-def warm_up(trees: dict[str, Path], cores: tuple[int, int], logs: Path,
-            executables: dict[str, str] | None = None) -> dict[str, int]:
-    """Run :data:`WARM_UP` in every tree at once (untimed), each with its interpreter (``executables``, default
-    this one); the exit codes (a log per tree in ``logs``)."""
-    executables = executables or {}
-    _, codes = run_at_once({name: [executables.get(name, sys.executable), "-c", WARM_UP] for name in trees}, trees,
+def warm_up(trees: dict[str, Path], cores: tuple[int, int], logs: Path, executables: dict[str, str]) -> dict[str, int]:
+    """Run :data:`WARM_UP` in every tree at once (untimed), each with its interpreter (``executables``, as
+    :func:`paired_sides` gives them); the exit codes (a log per tree in ``logs``)."""
+    _, codes = run_at_once({name: [executables[name], "-c", WARM_UP] for name in trees}, trees,
                            round_cores(0, cores), {name: logs / f"{name}-warm-up.log" for name in trees})
     return codes

@@ -164,15 +164,10 @@ def main(argv: list[str] | None = None) -> dict:
         parser.error(f"--repeat must be >= 1, got {args.repeat}")
     if args.rounds < 1:
         parser.error(f"--rounds must be >= 1, got {args.rounds}")
-    if args.baseline is not None and args.baseline_python is not None:
-        parser.error("--baseline and --baseline-python compare against different things: give one")
     if args.baseline is not None or args.baseline_python is not None:
-        from benchmark_revisions import check_interpreter, check_revision, pinning_cores
+        from benchmark_revisions import pinning_cores, resolve_baseline
 
-        if args.baseline is not None:
-            check_revision(args.baseline)
-        else:
-            args.baseline_python = check_interpreter(args.baseline_python)
+        args.baseline, args.baseline_python = resolve_baseline(parser, args.baseline, args.baseline_python)
         out = paired(args, pinning_cores(parser))
         if args.json:
             args.json.write_text(json.dumps(out, indent=2))

@@ -31,10 +31,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from benchmark_revisions import (  # noqa: E402
-    check_interpreter,
-    check_revision,
     paired_sides,
     pinning_cores,
+    resolve_baseline,
     round_cores,
     run_at_once,
     warm_up,
@@ -62,13 +61,13 @@ def _figures(command: str, path: Path) -> object:
     return {check.get("name"): check.get("measured") for check in data.get("checks", [])}
 
 
-def run_pair(command: str, trees: dict[str, Path], cores: dict[str, int], scratch: Path, round_index: int,
-             executables: dict[str, str] | None = None) -> dict:
-    """Run ``command`` in every tree at once, tree ``name`` pinned to ``cores[name]`` and run by
-    ``executables[name]`` (default this interpreter); wall times and figures."""
-    executables = executables or {}
+def run_pair(command: str, trees: dict[str, Path], executables: dict[str, str], cores: dict[str, int], scratch: Path,
+             round_index: int) -> dict:
+    """Run ``command`` in every tree at once, tree ``name`` run by ``executables[name]`` and pinned to
+    ``cores[name]``; wall times and figures."""
     outputs = {name: scratch / f"{name}-{round_index}.json" for name in trees}
-    argvs = {name: [executables.get(name, sys.executable), "run_sim.py", *COMMANDS[command], "--json", str(outputs[name])] for name in trees}
+    argvs = {name: [executables[name], "run_sim.py", *COMMANDS[command], "--json", str(outputs[name])]
+             for name in trees}
     wall, codes = run_at_once(argvs, trees, cores, {name: scratch / f"{name}-{round_index}.log" for name in trees})
     return {"wall_s": wall, "cores": dict(cores), "exit_codes": codes,
             "figures": {name: _figures(command, outputs[name]) for name in trees}}
@@ -86,13 +85,8 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     if args.rounds < 1:
         parser.error(f"--rounds must be >= 1, got {args.rounds}")
-    if args.baseline is not None and args.baseline_python is not None:
-        parser.error("--baseline and --baseline-python compare against different things: give one")
-    if args.baseline_python is not None:
-        args.baseline_python = check_interpreter(args.baseline_python)
-    else:
-        args.baseline = args.baseline or DEFAULT_BASELINE
-        check_revision(args.baseline)
+    args.baseline, args.baseline_python = resolve_baseline(parser, args.baseline, args.baseline_python,
+                                                           DEFAULT_BASELINE)
     baseline = args.baseline if args.baseline is not None else args.baseline_python
     this = "this tree" if args.baseline is not None else "this interpreter"
     pair = pinning_cores(parser)
@@ -103,7 +97,7 @@ def main(argv: list[str] | None = None) -> dict:
         rounds = []
         for index in range(args.rounds):
             cores = round_cores(index, pair)
-            outcome = run_pair(args.command, trees, cores, scratch, index, executables)
+            outcome = run_pair(args.command, trees, executables, cores, scratch, index)
             outcome["ratio"] = outcome["wall_s"]["this"] / outcome["wall_s"]["baseline"]
             rounds.append(outcome)
             print(f"round {index + 1}: baseline {outcome['wall_s']['baseline']:.1f} s (core {cores['baseline']}), "

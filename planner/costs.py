@@ -230,6 +230,7 @@ class PlanConsistencyCost(CostTerm):
         self.weights = np.asarray(weights.consistency, dtype=float)
         self._diagonal = np.zeros(layout.size)
         self._diagonal[layout.all_acc] = np.repeat(self.weights, layout.horizon_steps)
+        self._gradient = np.zeros(layout.size)  # -kappa x0 of each update
         super().__init__(layout)
 
     def _build_hessian(self, out: np.ndarray) -> None:
@@ -245,8 +246,10 @@ class PlanConsistencyCost(CostTerm):
     def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
         if data.warm_iterate is None:
             raise ValueError("PlanConsistencyCost needs the update's warm start (UpdateData.warm_iterate)")
-        weighted = self._diagonal * data.warm_iterate
-        return -weighted, float(0.5 * weighted @ data.warm_iterate)
+        gradient = self._gradient
+        np.multiply(self._diagonal, data.warm_iterate, out=gradient)
+        np.negative(gradient, out=gradient)
+        return gradient, float(-0.5 * (gradient @ data.warm_iterate))
 
 
 def default_cost_terms(

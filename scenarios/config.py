@@ -13,7 +13,7 @@ from functools import lru_cache
 
 from controller.config import WBC_QP_BACKENDS, TaskWeights, WbcConfig
 from planner import DYNAMIC_FINITE_FEET, DYNAMIC_POINT_FEET, NmpcConfig, NmpcLimits, Strategies
-from planner.config import QP_SOLVER_NAMES
+from planner.config import CHANNELS, QP_SOLVER_NAMES
 from scenarios.errors import ConfigError
 from scenarios.flywheel import FlywheelDerivation, upper_body_flywheel
 from scenarios.nmpc_reference import NmpcLoopConfig
@@ -105,8 +105,8 @@ class HipAlone:
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"HipAlone.{name} must be a bool, got {getattr(self, name)!r}")
         weight = self.roll_plan_consistency
-        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not (math.isfinite(weight)
-                                                                                    and weight >= 0.0):
+        is_number = isinstance(weight, (int, float)) and not isinstance(weight, bool)
+        if not (is_number and math.isfinite(weight) and weight >= 0.0):
             raise ConfigError(f"HipAlone.roll_plan_consistency must be a finite number >= 0, got {weight!r}")
 
     def applied_to(self, config: "ClosedLoopConfig") -> "ClosedLoopConfig":
@@ -117,8 +117,9 @@ class HipAlone:
             config = replace(config, nmpc=upper_body_flywheel().applied_to(config.nmpc, roll=True))
         if self.roll_plan_consistency > 0.0:
             weights = config.nmpc.weights
-            consistency = (*weights.consistency[:3], float(self.roll_plan_consistency), weights.consistency[4])
-            config = replace(config, nmpc=config.nmpc.with_(weights=replace(weights, consistency=consistency)))
+            consistency = list(weights.consistency)
+            consistency[CHANNELS.index("theta_roll")] = float(self.roll_plan_consistency)
+            config = replace(config, nmpc=config.nmpc.with_(weights=replace(weights, consistency=tuple(consistency))))
         return config
 
 

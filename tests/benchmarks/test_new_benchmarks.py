@@ -447,10 +447,10 @@ def test_search_wall_time_pairs_two_interpreters_on_this_tree(tmp_path, monkeypa
         return {"baseline": 40.0, "this": 30.0}, {name: 0 for name in argvs}
 
     monkeypatch.setattr(bench, "run_at_once", run_at_once)
-    monkeypatch.setattr(bench, "check_interpreter", lambda path: "/abs/other-python")
     monkeypatch.setattr(bench, "pinning_cores", lambda parser: (0, 1))
     import benchmark_revisions
 
+    monkeypatch.setattr(benchmark_revisions, "check_interpreter", lambda path: "/abs/other-python")
     monkeypatch.setattr(benchmark_revisions, "run_at_once", run_at_once)  # the warm-up's
     out = bench.main(["--baseline-python", "other", "--rounds", "2"])
     warm_up, *rounds = calls
