@@ -404,7 +404,9 @@ def test_loop_timing_pairs_two_interpreters_on_this_tree(tmp_path, monkeypatch) 
     monkeypatch.setattr(benchmark_revisions, "run_at_once", run_at_once)
     monkeypatch.setattr(benchmark_revisions, "pinning_cores", lambda parser: (0, 1))
     monkeypatch.setattr(benchmark_revisions, "check_interpreter", lambda path: "/abs/other-python")
-    out = bench.main(["--baseline-python", other, "--rounds", "2", "--repeat", "1"])
+    out = bench.main(["--baseline-python", other, "--rounds", "2", "--repeat", "1", "--json", str(tmp_path / "p.json")])
+    assert json.loads((tmp_path / "p.json").read_text()) == json.loads(json.dumps(out))  # read back below
+    out = json.loads((tmp_path / "p.json").read_text())
     warm_up, *rounds = calls
     assert {name: argv[0] for name, (argv, _) in warm_up.items()} == {"baseline": "/abs/other-python",
                                                                       "this": sys.executable}
@@ -418,6 +420,12 @@ def test_loop_timing_pairs_two_interpreters_on_this_tree(tmp_path, monkeypatch) 
     assert out["mean_ratios"]["tick_us"] == pytest.approx(0.8)
     with pytest.raises(SystemExit):
         bench.main(["--baseline", "HEAD", "--baseline-python", other])
+    monkeypatch.undo()  # the real interpreter check; the runs still faked
+    monkeypatch.setattr(benchmark_revisions, "run_at_once", run_at_once)
+    calls.clear()
+    with pytest.raises(SystemExit, match=r"^--baseline-python '/no/such/python' is not an executable$"):
+        bench.main(["--baseline-python", "/no/such/python"])
+    assert calls == []  # refused before anything ran
 
 
 def test_check_interpreter_refuses_what_cannot_run_the_benchmarks(tmp_path) -> None:
@@ -452,7 +460,8 @@ def test_search_wall_time_pairs_two_interpreters_on_this_tree(tmp_path, monkeypa
 
     monkeypatch.setattr(benchmark_revisions, "check_interpreter", lambda path: "/abs/other-python")
     monkeypatch.setattr(benchmark_revisions, "run_at_once", run_at_once)  # the warm-up's
-    out = bench.main(["--baseline-python", "other", "--rounds", "2"])
+    bench.main(["--baseline-python", "other", "--rounds", "2", "--json", str(tmp_path / "s.json")])
+    out = json.loads((tmp_path / "s.json").read_text())
     warm_up, *rounds = calls
     root = BENCHMARKS.parent
     assert all(call == {"baseline": ("/abs/other-python", root, core), "this": (sys.executable, root, 1 - core)}
@@ -463,3 +472,10 @@ def test_search_wall_time_pairs_two_interpreters_on_this_tree(tmp_path, monkeypa
     assert out["median_ratio"] == pytest.approx(0.75)
     with pytest.raises(SystemExit):
         bench.main(["--baseline", "HEAD", "--baseline-python", "other"])
+    monkeypatch.undo()  # the real interpreter check; the runs still faked
+    monkeypatch.setattr(bench, "run_at_once", run_at_once)
+    monkeypatch.setattr(benchmark_revisions, "run_at_once", run_at_once)
+    calls.clear()
+    with pytest.raises(SystemExit, match=r"^--baseline-python '/no/such/python' is not an executable$"):
+        bench.main(["--baseline-python", "/no/such/python"])
+    assert calls == []  # refused before anything ran
