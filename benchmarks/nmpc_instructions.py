@@ -4,7 +4,8 @@ The NMPC benchmark's stepping in place (``benchmarks/nmpc_timing.py``: N_s = 3 S
 runs under ``valgrind --tool=callgrind`` twice, for ``--short`` and ``--long`` simulated seconds, each after the same
 priming run of ``--long`` seconds, and the difference of each library's own instructions is divided by the updates
 between them (imports, set-up, the priming run and the loading of the compiled kernels in it cancel). The groups are those of ``benchmarks/controller_instructions.py``, with the compiled
-kernels (numba's code, which has no object file) as their own group. A count does not move with the machine's
+kernels (numba's code, compiled for a generic x86-64 CPU here: ``NUMBA_ENV``; it has no object file) as their own
+group. A count does not move with the machine's
 load, so a revision compares with this tree on a shared machine:
 
     python benchmarks/nmpc_instructions.py [--baseline REV] [--json out.json]
@@ -27,6 +28,13 @@ from controller_instructions import (  # noqa: E402
     _run, add_revision_options, count_trees, group_of, report, self_instructions)
 
 UPDATES_PER_SECOND = 10
+NUMBA_ENV = {"NUMBA_CPU_NAME": "generic"}
+"""numba compiles for a generic x86-64 CPU in every run. numba keys its cache by the host CPU, and under valgrind
+the host reads as another CPU (haswell with 29 features, where this machine's is znver3 with 46). With the host's
+CPU, the runs under valgrind miss the cache the warm-up filled and compile the kernels themselves, and that
+compilation did not cancel between the short and the long run: about 21 M instructions per update in llvmlite and
+the interpreter were counted as the update's. With one CPU name for all runs the counted runs load what the
+warm-up compiled."""
 """NMPC updates per simulated second (the 10 Hz of the paper)."""
 RUN_SCRIPT = '''
 import sys
@@ -54,7 +62,7 @@ def count(tree: Path, work: Path, short_s: float, long_s: float) -> dict[str, fl
     """Instructions per update of each group, for the NMPC of ``tree`` (both runs at once)."""
     script = work / "run.py"
     script.write_text(RUN_SCRIPT)
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0", **NUMBA_ENV}
 
     def run(duration: float) -> Counter:
         out = work / f"callgrind.{duration}.out"

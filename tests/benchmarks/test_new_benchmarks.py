@@ -183,6 +183,7 @@ def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_bet
 
     def fake_run(what, command, env):
         commands.append(command)
+        assert env["NUMBA_CPU_NAME"] == "generic"  # the warm-up's cache is the counted runs' under valgrind
         if command[0] == "valgrind":
             duration = float(command[-1])
             out = Path(next(a for a in command if a.startswith("--callgrind-out-file=")).split("=", 1)[1])
