@@ -98,6 +98,14 @@ def paired_sides(revision: str | None, python: str | None, scratch: Path) -> tup
     return {"baseline": ROOT, "this": ROOT}, {"baseline": python, "this": sys.executable}
 
 
+def side_names(revision: str | None, python: str | None) -> tuple[str, str]:
+    """How a report names the two sides: (the baseline, the revision or the interpreter; this side, "this tree"
+    against a revision, "this interpreter" against another interpreter)."""
+    if revision is not None:
+        return revision, "this tree"
+    return str(python), "this interpreter"
+
+
 POLL_INTERVAL_S = 0.05
 """How often the paired runs are looked at [s] (the resolution of their wall times)."""
 

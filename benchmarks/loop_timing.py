@@ -98,10 +98,16 @@ def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
     """This tree against ``args.baseline`` (a revision) or under ``args.baseline_python`` (an interpreter),
     ``args.rounds`` paired rounds of ``args.repeat`` runs per side (the script runs alone in each tree: the
     pairing's helpers are imported here, a baseline's copy may not have them)."""
-    from benchmark_revisions import paired_sides, round_cores, run_at_once, warm_up
+    from benchmark_revisions import (
+        paired_sides,
+        round_cores,
+        run_at_once,
+        side_names,
+        warm_up,
+    )
 
     here = Path(__file__).resolve()
-    baseline = args.baseline if args.baseline is not None else args.baseline_python
+    baseline, this = side_names(args.baseline, args.baseline_python)
     rounds = []
     with tempfile.TemporaryDirectory(prefix="loop-timing-") as scratch_name:
         scratch = Path(scratch_name)
@@ -128,8 +134,7 @@ def paired(args: argparse.Namespace, cores: tuple[int, int]) -> dict:
     mean_ratios = {key: statistics.geometric_mean(r[key] for r in complete) for key in PAIRED_FIGURES} \
         if complete else None
     if mean_ratios is not None:
-        print(f"this {'tree' if args.baseline is not None else 'interpreter'} over {baseline}, geometric mean of "
-              f"{len(complete)} round(s): "
+        print(f"{this} over {baseline}, geometric mean of {len(complete)} round(s): "
               + ", ".join(f"{key} {value:.3f}x" for key, value in mean_ratios.items()))
     return {"baseline": args.baseline, "baseline_python": args.baseline_python, "repeat": args.repeat,
             "warm_up_exit_codes": warm_up_codes, "rounds": rounds, "mean_ratios": mean_ratios}

@@ -28,6 +28,7 @@ from controller_instructions import (  # noqa: E402
     _run, add_revision_options, count_trees, group_of, report, self_instructions)
 
 UPDATES_PER_SECOND = 10
+"""NMPC updates per simulated second (the 10 Hz of the paper)."""
 NUMBA_ENV = {"NUMBA_CPU_NAME": "generic"}
 """numba compiles for a generic x86-64 CPU in every run. numba keys its cache by the host CPU, and under valgrind
 the host reads as another CPU (haswell with 29 features, where this machine's is znver3 with 46). With the host's
@@ -35,7 +36,6 @@ CPU, the runs under valgrind miss the cache the warm-up filled and compile the k
 compilation did not cancel between the short and the long run: about 21 M instructions per update in llvmlite and
 the interpreter were counted as the update's. With one CPU name for all runs the counted runs load what the
 warm-up compiled."""
-"""NMPC updates per simulated second (the 10 Hz of the paper)."""
 RUN_SCRIPT = '''
 import sys
 from dataclasses import replace

@@ -36,6 +36,7 @@ from benchmark_revisions import (  # noqa: E402
     resolve_baseline,
     round_cores,
     run_at_once,
+    side_names,
     warm_up,
 )
 
@@ -87,8 +88,7 @@ def main(argv: list[str] | None = None) -> dict:
         parser.error(f"--rounds must be >= 1, got {args.rounds}")
     args.baseline, args.baseline_python = resolve_baseline(parser, args.baseline, args.baseline_python,
                                                            DEFAULT_BASELINE)
-    baseline = args.baseline if args.baseline is not None else args.baseline_python
-    this = "this tree" if args.baseline is not None else "this interpreter"
+    baseline, this = side_names(args.baseline, args.baseline_python)
     pair = pinning_cores(parser)
     with tempfile.TemporaryDirectory(prefix="search-wall-time-") as scratch_name:
         scratch = Path(scratch_name)

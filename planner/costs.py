@@ -63,6 +63,14 @@ def _footstep_terms(step_ref, weights, start, size, squares):  # pragma: no cove
     return g
 
 
+def _acceleration_diagonal(layout: DecisionLayout, weights: np.ndarray) -> np.ndarray:
+    """The diagonal over X (5) of sum_x w_x / 2 ||x_dd||^2: each channel's weight on its N_h accelerations, zero
+    elsewhere."""
+    diagonal = np.zeros(layout.size)
+    diagonal[layout.all_acc] = np.repeat(weights, layout.horizon_steps)
+    return diagonal
+
+
 class CostTerm(ABC):
     """A quadratic cost term 1/2 X^T H X + g^T X."""
 
@@ -179,9 +187,7 @@ class AccelerationRegularisationCost(_QuadraticOnlyCost):
         super().__init__(layout)
 
     def _build_hessian(self, out: np.ndarray) -> None:
-        diag = np.repeat(self.weights, self.layout.horizon_steps)
-        idx = np.arange(self.layout.all_acc.start, self.layout.all_acc.stop)
-        out[idx, idx] = diag
+        np.fill_diagonal(out, _acceleration_diagonal(self.layout, self.weights))
 
 
 class FootstepTrackingCost(CostTerm):
@@ -228,14 +234,13 @@ class PlanConsistencyCost(CostTerm):
 
     def __init__(self, layout: DecisionLayout, weights: NmpcWeights) -> None:
         self.weights = np.asarray(weights.consistency, dtype=float)
-        self._diagonal = np.zeros(layout.size)
-        self._diagonal[layout.all_acc] = np.repeat(self.weights, layout.horizon_steps)
+        self._diagonal = _acceleration_diagonal(layout, self.weights)
+        self._negative_diagonal = -self._diagonal
         self._gradient = np.zeros(layout.size)  # -kappa x0 of each update
         super().__init__(layout)
 
     def _build_hessian(self, out: np.ndarray) -> None:
-        idx = np.arange(self.layout.size)
-        out[idx, idx] = self._diagonal
+        np.fill_diagonal(out, self._diagonal)
 
     def gradient(self, data: UpdateData) -> np.ndarray:
         return self.gradient_and_constant(data)[0]
@@ -246,9 +251,7 @@ class PlanConsistencyCost(CostTerm):
     def gradient_and_constant(self, data: UpdateData) -> tuple[np.ndarray, float]:
         if data.warm_iterate is None:
             raise ValueError("PlanConsistencyCost needs the update's warm start (UpdateData.warm_iterate)")
-        gradient = self._gradient
-        np.multiply(self._diagonal, data.warm_iterate, out=gradient)
-        np.negative(gradient, out=gradient)
+        gradient = np.multiply(self._negative_diagonal, data.warm_iterate, out=self._gradient)
         return gradient, float(-0.5 * (gradient @ data.warm_iterate))
 
 

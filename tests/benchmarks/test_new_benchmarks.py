@@ -50,6 +50,14 @@ def test_g1_tick_runs_every_backend_and_support(tmp_path) -> None:
         assert row["failures"] == 0 and row["tick_us"] > row["qp_solve_us"] > 0.0
 
 
+def test_side_names_name_the_baseline_revision_or_interpreter() -> None:
+    _load("search_wall_time")  # puts benchmarks/ on the path
+    import benchmark_revisions
+
+    assert benchmark_revisions.side_names("accf3ae", None) == ("accf3ae", "this tree")
+    assert benchmark_revisions.side_names(None, "/usr/bin/python3.11") == ("/usr/bin/python3.11", "this interpreter")
+
+
 def test_search_wall_time_exports_the_baseline_and_reads_each_commands_figures(tmp_path) -> None:
     bench = _load("search_wall_time")
     import benchmark_revisions
