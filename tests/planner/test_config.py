@@ -73,6 +73,13 @@ def test_other_bad_values() -> None:
         NmpcConfig(mass=0.0)
     with pytest.raises(ValueError, match=r"NmpcWeights.gamma\[2\]"):
         NmpcWeights(alpha=(1,) * 5, beta=(1,) * 5, gamma=(1, 1, 0, 1, 1), delta=(1, 1, 1), slack=1)
+    base = dict(alpha=(1,) * 5, beta=(1,) * 5, gamma=(1,) * 5, delta=(1, 1, 1), slack=1)
+    for consistency, match in (((0, 0, 0, -1, 0), r"NmpcWeights.consistency\[3\] must be >= 0"),
+                               ((0, 0, 0, float("nan"), 0), r"NmpcWeights.consistency\[3\]"),
+                               ((0, 0, 0, float("inf"), 0), r"NmpcWeights.consistency\[3\]"),
+                               ((1, 1), r"NmpcWeights.consistency needs 5 entries, got 2")):
+        with pytest.raises(ValueError, match=match):
+            NmpcWeights(**base, consistency=consistency)
     with pytest.raises(ValueError, match="first_support_foot"):
         GaitSchedule(first_support_foot="middle")
     with pytest.raises(ValueError, match="step_period 0.05"):
