@@ -339,11 +339,15 @@ class StepTimingConfig:
         next_step_scales: candidate durations of the next step, as multiples of the nominal period T [-] (1.0 is
             always a candidate).
         trigger_dcm_error_m: the search runs when the measured DCM is this far from where the previous plan put
-            it, and for the rest of a step whose timing it changed [m].
+            it, for the rest of a step whose timing it changed, and for ``steps_searched_after_change`` steps
+            after it [m].
+        steps_searched_after_change: number of steps after the last one whose timing the search changed that are
+            searched at every update too [-] (0: only that step).
         timing_cost: cost of moving the touch-down, and of changing the next step's duration, from nominal
             [cost / s^2] (the cost (4) is in the same units as the footstep and slack terms).
         slack_tolerance_m: a candidate whose plan puts the CoP more than this beyond its region (CoP slack) is
-            ranked after every candidate that does not, by its slack [m]: the robot cannot realise such a CoP.
+            ranked after every candidate that does not, by its slack [m]: the robot cannot realise such a CoP. The
+            search also runs when the plan with the current timing needs more than this.
     """
 
     min_swing_s: float = 0.2
@@ -352,6 +356,7 @@ class StepTimingConfig:
     touchdown_grid_s: float = 0.05
     next_step_scales: tuple[float, ...] = (0.5, 0.75)
     trigger_dcm_error_m: float = 0.015
+    steps_searched_after_change: int = 1
     timing_cost: float = 1e4
     slack_tolerance_m: float = 0.002
 
@@ -361,6 +366,9 @@ class StepTimingConfig:
             _check_positive(f"StepTimingConfig.{name}", getattr(self, name))
         _check_non_negative("StepTimingConfig.timing_cost", self.timing_cost)
         _check_non_negative("StepTimingConfig.slack_tolerance_m", self.slack_tolerance_m)
+        if not isinstance(self.steps_searched_after_change, int) or self.steps_searched_after_change < 0:
+            raise ValueError("StepTimingConfig.steps_searched_after_change must be an integer >= 0, "
+                             f"got {self.steps_searched_after_change!r}")
         if self.min_swing_s > self.max_swing_s:
             raise ValueError(f"StepTimingConfig: min_swing_s {self.min_swing_s!r} > max_swing_s {self.max_swing_s!r}")
         for scale in self.next_step_scales:

@@ -1,7 +1,9 @@
 """Step-duration adaptation, the ``timing`` strategy: the paper's "next focus" (Conclusion; its refs [21], [28]).
 
 Formulation: a search over candidate timings, each solved by the NMPC itself. When the measured DCM has left the
-previous plan by more than :attr:`StepTimingConfig.trigger_dcm_error_m` (a push), the update is solved for a grid
+previous plan by more than :attr:`StepTimingConfig.trigger_dcm_error_m` (a push), or when the update solved with
+the current timing needs the CoP beyond its region by more than :attr:`StepTimingConfig.slack_tolerance_m` (a plan
+the robot cannot follow, however close the DCM is to it), the update is solved for a grid
 of touch-down times of the current step and a few durations of the next step, from the same warm start, and the
 cheapest feasible candidate is taken: cost (4), constants included, plus ``timing_cost`` times the squared
 changes of the two durations. A candidate is feasible when every QP succeeded without dropping the state-bound
@@ -154,12 +156,12 @@ class StepTimingSearch:
     def _best(self, solved: dict) -> tuple[TimingChoice, NmpcCandidate]:
         return min(solved.values(), key=lambda item: self._rank(item[0], item[1].feasible))
 
-    def _search(self, nmpc: Nmpc, state: NmpcState, local: bool) -> dict:
-        """The candidates solved. Full search: every touch-down of the grid with the current next-step duration,
-        then the two best touch-downs with every other next duration. Local search (a step already adapted, no
-        new disturbance): the current touch-down and its two neighbours on the grid, with every next duration."""
+    def _search(self, nmpc: Nmpc, state: NmpcState, local: bool, solved: dict) -> dict:
+        """The candidates solved, added to ``solved`` (the ones it holds are not solved again). Full search: every
+        touch-down of the grid with the current next-step duration, then the two best touch-downs with every other
+        next duration. Local search (a step already adapted, no new disturbance): the current touch-down and its
+        two neighbours on the grid, with every next duration."""
         gait, step, grid = nmpc.gait, state.step_index, self.config.touchdown_grid_s
-        solved: dict = {}
         if local:
             current = gait.step_end_time(step)
             self._solve(nmpc, state, timing_candidates(gait, step, state.time, self.config,
@@ -173,24 +175,30 @@ class StepTimingSearch:
         self._solve(nmpc, state, [option for option in options if option[0] in best], solved)
         return solved
 
+    def _follows_a_change(self, step: int) -> bool:
+        """``step`` is one whose timing the search changed, or within ``steps_searched_after_change`` after it."""
+        return self._adapted_step is not None and step - self._adapted_step <= self.config.steps_searched_after_change
+
     def update(self, nmpc: Nmpc, state: NmpcState, dcm_error_m: float) -> TimingDecision:
         """Plan the update of ``state`` and take the timing of the best-ranked candidate. ``dcm_error_m`` is the
-        distance between the measured DCM and the previous plan's [m]."""
+        distance between the measured DCM and the previous plan's [m]. Without a trigger, the update is solved with
+        the current timing, and searched from there only when that plan is not feasible (:meth:`_score`)."""
         start = time.perf_counter()
         gait, step = nmpc.gait, state.step_index
-        disturbed = dcm_error_m > self.config.trigger_dcm_error_m
-        triggered = disturbed or self._adapted_step == step
-        options = timing_candidates(gait, step, state.time, self.config) if triggered else []
+        options = timing_candidates(gait, step, state.time, self.config)
         if len(options) <= 1:
-            plan = nmpc.update(state)
-            return TimingDecision(plan, False, gait.step_end_time(step), gait.step_duration(step + 1), (),
-                                  time.perf_counter() - start)
-        solved = self._search(nmpc, state, local=not disturbed)
+            return TimingDecision(nmpc.update(state), False, *options[0], (), time.perf_counter() - start)
+        disturbed = dcm_error_m > self.config.trigger_dcm_error_m
+        solved: dict = {}
+        if not (disturbed or self._follows_a_change(step)):
+            current = nmpc.solve(state)
+            solved[options[0]] = (self._score(gait, step, current, *options[0]), current)
+            disturbed = not solved[options[0]][0].feasible
+            if not disturbed:
+                return TimingDecision(nmpc.accept(current), False, *options[0], (), time.perf_counter() - start)
+        solved = self._search(nmpc, state, local=not disturbed, solved=solved)
         choice, best = self._best(solved)
-        plan = nmpc.accept(best)
-        if math.isclose(choice.touchdown_s, options[0][0]) and math.isclose(choice.next_duration_s, options[0][1]):
-            self._adapted_step = self._adapted_step if self._adapted_step == step else None
-        else:
+        if not (math.isclose(choice.touchdown_s, options[0][0]) and math.isclose(choice.next_duration_s, options[0][1])):
             self._adapted_step = step
-        return TimingDecision(plan, True, choice.touchdown_s, choice.next_duration_s,
+        return TimingDecision(nmpc.accept(best), True, choice.touchdown_s, choice.next_duration_s,
                               tuple(item[0] for item in solved.values()), time.perf_counter() - start)

@@ -3,6 +3,8 @@ nominal timing without one, and the chosen plan against the DCM relation (10) in
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -31,14 +33,15 @@ def _config() -> NmpcConfig:
         weights=DYNAMIC_FINITE_FEET, com_height=0.508)
 
 
-def _mid_swing_state(config: NmpcConfig, lateral_velocity: float, time: float = 0.3) -> NmpcState:
-    """Left stance, 0.14 s into the right swing, on the periodic gait plus a lateral CoM velocity [m/s]."""
+def _mid_swing_state(config: NmpcConfig, lateral_velocity: float, time: float = 0.3, step: int = 0) -> NmpcState:
+    """Left stance (step 0 or another even step), by default 0.14 s into the right swing, on the periodic gait
+    plus a lateral CoM velocity [m/s]."""
     omega = natural_frequency(config.gravity, config.com_height)
     rel, vel = periodic_lip_state(GAIT, omega, "left")
     foot = np.array([0.0, 0.0725, 0.0])
     com = np.array([rel[0], foot[1] + rel[1], config.com_height])
     return NmpcState(time, com, np.array([vel[0], vel[1] + lateral_velocity, 0.0]), np.zeros(2), np.zeros(2), foot,
-                     "left", 0)
+                     "left", step)
 
 
 def test_candidates_respect_the_swing_bounds():
@@ -86,6 +89,52 @@ def test_a_lateral_dcm_jump_shortens_the_step_within_its_bounds():
     assert chosen.feasible and chosen.slack_m <= config.step_timing.slack_tolerance_m
     nominal = [c for c in decision.candidates if c.touchdown_s == pytest.approx(0.8) and c.next_duration_s == 0.8][0]
     assert (not nominal.feasible) or nominal.cost > chosen.cost
+
+
+def test_a_plan_that_needs_the_cop_beyond_the_sole_triggers_the_search_without_a_dcm_error():
+    """0.4 m/s outward, but the DCM where the previous plan put it (0.005 m, below the trigger): the plan with the
+    current timing needs the CoP 16 mm beyond the sole (measured), so the search runs, and decides as the
+    DCM-triggered search does; at 0.2 m/s the current timing's plan is feasible and nothing is searched."""
+    config = _config()
+    state = _mid_swing_state(config, -0.4)
+    by_slack = StepTimingSearch(config.step_timing).update(Nmpc(config, GAIT), state, dcm_error_m=0.005)
+    by_dcm = StepTimingSearch(config.step_timing).update(Nmpc(config, GAIT), state, dcm_error_m=0.1)
+    assert by_slack.searched and by_slack.touchdown_s < 0.8 - 0.05
+    current = by_slack.candidates[0]
+    assert (current.touchdown_s, current.next_duration_s) == (pytest.approx(0.8), pytest.approx(0.8))
+    assert not current.feasible and current.slack_m > config.step_timing.slack_tolerance_m
+    assert (by_slack.touchdown_s, by_slack.next_duration_s) == (by_dcm.touchdown_s, by_dcm.next_duration_s)
+    calm = StepTimingSearch(config.step_timing).update(Nmpc(config, GAIT), _mid_swing_state(config, -0.2), 0.005)
+    assert not calm.searched and calm.touchdown_s == pytest.approx(0.8)
+
+
+def _right_stance_state(config: NmpcConfig, gait: GaitSchedule, step: int, after_liftoff_s: float) -> NmpcState:
+    """Step ``step`` (a right stance) of ``gait``, ``after_liftoff_s`` into its swing, on the periodic gait."""
+    omega = natural_frequency(config.gravity, config.com_height)
+    rel, vel = periodic_lip_state(GAIT, omega, "right")
+    foot = np.array([0.0, -0.0725, 0.0])
+    com = np.array([rel[0], foot[1] + rel[1], config.com_height])
+    return NmpcState(gait.liftoff_time(step) + after_liftoff_s, com, np.array([vel[0], vel[1], 0.0]), np.zeros(2),
+                     np.zeros(2), foot, "right", step)
+
+
+@pytest.mark.parametrize("steps_after", [0, 1])
+def test_the_steps_after_a_changed_timing_are_searched_as_configured(steps_after: int):
+    """Step 0's touch-down is moved by an outward push. The next step, undisturbed (DCM error 0.005 m, a feasible
+    plan), is searched at every update when ``steps_searched_after_change`` is 1 and not when it is 0; a step
+    further than that is not searched."""
+    config = _config()
+    config = config.with_(step_timing=dataclasses.replace(config.step_timing,
+                                                          steps_searched_after_change=steps_after))
+    nmpc, search = Nmpc(config, GAIT), StepTimingSearch(config.step_timing)
+    assert search.update(nmpc, _mid_swing_state(config, -0.4), dcm_error_m=0.1).touchdown_s < 0.8 - 0.05
+    decision = search.update(nmpc, _right_stance_state(config, nmpc.gait, 1, 0.1), dcm_error_m=0.005)
+    assert decision.searched == (steps_after == 1)
+    assert decision.searched or decision.candidates == ()
+    assert decision.touchdown_s == pytest.approx(nmpc.gait.step_start_time(1) + GAIT.step_period)  # kept
+    later = search.update(nmpc, _mid_swing_state(config, 0.0, nmpc.gait.liftoff_time(2) + 0.1, step=2),
+                          dcm_error_m=0.005)
+    assert not later.searched
 
 
 def test_the_chosen_plan_satisfies_the_dcm_relation_at_its_own_step_end():

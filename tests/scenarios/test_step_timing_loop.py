@@ -12,7 +12,7 @@ from sim.push import Push
 
 OUTWARD_PUSH = Push(force_N=100.0, direction_deg=270.0, time_s=2.4, duration_s=0.1)
 """100 N to the right at 2.4 s, standing on the left foot: toward the swing foot (outward), 0.32 m/s. Measured:
-fixed timing falls at 3.19 s (its limit is 56.2 N), timing recovers (its limit is 140.7 N)."""
+fixed timing falls at 3.19 s (its limit is 56.2 N), timing recovers (its limit is 175.0 N, 2026-12-24)."""
 NOMINAL_TOUCHDOWN_S = 3.0
 """Scheduled touch-down of the step in progress at the push (step 2: 2.2-3.0 s) [s]."""
 
