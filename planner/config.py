@@ -366,7 +366,8 @@ class StepTimingConfig:
             _check_positive(f"StepTimingConfig.{name}", getattr(self, name))
         _check_non_negative("StepTimingConfig.timing_cost", self.timing_cost)
         _check_non_negative("StepTimingConfig.slack_tolerance_m", self.slack_tolerance_m)
-        if not isinstance(self.steps_searched_after_change, int) or self.steps_searched_after_change < 0:
+        steps = self.steps_searched_after_change
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
             raise ValueError("StepTimingConfig.steps_searched_after_change must be an integer >= 0, "
                              f"got {self.steps_searched_after_change!r}")
         if self.min_swing_s > self.max_swing_s:

@@ -58,6 +58,15 @@ def test_candidates_respect_the_swing_bounds():
     assert timing_candidates(GAIT, 0, 0.75, config) == [(pytest.approx(0.8), pytest.approx(0.8))]
 
 
+@pytest.mark.parametrize(("field", "value"), [
+    ("steps_searched_after_change", -1), ("steps_searched_after_change", 1.0),
+    ("steps_searched_after_change", True), ("slack_tolerance_m", -0.001), ("trigger_dcm_error_m", 0.0),
+])
+def test_the_search_settings_refuse_a_wrong_value_by_name(field: str, value: object):
+    with pytest.raises(ValueError, match=f"StepTimingConfig.{field}"):
+        StepTimingConfig(**{field: value})
+
+
 def test_without_a_disturbance_the_timing_stays_nominal():
     config = _config()
     nmpc = Nmpc(config, GAIT)
