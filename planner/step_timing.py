@@ -10,7 +10,9 @@ changes of the two durations. A candidate is feasible when every QP succeeded wi
 rows, so the final DCM constraint (10) holds at the candidate's own end of the step, and its CoP slack is within
 :attr:`StepTimingConfig.slack_tolerance_m`: a plan that needs the CoP beyond the sole is one the robot cannot
 follow, so candidates are ranked by (QP failed or relaxed, slack beyond the tolerance, cost). The current step keeps its
-adapted timing, and is searched again at every update until it ends.
+adapted timing, and is searched again at every update until it ends, as are the
+:attr:`StepTimingConfig.steps_searched_after_change` steps after it (a local search around their current timing):
+right after a recovery step the DCM is often just under the trigger while the next step still needs retiming.
 
 Why a search and not Khadiv's tau = e^{w T} variable (Khadiv et al., TRO 2020), which keeps the step/DCM relation
 linear: that QP models the DCM under a CoP fixed at the stance foot, so it chooses a duration that the NMPC's ankle,
