@@ -117,6 +117,16 @@ def test_a_plan_that_needs_the_cop_beyond_the_sole_triggers_the_search_without_a
     assert not calm.searched and calm.touchdown_s == pytest.approx(0.8)
 
 
+def test_a_touchdown_too_close_to_move_is_not_searched_whatever_the_triggers():
+    """0.05 s before the touch-down (under ``min_time_to_touchdown_s``), with the DCM 0.1 m off the plan: one
+    solve with the current timing, nothing searched."""
+    config = _config()
+    decision = StepTimingSearch(config.step_timing).update(Nmpc(config, GAIT), _mid_swing_state(config, -0.4, 0.75),
+                                                           dcm_error_m=0.1)
+    assert not decision.searched and decision.candidates == ()
+    assert (decision.touchdown_s, decision.next_duration_s) == (pytest.approx(0.8), pytest.approx(0.8))
+
+
 def _right_stance_state(config: NmpcConfig, gait: GaitSchedule, step: int, after_liftoff_s: float) -> NmpcState:
     """Step ``step`` (a right stance) of ``gait``, ``after_liftoff_s`` into its swing, on the periodic gait."""
     omega = natural_frequency(config.gravity, config.com_height)
