@@ -407,6 +407,8 @@ class NmpcConfig:
             (CoM height with the height strategy off, body angles with the hip strategy off) returns to its
             reference; the channel is then not optimised.
         step_timing: the step-duration adaptation, used when ``strategies.timing`` is on.
+        roll_flywheel: with the hip strategy on, the body roll is a flywheel as the pitch is (True, the paper's),
+            or held like both angles with the hip off (False: the hip strategy turns the upper body in pitch only).
         double_support_handover: the CoP moves to a new foot over the double support at the start of its step,
             following the whole-body controller's load ramp (True), or at once at the step's start (False, the
             paper's model).
@@ -434,9 +436,12 @@ class NmpcConfig:
     held_channel_frequency: float = 4.0
     step_timing: StepTimingConfig = field(default_factory=StepTimingConfig)
     double_support_handover: bool = False
+    roll_flywheel: bool = True
 
     def __post_init__(self) -> None:
         _check_positive("dt", self.dt)
+        if not isinstance(self.roll_flywheel, bool):
+            raise ValueError(f"NmpcConfig.roll_flywheel must be a bool, got {self.roll_flywheel!r}")
         if int(self.horizon_steps) != self.horizon_steps or self.horizon_steps < 1:
             raise ValueError(f"horizon_steps (Nh) must be an integer >= 1, got {self.horizon_steps!r}")
         if int(self.num_future_steps) != self.num_future_steps or self.num_future_steps < 1:

@@ -166,6 +166,10 @@ class ClosedLoopConfig:
         forward_pitch_rate_with_step: the NMPC's ``NmpcLimits.forward_pitch_rate_max`` where the hip and the step
             strategy are both on [rad/s] (inf: none): with stepping, a fast forward lean of the upper body costs
             more in the recovery steps than it buys before them.
+        roll_flywheel_with_step: the NMPC's ``NmpcConfig.roll_flywheel`` where the hip and the step strategy are
+            both on: the body roll is a flywheel (True, the paper's) or held, the hip turning the upper body in
+            pitch only (False, what production runs on finite feet: with stepping the roll cost the default
+            strategies over the push map; docs/tuning.md, "Tenth pass").
     """
 
     nmpc: NmpcConfig = field(default_factory=_finite_feet_nmpc)
@@ -177,12 +181,16 @@ class ClosedLoopConfig:
     momentum_task_with_step: bool = False
     hip_alone: HipAlone = field(default_factory=HipAlone)
     forward_pitch_rate_with_step: float = FORWARD_PITCH_RATE_WITH_STEP
+    roll_flywheel_with_step: bool = False
 
     def __post_init__(self) -> None:
         rate = self.forward_pitch_rate_with_step
         if isinstance(rate, bool) or not (isinstance(rate, (int, float)) and rate > 0.0):  # inf allowed, NaN not
             raise ConfigError(f"ClosedLoopConfig.forward_pitch_rate_with_step must be > 0 rad/s (inf: none), "
                               f"got {self.forward_pitch_rate_with_step!r}")
+        if not isinstance(self.roll_flywheel_with_step, bool):
+            raise ConfigError(f"ClosedLoopConfig.roll_flywheel_with_step must be a bool, "
+                              f"got {self.roll_flywheel_with_step!r}")
         if not isinstance(self.momentum_task_with_step, bool):
             raise ConfigError(f"ClosedLoopConfig.momentum_task_with_step must be a bool, "
                               f"got {self.momentum_task_with_step!r}")
@@ -207,12 +215,15 @@ class ClosedLoopConfig:
         A task that must not act is not built:
         its zero rows alone would change the QP's round-off, which near a limit moves a max-push search by a
         bisection step (docs/tuning.md). With the hip on and the step off it also adds :attr:`hip_alone`; with both
-        on, the NMPC's forward pitch rate is bounded by :attr:`forward_pitch_rate_with_step`."""
+        on, the NMPC's forward pitch rate is bounded by :attr:`forward_pitch_rate_with_step`, and its roll is held
+        unless :attr:`roll_flywheel_with_step`."""
         config = self.hip_alone.applied_to(self) if holds_with_hip_alone(strategies) else self
         hip_with_step = strategies is not None and strategies.hip and strategies.step
         if hip_with_step and math.isfinite(self.forward_pitch_rate_with_step):
             limits = replace(config.nmpc.limits, forward_pitch_rate_max=self.forward_pitch_rate_with_step)
             config = replace(config, nmpc=config.nmpc.with_(limits=limits))
+        if hip_with_step and not self.roll_flywheel_with_step:
+            config = replace(config, nmpc=config.nmpc.with_(roll_flywheel=False))
         if config.wbc.weights.angular_momentum_tracking == 0.0:
             return config
         if config.tracks_momentum(strategies):
@@ -253,15 +264,16 @@ def _stairs() -> ClosedLoopConfig:
                                                                             leg_posture=STAIRS_LEG_POSTURE_WEIGHT)))
 
 
-FOOT_TYPE_FIELDS = ("nmpc", "hip_alone", "forward_pitch_rate_with_step")
+FOOT_TYPE_FIELDS = ("nmpc", "hip_alone", "forward_pitch_rate_with_step", "roll_flywheel_with_step")
 """The fields of a :class:`ClosedLoopConfig` that belong to its foot type: a run on the other foot type than its
 scenario's takes these from that foot type's preset and keeps the scenario's others (its whole-body QP)."""
 
 CLOSED_LOOP_PRESETS: dict[str, ClosedLoopConfig] = {
     "finite-feet": ClosedLoopConfig(),
-    "point-feet": ClosedLoopConfig(nmpc=_point_feet_nmpc(), hip_alone=HipAlone(False, False, 0.0)),
+    "point-feet": ClosedLoopConfig(nmpc=_point_feet_nmpc(), hip_alone=HipAlone(False, False, 0.0),
+                                   roll_flywheel_with_step=True),
     "stairs": _stairs(),
 }
 """Named closed-loop configurations: the production default, point feet, and the stairs' soft leg posture. Point
-feet keep the paper's roll flywheel and the reference's own flywheel state where the hip holds alone
-(:class:`HipAlone` was measured on finite feet)."""
+feet keep the paper's roll flywheel, with stepping too, and the reference's own flywheel state where the hip holds
+alone (:class:`HipAlone` and ``roll_flywheel_with_step`` were measured on finite feet)."""

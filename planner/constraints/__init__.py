@@ -22,6 +22,7 @@ from .cop import CopConstraint
 from .dcm import DcmOffsetConstraint, dcm_offset_bounds
 from .equalities import (
     FixedBodyAngleEquality,
+    FixedBodyRollEquality,
     FixedFootstepEquality,
     FixedHeightEquality,
     HardCopEquality,
@@ -54,6 +55,7 @@ __all__ = [
     "FixedFootstepEquality",
     "FixedHeightEquality",
     "FixedBodyAngleEquality",
+    "FixedBodyRollEquality",
     "HardCopEquality",
     "dcm_offset_bounds",
     "build_constraint_families",
@@ -89,6 +91,8 @@ def build_constraint_families(
         families.append(FixedHeightEquality(*args))
     if not s.hip:
         families.append(FixedBodyAngleEquality(*args))
+    elif not config.roll_flywheel:
+        families.append(FixedBodyRollEquality(*args))
     if config.hard_cop:
         families.append(HardCopEquality(*args))
     return families

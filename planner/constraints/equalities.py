@@ -132,6 +132,13 @@ class FixedBodyAngleEquality(_HeldChannelEquality):
     channels = (3, 4)
 
 
+class FixedBodyRollEquality(_HeldChannelEquality):
+    """Hip strategy on without its roll (``NmpcConfig.roll_flywheel`` False): the body roll returns to zero with
+    fixed dynamics, the pitch stays a flywheel."""
+
+    channels = (3,)
+
+
 class HardCopEquality(_SelectionEquality):
     """Hard CoP constraints: the four slacks are zero."""
 

@@ -257,6 +257,32 @@ def test_a_forward_pitch_rate_with_step_that_is_not_positive_is_refused_by_name(
         ClosedLoopConfig(forward_pitch_rate_with_step=bound)
 
 
+@pytest.mark.parametrize("strategies, held", [
+    ("ankle,hip,step", True), ("ankle,hip,step,height,timing", True), ("ankle,hip", False),
+    ("ankle,step,height,timing", False), (None, False)])
+def test_the_roll_is_held_where_the_hip_and_the_step_are_on_only_when_configured(strategies: str | None,
+                                                                                held: bool) -> None:
+    """``ClosedLoopConfig.roll_flywheel_with_step`` False (the default) holds the NMPC's roll exactly where the hip
+    and the step strategy are both on; True nowhere; the point-feet preset keeps the roll."""
+    from dataclasses import replace
+
+    from scenarios.config import CLOSED_LOOP_PRESETS
+
+    chosen = None if strategies is None else Strategies.from_names(strategies)
+    assert ClosedLoopConfig().for_strategies(chosen).nmpc.roll_flywheel is not held
+    with_roll = replace(ClosedLoopConfig(), roll_flywheel_with_step=True).for_strategies(chosen)
+    assert with_roll.nmpc.roll_flywheel
+    assert CLOSED_LOOP_PRESETS["point-feet"].for_strategies(chosen).nmpc.roll_flywheel
+
+
+@pytest.mark.parametrize("value", [0, 1, "no", None])
+def test_a_roll_flywheel_with_step_that_is_not_a_bool_is_refused_by_name(value) -> None:
+    from scenarios.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="ClosedLoopConfig.roll_flywheel_with_step"):
+        ClosedLoopConfig(roll_flywheel_with_step=value)
+
+
 @pytest.mark.slow
 def test_the_forward_pitch_rate_bound_changes_the_run_read_back_from_its_json(monkeypatch) -> None:
     """{ankle, hip, step}, 175 N forward at 2.4 s, 3.4 s simulated: the run's JSON body-pitch reference leans forward
