@@ -4,7 +4,6 @@ or refused with one line and exit status 2 before the run starts; Ctrl-C keeps w
 from __future__ import annotations
 
 import json
-import math
 import os
 import signal
 import subprocess
@@ -12,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -233,7 +233,8 @@ def test_the_solver_options_reach_the_run_and_its_json(tmp_path):
     assert (from_file["nmpc_qp_solver"], from_file["wbc_qp_backend"]) == ("proxqp", "proxqp")
     off_plan = from_file["nmpc"]["dcm_error"]  # the first update has no plan to compare with: null
     assert off_plan[0] == [None, None] and len(off_plan) == len(from_file["nmpc"]["t"]) == 8
-    assert from_file["max_dcm_error_m"] == max(math.hypot(*error) for error in off_plan[1:]) > 0.0
+    # the same norm as the report's (math.hypot can differ from numpy's in the last bit)
+    assert from_file["max_dcm_error_m"] == float(np.linalg.norm(np.array(off_plan[1:]), axis=1).max()) > 0.0
     out = run_cli("stand", "--wbc-solver", "proxqp", "--duration", "0.3", "--no-output")
     assert out.returncode == 0 and "whole-body QP  proxqp," in out.stdout
 
