@@ -158,8 +158,10 @@ class StepTimingSearch:
     def _best(self, solved: dict) -> tuple[TimingChoice, NmpcCandidate]:
         return min(solved.values(), key=lambda item: self._rank(item[0], item[1].feasible))
 
-    def _search(self, nmpc: Nmpc, state: NmpcState, local: bool, solved: dict) -> dict:
-        """The candidates solved, added to ``solved`` (the ones it holds are not solved again). Full search: every
+    def _search(self, nmpc: Nmpc, state: NmpcState, options: list[tuple[float, float]], local: bool,
+                solved: dict) -> dict:
+        """The candidates solved, added to ``solved`` (the ones it holds are not solved again); ``options`` are
+        :func:`timing_candidates` of the update, the full grid. Full search: every
         touch-down of the grid with the current next-step duration, then the two best touch-downs with every other
         next duration. Local search (a step already adapted, no new disturbance): the current touch-down and its
         two neighbours on the grid, with every next duration."""
@@ -169,7 +171,6 @@ class StepTimingSearch:
             self._solve(nmpc, state, timing_candidates(gait, step, state.time, self.config,
                                                        [current - grid, current, current + grid]), solved)
             return solved
-        options = timing_candidates(gait, step, state.time, self.config)
         current_duration = options[0][1]
         self._solve(nmpc, state, [option for option in options if option[1] == current_duration], solved)
         ranked = sorted(solved.values(), key=lambda item: self._rank(item[0], item[1].feasible))
@@ -195,10 +196,10 @@ class StepTimingSearch:
         if not (disturbed or self._follows_a_change(step)):
             current = nmpc.solve(state)
             solved[options[0]] = (self._score(gait, step, current, *options[0]), current)
-            disturbed = not solved[options[0]][0].feasible
+            disturbed = not solved[options[0]][0].feasible  # a plan the robot cannot follow: search in full
             if not disturbed:
                 return TimingDecision(nmpc.accept(current), False, *options[0], (), time.perf_counter() - start)
-        solved = self._search(nmpc, state, local=not disturbed, solved=solved)
+        solved = self._search(nmpc, state, options, local=not disturbed, solved=solved)
         choice, best = self._best(solved)
         if not (math.isclose(choice.touchdown_s, options[0][0]) and math.isclose(choice.next_duration_s, options[0][1])):
             self._adapted_step = step

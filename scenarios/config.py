@@ -188,12 +188,9 @@ class ClosedLoopConfig:
         if isinstance(rate, bool) or not (isinstance(rate, (int, float)) and rate > 0.0):  # inf allowed, NaN not
             raise ConfigError(f"ClosedLoopConfig.forward_pitch_rate_with_step must be > 0 rad/s (inf: none), "
                               f"got {self.forward_pitch_rate_with_step!r}")
-        if not isinstance(self.roll_flywheel_with_step, bool):
-            raise ConfigError(f"ClosedLoopConfig.roll_flywheel_with_step must be a bool, "
-                              f"got {self.roll_flywheel_with_step!r}")
-        if not isinstance(self.momentum_task_with_step, bool):
-            raise ConfigError(f"ClosedLoopConfig.momentum_task_with_step must be a bool, "
-                              f"got {self.momentum_task_with_step!r}")
+        for name in ("roll_flywheel_with_step", "momentum_task_with_step"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"ClosedLoopConfig.{name} must be a bool, got {getattr(self, name)!r}")
         if not isinstance(self.hip_alone, HipAlone):
             raise ConfigError(f"ClosedLoopConfig.hip_alone must be a HipAlone, got {self.hip_alone!r}")
         if not 0.0 < self.double_support_fraction < 1.0:
