@@ -1,14 +1,15 @@
 """Instructions per NMPC update, by library: the update's cost counted, not timed.
 
-The NMPC benchmark's stepping in place (``benchmarks/nmpc_timing.py``: N_s = 3 SQP iterations forced, quadprog)
-runs under ``valgrind --tool=callgrind`` twice, for ``--short`` and ``--long`` simulated seconds, each after the same
-priming run of ``--long`` seconds, and the difference of each library's own instructions is divided by the updates
-between them (imports, set-up, the priming run and the loading of the compiled kernels in it cancel). The groups are those of ``benchmarks/controller_instructions.py``, with the compiled
-kernels (numba's code, compiled for a generic x86-64 CPU here: ``NUMBA_ENV``; it has no object file) as their own
-group. A count does not move with the machine's
+The NMPC benchmark's stepping in place (``benchmarks/nmpc_timing.py``: N_s = 3 SQP iterations forced, with the
+QP back-end of ``--solver``, default the closed loop's DAQP) runs under ``valgrind --tool=callgrind`` twice, for
+``--short`` and ``--long`` simulated seconds, each after the same priming run of ``--long`` seconds, and the
+difference of each library's own instructions is divided by the updates between them (imports, set-up, the priming
+run and the loading of the compiled kernels in it cancel). The groups are those of
+``benchmarks/controller_instructions.py``, with the compiled kernels (numba's code, compiled for a generic x86-64
+CPU here: ``NUMBA_ENV``; it has no object file) as their own group. A count does not move with the machine's
 load, so a revision compares with this tree on a shared machine:
 
-    python benchmarks/nmpc_instructions.py [--baseline REV] [--json out.json]
+    python benchmarks/nmpc_instructions.py [--solver quadprog] [--baseline REV] [--json out.json]
 
 Needs valgrind.
 """
@@ -27,6 +28,9 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from controller_instructions import (  # noqa: E402
     _run, add_revision_options, count_trees, group_of, report, self_instructions)
 
+SOLVERS = ("daqp", "quadprog", "proxqp")
+"""The NMPC's QP back-ends (``planner.qp_solvers.QP_SOLVERS``), by name."""
+
 UPDATES_PER_SECOND = 10
 """NMPC updates per simulated second (the 10 Hz of the paper)."""
 NUMBA_ENV = {"NUMBA_CPU_NAME": "generic"}
@@ -39,18 +43,18 @@ warm-up compiled."""
 RUN_SCRIPT = '''
 import sys
 from dataclasses import replace
-tree, prime, duration = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+tree, prime, duration, solver = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
 sys.path[:0] = [tree, tree + "/benchmarks"]
 from nmpc_timing import stepping_in_place_scenario
 from scenarios.ipf import simulate_ipf
 scenario = stepping_in_place_scenario()
 scenario = replace(scenario, config=scenario.config.with_(sqp_max_iterations=3, sqp_epsilon=0.0,
                                                           sqp_termination="fixed_count"))
-simulate_ipf(scenario, prime, "quadprog")  # every kernel the runs call is loaded (or compiled) here
-simulate_ipf(scenario, duration, "quadprog")
+simulate_ipf(scenario, prime, solver)  # every kernel the runs call is loaded (or compiled) here
+simulate_ipf(scenario, duration, solver)
 '''
 """Runs the stepping-in-place NMPC benchmark, first for ``prime`` then for ``duration`` simulated seconds, with the
-code of the tree given."""
+code of the tree given and the QP back-end named."""
 
 
 def kernel_group(object_file: str) -> str:
@@ -58,7 +62,7 @@ def kernel_group(object_file: str) -> str:
     return "compiled kernels (numba)" if object_file in ("???", "") else group_of(object_file)
 
 
-def count(tree: Path, work: Path, short_s: float, long_s: float) -> dict[str, float]:
+def count(tree: Path, work: Path, short_s: float, long_s: float, solver: str) -> dict[str, float]:
     """Instructions per update of each group, for the NMPC of ``tree`` (both runs at once)."""
     script = work / "run.py"
     script.write_text(RUN_SCRIPT)
@@ -68,12 +72,13 @@ def count(tree: Path, work: Path, short_s: float, long_s: float) -> dict[str, fl
         out = work / f"callgrind.{duration}.out"
         _run(f"running {duration} s of the NMPC with {tree} under valgrind",
              ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, str(script), str(tree),
-              str(long_s), str(duration)], env)
+              str(long_s), str(duration), solver], env)
         return self_instructions(out)
 
     # a first run outside valgrind compiles what numba's cache lacks; each counted run primes itself with the long
     # run, so that both load the same kernels before the runs whose difference is counted
-    _run(f"warming the kernels' cache of {tree}", [sys.executable, str(script), str(tree), str(long_s), "0.1"], env)
+    _run(f"warming the kernels' cache of {tree}", [sys.executable, str(script), str(tree), str(long_s), "0.1", solver],
+         env)
     with ThreadPoolExecutor(max_workers=2) as pool:
         short, long = pool.map(run, (short_s, long_s))
     updates = round((long_s - short_s) * UPDATES_PER_SECOND)
@@ -87,15 +92,18 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--short", type=float, default=1.0, help="simulated time of the shorter run [s]")
     parser.add_argument("--long", type=float, default=3.0, help="simulated time of the longer run [s]")
+    parser.add_argument("--solver", choices=SOLVERS, default="daqp",
+                        help="the QP back-end of the NMPC's SQP (default daqp, the closed loop's)")
     add_revision_options(parser)
     args = parser.parse_args(argv)
     if not 0.0 < args.short < args.long:
         parser.error(f"--short and --long must satisfy 0 < short < long, got {args.short} and {args.long}")
     # one tree after the other: each count runs its two runs at once
     results = count_trees("nmpc_instructions", args.baseline,
-                          lambda tree, work: count(tree, work, args.short, args.long), at_once=False)
+                          lambda tree, work: count(tree, work, args.short, args.long, args.solver),
+                          at_once=False)
     settings = {"short_s": args.short, "long_s": args.long,
-                "scenario": "NMPC stepping in place, N_s = 3 forced, quadprog"}
+                "scenario": f"NMPC stepping in place, N_s = 3 forced, {args.solver}", "solver": args.solver}
     return report(results, "NMPC update", "instructions_per_update", settings, args.baseline, args.json)
 
 if __name__ == "__main__":

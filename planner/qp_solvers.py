@@ -336,8 +336,8 @@ class DaqpSolver(QpSolver):
             self._model.settings = {"primal_tol": self.settings.daqp_primal_tol,
                                     "iter_limit": self.settings.daqp_iter_limit}
             self._cold = False
-            return int(self._model.setup(form.identity, form.zero_gradient, rows, upper, lower,
-                                         self._cold_sense.copy())[0])
+            # no linear term (f = None): DAQP then keeps no v = R^-T f and shifts no bound by M v at an update
+            return int(self._model.setup(form.identity, None, rows, upper, lower, self._cold_sense.copy())[0])
         sense = self._cold_sense.copy() if self._cold else None  # None: the previous active set is the warm start
         self._cold = False
         same_rows = form.rows_transformed == 0  # DAQP's scaled copy of the rows holds: only the bounds are new

@@ -108,16 +108,61 @@ def test_the_kernels_stay_within_their_arrays() -> None:
 
     h, g, a, b, c, l, u = _qp(np.random.default_rng(4), n=5, n_eq=2, n_in=11)
     checked = {name: njit(boundscheck=True)(getattr(least_distance, name).py_func)
-               for name in ("_transform_changed_rows", "_load")}
+               for name in ("_row_profiles", "_transform_changed_rows", "_load", "_solution")}
     r_inv = np.linalg.inv(np.linalg.cholesky(h).T)
+    first, last = np.zeros(5, np.int64), np.zeros(5, np.int64)
+    checked["_row_profiles"](r_inv, first, last)
     seen, rows = np.full((13, 5), np.nan), np.zeros((13, 5))
-    scratch = (np.zeros(13, np.int64), np.zeros((13, 5)), np.zeros((13, 5)))
-    assert checked["_transform_changed_rows"](a, 0, seen, r_inv, rows, *scratch) == 2
-    assert checked["_transform_changed_rows"](c, 2, seen, r_inv, rows, *scratch) == 11
+    assert checked["_transform_changed_rows"](a, 0, seen, r_inv, first, last, rows) == 2
+    assert checked["_transform_changed_rows"](c, 2, seen, r_inv, first, last, rows) == 11
     np.testing.assert_allclose(rows, np.vstack([a, c]) @ r_inv, rtol=0, atol=1e-13)
     seen[:], v, h_inv_g, lower, upper = np.nan, np.zeros(5), np.zeros(5), np.zeros(13), np.zeros(13)
-    assert checked["_load"](a, b, c, l, u, g, seen, r_inv, rows, *scratch, v, h_inv_g, np.zeros(13), lower,
+    assert checked["_load"](a, b, c, l, u, g, seen, r_inv, first, last, rows, v, h_inv_g, np.zeros(13), lower,
                             upper) == 13
     shift = np.vstack([a, c]) @ np.linalg.solve(h, g)
     np.testing.assert_allclose(lower, np.concatenate([b, l]) + shift, rtol=0, atol=1e-13)
     np.testing.assert_allclose(upper, np.concatenate([b, u]) + shift, rtol=0, atol=1e-13)
+    y = np.arange(5.0)
+    np.testing.assert_allclose(checked["_solution"](r_inv, first, last, y, h_inv_g), r_inv @ y - h_inv_g, rtol=0,
+                               atol=1e-13)
+
+
+def _block_diagonal_qp(rng: np.random.Generator):
+    """A QP whose Hessian is block-diagonal as the NMPC's (dense blocks, then a diagonal tail), with sparse rows."""
+    blocks = [rng.normal(size=(4, 4)) for _ in range(3)]
+    h = np.zeros((15, 15))
+    for i, m in enumerate(blocks):
+        h[4 * i:4 * i + 4, 4 * i:4 * i + 4] = m @ m.T + 4.0 * np.eye(4)
+    h[12:, 12:] = np.diag(rng.random(3) + 0.5)
+    c = rng.normal(size=(9, 15)) * (rng.random(size=(9, 15)) < 0.3)
+    a = rng.normal(size=(2, 15)) * (rng.random(size=(2, 15)) < 0.5)
+    return h, rng.normal(size=15), a, rng.normal(size=2), c, -rng.random(9), rng.random(9)
+
+
+def test_the_products_over_the_factors_profile_are_the_dense_products() -> None:
+    """A block-diagonal Hessian's R^-1 is block-diagonal: each row's profile is the rest of its block, and the rows,
+    bounds and solution are the dense products' (a zero row of the QP stays zero)."""
+    from planner.least_distance import _row_profiles
+
+    h, g, a, b, c, l, u = _block_diagonal_qp(np.random.default_rng(5))
+    c[3] = 0.0
+    r_inv = np.linalg.inv(np.linalg.cholesky(h).T)
+    first, last = np.zeros(15, np.int64), np.zeros(15, np.int64)
+    _row_profiles(r_inv, first, last)
+    np.testing.assert_array_equal(first, [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14])
+    np.testing.assert_array_equal(last, [4] * 4 + [8] * 4 + [12] * 4 + [13, 14, 15])
+    zero = np.zeros((2, 2))
+    _row_profiles(zero, first[:2], last[:2])
+    np.testing.assert_array_equal(np.concatenate([first[:2], last[:2]]), [0, 0, 0, 0])
+    form = LeastDistanceForm(15, 2, 9)
+    assert form.factor(h, hessian_id=1)
+    rows, lower, upper = form.load(a, b, c, l, u, g)
+    dense = np.vstack([a, c]) @ r_inv
+    np.testing.assert_allclose(rows, dense, rtol=0, atol=1e-14)
+    assert not rows[2 + 3].any()
+    shift = dense @ np.linalg.solve(np.linalg.cholesky(h).T.T, g)
+    np.testing.assert_allclose(lower, np.concatenate([b, l]) + shift, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(upper, np.concatenate([b, u]) + shift, rtol=0, atol=1e-13)
+    y = np.random.default_rng(6).normal(size=15)
+    np.testing.assert_allclose(form.solution(y), np.linalg.solve(h, np.linalg.cholesky(h) @ y - g), rtol=0,
+                               atol=1e-12)
