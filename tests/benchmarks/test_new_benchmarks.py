@@ -179,13 +179,14 @@ def test_nmpc_instructions_counts_the_kernels_apart_and_refuses_bad_durations(mo
     bench = _load("nmpc_instructions")
     assert bench.kernel_group("???") == "compiled kernels (numba)"
     assert bench.kernel_group("/site-packages/quadprog.cpython-311-x86_64-linux-gnu.so") == "quadprog"
-    _refuses(bench, monkeypatch, [["--short", "0"], ["--short", "2", "--long", "2"], ["--long", "-1"]], [])
+    _refuses(bench, monkeypatch, [["--short", "0"], ["--short", "2", "--long", "2"], ["--long", "-1"],
+                                  ["--solver", "osqp"]], [])
 
 
 def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_between(monkeypatch, tmp_path) -> None:
-    """The two runs of each tree (their simulated times from --short and --long, each primed with the long run), the
-    warm-up run outside valgrind, the per-update difference by group, the baseline's ratio, all in the JSON
-    (valgrind replaced)."""
+    """The two runs of each tree (their simulated times from --short and --long, each primed with the long run, with
+    the back-end of --solver, default DAQP), the warm-up run outside valgrind, the per-update difference by group,
+    the baseline's ratio, all in the JSON (valgrind replaced)."""
     bench = _load("nmpc_instructions")
     commands = []
 
@@ -193,10 +194,10 @@ def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_bet
         commands.append(command)
         assert env["NUMBA_CPU_NAME"] == "generic"  # the warm-up's cache is the counted runs' under valgrind
         if command[0] == "valgrind":
-            duration = float(command[-1])
+            duration = float(command[-2])
             out = Path(next(a for a in command if a.startswith("--callgrind-out-file=")).split("=", 1)[1])
-            assert command[-2] == "2.5"  # primed with the long run
-            per_update = 3000 if command[-3] == str(bench.ROOT) else 6000
+            assert command[-3] == "2.5"  # primed with the long run
+            per_update = 3000 if command[-4] == str(bench.ROOT) else 6000
             out.write_text("")  # parsed by the stub below
             seen[out] = {"/x/quadprog.so": int(500 + per_update * duration * 10), "???": int(40 * duration * 10)}
 
@@ -207,13 +208,17 @@ def test_nmpc_instructions_divides_the_difference_of_two_runs_by_the_updates_bet
     out = tmp_path / "nmpc.json"
     result = bench.main(["--short", "0.5", "--long", "2.5", "--baseline", "HEAD", "--json", str(out)])
     assert json.loads(out.read_text()) == json.loads(json.dumps(result))
-    assert (result["short_s"], result["long_s"]) == (0.5, 2.5)
+    assert (result["short_s"], result["long_s"], result["solver"]) == (0.5, 2.5, "daqp")
     this = result["instructions_per_update"]["this tree"]["by_group"]
     assert this == {"quadprog": 3000.0, "compiled kernels (numba)": 40.0}
     assert result["ratio_to_baseline"] == pytest.approx(3040.0 / 6040.0)
     warmups = [c for c in commands if c[0] != "valgrind"]
-    assert len(warmups) == 2 and {tuple(c[-2:]) for c in warmups} == {("2.5", "0.1")}  # one per tree, first
-    assert sorted(float(c[-1]) for c in commands if c[0] == "valgrind") == [0.5, 0.5, 2.5, 2.5]
+    assert len(warmups) == 2 and {tuple(c[-3:]) for c in warmups} == {("2.5", "0.1", "daqp")}  # one per tree, first
+    assert sorted(float(c[-2]) for c in commands if c[0] == "valgrind") == [0.5, 0.5, 2.5, 2.5]
+    assert {c[-1] for c in commands} == {"daqp"}
+    commands.clear()
+    result = bench.main(["--short", "0.5", "--long", "2.5", "--solver", "quadprog"])
+    assert result["solver"] == "quadprog" and {c[-1] for c in commands} == {"quadprog"}
 
 
 def test_same_results_finds_the_first_differing_tick_and_field() -> None:
