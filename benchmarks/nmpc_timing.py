@@ -12,7 +12,9 @@ the real-time setting epsilon = 1e-8, where the loop may stop before N_s.
 
 A last row times stepping in place (the same plant and weights, no step length, flat, no push) at
 N_s = 3 forced, the closed loop's setting. ``qp_us`` is the median time of one QP of the SQP (data update
-and solve, the back-end's own call).
+and solve, the back-end's own call). The back-ends' runs are interleaved (each repeat runs every back-end once, in
+turn), so that a slow phase of a shared machine weighs on all of them; each row also gives the median of every
+run (``t_ms_per_repeat_*``), whose spread shows the machine's.
 
 Targets (the speed issue): median update <= 0.5 ms and p99 <= 1.0 ms at N_s = 3, ProxQP at least as fast
 as quadprog.
@@ -104,43 +106,79 @@ def stepping_in_place_scenario():
     return replace(base, name="ipf-step-in-place", description="stepping in place", gait=gait, push=None)
 
 
+def _run_once(ns: int, solver: str, duration_s: float | None, sqp_epsilon: float, termination: str,
+              stepping_in_place: bool):
+    """One scenario run with ``solver`` and ``ns`` SQP iterations at most (the Table I scenario, or stepping in
+    place)."""
+    if stepping_in_place:
+        scenario = stepping_in_place_scenario()
+        config = scenario.config.with_(sqp_max_iterations=ns, sqp_epsilon=sqp_epsilon, sqp_termination=termination)
+        return simulate_ipf(replace(scenario, config=config), duration_s, solver)
+    return run_ipf_scenario("ipf-stairs-push", solver=solver, sqp_max_iterations=ns, duration_s=duration_s,
+                            sqp_epsilon=sqp_epsilon, sqp_termination=termination)
+
+
+class _Tally:
+    """The figures of one solver's runs, gathered run by run."""
+
+    def __init__(self) -> None:
+        self.times: list[float] = []
+        self.repeat_medians: list[float] = []
+        self.qp_seconds: list[float] = []
+        self.eps: list[float] = []
+        self.dmax: list[float] = []
+        self.iters: list[int] = []
+        self.failures = 0
+        self.diverged = False
+
+    def add(self, result, qp_seconds: list[float]) -> None:
+        """One run's updates and QP times; the first update and the first QP of a run include the one-off solver
+        set-up and are left out of the times."""
+        updates = result.updates
+        times = updates.solve_ms[1:].tolist()
+        self.times += times
+        self.repeat_medians.append(float(np.median(times)))
+        self.qp_seconds += qp_seconds[1:]
+        self.eps += updates.epsilon[np.isfinite(updates.epsilon)].tolist()
+        self.dmax += updates.delta_max[np.isfinite(updates.delta_max)].tolist()
+        self.iters += updates.iterations.tolist()
+        self.failures += updates.qp_failures
+        self.diverged |= result.diverged
+
+    def summary(self) -> dict:
+        return {
+            "t_ms_median": float(np.median(self.times)),
+            "t_ms_p99": float(np.percentile(self.times, 99)),
+            "t_ms_median_per_repeat": self.repeat_medians,
+            "eps_median": float(np.median(self.eps)) if self.eps else float("nan"),
+            "delta_max_median": float(np.median(self.dmax)) if self.dmax else float("nan"),
+            "sqp_iterations_median": float(np.median(self.iters)),
+            "sqp_iterations_min": int(np.min(self.iters)),
+            "qp_us_median": float(np.median(self.qp_seconds) * 1e6),
+            "qp_failures": self.failures,
+            "diverged": self.diverged,
+        }
+
+
+def measure_solvers(ns: int, solvers: tuple[str, ...], repeats: int, duration_s: float | None, sqp_epsilon: float,
+                    termination: str = "fixed_count", stepping_in_place: bool = False) -> dict[str, dict]:
+    """The figures of each of ``solvers`` over ``repeats`` runs, interleaved: every repeat runs each solver once, in
+    turn, so that a slow phase of a shared machine (it runs 1.6x slower for minutes at a time) weighs on all of
+    them, not on the one measured then."""
+    tallies = {solver: _Tally() for solver in solvers}
+    for _ in range(repeats):
+        for solver in solvers:
+            qp = _QpTimes()
+            with qp:
+                result = _run_once(ns, solver, duration_s, sqp_epsilon, termination, stepping_in_place)
+            tallies[solver].add(result, qp.seconds)
+    return {solver: tally.summary() for solver, tally in tallies.items()}
+
+
 def measure(ns: int, solver: str, repeats: int, duration_s: float | None, sqp_epsilon: float,
             termination: str = "fixed_count", stepping_in_place: bool = False) -> dict:
-    times: list[float] = []
-    eps: list[float] = []
-    dmax: list[float] = []
-    iters: list[int] = []
-    failures = 0
-    diverged = False
-    qp = _QpTimes()
-    for _ in range(repeats):
-        with qp:
-            if stepping_in_place:
-                scenario = stepping_in_place_scenario()
-                config = scenario.config.with_(sqp_max_iterations=ns, sqp_epsilon=sqp_epsilon,
-                                               sqp_termination=termination)
-                r = simulate_ipf(replace(scenario, config=config), duration_s, solver)
-            else:
-                r = run_ipf_scenario("ipf-stairs-push", solver=solver, sqp_max_iterations=ns, duration_s=duration_s,
-                                     sqp_epsilon=sqp_epsilon, sqp_termination=termination)
-        updates = r.updates
-        times += updates.solve_ms[1:].tolist()  # the first update includes the one-off solver set-up
-        eps += updates.epsilon[np.isfinite(updates.epsilon)].tolist()
-        dmax += updates.delta_max[np.isfinite(updates.delta_max)].tolist()
-        iters += updates.iterations.tolist()
-        failures += updates.qp_failures
-        diverged |= r.diverged
-    return {
-        "t_ms_median": float(np.median(times)),
-        "t_ms_p99": float(np.percentile(times, 99)),
-        "eps_median": float(np.median(eps)) if eps else float("nan"),
-        "delta_max_median": float(np.median(dmax)) if dmax else float("nan"),
-        "sqp_iterations_median": float(np.median(iters)),
-        "sqp_iterations_min": int(np.min(iters)),
-        "qp_us_median": float(np.median(qp.seconds[1:]) * 1e6),
-        "qp_failures": failures,
-        "diverged": diverged,
-    }
+    """The figures of one solver (:func:`measure_solvers`)."""
+    return measure_solvers(ns, (solver,), repeats, duration_s, sqp_epsilon, termination, stepping_in_place)[solver]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -152,8 +190,10 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for ns in range(1, 7):
         row: dict = {"Ns": ns}
+        forced = measure_solvers(ns, SOLVERS, args.repeats, args.duration, 0.0)
+        early = measure_solvers(ns, SOLVERS, args.repeats, args.duration, 1e-8, termination="min_block")
         for solver in SOLVERS:
-            m = measure(ns, solver, args.repeats, args.duration, 0.0)
+            m = forced[solver]
             row[f"t_ms_{solver}"] = m["t_ms_median"]
             row[f"t_ms_p99_{solver}"] = m["t_ms_p99"]
             row[f"eps_{solver}"] = m["eps_median"]
@@ -163,14 +203,14 @@ def main(argv: list[str] | None = None) -> int:
             row[f"diverged_{solver}"] = m["diverged"]
             row[f"sqp_iterations_min_{solver}"] = m["sqp_iterations_min"]
             row[f"qp_us_{solver}"] = m["qp_us_median"]
-            rt = measure(ns, solver, args.repeats, args.duration, 1e-8, termination="min_block")
+            row[f"t_ms_per_repeat_{solver}"] = m["t_ms_median_per_repeat"]
+            rt = early[solver]
             row[f"t_ms_{solver}_eps1e-8"] = rt["t_ms_median"]
             row[f"sqp_iterations_{solver}_eps1e-8"] = rt["sqp_iterations_median"]
         row["eps"] = row["eps_proxqp"]
         row["paper_eps"], row["paper_t_ms"] = PAPER_TABLE_I[ns]
         rows.append(row)
-    stepping = {solver: measure(3, solver, args.repeats, args.duration, 0.0, stepping_in_place=True)
-                for solver in SOLVERS}
+    stepping = measure_solvers(3, SOLVERS, args.repeats, args.duration, 0.0, stepping_in_place=True)
     print("exactly N_s SQP iterations per update (Table I; 'it' = iterations run, median); "
           "last three columns: epsilon = 1e-8 early stop")
     print(f"{'Ns':>3} {'it':>3} {'eps px':>8} {'eps qp':>8} {'dmax px':>8} {'ms px':>7} {'p99 px':>7} {'ms qp':>7} "
@@ -183,9 +223,11 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['qp_us_quadprog']:>8.1f} {r['qp_us_daqp']:>8.1f} {r['paper_t_ms']:>8.2f} "
               f"{r['t_ms_proxqp_eps1e-8']:>9.3f} {r['t_ms_quadprog_eps1e-8']:>9.3f} {r['t_ms_daqp_eps1e-8']:>9.3f}")
     for solver, m in stepping.items():
-        print(f"stepping in place, N_s = 3 forced, {solver}: median {m['t_ms_median']:.3f} ms, p99 "
-              f"{m['t_ms_p99']:.3f} ms, {m['sqp_iterations_median']:.0f} iterations, one QP {m['qp_us_median']:.1f} us "
-              f"(targets: median <= {TARGET_MEDIAN_MS} ms, p99 <= {TARGET_P99_MS} ms)")
+        spread = m["t_ms_median_per_repeat"]
+        print(f"stepping in place, N_s = 3 forced, {solver}: median {m['t_ms_median']:.3f} ms (the runs' "
+              f"{min(spread):.3f}-{max(spread):.3f}), p99 {m['t_ms_p99']:.3f} ms, {m['sqp_iterations_median']:.0f} "
+              f"iterations, one QP {m['qp_us_median']:.1f} us (targets: median <= {TARGET_MEDIAN_MS} ms, p99 <= "
+              f"{TARGET_P99_MS} ms)")
     out = {
         "scenario": "ipf-stairs-push",
         "metric": "median over all NMPC updates (first update excluded from times) of the achieved termination "

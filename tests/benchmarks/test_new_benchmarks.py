@@ -493,3 +493,46 @@ def test_search_wall_time_pairs_two_interpreters_on_this_tree(tmp_path, monkeypa
     with pytest.raises(SystemExit, match=r"^--baseline-python '/no/such/python' is not an executable$"):
         bench.main(["--baseline-python", "/no/such/python"])
     assert calls == []  # refused before anything ran
+
+
+def test_nmpc_timing_interleaves_the_back_ends_and_gives_each_runs_median(monkeypatch) -> None:
+    """Each repeat runs every back-end once, in turn; a run's first update and first QP are left out of the times;
+    each run's median is reported beside the median over all runs."""
+    bench = _load("nmpc_timing")
+    order: list[str] = []
+
+    class Updates:
+        def __init__(self, times_ms):
+            self.solve_ms = np.array(times_ms)
+            self.epsilon = np.array([1e-9, np.nan, 2e-9])
+            self.delta_max = np.array([np.nan, 3e-9, 4e-9])
+            self.iterations = np.array([3, 3, 2])
+            self.qp_failures = 0
+
+    class Result:
+        def __init__(self, times_ms, diverged=False):
+            self.updates, self.diverged = Updates(times_ms), diverged
+
+    def fake_run(ns, solver, duration_s, sqp_epsilon, termination, stepping_in_place):
+        order.append(solver)
+        base = {"a": 1.0, "b": 2.0}[solver] * len(order)  # each run of a solver slower than its last
+        for cls in bench.QP_SOLVERS.values():  # what a QP solve records while the run is timed
+            cls.solve(None, None)
+        return Result([50.0, base, base + 0.2], diverged=solver == "b" and len(order) == 4)
+
+    class Timed:
+        def __init__(self, seconds):
+            self.solve_time_s = seconds
+
+    for i, cls in enumerate(bench.QP_SOLVERS.values()):
+        monkeypatch.setattr(cls, "solve", lambda self, problem, _s=1e-5 * (i + 1): Timed(_s))
+    monkeypatch.setattr(bench, "_run_once", fake_run)
+    out = bench.measure_solvers(3, ("a", "b"), 2, None, 0.0)
+    assert order == ["a", "b", "a", "b"]
+    assert out["a"]["t_ms_median_per_repeat"] == [1.1, 3.1]
+    assert out["b"]["t_ms_median_per_repeat"] == [4.1, 8.1]
+    assert out["a"]["t_ms_median"] == pytest.approx(2.1)  # 1.0, 1.2, 3.0, 3.2: the 50 ms first updates left out
+    assert out["b"]["diverged"] and not out["a"]["diverged"]
+    assert out["a"]["sqp_iterations_min"] == 2 and out["a"]["eps_median"] == pytest.approx(1.5e-9)
+    assert out["a"]["qp_us_median"] == pytest.approx(np.median([20.0, 30.0] * 2))  # each run's first QP left out
+    assert bench.measure(3, "a", 1, None, 0.0)["t_ms_median_per_repeat"] == [5.1]
