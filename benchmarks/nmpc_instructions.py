@@ -24,12 +24,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
+sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks")]
 from controller_instructions import (  # noqa: E402
     _run, add_revision_options, count_trees, group_of, report, self_instructions)
-
-SOLVERS = ("daqp", "quadprog", "proxqp")
-"""The NMPC's QP back-ends (``planner.qp_solvers.QP_SOLVERS``), by name."""
+from planner.qp_solvers import QP_SOLVERS  # noqa: E402
 
 UPDATES_PER_SECOND = 10
 """NMPC updates per simulated second (the 10 Hz of the paper)."""
@@ -92,7 +90,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--short", type=float, default=1.0, help="simulated time of the shorter run [s]")
     parser.add_argument("--long", type=float, default=3.0, help="simulated time of the longer run [s]")
-    parser.add_argument("--solver", choices=SOLVERS, default="daqp",
+    parser.add_argument("--solver", choices=tuple(QP_SOLVERS), default="daqp",
                         help="the QP back-end of the NMPC's SQP (default daqp, the closed loop's)")
     add_revision_options(parser)
     args = parser.parse_args(argv)

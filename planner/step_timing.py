@@ -36,7 +36,8 @@ from .nmpc import Nmpc, NmpcCandidate
 from .plan import Plan
 from .state import NmpcState
 
-__all__ = ["StepTimingSearch", "TimingChoice", "TimingDecision", "next_durations", "timing_candidates", "touchdown_bounds"]
+__all__ = ["StepTimingSearch", "TimingChoice", "TimingDecision", "current_timing", "next_durations",
+           "timing_candidates", "touchdown_bounds"]
 
 _TIME_TOLERANCE_S = 1e-9
 """Round-off tolerance on times [s]."""
@@ -100,13 +101,18 @@ def next_durations(gait: GaitSchedule, config: StepTimingConfig) -> list[float]:
                        if scale * period >= shortest - _TIME_TOLERANCE_S and scale != 1.0]
 
 
+def current_timing(gait: GaitSchedule, step: int) -> tuple[float, float]:
+    """(touch-down time [s], next-step duration [s]) of ``step`` in ``gait``: the timing the update starts from."""
+    return gait.step_end_time(step), gait.step_duration(step + 1)
+
+
 def timing_candidates(gait: GaitSchedule, step: int, time_s: float, config: StepTimingConfig,
                       touchdowns: list[float] | None = None) -> list[tuple[float, float]]:
     """(touch-down time [s], next-step duration [s]) of the candidates for ``step`` at ``time_s``: the current
     timing first, then each touch-down (default: the grid within :func:`touchdown_bounds`, with the nominal end)
     with every next duration of :func:`next_durations`. Only the current timing when its touch-down is too close
     to move."""
-    current = (gait.step_end_time(step), gait.step_duration(step + 1))
+    current = current_timing(gait, step)
     if current[0] - time_s < config.min_time_to_touchdown_s - _TIME_TOLERANCE_S:
         return [current]
     lower, upper = touchdown_bounds(gait, step, time_s, config)
@@ -155,8 +161,12 @@ class StepTimingSearch:
             candidate = nmpc.solve(state, timed)
             solved[touchdown, duration] = (self._score(gait, step, candidate, touchdown, duration), candidate)
 
+    def _item_rank(self, item: tuple[TimingChoice, NmpcCandidate]) -> tuple[bool, float, float]:
+        """:meth:`_rank` of a solved candidate (its choice and its NMPC candidate)."""
+        return self._rank(item[0], item[1].feasible)
+
     def _best(self, solved: dict) -> tuple[TimingChoice, NmpcCandidate]:
-        return min(solved.values(), key=lambda item: self._rank(item[0], item[1].feasible))
+        return min(solved.values(), key=self._item_rank)
 
     def _search(self, nmpc: Nmpc, state: NmpcState, options: list[tuple[float, float]], local: bool,
                 solved: dict) -> dict:
@@ -173,7 +183,7 @@ class StepTimingSearch:
             return solved
         current_duration = options[0][1]
         self._solve(nmpc, state, [option for option in options if option[1] == current_duration], solved)
-        ranked = sorted(solved.values(), key=lambda item: self._rank(item[0], item[1].feasible))
+        ranked = sorted(solved.values(), key=self._item_rank)
         best = [item[0].touchdown_s for item in ranked[:2]]
         self._solve(nmpc, state, [option for option in options if option[0] in best], solved)
         return solved
@@ -188,20 +198,22 @@ class StepTimingSearch:
         the current timing, and searched from there only when that plan is not feasible (:meth:`_score`)."""
         start = time.perf_counter()
         gait, step = nmpc.gait, state.step_index
-        options = timing_candidates(gait, step, state.time, self.config)
-        if len(options) <= 1:
-            return TimingDecision(nmpc.update(state), False, *options[0], (), time.perf_counter() - start)
+        current = current_timing(gait, step)
         disturbed = dcm_error_m > self.config.trigger_dcm_error_m
         solved: dict = {}
         if not (disturbed or self._follows_a_change(step)):
-            current = nmpc.solve(state)
-            solved[options[0]] = (self._score(gait, step, current, *options[0]), current)
-            disturbed = not solved[options[0]][0].feasible  # a plan the robot cannot follow: search in full
-            if not disturbed:
-                return TimingDecision(nmpc.accept(current), False, *options[0], (), time.perf_counter() - start)
+            candidate = nmpc.solve(state)
+            solved[current] = (self._score(gait, step, candidate, *current), candidate)
+            if solved[current][0].feasible:  # the candidates' grid is built only for a search
+                return TimingDecision(nmpc.accept(candidate), False, *current, (), time.perf_counter() - start)
+            disturbed = True  # a plan the robot cannot follow: search in full
+        options = timing_candidates(gait, step, state.time, self.config)
+        if len(options) <= 1:  # the touch-down is too close to move
+            plan = nmpc.accept(solved[current][1]) if solved else nmpc.update(state)
+            return TimingDecision(plan, False, *current, (), time.perf_counter() - start)
         solved = self._search(nmpc, state, options, local=not disturbed, solved=solved)
         choice, best = self._best(solved)
-        if not (math.isclose(choice.touchdown_s, options[0][0]) and math.isclose(choice.next_duration_s, options[0][1])):
+        if not (math.isclose(choice.touchdown_s, current[0]) and math.isclose(choice.next_duration_s, current[1])):
             self._adapted_step = step
         return TimingDecision(nmpc.accept(best), True, choice.touchdown_s, choice.next_duration_s,
                               tuple(item[0] for item in solved.values()), time.perf_counter() - start)
