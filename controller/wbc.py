@@ -20,7 +20,6 @@ decayed and joint-damped, with status :attr:`WbcStatus.FALLBACK` and the reason 
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Sequence
@@ -46,7 +45,6 @@ from controller.qp_workspace import QpResult, QpWorkspace, make_workspace
 from controller.reference import ALL_AXES
 from controller.robot_model import RobotModel
 from controller.tasks import AccelerationRegularisation, ForceRegularisation, TaskStack, build_tasks
-from controller.tasks.body_orientation import RpyKey, rpy_key
 
 
 class WbcStatus(str, Enum):
@@ -95,12 +93,6 @@ class WbcCommand:
     swing_weight_scale: tuple[float, float] = (1.0, 1.0)
     angular_momentum: np.ndarray | None = None
     angular_momentum_axes: tuple[bool, bool, bool] = ALL_AXES
-
-    @functools.cached_property
-    def body_rpy_floats(self) -> RpyKey:
-        """The body-angle targets as the body-orientation tasks' key (:func:`~controller.tasks.body_orientation.rpy_key`), made
-        once per command."""
-        return rpy_key(self.body_rpy, self.body_rpy_rate, self.body_rpy_acceleration)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
+from controller.jit import kernel
 from controller.reference import ControllerReference, MeasuredState
 from controller.robot_model import RobotModel
 from controller.wbc import WbcOutput
@@ -86,37 +87,20 @@ class TorqueFigures:
     max_torque_step_time_s: float
 
 
-_ROW_MAXIMA = np.maximum.reduce
-"""The largest value of every row of an array (``np.maximum.reduce(a, 1)``; a ufunc call, cheaper than ``a.max``)."""
-
-
 class TorqueObserver:
-    """Largest torque ratio to the limits, and the largest torque step between ticks.
-
-    One (2, n) buffer holds |(tau - 0) / limit| and |(tau - previous tau) * 1| (the same numbers as |tau| / limit
-    and |tau - previous tau|: subtracting zero and multiplying by one are exact, and rounding is symmetric in the
-    sign), so a tick is three elementwise calls and one reduction for both largest values.
-    """
+    """Largest torque ratio to the limits, and the largest torque step between ticks (one kernel call a tick)."""
 
     def __init__(self, limits: np.ndarray) -> None:
-        inverse_limits = 1.0 / np.asarray(limits, dtype=float)
-        self._work = np.zeros((2, inverse_limits.size))
-        self._offsets = np.zeros((2, inverse_limits.size))  # row 0 zero, row 1 the previous torques
-        self._scales = np.ones((2, inverse_limits.size))  # row 0 the inverse limits, row 1 one
-        self._scales[0] = inverse_limits
+        self._inverse_limits = 1.0 / np.asarray(limits, dtype=float)
+        self._previous = np.zeros(self._inverse_limits.size)
         self._has_previous = False
         self.max_ratio = 0.0
         self.max_step = 0.0
         self.max_step_time = 0.0
 
     def on_tick(self, tick: TickRecord) -> None:
-        torque, work = tick.torque, self._work
-        np.subtract(torque, self._offsets, out=work)
-        np.multiply(work, self._scales, out=work)
-        np.abs(work, out=work)
-        ratio, step = _ROW_MAXIMA(work, 1).tolist()
+        ratio, step = _torque_maxima(tick.torque, self._inverse_limits, self._previous)
         self.max_ratio = max(self.max_ratio, ratio)
-        self._offsets[1] = torque
         if not self._has_previous:
             self._has_previous = True
             return
@@ -125,6 +109,23 @@ class TorqueObserver:
 
     def report(self) -> TorqueFigures:
         return TorqueFigures(self.max_ratio, self.max_step, self.max_step_time)
+
+
+@kernel
+def _torque_maxima(torque: np.ndarray, inverse_limits: np.ndarray,
+                   previous: np.ndarray) -> tuple[float, float]:  # pragma: no cover - compiled
+    """(max |tau| / limit, max |tau - previous tau|) over the joints, a NaN propagated as numpy's maximum does;
+    ``previous`` becomes ``torque``."""
+    ratio = step = 0.0
+    for j in range(torque.shape[0]):
+        value = abs(torque[j] * inverse_limits[j])
+        if value > ratio or math.isnan(value):  # nothing is above a NaN: it stays
+            ratio = value
+        change = abs(torque[j] - previous[j])
+        if change > step or math.isnan(change):
+            step = change
+        previous[j] = torque[j]
+    return ratio, step
 
 
 # ---------------------------------------------------------------------------------------------------------------

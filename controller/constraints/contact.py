@@ -11,6 +11,7 @@ import numpy as np
 
 from controller.constraints.base import ConstraintState, EqualityConstraint
 from controller.constraints.layout import ContactLayout
+from controller.jit import kernel
 
 
 class ContactAcceleration(EqualityConstraint):
@@ -58,12 +59,20 @@ class ContactAcceleration(EqualityConstraint):
                 jac, drift = robot.sole_jacobian(k), robot.sole_drift(k)
                 if sole_rows is not None:
                     jac, drift = jac[sole_rows], drift[sole_rows]
-                np.copyto(a_k, jac)
-                # b = -J_dot v - K_d J v
                 np.matmul(jac, robot.v, out=b_k)
-                b_k *= -self.damping
-                b_k -= drift
+                _write_stance_rows(jac, drift, self.damping, a_k, b_k)
             elif not zeroed[k]:
                 a_k[:] = 0.0
                 b_k[:] = 0.0
                 zeroed[k] = True
+
+
+@kernel
+def _write_stance_rows(jacobian: np.ndarray, drift: np.ndarray, damping: float, a: np.ndarray,
+                       b: np.ndarray) -> None:  # pragma: no cover - compiled
+    """A stance foot's rows: A = J and, with ``b`` holding J v, b = -K_d J v - J_dot v (numpy's order)."""
+    rows, nv = jacobian.shape
+    for r in range(rows):
+        for j in range(nv):
+            a[r, j] = jacobian[r, j]
+        b[r] = b[r] * -damping - drift[r]

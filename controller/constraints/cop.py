@@ -14,6 +14,7 @@ import numpy as np
 
 from controller.constraints.base import ConstraintState, InequalityConstraint
 from controller.constraints.layout import ContactLayout
+from controller.jit import kernel
 
 
 class CopSupportConstraint(InequalityConstraint):
@@ -50,9 +51,22 @@ class CopSupportConstraint(InequalityConstraint):
         if key == self._key and u_out is self._written:
             return
         self._key, self._written = key, u_out
-        npf = self.layout.points_per_foot
-        loads = np.clip(loads, 0.0, 1.0)
-        u_out[: 2 * npf] = np.repeat(loads * self.max_normal, npf)
-        l_out[: 2 * npf] = np.repeat(loads * self.min_normal, npf)
-        u_out[2 * npf :] = loads * self.max_normal
-        l_out[2 * npf :] = 0.0
+        _write_normal_bounds(loads, self.max_normal, self.min_normal, self.layout.points_per_foot, l_out, u_out)
+
+
+@kernel
+def _write_normal_bounds(loads: np.ndarray, max_normal: float, min_normal: float, points_per_foot: int,
+                         lower: np.ndarray, upper: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Per point load * [min_normal, max_normal], per foot [0, load * max_normal], the loads clipped to [0, 1] (a
+    NaN load stays NaN: the controller's finiteness check sees it)."""
+    for k in range(2):
+        load = loads[k]
+        if load < 0.0:
+            load = 0.0
+        elif load > 1.0:
+            load = 1.0
+        for i in range(k * points_per_foot, (k + 1) * points_per_foot):
+            upper[i] = load * max_normal
+            lower[i] = load * min_normal
+        upper[2 * points_per_foot + k] = load * max_normal
+        lower[2 * points_per_foot + k] = 0.0

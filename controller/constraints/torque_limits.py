@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from controller.constraints.base import ConstraintState, InequalityConstraint
-from controller.constraints.dynamics import DynamicsRows
+from controller.constraints.dynamics import write_dynamics_rows
 from controller.constraints.layout import ContactLayout
 
 
@@ -26,9 +26,7 @@ class TorqueLimits(InequalityConstraint):
         self.torque_limits = np.asarray(torque_limits, float).copy()
         self._negative_limits = -self.torque_limits
         self.n_rows = layout.nv - 6
-        self._dynamics_rows = DynamicsRows(slice(6, layout.nv))
 
     def write(self, state: ConstraintState, c_out: np.ndarray, l_out: np.ndarray, u_out: np.ndarray) -> None:
-        bias = self._dynamics_rows.write(state, c_out)
-        np.subtract(self._negative_limits, bias, out=l_out)
-        np.subtract(self.torque_limits, bias, out=u_out)
+        write_dynamics_rows(state.mass_matrix, state.jc_t, state.bias_forces, 6, self._negative_limits,
+                            self.torque_limits, c_out, l_out, u_out)

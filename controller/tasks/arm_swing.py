@@ -55,8 +55,6 @@ class ArmSwingTask(Task):
         weight: [1/(rad/s^2)^2]; gains: kp [1/s^2], kd [1/s].
     """
 
-    constant_jacobian = True
-
     def __init__(self, nv: int, q_reference: np.ndarray, joints: tuple[ArmSwingJoint, ...], weight: float,
                  gains: PdGains) -> None:
         super().__init__(weight)

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from controller.jit import kernel
 from controller.robot_model import RobotModel
 from controller.tasks.stack import TaskStack
 
@@ -37,9 +38,6 @@ class Task(ABC):
         weight: cost weight [1/(task unit)^2]; must be >= 0.
     """
 
-    constant_jacobian: bool = False
-    """True when the Jacobian never changes: the assembly writes its weighted rows only when the
-    row weights change (per tick only the target is written)."""
     frames: tuple[int, ...] = ()
     """Frame ids whose Jacobian and drift the task reads (``RobotModel.update(extra_frames=...)``)."""
 
@@ -109,3 +107,22 @@ class Task(ABC):
         h, g = np.zeros((robot.nv, robot.nv)), np.zeros(robot.nv)
         TaskStack([self], robot.nv).write_objective(robot, h, g)
         return h, g
+
+
+@kernel
+def write_tracking_terms(feedforward_source: np.ndarray, target: np.ndarray, measured: np.ndarray,
+                         velocity_source: np.ndarray, drift_source: np.ndarray, feedforward: np.ndarray,
+                         error: np.ndarray, velocity_reference: np.ndarray,
+                         drift: np.ndarray) -> None:  # pragma: no cover - compiled
+    """The PD terms of a tracking task in one call: the leading entries of ``feedforward``, ``error``,
+    ``velocity_reference`` and ``drift`` become ``feedforward_source``, ``target - measured``, ``velocity_source``
+    and ``drift_source`` (each as long as its source; the other entries are left as they are). An error already
+    computed is passed as ``target`` with a zero ``measured`` (x - 0 is x, bit for bit)."""
+    for i in range(feedforward_source.shape[0]):
+        feedforward[i] = feedforward_source[i]
+    for i in range(target.shape[0]):
+        error[i] = target[i] - measured[i]
+    for i in range(velocity_source.shape[0]):
+        velocity_reference[i] = velocity_source[i]
+    for i in range(drift_source.shape[0]):
+        drift[i] = drift_source[i]

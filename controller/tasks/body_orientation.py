@@ -15,14 +15,19 @@ import numpy as np
 import pinocchio as pin
 
 from controller.config import PdGains
+from controller.jit import kernel
 from controller.robot_model import RobotModel
-from controller.tasks.base import Task
+from controller.tasks.base import Task, write_tracking_terms
 
 if TYPE_CHECKING:
     from controller.wbc import WbcCommand
 
-RpyKey = tuple[float, float, float, float, float, float, float, float, float]
-"""(roll, pitch, yaw, their rates, their accelerations) as Python floats."""
+_ROTATION_ENTRIES = 9
+"""Entries of the rotation in a reference array of :func:`rpy_reference_into` (then omega, then omega_dot)."""
+_OMEGA_END = _ROTATION_ENTRIES + 3
+_REFERENCE_ENTRIES = _OMEGA_END + 3
+_ZERO3 = np.zeros(3)
+"""The ``measured`` of :func:`~controller.tasks.base.write_tracking_terms` for an error computed already."""
 
 
 def rpy_reference(
@@ -36,22 +41,24 @@ def rpy_reference(
     Returns:
         (R, omega, omega_dot) with omega = yaw_dot e_z + pitch_dot a_p + roll_dot a_r, the pitch axis
         a_p = Rz e_y and the roll axis a_r = Rz Ry e_x, and omega_dot its time derivative (da_p/dt = w_yaw x a_p,
-        da_r/dt = (w_yaw + w_pitch) x a_r), see :func:`rpy_reference_of`.
+        da_r/dt = (w_yaw + w_pitch) x a_r), see :func:`rpy_reference_into`. Allocates: not for the tick.
     """
-    return rpy_reference_of(rpy_key(rpy, rpy_rate, rpy_acc))
+    values = np.empty(_REFERENCE_ENTRIES)
+    rpy_reference_into(np.asarray(rpy, float), np.asarray(rpy_rate, float), np.asarray(rpy_acc, float), False,
+                       values)
+    return values[:_ROTATION_ENTRIES].reshape(3, 3), values[_ROTATION_ENTRIES:_OMEGA_END], values[_OMEGA_END:]
 
 
-def rpy_key(rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray) -> RpyKey:
-    """(roll, pitch, yaw, their rates, their accelerations) as Python floats: the input of
-    :func:`rpy_reference_of` and the key of its memo."""
-    return (*np.asarray(rpy, float).tolist(), *np.asarray(rpy_rate, float).tolist(),
-            *np.asarray(rpy_acc, float).tolist())
-
-
-def rpy_reference_of(key: RpyKey) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`rpy_reference` of the body angles, rates and accelerations ``key``. In Python floats, written into
-    one new array (15 entries) whose views are returned: this runs every tick on three-vectors."""
-    roll, pitch, yaw, roll_d, pitch_d, yaw_d, roll_dd, pitch_dd, yaw_dd = key
+@kernel
+def rpy_reference_into(rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray, level: bool,
+                       out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Write :func:`rpy_reference` of the body angles, rates and accelerations into ``out`` (15,): the rotation
+    row by row, then omega, then omega_dot. ``level``: of the angles only the yaw, its rate and acceleration (roll
+    and pitch 0)."""
+    yaw, yaw_d, yaw_dd = rpy[2], rpy_rate[2], rpy_acc[2]
+    roll = pitch = roll_d = pitch_d = roll_dd = pitch_dd = 0.0
+    if not level:
+        roll, pitch, roll_d, pitch_d, roll_dd, pitch_dd = rpy[0], rpy[1], rpy_rate[0], rpy_rate[1], rpy_acc[0], rpy_acc[1]
     cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw),
                               math.sin(yaw))
     pitch_axis_x, pitch_axis_y = -sy, cy  # a_p = (-sy, cy, 0)
@@ -62,40 +69,13 @@ def rpy_reference_of(key: RpyKey) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     u_cross_roll_y = uz * roll_axis_x - ux * roll_axis_z
     u_cross_roll_z = ux * roll_axis_y - uy * roll_axis_x
     yaw_cross_pitch_x, yaw_cross_pitch_y = -yaw_d * cy, -yaw_d * sy  # (yaw_d e_z) x a_p, z = 0
-    values = np.array([
-        cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
-        sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
-        -sp, cp * sr, cp * cr,
-        ux + roll_d * roll_axis_x, uy + roll_d * roll_axis_y, uz + roll_d * roll_axis_z,
-        pitch_dd * pitch_axis_x + pitch_d * yaw_cross_pitch_x + roll_dd * roll_axis_x + roll_d * u_cross_roll_x,
-        pitch_dd * pitch_axis_y + pitch_d * yaw_cross_pitch_y + roll_dd * roll_axis_y + roll_d * u_cross_roll_y,
-        roll_dd * roll_axis_z + roll_d * u_cross_roll_z + yaw_dd,  # a_p and (yaw_d e_z) x a_p have no z
-    ])
-    return values[:_ROTATION_ENTRIES].reshape(3, 3), values[_ROTATION_ENTRIES:_OMEGA_END], values[_OMEGA_END:]
-
-
-_ROTATION_ENTRIES = 9
-"""Entries of the rotation in the array of :func:`rpy_reference_of` (then omega, then omega_dot)."""
-_OMEGA_END = _ROTATION_ENTRIES + 3
-
-
-_RPY_MEMO: dict[RpyKey, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-"""Last results of :func:`rpy_reference_of` by their inputs: the pelvis and torso tasks that track the same
-body angles compute them once per tick."""
-_RPY_MEMO_SIZE = 4
-
-
-def _memoised_rpy_reference(key: RpyKey) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`rpy_reference_of` ``key`` (read-only arrays: shared)."""
-    result = _RPY_MEMO.get(key)
-    if result is None:
-        if len(_RPY_MEMO) >= _RPY_MEMO_SIZE:
-            _RPY_MEMO.clear()
-        result = rpy_reference_of(key)
-        for array in result:
-            array.flags.writeable = False
-        _RPY_MEMO[key] = result
-    return result
+    out[0], out[1], out[2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    out[3], out[4], out[5] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    out[6], out[7], out[8] = -sp, cp * sr, cp * cr
+    out[9], out[10], out[11] = ux + roll_d * roll_axis_x, uy + roll_d * roll_axis_y, uz + roll_d * roll_axis_z
+    out[12] = pitch_dd * pitch_axis_x + pitch_d * yaw_cross_pitch_x + roll_dd * roll_axis_x + roll_d * u_cross_roll_x
+    out[13] = pitch_dd * pitch_axis_y + pitch_d * yaw_cross_pitch_y + roll_dd * roll_axis_y + roll_d * u_cross_roll_y
+    out[14] = roll_dd * roll_axis_z + roll_d * u_cross_roll_z + yaw_dd  # a_p and (yaw_d e_z) x a_p have no z
 
 
 class BodyOrientationTask(Task):
@@ -115,37 +95,32 @@ class BodyOrientationTask(Task):
         self.frames = (frame_id,)
         self.gains = gains
         self.level = level
-        self.rotation = np.eye(3)
-        self.angular_velocity = np.zeros(3)
-        self.angular_acceleration = np.zeros(3)
-        self._rpy_key: RpyKey | None = None
+        # the target, written in place: the rotation (row by row), omega, omega_dot (rpy_reference_into)
+        self._reference = np.zeros(_REFERENCE_ENTRIES)
+        self.rotation = self._reference[:_ROTATION_ENTRIES].reshape(3, 3)
+        self.rotation[:] = np.eye(3)
+        self.angular_velocity = self._reference[_ROTATION_ENTRIES:_OMEGA_END]
+        self.angular_acceleration = self._reference[_OMEGA_END:]
 
     @property
     def dim(self) -> int:
         return 3
 
     def set_target(self, rotation: np.ndarray, angular_velocity: np.ndarray, angular_acceleration: np.ndarray) -> None:
-        """Desired world rotation, angular velocity [rad/s] and acceleration [rad/s^2]."""
-        self.rotation = rotation
-        self.angular_velocity = angular_velocity
-        self.angular_acceleration = angular_acceleration
+        """Desired world rotation, angular velocity [rad/s] and acceleration [rad/s^2] (copied)."""
+        np.copyto(self.rotation, rotation)
+        np.copyto(self.angular_velocity, angular_velocity)
+        np.copyto(self.angular_acceleration, angular_acceleration)
 
     def set_rpy_target(self, rpy: np.ndarray, rpy_rate: np.ndarray, rpy_acc: np.ndarray) -> None:
-        """Desired (roll, pitch, yaw) [rad] with rates [rad/s] and accelerations [rad/s^2]."""
-        self._set_rpy_key(rpy_key(rpy, rpy_rate, rpy_acc))
-
-    def _set_rpy_key(self, key: RpyKey) -> None:
-        """Target of the body angles, rates and accelerations ``key`` (Python floats: a cheap comparison)."""
-        if key != self._rpy_key:
-            self._rpy_key = key
-            self.set_target(*_memoised_rpy_reference(key))
+        """Desired (roll, pitch, yaw) [rad] with rates [rad/s] and accelerations [rad/s^2] (:func:`rpy_reference`;
+        all three angles, level or not)."""
+        rpy_reference_into(np.asarray(rpy, float), np.asarray(rpy_rate, float), np.asarray(rpy_acc, float), False,
+                           self._reference)
 
     def apply_command(self, cmd: WbcCommand) -> None:
-        key = cmd.body_rpy_floats
-        if self.level:
-            self._set_rpy_key((0.0, 0.0, key[2], 0.0, 0.0, key[5], 0.0, 0.0, key[8]))
-        else:
-            self._set_rpy_key(key)
+        """The command's body angles (a level task: only their yaw), one kernel call."""
+        rpy_reference_into(cmd.body_rpy, cmd.body_rpy_rate, cmd.body_rpy_acceleration, self.level, self._reference)
 
     def jacobian(self, robot: RobotModel) -> np.ndarray:
         return robot.frame_angular_jacobian(self.frame_id)
@@ -155,7 +130,6 @@ class BodyOrientationTask(Task):
 
     def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
-        feedforward[:] = self.angular_acceleration
-        error[:] = pin.log3(np.dot(self.rotation, robot.frame_rotation(self.frame_id).T))
-        velocity_reference[:] = self.angular_velocity
-        drift[:] = robot.frame_angular_drift(self.frame_id)
+        rotation_error = pin.log3(np.dot(self.rotation, robot.frame_rotation(self.frame_id).T))
+        write_tracking_terms(self.angular_acceleration, rotation_error, _ZERO3, self.angular_velocity,
+                             robot.frame_angular_drift(self.frame_id), feedforward, error, velocity_reference, drift)

@@ -22,8 +22,6 @@ class PostureTask(Task):
             rows ``weight``).
     """
 
-    constant_jacobian = True
-
     def __init__(self, nv: int, q_reference: np.ndarray, weight: float, gains: PdGains,
                  joint_weights: np.ndarray | None = None) -> None:
         super().__init__(weight)

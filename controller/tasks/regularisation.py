@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from controller.jit import kernel
 from controller.robot_model import RobotModel
 from controller.tasks.base import Task
 
@@ -108,9 +109,7 @@ class ForceRegularisation:
         if key == self._key and diagonal is self._written:
             return
         self._key, self._written = key, diagonal
-        cap = self.base_weight + self.leaving_weight
-        safe = np.maximum(np.clip(loads, 0.0, 1.0), self.base_weight / cap)
-        diagonal[:] = np.repeat(np.minimum(self.base_weight / safe, cap), self.forces_per_foot)
+        _write_force_weights(loads, self.base_weight, self.leaving_weight, self.forces_per_foot, diagonal)
 
     def compute_qp_objective(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         """(H, g) on the force variables f_hat through :meth:`write_hessian_diagonal` (allocates)."""
@@ -118,3 +117,25 @@ class ForceRegularisation:
         h = np.zeros((n, n))
         self.write_hessian_diagonal(h.reshape(-1)[:: n + 1])
         return h, np.zeros(n)
+
+
+@kernel
+def _write_force_weights(loads: np.ndarray, base_weight: float, leaving_weight: float, forces_per_foot: int,
+                         diagonal: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Per foot min(base / load, base + leaving) on its force variables, the load clipped to [0, 1] and kept at
+    least base / (base + leaving) (a NaN load gives NaN weights, as numpy's clip, maximum and minimum do)."""
+    cap = base_weight + leaving_weight
+    floor = base_weight / cap
+    for k in range(2):
+        load = loads[k]
+        if load < 0.0:
+            load = 0.0
+        elif load > 1.0:
+            load = 1.0
+        if load < floor:  # noqa: PLR1730 - a NaN load passes, as through numpy's maximum
+            load = floor
+        weight = base_weight / load
+        if weight > cap:  # noqa: PLR1730 - a NaN weight passes, as through numpy's minimum
+            weight = cap
+        for i in range(k * forces_per_foot, (k + 1) * forces_per_foot):
+            diagonal[i] = weight

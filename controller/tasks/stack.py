@@ -6,10 +6,10 @@ evaluated at once,
 
     sqrt(W) b = sqrt(W) (ff - drift + Kp e + Kd v_ref) - Kd (J v),
 
-and H_vv, g_v are one product each. The tasks' Jacobians A_k are copied into one matrix and weighted by one
-product, sqrt(W) A (a task without :meth:`Task.jacobian` writes its weighted rows after it). The per-row gains are
-read once (they are fixed after construction); the row scales, and the rows of a task with a constant Jacobian,
-are rewritten only when its weights change. This is the controller's per-tick path and also what
+and H_vv, g_v are one product each. The tasks' Jacobians A_k are copied into one matrix by one call and weighted,
+with the targets, by one compiled kernel, sqrt(W) A (a task without :meth:`Task.jacobian` writes its weighted rows
+after it). The per-row gains are read once (they are fixed after construction); the row scales are rewritten only
+when a task's weights change. This is the controller's per-tick path and also what
 :meth:`Task.compute_qp_objective` runs.
 """
 
@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from controller.jit import kernel
 from controller.robot_model import RobotModel
 
 if TYPE_CHECKING:
@@ -56,57 +57,71 @@ class TaskStack:
             block = slice(row, row + task.dim)
             self._kp[block], self._kd[block] = task.row_gains()
             terms = (self._feedforward[block], self._error[block], self._velocity_reference[block], self._drift[block])
-            self._blocks.append((task, block, self._jacobians[block], self._a[block], terms))
+            self._blocks.append((task, block, np.zeros((task.dim, nv)), self._a[block], terms))
             self._has_jacobian.append(type(task).jacobian is not Task.jacobian)
             row += task.dim
+        self._pieces: list[np.ndarray] = [zero_rows for _, _, zero_rows, _, _ in self._blocks]
+        self._self_weighted: list[tuple[Task, np.ndarray]] = []
         self._written_scales: list[np.ndarray | None] = [None] * len(self.tasks)
         self._zeroed = [False] * len(self.tasks)
 
     def write_objective(self, robot: RobotModel, h_vv: np.ndarray, g_v: np.ndarray) -> None:
         """Write H_vv = J^T J (nv, nv) and g_v = -J^T (sqrt(W) b) (nv,) into ``h_vv``, ``g_v``."""
         self._write_rows(robot)
-        # sqrt(W) b = sqrt(W) (ff - drift + kp e + kd v_ref) - kd (sqrt(W) A) v, for all rows at once
-        b, work = self._work
-        np.subtract(self._feedforward, self._drift, out=b)
-        np.multiply(self._kp, self._error, out=work)
-        b += work
-        np.multiply(self._kd, self._velocity_reference, out=work)
-        b += work
-        b *= self._scales
-        np.matmul(self._a, robot.v, out=work)
-        work *= self._kd
-        # -sqrt(W) b = kd (sqrt(W) A) v - sqrt(W) (...): negating the difference and the product is exact
-        np.subtract(work, b, out=self._negative_b)
-        np.matmul(self._a.T, self._a, out=h_vv)
-        np.matmul(self._negative_b, self._a, out=g_v)
+        a, b, jv = self._a, self._work[0], self._work[1]
+        # sqrt(W) A, and sqrt(W) b = sqrt(W) (ff - drift + kp e + kd v_ref) - kd (sqrt(W) A) v, for all rows at once
+        _weigh_rows(self._jacobians, self._scales, self._feedforward, self._drift, self._kp, self._error, self._kd,
+                    self._velocity_reference, a, b)
+        for task, a_out in self._self_weighted:
+            task.write_weighted_jacobian(robot, a_out)
+        np.matmul(a, robot.v, out=jv)
+        _negative_target(jv, self._kd, b, self._negative_b)
+        np.matmul(a.T, a, out=h_vv)
+        np.matmul(self._negative_b, a, out=g_v)
 
     def _write_rows(self, robot: RobotModel) -> None:
-        """The weighted Jacobian rows sqrt(W) A, the row scales and the PD terms of every task (an inactive task
-        has zero rows)."""
-        zeroed, written, row_scales, has_jacobian = self._zeroed, self._written_scales, self._scales, self._has_jacobian
-        self_weighted: list[tuple[Task, np.ndarray]] = []
-        for i, (task, block, jacobian_out, a_out, terms) in enumerate(self._blocks):
+        """The Jacobian rows A (one copy of all tasks' Jacobians; an inactive task and one that weights its own
+        rows have zero rows), the row scales and the PD terms of every task; notes the active tasks that weight
+        their own rows (:attr:`_self_weighted`)."""
+        zeroed, written, row_scales, pieces = self._zeroed, self._written_scales, self._scales, self._pieces
+        self._self_weighted.clear()
+        for i, (task, block, zero_rows, a_out, terms) in enumerate(self._blocks):
             if not task.is_active():
+                pieces[i] = zero_rows  # 0 * 0 in the weighting: zero rows
                 if not zeroed[i]:
-                    jacobian_out[:] = 0.0  # 0 * 0 in the weighting product: zero rows
                     row_scales[block] = 0.0
                     zeroed[i] = True
                     written[i] = None
                 continue
             zeroed[i] = False
             scales = task.row_scales()  # the same array while the weights do not change
-            constant = task.constant_jacobian
-            if not has_jacobian[i]:
-                self_weighted.append((task, a_out))
-            elif not constant:
-                np.copyto(jacobian_out, task.jacobian(robot))
             if scales is not written[i]:
                 row_scales[block] = scales
                 written[i] = scales
-                if constant and has_jacobian[i]:
-                    np.copyto(jacobian_out, task.jacobian(robot))
+            if self._has_jacobian[i]:
+                pieces[i] = task.jacobian(robot)
+            else:
+                pieces[i] = zero_rows
+                self._self_weighted.append((task, a_out))
             task.write_pd_terms(robot, *terms)
-        # sqrt(W) A: the products of Task.write_weighted_jacobian, for all rows at once
-        np.multiply(self._jacobians, self._scale_column, out=self._a)
-        for task, a_out in self_weighted:
-            task.write_weighted_jacobian(robot, a_out)
+        np.concatenate(pieces, axis=0, out=self._jacobians)
+
+
+@kernel
+def _weigh_rows(jacobians: np.ndarray, scales: np.ndarray, feedforward: np.ndarray, drift: np.ndarray,
+                kp: np.ndarray, error: np.ndarray, kd: np.ndarray, velocity_reference: np.ndarray, a: np.ndarray,
+                b: np.ndarray) -> None:  # pragma: no cover - compiled
+    """a = sqrt(W) A and b = sqrt(W) (ff - drift + kp e + kd v_ref), row by row (numpy's order of operations)."""
+    rows, nv = jacobians.shape
+    for r in range(rows):
+        scale = scales[r]
+        for j in range(nv):
+            a[r, j] = jacobians[r, j] * scale
+        b[r] = (feedforward[r] - drift[r] + kp[r] * error[r] + kd[r] * velocity_reference[r]) * scale
+
+
+@kernel
+def _negative_target(jv: np.ndarray, kd: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """-sqrt(W) b of the rows: kd (sqrt(W) A) v - sqrt(W) (...) (negating the difference is exact)."""
+    for r in range(jv.shape[0]):
+        out[r] = jv[r] * kd[r] - b[r]

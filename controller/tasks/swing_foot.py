@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from controller.config import PdGains
 from controller.robot_model import RobotModel
-from controller.tasks.base import InvalidTaskParameter, Task
+from controller.tasks.base import InvalidTaskParameter, Task, write_tracking_terms
 
 if TYPE_CHECKING:
     from controller.wbc import WbcCommand
@@ -110,8 +110,6 @@ class SolePoseTask(Task):
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
         # angular feed-forward and velocity reference are zero
         k = self.sole_index
-        feedforward[:3] = self.acceleration
-        np.subtract(self.position, robot.sole_translation(k), out=error[:3])
+        write_tracking_terms(self.acceleration, self.position, robot.sole_translation(k), self.velocity,
+                             robot.sole_drift(k), feedforward, error, velocity_reference, drift)
         error[3:] = pin.log3(np.dot(self.rotation, robot.sole_rotation(k).T))
-        velocity_reference[:3] = self.velocity
-        drift[:] = robot.sole_drift(k)

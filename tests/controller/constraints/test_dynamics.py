@@ -1,13 +1,12 @@
 """FloatingBaseDynamics: the equality rows the controller writes, against pinocchio's RNEA with the contact forces
-as external forces."""
+as external forces; the floating-base and torque-limit rows of each state, tick after tick."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from controller.constraints import ConstraintState, ContactLayout, ContactWrenchMap, FloatingBaseDynamics
-from controller.constraints.dynamics import DynamicsRows
+from controller.constraints import ConstraintState, ContactLayout, ContactWrenchMap, FloatingBaseDynamics, TorqueLimits
 
 MARGIN = 0.01
 
@@ -29,12 +28,16 @@ def test_rows_are_the_unactuated_inverse_dynamics(robot, random_state, inverse_d
         np.testing.assert_allclose(a @ x - b, expected, atol=1e-12)  # measured 2e-13
 
 
-def test_kept_views_follow_new_values_and_new_arrays(robot, random_state) -> None:
-    """DynamicsRows keeps its views: the same state arrays with new values (the controller's ticks) and other
-    arrays (another state) both give the rows [M, -J_c^T] and h of the state."""
+def test_rows_and_bounds_follow_each_state(robot, random_state) -> None:
+    """The floating-base and torque-limit rows written into the same blocks tick after tick are [M, -J_c^T] and
+    -h (floating base), -tau_max - h and tau_max - h (torque limits) of each state: the same arrays with new
+    values (the controller's ticks) and other arrays (another state)."""
     layout = ContactLayout(robot.nv, 4, robot.mass * 9.81)
     wrench_map = ContactWrenchMap(robot, layout, MARGIN)
-    rows, out = DynamicsRows(slice(0, 6)), np.zeros((6, layout.n))
+    limits = np.linspace(10.0, 40.0, robot.na)
+    base, torques = FloatingBaseDynamics(layout), TorqueLimits(layout, limits)
+    a, b = np.zeros((6, layout.n)), np.zeros(6)
+    c, lower, upper = np.zeros((robot.na, layout.n)), np.zeros(robot.na), np.zeros(robot.na)
     state = ConstraintState.at(robot, wrench_map)
     other = ConstraintState(robot, 2.0 * robot.mass_matrix, robot.bias_forces + 1.0, -state.jc_t)
     for seed, current in enumerate((state, state, other, state), start=20):
@@ -42,29 +45,11 @@ def test_kept_views_follow_new_values_and_new_arrays(robot, random_state) -> Non
         robot.update(q, v)
         if current is state:
             wrench_map.compute(robot, out=state.jc_t)  # the same arrays, new values
-        bias = rows.write(current, out)
-        np.testing.assert_array_equal(out, np.hstack((current.mass_matrix[:6], -current.jc_t[:6])))
-        np.testing.assert_array_equal(bias, current.bias_forces[:6])
-
-
-def test_kept_views_are_made_again_when_any_one_source_is_another_array(robot, random_state) -> None:
-    """Each of the four sources alone (M, J_c^T, h, the block written) being another array makes new views."""
-    q, v = random_state(30)
-    robot.update(q, v)
-    layout = ContactLayout(robot.nv, 4, robot.mass * 9.81)
-    state = ConstraintState.at(robot, ContactWrenchMap(robot, layout, MARGIN))
-    mass, jc_t, bias = state.mass_matrix, state.jc_t, state.bias_forces
-    variants = (
-        ConstraintState(robot, 2.0 * mass, bias, jc_t),
-        ConstraintState(robot, mass, bias, 3.0 * jc_t),
-        ConstraintState(robot, mass, bias + 1.0, jc_t),
-    )
-    rows, out, other_out = DynamicsRows(slice(0, 6)), np.zeros((6, layout.n)), np.zeros((6, layout.n))
-    rows.write(state, out)
-    for current in variants:
-        bias_rows = rows.write(current, out)
-        np.testing.assert_array_equal(out, np.hstack((current.mass_matrix[:6], -current.jc_t[:6])))
-        np.testing.assert_array_equal(bias_rows, current.bias_forces[:6])
-        rows.write(state, out)  # back to the first state before the next one-source change
-    rows.write(state, other_out)
-    np.testing.assert_array_equal(other_out, np.hstack((mass[:6], -jc_t[:6])))
+        base.write(current, a, b)
+        torques.write(current, c, lower, upper)
+        rows = np.hstack((current.mass_matrix, -current.jc_t))
+        np.testing.assert_array_equal(a, rows[:6])
+        np.testing.assert_array_equal(b, -current.bias_forces[:6])
+        np.testing.assert_array_equal(c, rows[6:])
+        np.testing.assert_array_equal(lower, -limits - current.bias_forces[6:])
+        np.testing.assert_array_equal(upper, limits - current.bias_forces[6:])

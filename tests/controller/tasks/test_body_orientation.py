@@ -89,7 +89,7 @@ def test_command_sets_the_body_angles_or_only_their_yaw_when_level(robot, stand_
     body, level = BodyOrientationTask(fid, WEIGHT, GAINS), BodyOrientationTask(fid, WEIGHT, GAINS, level=True)
     rpy, rate, acc = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.4, -0.3]), np.array([1.0, -2.0, 3.0])
     cmd = replace(stand_command(), body_rpy=rpy, body_rpy_rate=rate, body_rpy_acceleration=acc)
-    for _ in range(2):  # the second command of the same angles is served from the memo of rpy_reference
+    for _ in range(2):  # the same command again: the same targets
         body.apply_command(cmd)
         level.apply_command(cmd)
         for actual, expected in zip((body.rotation, body.angular_velocity, body.angular_acceleration),

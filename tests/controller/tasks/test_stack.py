@@ -37,7 +37,7 @@ def test_stacked_objective_is_the_sum_of_the_task_objectives_over_ticks(robot, r
     ticks = [swing, replace(swing, swing_weight_scale=(1.0, 2.0)), stand_command()]
     for tick, cmd in enumerate(ticks):
         if tick == 1:
-            posture.weight = 0.2  # a constant-Jacobian task: its rows are rewritten only on a weight change
+            posture.weight = 0.2  # a weight change: the stack's row scales follow
         for task in tasks:
             task.apply_command(cmd)
         stack.write_objective(robot, h, g)
@@ -54,7 +54,6 @@ class _SelfWeighted(Task):
     def __init__(self, task: Task) -> None:
         super().__init__(task.weight)
         self.task = task
-        self.constant_jacobian = task.constant_jacobian
 
     @property
     def dim(self) -> int:
@@ -83,7 +82,7 @@ class _NoJacobian(_SelfWeighted):
 def test_jacobians_weighted_in_one_product_equal_the_tasks_own_weighting(robot, random_state, stand_command) -> None:
     """The stack's one weighting product of the tasks' Jacobians gives bit for bit the objective of tasks that
     weight their rows themselves (every other task so, both paths in one stack), over a swing tick, a weight
-    change of a constant-Jacobian task and a double-support tick."""
+    change of the posture task and a double-support tick."""
     tasks = build_tasks(WbcConfig(), robot)
     mixed = [_SelfWeighted(task) if i % 2 else task for i, task in enumerate(tasks)]
     stacks = (TaskStack(tasks, robot.nv), TaskStack(mixed, robot.nv))
@@ -93,7 +92,7 @@ def test_jacobians_weighted_in_one_product_equal_the_tasks_own_weighting(robot, 
     swing = replace(stand_command(in_contact=(False, True), loads=(0.0, 1.0)), swing_weight_scale=(3.0, 1.0))
     for tick, cmd in enumerate((swing, swing, stand_command())):
         if tick == 1:
-            tasks[-2].weight = 0.3  # the posture task (constant Jacobian) in the self-weighted half
+            tasks[-2].weight = 0.3  # the posture task, in the self-weighted half
         for task in tasks:
             task.apply_command(cmd)
         (h, g), (h_mixed, g_mixed) = ((np.zeros((robot.nv, robot.nv)), np.zeros(robot.nv)) for _ in stacks)

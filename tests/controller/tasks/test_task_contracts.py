@@ -1,8 +1,8 @@
 """Task contracts the controller relies on: the force weights follow the loads also when written into the same
 buffer tick after tick; an inactive sole task has one zero scale per row, and a sole task with only a position
 weight is active; a posture weight vector of the wrong size is refused with the expected shape in the message; a
-fresh momentum-damping task has no feed-forward; the memoised body-orientation targets, shared by the pelvis
-and torso tasks, are read-only; zero per-joint posture weights are allowed; the body-rotation mode is compared by
+fresh momentum-damping task has no feed-forward; the body-orientation targets are each task's own, written in
+place (a level task's are the full angles' with roll and pitch zero, bit for bit); zero per-joint posture weights are allowed; the body-rotation mode is compared by
 value (a mode read from a file)."""
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 import tomllib
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -70,15 +71,23 @@ def test_a_fresh_momentum_damping_task_has_no_feedforward(robot, random_state, t
                                atol=1e-14 * np.abs(momentum).max())  # measured 1.5e-15 of the largest momentum
 
 
-def test_memoised_orientation_targets_are_read_only() -> None:
-    pelvis, torso = BodyOrientationTask(1, 1.0, GAINS), BodyOrientationTask(2, 1.0, GAINS)
+def test_orientation_targets_are_each_tasks_own_and_written_in_place() -> None:
+    pelvis, torso = BodyOrientationTask(1, 1.0, GAINS, level=True), BodyOrientationTask(2, 1.0, GAINS)
+    targets = (torso.rotation, torso.angular_velocity, torso.angular_acceleration)
     angles, rates, accelerations = np.array([0.1, -0.05, 0.3]), np.array([0.2, 0.1, -0.4]), np.array([1.0, 2.0, 3.0])
-    for task in (pelvis, torso):
-        task.set_rpy_target(angles, rates, accelerations)
-    assert pelvis.rotation is torso.rotation  # computed once, shared
-    for target in (pelvis.rotation, pelvis.angular_velocity, pelvis.angular_acceleration):
-        with pytest.raises(ValueError, match="read-only"):
-            target[0] = 0.0
+    cmd = SimpleNamespace(body_rpy=angles, body_rpy_rate=rates, body_rpy_acceleration=accelerations)
+    pelvis.apply_command(cmd)
+    torso.apply_command(cmd)
+    assert (torso.rotation, torso.angular_velocity, torso.angular_acceleration) == targets  # the same arrays
+    assert not np.shares_memory(pelvis.rotation, torso.rotation)
+    leveled = BodyOrientationTask(3, 1.0, GAINS)
+    yaw_only = np.array([0.0, 0.0, 1.0])
+    leveled.set_rpy_target(angles * yaw_only, rates * yaw_only, accelerations * yaw_only)
+    for level, full in ((pelvis.rotation, leveled.rotation), (pelvis.angular_velocity, leveled.angular_velocity),
+                        (pelvis.angular_acceleration, leveled.angular_acceleration)):
+        np.testing.assert_array_equal(level, full)
+    torso.rotation[0, 0] = 2.0  # a task's target is its own
+    assert pelvis.rotation[0, 0] != 2.0 and leveled.rotation[0, 0] != 2.0
 
 
 def test_zero_posture_weights_leave_those_joints_free(robot) -> None:
