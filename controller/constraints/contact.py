@@ -59,8 +59,7 @@ class ContactAcceleration(EqualityConstraint):
                 jac, drift = robot.sole_jacobian(k), robot.sole_drift(k)
                 if sole_rows is not None:
                     jac, drift = jac[sole_rows], drift[sole_rows]
-                np.matmul(jac, robot.v, out=b_k)
-                _write_stance_rows(jac, drift, self.damping, a_k, b_k)
+                _write_stance_rows(jac, drift, robot.v, self.damping, a_k, b_k)
             elif not zeroed[k]:
                 a_k[:] = 0.0
                 b_k[:] = 0.0
@@ -68,11 +67,13 @@ class ContactAcceleration(EqualityConstraint):
 
 
 @kernel
-def _write_stance_rows(jacobian: np.ndarray, drift: np.ndarray, damping: float, a: np.ndarray,
+def _write_stance_rows(jacobian: np.ndarray, drift: np.ndarray, v: np.ndarray, damping: float, a: np.ndarray,
                        b: np.ndarray) -> None:  # pragma: no cover - compiled
-    """A stance foot's rows: A = J and, with ``b`` holding J v, b = -K_d J v - J_dot v (numpy's order)."""
+    """A stance foot's rows: A = J and b = -K_d J v - J_dot v."""
     rows, nv = jacobian.shape
     for r in range(rows):
+        velocity = 0.0
         for j in range(nv):
             a[r, j] = jacobian[r, j]
-        b[r] = b[r] * -damping - drift[r]
+            velocity += jacobian[r, j] * v[j]
+        b[r] = velocity * -damping - drift[r]

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controller.jit import kernel
 from controller.robot_model import RobotModel
 
 FINITE_FOOT_CORNERS = 4
@@ -128,7 +129,7 @@ class ContactWrenchMap:
     world offset r gives (0, 0, f_z, r_y f_z, -r_x f_z, 0); (f_x, f_y) act at the sole origin and
     tau_z about the vertical. The corners are moved ``cop_margin`` [m] inwards, which keeps the CoP
     that far from the sole edges. The per-foot maps G and the scaled corners are kept between ticks,
-    so a tick only rotates the corners and does one product per foot.
+    so a tick rotates the corners and forms both feet's products in one compiled call.
 
     Args:
         robot: robot model (its sole corners); layout: QP variable layout; cop_margin: [m].
@@ -139,29 +140,49 @@ class ContactWrenchMap:
         self._grasp = [_grasp_template(layout).copy() for _ in range(2)]
         # (3, npf) sole-frame corners times m g: rows 3 and 4 of G are m g (R c)_y and -m g (R c)_x
         self._corners_scaled = [
-            (robot.sole_corners_local[k] - cop_margin * np.sign(robot.sole_corners_local[k])).T * layout.force_scale
+            np.ascontiguousarray((robot.sole_corners_local[k] - cop_margin * np.sign(robot.sole_corners_local[k])).T
+                                 * layout.force_scale)
             for k in range(2)
         ]
-        fpf, npf = layout.forces_per_foot, layout.points_per_foot
-        self._columns = [slice(k * fpf, (k + 1) * fpf) for k in range(2)]
-        # per foot the rows of G rewritten per tick: [R_1 . c; R_0 . c] m g, then row 4 changes sign
-        self._moment_rows = None if layout.point_feet else [(g[3:5, :npf], g[4, :npf]) for g in self._grasp]
-        self._out: np.ndarray | None = None
-        self._out_columns: list[np.ndarray] = []
 
     def compute(self, robot: RobotModel, out: np.ndarray | None = None) -> np.ndarray:
         """J_c^T at the robot's current state, written into ``out`` (nv, n_f) when given."""
         if out is None:
             out = np.empty((self.layout.nv, self.layout.n_forces))
-        if out is not self._out:
-            self._out, self._out_columns = out, [out[:, columns] for columns in self._columns]
-        for k in range(2):
-            if self._moment_rows is not None:
-                moments, moment_y = self._moment_rows[k]
-                np.matmul(robot.sole_rotation(k)[1::-1], self._corners_scaled[k], out=moments)
-                np.negative(moment_y, out=moment_y)
-            np.matmul(robot.sole_jacobian(k).T, self._grasp[k], out=self._out_columns[k])
+        corners = self._corners_scaled
+        _write_wrench_map(robot.sole_rotation(0), robot.sole_jacobian(0), corners[0], self._grasp[0],
+                          robot.sole_rotation(1), robot.sole_jacobian(1), corners[1], self._grasp[1],
+                          not self.layout.point_feet, out)
         return out
+
+
+@kernel
+def _write_wrench_map(rotation_left: np.ndarray, jacobian_left: np.ndarray, corners_left: np.ndarray,
+                      grasp_left: np.ndarray, rotation_right: np.ndarray, jacobian_right: np.ndarray,
+                      corners_right: np.ndarray, grasp_right: np.ndarray, finite_feet: bool,
+                      out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Both feet's columns of J_c^T (:func:`_write_foot_columns`)."""
+    _write_foot_columns(rotation_left, jacobian_left, corners_left, grasp_left, finite_feet, out, 0)
+    _write_foot_columns(rotation_right, jacobian_right, corners_right, grasp_right, finite_feet, out,
+                        grasp_left.shape[1])
+
+
+@kernel
+def _write_foot_columns(rotation: np.ndarray, jacobian: np.ndarray, corners: np.ndarray, grasp: np.ndarray,
+                        finite_feet: bool, out: np.ndarray, first_column: int) -> None:  # pragma: no cover - compiled
+    """A foot's columns J_sole^T G of ``out`` from ``first_column`` on; for a finite foot first the moment rows of
+    G, m g (R c)_y and -m g (R c)_x of each corner c (``corners`` (3, n) are m g c in the sole frame)."""
+    if finite_feet:
+        for c in range(corners.shape[1]):
+            x, y, z = corners[0, c], corners[1, c], corners[2, c]
+            grasp[3, c] = rotation[1, 0] * x + rotation[1, 1] * y + rotation[1, 2] * z
+            grasp[4, c] = -(rotation[0, 0] * x + rotation[0, 1] * y + rotation[0, 2] * z)
+    for i in range(jacobian.shape[1]):
+        for c in range(grasp.shape[1]):
+            total = 0.0
+            for r in range(6):
+                total += jacobian[r, i] * grasp[r, c]
+            out[i, first_column + c] = total
 
 
 def contact_wrench_jacobian_transpose(robot: RobotModel, layout: ContactLayout, cop_margin: float = 0.0) -> np.ndarray:

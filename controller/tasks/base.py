@@ -14,6 +14,7 @@ the stacked assembly
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING
 
@@ -109,20 +110,72 @@ class Task(ABC):
         return h, g
 
 
+NO_ROTATION = np.zeros((0, 0))
+"""The rotations of :func:`write_tracking_terms` for a task without an orientation error."""
+NO_POSITION = np.zeros(0)
+"""The positions of :func:`write_tracking_terms` for a task without a position error."""
+SMALL_ROTATION_ANGLE = 1.0e-5
+"""Below this angle [rad] the rotation error uses theta / (2 sin theta) ~ (1 + theta^2 / 6) / 2 (its next term is
+theta^4 7 / 720, under 1e-22)."""
+NEAR_PI_ANGLE = 1.0e-2
+"""Within this of pi [rad] the rotation error's axis comes from the symmetric part of the rotation, where the
+antisymmetric part (2 sin theta axis) is too small to give it."""
+
+
 @kernel
-def write_tracking_terms(feedforward_source: np.ndarray, target: np.ndarray, measured: np.ndarray,
-                         velocity_source: np.ndarray, drift_source: np.ndarray, feedforward: np.ndarray,
-                         error: np.ndarray, velocity_reference: np.ndarray,
-                         drift: np.ndarray) -> None:  # pragma: no cover - compiled
-    """The PD terms of a tracking task in one call: the leading entries of ``feedforward``, ``error``,
-    ``velocity_reference`` and ``drift`` become ``feedforward_source``, ``target - measured``, ``velocity_source``
-    and ``drift_source`` (each as long as its source; the other entries are left as they are). An error already
-    computed is passed as ``target`` with a zero ``measured`` (x - 0 is x, bit for bit)."""
+def write_tracking_terms(feedforward_source: np.ndarray, position_target: np.ndarray, position: np.ndarray,
+                         rotation_target: np.ndarray, rotation: np.ndarray, velocity_source: np.ndarray,
+                         drift_source: np.ndarray, feedforward: np.ndarray, error: np.ndarray,
+                         velocity_reference: np.ndarray, drift: np.ndarray) -> None:  # pragma: no cover - compiled
+    """The PD terms of a tracking task in one call. The error is [position_target - position; log3(R_target
+    R^T)] (either part absent: :data:`NO_POSITION`, :data:`NO_ROTATION`); the leading entries of
+    ``feedforward``, ``velocity_reference`` and ``drift`` become ``feedforward_source``, ``velocity_source`` and
+    ``drift_source`` (each as long as its source; the other entries are left as they are)."""
     for i in range(feedforward_source.shape[0]):
         feedforward[i] = feedforward_source[i]
-    for i in range(target.shape[0]):
-        error[i] = target[i] - measured[i]
+    n_position = position_target.shape[0]
+    for i in range(n_position):
+        error[i] = position_target[i] - position[i]
+    if rotation_target.shape[0] == 3:
+        _rotation_error(rotation_target, rotation, error, n_position)
     for i in range(velocity_source.shape[0]):
         velocity_reference[i] = velocity_source[i]
     for i in range(drift_source.shape[0]):
         drift[i] = drift_source[i]
+
+
+@kernel
+def _rotation_error(target: np.ndarray, rotation: np.ndarray, error: np.ndarray,
+                    start: int) -> None:  # pragma: no cover - compiled
+    """error[start:start + 3] = log3(target rotation^T), the rotation vector theta * axis in [0, pi] (world
+    axes); theta = atan2(sin, cos) is accurate at every angle."""
+    m = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            m[i, j] = target[i, 0] * rotation[j, 0] + target[i, 1] * rotation[j, 1] + target[i, 2] * rotation[j, 2]
+    vee_x, vee_y, vee_z = m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]  # 2 sin(theta) axis
+    cos_theta = 0.5 * (m[0, 0] + m[1, 1] + m[2, 2] - 1.0)
+    sin_theta = 0.5 * math.sqrt(vee_x * vee_x + vee_y * vee_y + vee_z * vee_z)
+    theta = math.atan2(sin_theta, cos_theta)
+    if theta < SMALL_ROTATION_ANGLE:
+        half = 0.5 * (1.0 + theta * theta / 6.0)
+        error[start], error[start + 1], error[start + 2] = half * vee_x, half * vee_y, half * vee_z
+    elif theta < math.pi - NEAR_PI_ANGLE:
+        half = 0.5 * theta / sin_theta
+        error[start], error[start + 1], error[start + 2] = half * vee_x, half * vee_y, half * vee_z
+    else:
+        # (m + m^T) / 2 = cos(theta) I + (1 - cos(theta)) a a^T: the axis from its largest diagonal entry
+        k = 0
+        for i in range(1, 3):
+            if m[i, i] > m[k, k]:
+                k = i
+        one_minus_cos = 1.0 - cos_theta
+        axis = np.empty(3)
+        axis[k] = math.sqrt(max((m[k, k] - cos_theta) / one_minus_cos, 0.0))
+        for i in range(3):
+            if i != k:
+                axis[i] = (m[i, k] + m[k, i]) / (2.0 * one_minus_cos * axis[k])
+        if axis[0] * vee_x + axis[1] * vee_y + axis[2] * vee_z < 0.0:  # the sign of sin(theta) axis
+            theta = -theta
+        for i in range(3):
+            error[start + i] = theta * axis[i]

@@ -12,12 +12,11 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 
 from controller.config import PdGains
 from controller.jit import kernel
 from controller.robot_model import RobotModel
-from controller.tasks.base import Task, write_tracking_terms
+from controller.tasks.base import NO_POSITION, Task, write_tracking_terms
 
 if TYPE_CHECKING:
     from controller.wbc import WbcCommand
@@ -26,8 +25,6 @@ _ROTATION_ENTRIES = 9
 """Entries of the rotation in a reference array of :func:`rpy_reference_into` (then omega, then omega_dot)."""
 _OMEGA_END = _ROTATION_ENTRIES + 3
 _REFERENCE_ENTRIES = _OMEGA_END + 3
-_ZERO3 = np.zeros(3)
-"""The ``measured`` of :func:`~controller.tasks.base.write_tracking_terms` for an error computed already."""
 
 
 def rpy_reference(
@@ -130,6 +127,6 @@ class BodyOrientationTask(Task):
 
     def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
-        rotation_error = pin.log3(np.dot(self.rotation, robot.frame_rotation(self.frame_id).T))
-        write_tracking_terms(self.angular_acceleration, rotation_error, _ZERO3, self.angular_velocity,
+        write_tracking_terms(self.angular_acceleration, NO_POSITION, NO_POSITION, self.rotation,
+                             robot.frame_rotation(self.frame_id), self.angular_velocity,
                              robot.frame_angular_drift(self.frame_id), feedforward, error, velocity_reference, drift)

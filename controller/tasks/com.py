@@ -11,7 +11,7 @@ import numpy as np
 
 from controller.config import PdGains
 from controller.robot_model import RobotModel
-from controller.tasks.base import Task, write_tracking_terms
+from controller.tasks.base import NO_ROTATION, Task, write_tracking_terms
 
 if TYPE_CHECKING:
     from controller.wbc import WbcCommand
@@ -53,5 +53,5 @@ class CoMTask(Task):
 
     def write_pd_terms(self, robot: RobotModel, feedforward: np.ndarray, error: np.ndarray,
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
-        write_tracking_terms(self.acceleration, self.position, robot.com_pos, self.velocity, robot.com_drift, feedforward,
-                             error, velocity_reference, drift)
+        write_tracking_terms(self.acceleration, self.position, robot.com_pos, NO_ROTATION, NO_ROTATION, self.velocity,
+                             robot.com_drift, feedforward, error, velocity_reference, drift)

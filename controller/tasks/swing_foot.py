@@ -9,7 +9,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 
 from controller.config import PdGains
 from controller.robot_model import RobotModel
@@ -110,6 +109,6 @@ class SolePoseTask(Task):
                        velocity_reference: np.ndarray, drift: np.ndarray) -> None:
         # angular feed-forward and velocity reference are zero
         k = self.sole_index
-        write_tracking_terms(self.acceleration, self.position, robot.sole_translation(k), self.velocity,
-                             robot.sole_drift(k), feedforward, error, velocity_reference, drift)
-        error[3:] = pin.log3(np.dot(self.rotation, robot.sole_rotation(k).T))
+        write_tracking_terms(self.acceleration, self.position, robot.sole_translation(k), self.rotation,
+                             robot.sole_rotation(k), self.velocity, robot.sole_drift(k), feedforward, error,
+                             velocity_reference, drift)
