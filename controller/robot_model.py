@@ -109,11 +109,8 @@ class RobotModel:
         # per-tick caches
         self._sole_jac = [np.zeros((6, self.nv)) for _ in soles]
         self._sole_drift = [np.zeros(6) for _ in soles]
-        self._sole_rotation = [np.eye(3) for _ in soles]
-        self._sole_translation = [np.zeros(3) for _ in soles]
         self._frame_jac: dict[int, np.ndarray] = {}
         self._frame_angular_jac: dict[int, np.ndarray] = {}
-        self._frame_rotation: dict[int, np.ndarray] = {}
         self._frame_drift: dict[int, np.ndarray] = {}
         self._com_drift = np.zeros(3)
         self._centroidal_angular_drift: np.ndarray | None = None
@@ -127,6 +124,10 @@ class RobotModel:
         self._mass_matrix, self._bias_forces = data.M, data.nle
         self._com_pos, self._com_vel, self._com_jacobian = data.com[0], data.vcom[0], data.Jcom
         self._centroidal_map = data.Ag
+        # the placements' rotations and translations are views of data.oMf, which Pinocchio rewrites in place
+        self._sole_rotation = [data.oMf[fid].rotation for fid in self.sole_ids]
+        self._sole_translation = [data.oMf[fid].translation for fid in self.sole_ids]
+        self._frame_rotation: dict[int, np.ndarray] = {}
 
     def __setstate__(self, state: dict) -> None:
         """A copied or unpickled model binds the views to its own ``data``."""
@@ -210,17 +211,16 @@ class RobotModel:
         # is RNEA's with a = 0): the drift terms J_dot v of the frames and the CoM are read from them, bit for bit
         # what a forwardKinematics(q, v, 0) pass would give (tests/controller/test_robot_model.py)
         pin.computeAllTerms(model, data, q, v)
-        pin.updateFramePlacements(model, data)
+        pin.updateFramePlacements(model, data)  # the sole and frame rotations are views of data.oMf: updated
         for k, fid in enumerate(self.sole_ids):
-            placement = data.oMf[fid]
-            self._sole_rotation[k] = placement.rotation
-            self._sole_translation[k] = placement.translation
             self._sole_jac[k] = pin.getFrameJacobian(model, data, fid, LWA)
             self._sole_drift[k] = pin.getFrameClassicalAcceleration(model, data, fid, LWA).vector
+        frame_rotation = self._frame_rotation
         for fid in extra_frames:
             self._frame_jac[fid] = jac = pin.getFrameJacobian(model, data, fid, LWA)
             self._frame_angular_jac[fid] = jac[3:]
-            self._frame_rotation[fid] = data.oMf[fid].rotation
+            if fid not in frame_rotation:
+                frame_rotation[fid] = data.oMf[fid].rotation
             self._frame_drift[fid] = pin.getFrameClassicalAcceleration(model, data, fid, LWA).angular.copy()
         pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, False)
         self._com_drift = data.acom[0].copy()

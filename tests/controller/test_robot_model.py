@@ -136,15 +136,22 @@ def _data_reads(model: RobotModel) -> dict[str, np.ndarray]:
 
 @pytest.mark.parametrize("copy_model", [False, True])
 def test_cached_data_views_follow_every_update(robot: RobotModel, copy_model: bool) -> None:
-    """The accessors return kept views of ``data``: after each update (and in a deep copy, of its own data)
-    they are the values and the storage Pinocchio wrote."""
+    """The accessors return kept views of ``data`` (its arrays, the soles' and frames' placements): after each
+    update (and in a deep copy, of its own data) they are the values and the storage Pinocchio wrote."""
     model = copy.deepcopy(robot) if copy_model else robot
     for seed in (1, 2):
         q, v = _random_state(model, seed)
         model.update(q, v)
-        for name, fresh in _data_reads(model).items():
-            kept = getattr(model, name)
-            assert kept is getattr(model, name), name
+        torso = model.frame_id("DWYTorso")
+        model.update(q, v, (torso,))
+        placements = {f"sole_rotation({k})": (model.sole_rotation(k), model.data.oMf[model.sole_ids[k]].rotation)
+                      for k in range(2)}
+        placements.update({f"sole_translation({k})": (model.sole_translation(k),
+                                                      model.data.oMf[model.sole_ids[k]].translation)
+                           for k in range(2)})
+        placements["frame_rotation(torso)"] = (model.frame_rotation(torso), model.data.oMf[torso].rotation)
+        reads = {name: (getattr(model, name), fresh) for name, fresh in _data_reads(model).items()}
+        for name, (kept, fresh) in (reads | placements).items():
             assert kept.ctypes.data == fresh.ctypes.data, name
             np.testing.assert_array_equal(kept, fresh, err_msg=name)
     if copy_model:
