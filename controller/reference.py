@@ -1,7 +1,11 @@
 """Per-tick reference fed to the whole-body controller by a reference source (LIP or NMPC).
 
 The closed loop calls ``source.reference(t, measured)`` every controller tick and passes the
-result to :class:`controller.locomotion.LocomotionController`.
+result to :class:`controller.locomotion.LocomotionController`. The per-tick records (here and
+:class:`~controller.wbc.WbcCommand`, :class:`~controller.wbc.WbcOutput`) are values: each tick makes new ones
+and no layer changes one it was handed. They are slotted dataclasses rather than frozen ones, because a frozen
+dataclass sets each field through ``object.__setattr__``: 1.2-2.9 us a record against 0.3 us, some 10 us of a
+1 kHz tick over its five records (docs/speed.md).
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ ALL_AXES: tuple[bool, bool, bool] = (True, True, True)
 """Every axis (x, y, z) of a planned angular momentum handed to the whole-body QP."""
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class FootReference:
     """Contact state and swing target of one foot.
 
@@ -38,7 +42,7 @@ class FootReference:
     touchdown_time: float = float("inf")
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ControllerReference:
     """Everything the whole-body controller tracks at one tick (world frame, SI units).
 
@@ -69,7 +73,7 @@ class ControllerReference:
     angular_momentum_axes: tuple[bool, bool, bool] = ALL_AXES
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class MeasuredState:
     """What a reference source may read from the robot each tick (ground truth for now).
 

@@ -60,7 +60,7 @@ STATUS_SOLVED = WbcStatus.SOLVED
 """Alias of :attr:`WbcStatus.SOLVED`."""
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class WbcCommand:
     """Low-level per-tick targets of the QP (world frame, SI).
 
@@ -95,7 +95,7 @@ class WbcCommand:
     angular_momentum_axes: tuple[bool, bool, bool] = ALL_AXES
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class WbcOutput:
     """Result of one controller tick.
 
