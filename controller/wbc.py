@@ -179,6 +179,7 @@ class WholeBodyController:
                  qp: QpWorkspace | None = None) -> None:
         self.robot = robot
         self.config = config
+        self.point_feet = point_feet
         w, contact = config.weights, config.contact
         self.layout = layout = ContactLayout(robot.nv, 1 if point_feet else 4, robot.mass * robot.gravity)
         # objective

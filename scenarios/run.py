@@ -20,6 +20,7 @@ from controller.initial_posture import com_over_soles_configuration
 from controller.locomotion import LocomotionController
 from controller.reference import ReferenceSource
 from controller.robot_model import RobotModel
+from controller.warm_up import load_kernels_once
 from scenarios.experiment import Experiment, ResolvedExperiment, resolve
 from scenarios.nmpc_reference import NmpcReference
 from scenarios.phase import push_phase
@@ -129,6 +130,7 @@ def run_loop(
         first = schedule.first_active_step()
         assert first is not None
         pause = LoopPause(first, lambda: schedule.replace_push(0, at_push(), first))
+    load_kernels_once(controller)  # before the loop's clock starts
     outcome = loop.run(duration_s, progress, stop_requested, pause)
     q, v = mujoco_to_pinocchio(data.qpos, data.qvel) if np.isfinite(data.qpos).all() else (robot.q, robot.v)
     robot.update(q, v)

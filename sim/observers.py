@@ -93,6 +93,8 @@ class TorqueObserver:
     def __init__(self, limits: np.ndarray) -> None:
         self._inverse_limits = 1.0 / np.asarray(limits, dtype=float)
         self._previous = np.zeros(self._inverse_limits.size)
+        # the kernel loaded now, not in the loop's first tick
+        _torque_maxima(np.zeros_like(self._previous), self._inverse_limits, np.zeros_like(self._previous))
         self._has_previous = False
         self.max_ratio = 0.0
         self.max_step = 0.0

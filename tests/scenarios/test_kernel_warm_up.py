@@ -1,4 +1,5 @@
-"""The NMPC's compiled kernels are loaded before a closed loop starts, not in its first updates."""
+"""The compiled kernels of the NMPC and of the whole-body controller are loaded before a closed loop starts, not in
+its first updates and ticks."""
 
 from __future__ import annotations
 
@@ -49,7 +50,8 @@ _COUNT_LOADS_IN_THE_LOOP = textwrap.dedent("""
 @pytest.mark.slow
 def test_a_stepping_run_in_a_fresh_process_loads_no_kernel_inside_its_loop():
     """The default closed loop (step timing, the forward pitch-rate bound, double supports with the trailing
-    foot down) loads every kernel variant its NMPC updates use before the loop's clock starts."""
+    foot down) loads every kernel variant its NMPC updates and its controller ticks (double and single support)
+    use before the loop's clock starts."""
     out = subprocess.run([sys.executable, "-c", _COUNT_LOADS_IN_THE_LOOP.format(root=str(ROOT))],
                          capture_output=True, text=True, check=True, cwd=ROOT).stdout
     assert "loaded in the loop: \n" in out, out

@@ -48,20 +48,22 @@ def test_workers_are_forked_from_the_preloaded_fork_server():
     assert len(parents) == 1 and os.getpid() not in parents  # one server, not this process
 
 
-def _loaded_kernel_signatures() -> int:
+def _loaded_kernel_signatures() -> tuple[int, int]:
+    from controller.tasks.base import write_tracking_terms
     from planner.constraints.cop import _cop_rows
 
-    return len(_cop_rows.signatures)
+    return len(_cop_rows.signatures), len(write_tracking_terms.signatures)
 
 
-def test_workers_start_with_the_nmpcs_kernels_loaded():
-    """The fork server loaded the compiled kernels (planner.warm_up): no worker loads them again."""
+def test_workers_start_with_the_compiled_kernels_loaded():
+    """The fork server loaded the compiled kernels (planner.warm_up, controller.warm_up): no worker loads them
+    again."""
     import multiprocessing
 
     if "forkserver" not in multiprocessing.get_all_start_methods():
         pytest.skip("no fork server on this platform: the workers are spawned")
     with run_pool(1) as pool:
-        assert pool.submit(_loaded_kernel_signatures).result() >= 1
+        assert min(pool.submit(_loaded_kernel_signatures).result()) >= 1
 
 
 @pytest.mark.slow
