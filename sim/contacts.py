@@ -19,8 +19,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from controller.jit import kernel
 from sim.data_views import DataViews
-from sim.scene import ROBOT_CONTACT_SENSOR, SOLE_CONTACT_SENSOR_DIM, SOLE_CONTACT_SENSORS, SOLE_GEOMS, SOLE_SITES
+from sim.scene import (
+    ROBOT_CONTACT_SENSOR,
+    SOLE_CONTACT_SENSOR_DIM,
+    SOLE_CONTACT_SENSORS,
+    SOLE_GEOMS,
+    SOLE_SITES,
+)
 
 SIDES = ("left", "right")
 DEFAULT_MIN_NORMAL_FORCE = 5.0
@@ -110,8 +117,8 @@ class ContactSensor:
     """Reads contact forces of the soles and reports CoPs and non-foot contacts.
 
     The soles' net wrenches come from MuJoCo's contact sensors (:func:`sim.scene.add_sole_contact_sensors`,
-    computed in C with every step): a tick reads 20 numbers and moves each foot's moment to its sole site on
-    Python floats (on arrays of two feet, numpy's per-call cost is larger than the arithmetic). The non-foot
+    computed in C with every step): one compiled kernel reads their 20 numbers, moves each foot's moment to its sole
+    site and gives its CoP (on arrays of two feet, numpy's per-call cost is larger than the arithmetic). The non-foot
     contacts, needed only by the fall checks, are looked for (in a table of geom pairs classified once) only when
     MuJoCo's count of the robot's contacts exceeds the soles'.
 
@@ -128,11 +135,16 @@ class ContactSensor:
         self._sole_site = np.array([model.site(SOLE_SITES[side]).id for side in SIDES])
         starts = [self._sensor_start(model, SOLE_CONTACT_SENSORS[side], SOLE_CONTACT_SENSOR_DIM) for side in SIDES]
         rows = np.concatenate([np.arange(start, start + SOLE_CONTACT_SENSOR_DIM) for start in starts])
-        # the rows as a slice when they follow each other (a cheaper read of the same values)
-        first, last = int(rows[0]), int(rows[-1])
-        contiguous = np.array_equal(rows, np.arange(first, last + 1))
-        self._sensor_index: slice | np.ndarray = slice(first, last + 1) if contiguous else rows
+        self._sensor_rows = rows
         self._views = DataViews("sensordata", "site_xpos")
+        # the kernel's outputs that do not leave the sensor: a tick's wrenches, contact counts, feet with a CoP
+        self._wrench = np.empty((2, 6))
+        self._counts = np.zeros(2, dtype=np.int64)
+        self._has_cop = np.zeros(2, dtype=np.bool_)
+        # the kernel loaded now, not in a loop's first tick (on zeros of the data's shapes: no contact)
+        _sole_measurement(np.zeros(model.nsensordata), rows, SOLE_CONTACT_SENSOR_DIM, np.zeros((model.nsite, 3)),
+                          self._sole_site, self.min_normal_force, self._wrench, self._counts, np.empty((2, 3)),
+                          self._has_cop)
         # the contact counts: left sole, right sole, the whole robot
         self._count_rows = np.array([*starts, self._sensor_start(model, ROBOT_CONTACT_SENSOR, 1)])
         code, sign = _pair_codes(model)
@@ -156,32 +168,21 @@ class ContactSensor:
                 others.append(geom1 if signs[geom1][geom2] < 0.0 else geom2)
         return others
 
-    def _wrenches(self, data: mujoco.MjData) -> tuple[list[list[float]], list[int], list[list[float]]]:
-        """Per foot: force and moment about the sole site (6 floats, world frame), contact count, sole site."""
+    def _measure_soles(self, data: mujoco.MjData, wrench: np.ndarray, cops: np.ndarray) -> None:
+        """Per foot, into ``wrench`` (2, 6): force and moment about the sole site (world frame), and into ``cops``
+        (2, 3) the CoP (rows of feet without one untouched); the contact counts and which feet have a CoP into
+        the sensor's buffers."""
         sensordata, site_xpos = self._views.of(data)
-        values = sensordata[self._sensor_index].tolist()
-        sites = site_xpos[self._sole_site].tolist()
-        wrench = [[0.0] * 6, [0.0] * 6]  # per foot: force, then moment about the sole site
-        counts = [0, 0]
-        for side in range(2):
-            found, fx, fy, fz, mx, my, mz, cx, cy, cz = values[side * SOLE_CONTACT_SENSOR_DIM:
-                                                               (side + 1) * SOLE_CONTACT_SENSOR_DIM]
-            if found == 0.0:
-                continue
-            fx, fy, fz, mx, my, mz = -fx, -fy, -fz, -mx, -my, -mz  # the sensor's wrench acts on the environment
-            origin = sites[side]
-            lx, ly, lz = cx - origin[0], cy - origin[1], cz - origin[2]
-            wrench[side] = [fx, fy, fz, mx + ly * fz - lz * fy, my + lz * fx - lx * fz, mz + lx * fy - ly * fx]
-            counts[side] = int(found)
-        return wrench, counts, sites
+        _sole_measurement(sensordata, self._sensor_rows, SOLE_CONTACT_SENSOR_DIM, site_xpos, self._sole_site,
+                          self.min_normal_force, wrench, self._counts, cops, self._has_cop)
 
     def sole_wrenches(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per-foot contact force (2, 3) on the robot and its moment about the sole site (2, 3) in the world
         frame, and the number of contact points per foot (2,), from the sensors of the last ``mj_step`` or
         ``mj_forward``."""
-        wrench, counts, _ = self._wrenches(data)
-        out = np.array(wrench)
-        return out[:, :3], out[:, 3:], np.array(counts)
+        wrench = np.empty((2, 6))
+        self._measure_soles(data, wrench, np.empty((2, 3)))
+        return wrench[:, :3], wrench[:, 3:], self._counts.copy()
 
     def _names(self, geom_ids: list[int]) -> tuple[str, ...]:
         """Names of the geoms (sorted by id, each once)."""
@@ -197,28 +198,25 @@ class ContactSensor:
             return ()
         return self._names(self._other_geoms(data))
 
-    def _cop(self, force_moment: list[float], origin: list[float]) -> np.ndarray | None:
-        """CoP of a foot on its sole plane (see the module docstring), None below the contact threshold."""
-        normal = force_moment[2]
-        if normal <= self.min_normal_force:
-            return None
-        return np.array([origin[0] - force_moment[4] / normal, origin[1] + force_moment[3] / normal, origin[2]])
-
     def sole_cops(self, data: mujoco.MjData) -> tuple[np.ndarray, list[np.ndarray | None]]:
         """Per-foot vertical force (2,) and CoP (world, on the sole plane; None without contact): the cheap
         per-tick subset of :meth:`measure`."""
-        wrench, _, sites = self._wrenches(data)
-        return np.array([wrench[0][2], wrench[1][2]]), [self._cop(wrench[side], sites[side]) for side in range(2)]
+        wrench, cops = self._wrench, np.empty((2, 3))
+        self._measure_soles(data, wrench, cops)
+        has_cop = self._has_cop
+        return wrench[:, 2].copy(), [cops[0] if has_cop[0] else None, cops[1] if has_cop[1] else None]
 
     def measure(self, data: mujoco.MjData) -> ContactMeasurement:
         """Measure the contact state of ``data`` (after ``mj_forward`` or ``mj_step``)."""
-        wrench, counts, sites = self._wrenches(data)
-        forces = np.array(wrench)[:, :3]
+        wrench, cop_rows = np.empty((2, 6)), np.empty((2, 3))
+        self._measure_soles(data, wrench, cop_rows)
+        counts, has_cop = self._counts.tolist(), self._has_cop.tolist()
+        forces = wrench[:, :3]
         others = self.non_foot_contacts(data)
-        cops = [self._cop(wrench[side], sites[side]) for side in range(2)]
+        cops = [cop_rows[index] if has_cop[index] else None for index in range(2)]
         feet = {
-            side: FootContact(side, cops[index] is not None, float(forces[index, 2]), forces[index].copy(),
-                              cops[index], int(counts[index]))
+            side: FootContact(side, has_cop[index], float(forces[index, 2]), forces[index].copy(), cops[index],
+                              int(counts[index]))
             for index, side in enumerate(SIDES)
         }
         return ContactMeasurement(
@@ -228,3 +226,40 @@ class ContactSensor:
             total_normal_force=feet["left"].normal_force + feet["right"].normal_force,
             non_foot_floor_contacts=others,
         )
+
+
+@kernel
+def _sole_measurement(sensordata: np.ndarray, rows: np.ndarray, dim: int, site_xpos: np.ndarray,
+                      sole_sites: np.ndarray, min_normal_force: float, wrench: np.ndarray, counts: np.ndarray,
+                      cops: np.ndarray, has_cop: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Per foot k, from its contact sensor's ``dim`` values ``sensordata[rows[dim k : dim (k + 1)]]`` (found,
+    force, torque about the contact centroid, the centroid; the wrench the robot exerts on the environment):
+    ``wrench[k]`` the force on the robot and its moment about the sole site ``site_xpos[sole_sites[k]]`` (zeros
+    without contact), ``counts[k]`` the contact points, and the CoP of the module docstring in ``cops[k]`` unless
+    the normal force is at most ``min_normal_force`` (``has_cop[k]``; a NaN force has a NaN CoP)."""
+    for side in range(2):
+        base = side * dim
+        found = sensordata[rows[base]]
+        counts[side] = 0
+        has_cop[side] = False
+        for i in range(6):
+            wrench[side, i] = 0.0
+        if found == 0.0:
+            continue
+        # the sensor's wrench acts on the environment
+        fx, fy, fz = -sensordata[rows[base + 1]], -sensordata[rows[base + 2]], -sensordata[rows[base + 3]]
+        mx, my, mz = -sensordata[rows[base + 4]], -sensordata[rows[base + 5]], -sensordata[rows[base + 6]]
+        site = sole_sites[side]
+        ox, oy, oz = site_xpos[site, 0], site_xpos[site, 1], site_xpos[site, 2]
+        lx, ly = sensordata[rows[base + 7]] - ox, sensordata[rows[base + 8]] - oy
+        lz = sensordata[rows[base + 9]] - oz
+        wrench[side, 0], wrench[side, 1], wrench[side, 2] = fx, fy, fz
+        wrench[side, 3] = mx + ly * fz - lz * fy
+        wrench[side, 4] = my + lz * fx - lx * fz
+        wrench[side, 5] = mz + lx * fy - ly * fx
+        counts[side] = int(found)
+        if not fz <= min_normal_force:
+            has_cop[side] = True
+            cops[side, 0] = ox - wrench[side, 4] / fz
+            cops[side, 1] = oy + wrench[side, 3] / fz
+            cops[side, 2] = oz

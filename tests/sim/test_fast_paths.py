@@ -1,7 +1,7 @@
 """The loop's per-tick fast paths against the general code they stand for, bit for bit.
 
-``StateConverter`` against the element-by-element conversion, ``ContactSensor.sole_cops`` against
-``measure`` (the full wrenches and ``_cop``), ``TorqueObserver`` against |tau| / limit and |tau - previous| on
+``StateConverter`` against the element-by-element conversion, ``ContactSensor``'s sole kernel (``sole_cops``,
+``sole_wrenches``, ``measure``) against the element-by-element wrenches and CoPs on Python floats, ``TorqueObserver`` against |tau| / limit and |tau - previous| on
 numpy arrays (NaNs and infinities included), and the cached MuJoCo views against the data's own arrays.
 """
 
@@ -18,7 +18,7 @@ from sim.falls import FallDetector
 from sim.health import HealthMonitor
 from sim.observers import TorqueObserver
 from sim.push import Push, PushSchedule
-from sim.scene import load_model
+from sim.scene import SOLE_CONTACT_SENSOR_DIM, SOLE_CONTACT_SENSORS, SOLE_SITES, load_model
 from sim.state import StateConverter, _rotate_to_base
 
 from test_contacts_reference import recorded_states
@@ -44,17 +44,57 @@ def test_state_converter_equals_the_elementwise_conversion():
         assert not np.shares_memory(q, qpos) and not np.shares_memory(v, qvel)
 
 
-def test_sole_cops_equal_the_measurement_bit_for_bit():
+def _python_sole_measurement(sensor: ContactSensor, data: mujoco.MjData) -> tuple[list, list, list]:
+    """Per foot: the wrench on the robot about its sole site, the contact count and the CoP (None without one), on
+    Python floats, element by element (the kernel's reference)."""
+    model = sensor.model
+    wrenches, counts, cops = [], [], []
+    for side in ("left", "right"):
+        start = int(model.sensor_adr[model.sensor(SOLE_CONTACT_SENSORS[side]).id])
+        found, fx, fy, fz, mx, my, mz, cx, cy, cz = data.sensordata[start:start + SOLE_CONTACT_SENSOR_DIM].tolist()
+        origin = data.site_xpos[model.site(SOLE_SITES[side]).id].tolist()
+        wrench = [0.0] * 6
+        if found != 0.0:
+            fx, fy, fz, mx, my, mz = -fx, -fy, -fz, -mx, -my, -mz
+            lx, ly, lz = cx - origin[0], cy - origin[1], cz - origin[2]
+            wrench = [fx, fy, fz, mx + ly * fz - lz * fy, my + lz * fx - lx * fz, mz + lx * fy - ly * fx]
+        wrenches.append(wrench)
+        counts.append(int(found))
+        normal = wrench[2]
+        cops.append(None if normal <= sensor.min_normal_force else
+                    [origin[0] - wrench[4] / normal, origin[1] + wrench[3] / normal, origin[2]])
+    return wrenches, counts, cops
+
+
+def _same_bits(a, b) -> bool:
+    """Equal bit for bit, a NaN equal to any NaN (its sign and payload are not part of the value)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    nan = np.isnan(a)
+    return bool(np.array_equal(nan, np.isnan(b))) and a[~nan].tobytes() == b[~nan].tobytes()
+
+
+def test_the_sole_kernel_equals_the_elementwise_measurement_bit_for_bit():
     model = load_model("flat", "finite")
     sensor = ContactSensor(model)
-    for data in recorded_states(model):
+    states = list(recorded_states(model))
+    nan_state = mujoco.MjData(model)  # a NaN normal force keeps its NaN: a NaN CoP, not None
+    mujoco.mj_copyData(nan_state, model, states[0])
+    start = int(model.sensor_adr[model.sensor(SOLE_CONTACT_SENSORS["left"]).id])
+    nan_state.sensordata[start + 3] = math.nan
+    for data in (*states, nan_state):
+        wrenches, counts, expected_cops = _python_sole_measurement(sensor, data)
         normal_forces, cops = sensor.sole_cops(data)
+        forces, moments, kernel_counts = sensor.sole_wrenches(data)
         measurement = sensor.measure(data)
+        assert kernel_counts.tolist() == counts
         for side, foot in enumerate((measurement.left, measurement.right)):
-            assert normal_forces[side] == foot.normal_force
-            assert (cops[side] is None) == (foot.cop is None)
+            assert _same_bits(np.hstack([forces[side], moments[side]]), wrenches[side])
+            assert _same_bits(normal_forces[side], wrenches[side][2])
+            assert _same_bits(foot.force, wrenches[side][:3]) and foot.num_points == counts[side]
+            assert (cops[side] is None) == (foot.cop is None) == (expected_cops[side] is None) != foot.in_contact
             if cops[side] is not None:
-                assert cops[side].tobytes() == foot.cop.tobytes()
+                assert _same_bits(cops[side], expected_cops[side]) and _same_bits(foot.cop, expected_cops[side])
+    assert np.isnan(sensor.sole_cops(nan_state)[1][0][:2]).all()  # x and y; z is the sole plane's
 
 
 def _reference_torque_figures(limits: np.ndarray, torques: list[np.ndarray]) -> tuple[float, float, float]:
