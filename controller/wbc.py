@@ -29,6 +29,7 @@ from enum import Enum
 import numpy as np
 
 from controller.config import WbcConfig
+from controller.jit import kernel
 from controller.constraints import (
     ConstraintState,
     ContactAcceleration,
@@ -137,8 +138,6 @@ class WbcOutput:
         return self.status.value
 
 
-_sum = np.add.reduce
-"""Sum of a vector (what ``ndarray.sum`` runs, without its Python wrapper): the per-tick finiteness checks."""
 
 _RowBlock = tuple[EqualityConstraint | InequalityConstraint, tuple[np.ndarray, ...]]
 
@@ -264,7 +263,7 @@ class WholeBodyController:
             update_model: run ``robot.update(q, v)`` first (False when the caller already did).
         """
         robot = self.robot
-        if not math.isfinite(float(_sum(q) + _sum(v))):
+        if not (_all_finite(q) and _all_finite(v)):
             return self._fallback(v, "non-finite state")
         if update_model:
             robot.update(q, v, self.extra_frames)
@@ -272,20 +271,17 @@ class WholeBodyController:
         self._assemble(cmd)
         build_time = time.perf_counter() - t_build
         # a non-finite task Jacobian also makes g non-finite (g = -J^T b), and non-finite loads the CoP bounds
-        if not math.isfinite(float(_sum(self._g) + _sum(self._b) + _sum(self._l))):
+        if not (_all_finite(self._g) and _all_finite(self._b) and _all_finite(self._l)):
             return self._fallback(v, "non-finite QP data", build_time=build_time)
         result, iterations, solve_time = self._solve()
         x = result.x
-        if not result.solved or not math.isfinite(float(_sum(x))):
+        if not result.solved or not _all_finite(x):
             return self._fallback(v, f"solver status {result.status.value} ({result.detail})", iterations, solve_time,
                                   build_time)
         v_dot = x[: robot.nv].copy()
         f_hat = x[robot.nv :]
         tau = self._torque_rows @ x  # M_a v_dot - J_c,a^T f_hat
-        tau += robot.bias_forces[6:]
-        limit = robot.torque_limits
-        np.minimum(tau, limit, out=tau)
-        np.maximum(tau, -limit, out=tau)
+        _add_bias_and_clamp(tau, robot.bias_forces, robot.torque_limits)  # + h_a, within the limits
         self.previous_tau = tau
         wrenches = self.layout.foot_wrenches(f_hat)
         return WbcOutput(tau.copy(), WbcStatus.SOLVED, v_dot, wrenches[:, :3].copy(), wrenches, f_hat.copy(), iterations,
@@ -302,3 +298,28 @@ class WholeBodyController:
         self.previous_tau = tau
         return WbcOutput(tau, WbcStatus.FALLBACK, np.zeros(self.robot.nv), np.zeros((2, 3)), np.zeros((2, 4)),
                          np.zeros(self.layout.n_forces), iterations, solve_time, build_time, reason)
+
+
+@kernel
+def _all_finite(values: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """Every entry of the vector ``values`` finite (no NaN, no infinity)."""
+    for value in values:
+        if not math.isfinite(value):
+            return False
+    return True
+
+
+@kernel
+def _add_bias_and_clamp(tau: np.ndarray, bias_forces: np.ndarray, limits: np.ndarray) -> None:  # pragma: no cover
+    """``tau += bias_forces[6:]`` (the actuated joints' h), then clamped to ``[-limits, limits]`` as
+    ``np.maximum(np.minimum(tau, limits), -limits)`` does, a NaN of either side propagated."""
+    offset = bias_forces.shape[0] - tau.shape[0]
+    for j in range(tau.shape[0]):
+        value = tau[j] + bias_forces[offset + j]
+        high = limits[j]
+        if value > high or math.isnan(high):  # NaN semantics of np.minimum
+            value = high
+        low = -high
+        if value < low or math.isnan(low):  # NaN semantics of np.maximum
+            value = low
+        tau[j] = value

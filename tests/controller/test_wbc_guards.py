@@ -1,7 +1,8 @@
 """WholeBodyController guards: a non-finite state or non-finite QP data falls back before the solver is called,
 with the documented fallback output (shapes, damped torques whatever the non-finite joint velocities); a
 command without a lift-off blend gives a swinging foot its full swing weights; the reported iterations and
-times add up over a cold retry; the torque rows bound the torques at the configured share of the limits."""
+times add up over a cold retry; the torque rows bound the torques at the configured share of the limits; the
+finiteness and torque kernels of the tick's output give what numpy gives."""
 
 from __future__ import annotations
 
@@ -140,3 +141,39 @@ def test_torque_rows_bound_the_torques_at_the_margin(stand_command) -> None:
     assert wbc.config.torque_limit_margin < 1.0
     np.testing.assert_allclose(upper + bias, limit, rtol=1e-12)  # tau = C x + h_a <= margin x limit
     np.testing.assert_allclose(lower + bias, -limit, rtol=1e-12)
+
+
+def test_the_finiteness_kernel_flags_any_nan_or_infinity() -> None:
+    from controller.wbc import _all_finite
+
+    values = np.full(40, 1e308)  # finite entries whose sum overflows are finite data
+    assert _all_finite(values) and _all_finite(np.zeros(0))
+    for bad in (np.nan, np.inf, -np.inf):
+        for index in (0, 17, 39):
+            broken = values.copy()
+            broken[index] = bad
+            assert not _all_finite(broken)
+
+
+def test_the_torque_kernel_equals_numpys_bias_and_clamp_bit_for_bit() -> None:
+    """``tau += h[6:]`` then ``np.maximum(np.minimum(tau, limit), -limit)``: signed zeros, values at and past the
+    limits, and NaNs of the torque or of a limit as numpy gives them."""
+    from controller.wbc import _add_bias_and_clamp
+
+    rng = np.random.default_rng(11)
+    limits = rng.uniform(5.0, 50.0, 23)
+    bias = rng.normal(0.0, 10.0, 29)
+    for trial in range(200):
+        tau = rng.normal(0.0, 40.0, 23)
+        tau[:4] = [limits[0] - bias[6], -limits[1] - bias[7], 0.0, -0.0]
+        trial_limits = limits.copy()
+        if trial % 3 == 1:
+            tau[5] = np.nan
+        if trial % 3 == 2:
+            trial_limits[8] = np.nan
+        expected = tau + bias[6:]
+        np.minimum(expected, trial_limits, out=expected)
+        np.maximum(expected, -trial_limits, out=expected)
+        _add_bias_and_clamp(tau, bias, trial_limits)
+        nan = np.isnan(expected)
+        assert np.array_equal(np.isnan(tau), nan) and tau[~nan].tobytes() == expected[~nan].tobytes()
