@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from controller.jit import kernel
 from sim.contacts import ContactSensor
 from sim.scene import SOLE_SITES
 
@@ -70,8 +71,33 @@ def cop_offset_of_rate(rate: np.ndarray, normal_force: float) -> np.ndarray:
 def contact_moment_about(point: np.ndarray, forces: np.ndarray, moments: np.ndarray,
                          origins: np.ndarray) -> np.ndarray:
     """Moment (3,) [N m] about ``point`` of per-foot forces (k, 3) [N] with moments (k, 3) [N m] about their
-    ``origins`` (k, 3) [m]."""
-    return moments.sum(axis=0) + np.cross(origins - point, forces).sum(axis=0)
+    ``origins`` (k, 3) [m]: the moments' sum plus the sum of (origin - point) x force (one compiled call, the
+    bits of ``moments.sum(axis=0) + np.cross(origins - point, forces).sum(axis=0)``)."""
+    out = np.empty(3)
+    _contact_moment(np.asarray(point, dtype=float), np.asarray(forces, dtype=float),
+                    np.asarray(moments, dtype=float), np.asarray(origins, dtype=float), out)
+    return out
+
+
+@kernel
+def _contact_moment(point: np.ndarray, forces: np.ndarray, moments: np.ndarray, origins: np.ndarray,
+                    out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out`` = sum_k moments[k] + sum_k (origins[k] - point) x forces[k], each sum over k in order (as numpy
+    reduces the rows), each cross product's component as ``np.cross`` forms it (a_1 b_2 - a_2 b_1, ...)."""
+    moment_x = moment_y = moment_z = 0.0
+    cross_x = cross_y = cross_z = 0.0
+    for k in range(forces.shape[0]):
+        rx, ry, rz = origins[k, 0] - point[0], origins[k, 1] - point[1], origins[k, 2] - point[2]
+        fx, fy, fz = forces[k, 0], forces[k, 1], forces[k, 2]
+        if k == 0:
+            moment_x, moment_y, moment_z = moments[0, 0], moments[0, 1], moments[0, 2]
+            cross_x, cross_y, cross_z = ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx
+        else:
+            moment_x, moment_y, moment_z = moment_x + moments[k, 0], moment_y + moments[k, 1], moment_z + moments[k, 2]
+            cross_x += ry * fz - rz * fy
+            cross_y += rz * fx - rx * fz
+            cross_z += rx * fy - ry * fx
+    out[0], out[1], out[2] = moment_x + cross_x, moment_y + cross_y, moment_z + cross_z
 
 
 class MomentumSampler:

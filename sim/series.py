@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.contacts import combine_cops
-from sim.momentum import MOMENTUM_FIELDS, MomentumSampler
+from sim.momentum import MOMENTUM_FIELDS, MomentumSampler, contact_moment_about
 from sim.observers import TickRecord
 from sim.push import PushSchedule
 
@@ -97,6 +97,9 @@ class SeriesObserver:
         self.sample_momentum = sample_momentum
         self._rows: dict[str, list] = {name: [] for name in LoopSeries.__dataclass_fields__}
         self._momentum: MomentumSampler | None = None
+        if sample_momentum:  # its kernel loaded now, not in the loop: on views laid out as the sensor's wrenches
+            wrench = np.zeros((2, 6))
+            contact_moment_about(np.zeros(3), wrench[:, :3], wrench[:, 3:], np.zeros((2, 3)))
 
     def on_tick(self, tick: TickRecord) -> None:
         if tick.index % self.decimation:

@@ -41,7 +41,7 @@ _COUNT_LOADS_IN_THE_LOOP = textwrap.dedent("""
     from scenarios import Experiment, run_experiment
 
     assert not kernels_loaded()
-    result = run_experiment(Experiment("step-in-place", duration_s=0.35, record_series=False))
+    result = run_experiment(Experiment("step-in-place", duration_s=0.35))  # the series sampled, as by default
     assert result.loop.outcome.ticks == 350, result.loop.outcome
     print("loaded in the loop:", ",".join(sorted(set(loads))))
 """)

@@ -25,6 +25,20 @@ def test_contact_moment_about_a_point() -> None:
     np.testing.assert_allclose(moment, [1.0, -7.0, 0.5], rtol=0, atol=1e-14)
 
 
+def test_contact_moment_kernel_gives_numpys_bits() -> None:
+    """The compiled moment against ``moments.sum(0) + np.cross(origins - point, forces).sum(0)``, bit for bit, for
+    two feet and for five points, signed zeros included."""
+    rng = np.random.default_rng(9)
+    for count in (1, 2, 5):
+        for _ in range(100):
+            forces, moments, origins = (rng.normal(0.0, scale, (count, 3)) for scale in (100.0, 5.0, 0.3))
+            moments[0, 1] = -0.0
+            forces[-1, 0] = 0.0
+            point = rng.normal(0.0, 0.5, 3)
+            expected = moments.sum(axis=0) + np.cross(origins - point, forces).sum(axis=0)
+            assert contact_moment_about(point, forces, moments, origins).tobytes() == expected.tobytes()
+
+
 def test_qp_rate_is_the_centroidal_momentum_derivative(robot, mj_model) -> None:
     rng = np.random.default_rng(3)
     q = robot.q_reference.copy()
