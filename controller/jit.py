@@ -10,10 +10,23 @@ file only, so a kernel calls no kernel of another module (a change there would l
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 from numba import njit
 
-__all__ = ["kernel"]
+__all__ = ["all_finite", "kernel"]
 
 kernel = njit(cache=True, nogil=True, error_model="numpy")
 """Compile a function of scalars and numpy arrays (``@kernel``); numpy's error model: a division by zero gives
 inf or NaN, as numpy does, never an exception."""
+
+
+@kernel
+def all_finite(values: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """Every entry of the vector ``values`` finite (no NaN, no infinity): the per-tick health checks, one call
+    where numpy needs a reduction and a test (a finite sum would also flag finite entries whose sum overflows)."""
+    for value in values:
+        if not math.isfinite(value):
+            return False
+    return True

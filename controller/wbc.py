@@ -29,7 +29,7 @@ from enum import Enum
 import numpy as np
 
 from controller.config import WbcConfig
-from controller.jit import kernel
+from controller.jit import all_finite, kernel
 from controller.constraints import (
     ConstraintState,
     ContactAcceleration,
@@ -263,7 +263,7 @@ class WholeBodyController:
             update_model: run ``robot.update(q, v)`` first (False when the caller already did).
         """
         robot = self.robot
-        if not (_all_finite(q) and _all_finite(v)):
+        if not (all_finite(q) and all_finite(v)):
             return self._fallback(v, "non-finite state")
         if update_model:
             robot.update(q, v, self.extra_frames)
@@ -271,11 +271,11 @@ class WholeBodyController:
         self._assemble(cmd)
         build_time = time.perf_counter() - t_build
         # a non-finite task Jacobian also makes g non-finite (g = -J^T b), and non-finite loads the CoP bounds
-        if not (_all_finite(self._g) and _all_finite(self._b) and _all_finite(self._l)):
+        if not (all_finite(self._g) and all_finite(self._b) and all_finite(self._l)):
             return self._fallback(v, "non-finite QP data", build_time=build_time)
         result, iterations, solve_time = self._solve()
         x = result.x
-        if not result.solved or not _all_finite(x):
+        if not result.solved or not all_finite(x):
             return self._fallback(v, f"solver status {result.status.value} ({result.detail})", iterations, solve_time,
                                   build_time)
         v_dot = x[: robot.nv].copy()
@@ -298,15 +298,6 @@ class WholeBodyController:
         self.previous_tau = tau
         return WbcOutput(tau, WbcStatus.FALLBACK, np.zeros(self.robot.nv), np.zeros((2, 3)), np.zeros((2, 4)),
                          np.zeros(self.layout.n_forces), iterations, solve_time, build_time, reason)
-
-
-@kernel
-def _all_finite(values: np.ndarray) -> bool:  # pragma: no cover - compiled
-    """Every entry of the vector ``values`` finite (no NaN, no infinity)."""
-    for value in values:
-        if not math.isfinite(value):
-            return False
-    return True
 
 
 @kernel

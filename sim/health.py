@@ -18,14 +18,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from controller.jit import all_finite
 from sim.data_views import DataViews
 
 LOGGER = logging.getLogger("sim.mujoco")
 """Where MuJoCo's warnings go."""
 _WATCHED_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                      mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
-_SUM = np.add.reduce
-"""The sum of a 1-D array (``ndarray.sum`` without its Python wrapper)."""
 
 
 @dataclass(frozen=True)
@@ -66,15 +65,14 @@ class HealthMonitor:
     def check_state(self, data: mujoco.MjData) -> str | None:
         """A reason when the state is not finite, else None."""
         qpos, qvel, _ = self._views.of(data)
-        # a finite sum is the proof that every entry is finite (np.add.reduce is what ndarray.sum calls)
-        if not (math.isfinite(_SUM(qpos)) and math.isfinite(_SUM(qvel))):
+        if not (all_finite(qpos) and all_finite(qvel)):
             return f"non-finite MuJoCo state at t = {data.time:.3f} s"
         return None
 
     @staticmethod
     def check_torque(torque: np.ndarray, time: float) -> str | None:
         """A reason when the commanded torques are not finite, else None."""
-        if not math.isfinite(_SUM(torque, axis=None)):
+        if not all_finite(torque):
             return f"non-finite joint torques at t = {time:.3f} s"
         return None
 

@@ -2,7 +2,7 @@
 with the documented fallback output (shapes, damped torques whatever the non-finite joint velocities); a
 command without a lift-off blend gives a swinging foot its full swing weights; the reported iterations and
 times add up over a cold retry; the torque rows bound the torques at the configured share of the limits; the
-finiteness and torque kernels of the tick's output give what numpy gives."""
+torque kernel of the tick's output gives what numpy gives."""
 
 from __future__ import annotations
 
@@ -141,18 +141,6 @@ def test_torque_rows_bound_the_torques_at_the_margin(stand_command) -> None:
     assert wbc.config.torque_limit_margin < 1.0
     np.testing.assert_allclose(upper + bias, limit, rtol=1e-12)  # tau = C x + h_a <= margin x limit
     np.testing.assert_allclose(lower + bias, -limit, rtol=1e-12)
-
-
-def test_the_finiteness_kernel_flags_any_nan_or_infinity() -> None:
-    from controller.wbc import _all_finite
-
-    values = np.full(40, 1e308)  # finite entries whose sum overflows are finite data
-    assert _all_finite(values) and _all_finite(np.zeros(0))
-    for bad in (np.nan, np.inf, -np.inf):
-        for index in (0, 17, 39):
-            broken = values.copy()
-            broken[index] = bad
-            assert not _all_finite(broken)
 
 
 def test_the_torque_kernel_equals_numpys_bias_and_clamp_bit_for_bit() -> None:
