@@ -8,16 +8,23 @@ the landing point or time.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
 from controller.config import SwingConfig, WbcConfig
 from controller.contact_schedule import smoothstep
+from controller.jit import kernel
 from controller.qp_workspace import QpWorkspace
 from controller.reference import ControllerReference
 from controller.robot_model import RobotModel
 from controller.swing_trajectory import SwingTrajectory
 from controller.wbc import WbcCommand, WbcOutput, WholeBodyController
+
+SMALL_ANGLE_SQUARED = 1.0e-10
+"""Squared rotation angle [rad^2] below which :func:`rotate_by_exp` takes the second-order series of sin and cos
+(their truncation error, about angle^4 / 24, is then below 1e-21)."""
 
 
 class LocomotionController:
@@ -83,7 +90,7 @@ class LocomotionController:
             if self._swing_rotation_key[k] != key:
                 self._swing_rotation_key[k] = key
                 self._swing_rotation_log[k] = pin.log3(start.T @ rot[k])
-            np.dot(start, pin.exp3(smoothstep(progress) * self._swing_rotation_log[k]), out=rot[k])
+            rotate_by_exp(start, self._swing_rotation_log[k], smoothstep(progress), rot[k])
         loads = np.array([f.load for f in ref.feet])
         scales = [1.0, 1.0]
         cfg = self.swing_config
@@ -101,3 +108,33 @@ class LocomotionController:
     def step(self, q: np.ndarray, v: np.ndarray, ref: ControllerReference) -> WbcOutput:
         """Build the command and solve the QP (the model must be updated with (q, v) already)."""
         return self.wbc.step(q, v, self.command(ref), update_model=False)
+
+
+@kernel
+def rotate_by_exp(start: np.ndarray, log: np.ndarray, scale: float,
+                  out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out`` = ``start`` exp([scale log]_x) (3, 3): Rodrigues' formula exp([w]_x) = cos|w| I + sin|w| / |w| [w]_x
+    + (1 - cos|w|) / |w|^2 w w^T, with the series below :data:`SMALL_ANGLE_SQUARED` (what ``pin.exp3`` computes)."""
+    wx, wy, wz = scale * log[0], scale * log[1], scale * log[2]
+    angle2 = wx * wx + wy * wy + wz * wz
+    if angle2 < SMALL_ANGLE_SQUARED:
+        cos_angle = 1.0 - 0.5 * angle2
+        sin_by_angle = 1.0 - angle2 / 6.0
+        one_minus_cos_by_angle2 = 0.5 - angle2 / 24.0
+    else:
+        angle = math.sqrt(angle2)
+        cos_angle = math.cos(angle)
+        sin_by_angle = math.sin(angle) / angle
+        one_minus_cos_by_angle2 = (1.0 - cos_angle) / angle2
+    e00 = cos_angle + one_minus_cos_by_angle2 * wx * wx
+    e11 = cos_angle + one_minus_cos_by_angle2 * wy * wy
+    e22 = cos_angle + one_minus_cos_by_angle2 * wz * wz
+    xy, xz, yz = one_minus_cos_by_angle2 * wx * wy, one_minus_cos_by_angle2 * wx * wz, one_minus_cos_by_angle2 * wy * wz
+    sx, sy, sz = sin_by_angle * wx, sin_by_angle * wy, sin_by_angle * wz
+    e01, e02, e10 = xy - sz, xz + sy, xy + sz
+    e12, e20, e21 = yz - sx, xz - sy, yz + sx
+    for i in range(3):
+        a, b, c = start[i, 0], start[i, 1], start[i, 2]
+        out[i, 0] = a * e00 + b * e10 + c * e20
+        out[i, 1] = a * e01 + b * e11 + c * e21
+        out[i, 2] = a * e02 + b * e12 + c * e22

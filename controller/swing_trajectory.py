@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controller.config import SwingConfig
+from controller.jit import kernel
 
 _MIN_SEGMENT_DURATION = 1.0e-3
 """Shortest segment re-planned [s]; closer to its end a segment is left as it is."""
@@ -75,18 +76,7 @@ class QuinticSegment:
 
     def evaluate_into(self, t: float, out: np.ndarray) -> None:
         """Write the rows (p, v, a) at t into ``out`` (3, n_axes), clamped like :meth:`evaluate`."""
-        hold = t >= self.t1
-        tau = (self.t1 - self.t0) if hold else max(t - self.t0, 0.0)
-        t2 = tau * tau
-        t3 = t2 * tau
-        basis = np.array([
-            [1.0, tau, t2, t3, t2 * t2, t3 * t2],
-            [0.0, 1.0, 2.0 * tau, 3.0 * t2, 4.0 * t3, 5.0 * t2 * t2],
-            [0.0, 0.0, 2.0, 6.0 * tau, 12.0 * t2, 20.0 * t3],
-        ])
-        np.matmul(basis, self.coefficients, out=out)
-        if hold:
-            out[1:] = 0.0
+        _evaluate_quintic(self.t0, self.t1, self.coefficients, t, out)
 
 
 class SwingTrajectory:
@@ -171,3 +161,28 @@ class SwingTrajectory:
             )
         else:
             self._descent = QuinticSegment.from_boundary(t, touchdown_time, p[2:], v[2:], a[2:], landing, zero1, zero1)
+
+
+@kernel
+def _evaluate_quintic(t0: float, t1: float, coefficients: np.ndarray, t: float,
+                      out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Rows p, v, a at ``t`` of the quintic with ``coefficients`` (6, n_axes) in powers of tau = t - t0, on
+    [t0, t1]: before t0 its start, after t1 its end position at rest."""
+    hold = t >= t1
+    tau = t1 - t0 if hold else t - t0
+    if tau < 0.0:  # noqa: PLR1730 - a NaN time stays NaN (numba's max need not keep it)
+        tau = 0.0
+    t2 = tau * tau
+    t3 = t2 * tau
+    t4 = t2 * t2
+    t5 = t3 * t2
+    for j in range(coefficients.shape[1]):
+        c0, c1, c2 = coefficients[0, j], coefficients[1, j], coefficients[2, j]
+        c3, c4, c5 = coefficients[3, j], coefficients[4, j], coefficients[5, j]
+        out[0, j] = c0 + c1 * tau + c2 * t2 + c3 * t3 + c4 * t4 + c5 * t5
+        if hold:
+            out[1, j] = 0.0
+            out[2, j] = 0.0
+        else:
+            out[1, j] = c1 + 2.0 * c2 * tau + 3.0 * c3 * t2 + 4.0 * c4 * t3 + 5.0 * c5 * t4
+            out[2, j] = 2.0 * c2 + 6.0 * c3 * tau + 12.0 * c4 * t2 + 20.0 * c5 * t3

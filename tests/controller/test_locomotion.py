@@ -37,3 +37,21 @@ def test_the_workspace_is_the_configured_backend(robot) -> None:
     assert isinstance(LocomotionController(robot, WbcConfig()).wbc.qp, DaqpWorkspace)
     config = WbcConfig(solver=SolverConfig(backend="proxqp"))
     assert isinstance(LocomotionController(robot, config).wbc.qp, ProxQpWorkspace)
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-9, 1e-6, 1e-5, 1e-3, 0.1, 1.0, 2.5, 3.1])
+def test_rotate_by_exp_is_pinocchios_exponential(angle: float) -> None:
+    """start exp([s w]_x) against ``start @ pin.exp3(s w)`` around random axes, each side of the series' switch."""
+    import pinocchio as pin
+
+    from controller.locomotion import rotate_by_exp
+
+    rng = np.random.default_rng(int(angle * 1e9) % 1000)
+    for _ in range(20):
+        axis = rng.normal(size=3)
+        log = angle * axis / np.linalg.norm(axis)
+        start = pin.exp3(rng.normal(size=3))
+        scale = rng.uniform(0.0, 1.0)
+        out = np.empty((3, 3))
+        rotate_by_exp(start, log, scale, out)
+        np.testing.assert_allclose(out, start @ pin.exp3(scale * log), rtol=0, atol=4e-16)

@@ -19,6 +19,37 @@ def test_quintic_boundary_conditions() -> None:
     np.testing.assert_allclose([p[0], v[0], a[0]], [3.0, -1.0, 0.5], atol=1e-8)
 
 
+def _basis_evaluation(segment: QuinticSegment, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """(p, v, a) rows as the powers of tau times the coefficients, the segment clamped as documented, and the sum
+    of the terms' magnitudes of each entry (the scale of its round-off)."""
+    hold = t >= segment.t1
+    tau = (segment.t1 - segment.t0) if hold else max(t - segment.t0, 0.0)
+    powers = tau ** np.arange(6)
+    basis = np.array([powers,
+                      [0.0, 1.0, 2.0 * tau, 3.0 * tau**2, 4.0 * tau**3, 5.0 * tau**4],
+                      [0.0, 0.0, 2.0, 6.0 * tau, 12.0 * tau**2, 20.0 * tau**3]])
+    out, magnitude = basis @ segment.coefficients, np.abs(basis) @ np.abs(segment.coefficients)
+    if hold:
+        out[1:] = 0.0
+    return out, magnitude
+
+
+def test_the_compiled_evaluation_is_the_polynomial_in_every_layout() -> None:
+    """Before, inside and after the segment, into a contiguous buffer and into strided views of a larger one (the
+    swing's (3, 3) rows of the command's (3, 2, 3) array), to a few ulps of the terms' magnitudes."""
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        boundary = [rng.normal(0.0, scale, 2) for scale in (0.2, 0.5, 3.0, 0.2, 0.5, 3.0)]
+        segment = QuinticSegment.from_boundary(0.3, 0.3 + rng.uniform(0.05, 0.6), *boundary)
+        for t in (0.0, 0.3, *rng.uniform(0.3, segment.t1, 5), segment.t1, segment.t1 + 0.2):
+            expected, magnitude = _basis_evaluation(segment, t)
+            command = np.full((3, 2, 3), np.nan)
+            segment.evaluate_into(t, command[:, 1, 1:])
+            assert np.all(np.abs(command[:, 1, 1:] - expected) <= 4e-16 * magnitude)
+            assert np.isnan(command[:, 0]).all() and np.isnan(command[:, 1, 0]).all()  # nothing else written
+            assert np.all(np.abs(np.vstack(segment.evaluate(t)) - expected) <= 4e-16 * magnitude)
+
+
 def test_swing_lifts_and_lands_with_zero_velocity() -> None:
     start, target = np.array([0.0, -0.07, 0.0]), np.array([0.2, -0.07, 0.0])
     traj = SwingTrajectory(start, 1.0, target, 1.64, CONFIG)
