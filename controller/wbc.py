@@ -29,7 +29,6 @@ from enum import Enum
 import numpy as np
 
 from controller.config import WbcConfig
-from controller.jit import all_finite, kernel
 from controller.constraints import (
     ConstraintState,
     ContactAcceleration,
@@ -42,10 +41,16 @@ from controller.constraints import (
     InequalityConstraint,
     TorqueLimits,
 )
+from controller.jit import all_finite, kernel
 from controller.qp_workspace import QpResult, QpWorkspace, make_workspace
 from controller.reference import ALL_AXES
 from controller.robot_model import RobotModel
-from controller.tasks import AccelerationRegularisation, ForceRegularisation, TaskStack, build_tasks
+from controller.tasks import (
+    AccelerationRegularisation,
+    ForceRegularisation,
+    TaskStack,
+    build_tasks,
+)
 
 
 class WbcStatus(str, Enum):
@@ -136,7 +141,6 @@ class WbcOutput:
         if self.status is WbcStatus.FALLBACK:
             return f"{self.status.value}: {self.failure_reason}"
         return self.status.value
-
 
 
 _RowBlock = tuple[EqualityConstraint | InequalityConstraint, tuple[np.ndarray, ...]]

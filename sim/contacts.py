@@ -213,10 +213,9 @@ class ContactSensor:
         counts, has_cop = self._counts.tolist(), self._has_cop.tolist()
         forces = wrench[:, :3]
         others = self.non_foot_contacts(data)
-        cops = [cop_rows[index] if has_cop[index] else None for index in range(2)]
         feet = {
-            side: FootContact(side, has_cop[index], float(forces[index, 2]), forces[index].copy(), cops[index],
-                              int(counts[index]))
+            side: FootContact(side, has_cop[index], float(forces[index, 2]), forces[index].copy(),
+                              cop_rows[index] if has_cop[index] else None, counts[index])
             for index, side in enumerate(SIDES)
         }
         return ContactMeasurement(

@@ -40,5 +40,6 @@ class FloatingBaseDynamics(EqualityConstraint):
         self._zero = np.zeros(self.n_rows)
 
     def write(self, state: ConstraintState, a_out: np.ndarray, b_out: np.ndarray) -> None:
+        # an equality: both bounds, 0 - h, are its right-hand side b
         write_dynamics_rows(state.mass_matrix, state.jc_t, state.bias_forces, 0, self._zero, self._zero, a_out, b_out,
                             b_out)

@@ -149,12 +149,12 @@ def _rotation_error(target: np.ndarray, rotation: np.ndarray, error: np.ndarray,
                     start: int) -> None:  # pragma: no cover - compiled
     """error[start:start + 3] = log3(target rotation^T), the rotation vector theta * axis in [0, pi] (world
     axes); theta = atan2(sin, cos) is accurate at every angle."""
-    m = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            m[i, j] = target[i, 0] * rotation[j, 0] + target[i, 1] * rotation[j, 1] + target[i, 2] * rotation[j, 2]
-    vee_x, vee_y, vee_z = m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]  # 2 sin(theta) axis
-    cos_theta = 0.5 * (m[0, 0] + m[1, 1] + m[2, 2] - 1.0)
+    # m = target rotation^T, a tuple of its rows (no array allocated on the tick's path)
+    m = ((_row_dot(target, 0, rotation, 0), _row_dot(target, 0, rotation, 1), _row_dot(target, 0, rotation, 2)),
+         (_row_dot(target, 1, rotation, 0), _row_dot(target, 1, rotation, 1), _row_dot(target, 1, rotation, 2)),
+         (_row_dot(target, 2, rotation, 0), _row_dot(target, 2, rotation, 1), _row_dot(target, 2, rotation, 2)))
+    vee_x, vee_y, vee_z = m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]  # 2 sin(theta) axis
+    cos_theta = 0.5 * (m[0][0] + m[1][1] + m[2][2] - 1.0)
     sin_theta = 0.5 * math.sqrt(vee_x * vee_x + vee_y * vee_y + vee_z * vee_z)
     theta = math.atan2(sin_theta, cos_theta)
     if theta < SMALL_ROTATION_ANGLE:
@@ -167,15 +167,21 @@ def _rotation_error(target: np.ndarray, rotation: np.ndarray, error: np.ndarray,
         # (m + m^T) / 2 = cos(theta) I + (1 - cos(theta)) a a^T: the axis from its largest diagonal entry
         k = 0
         for i in range(1, 3):
-            if m[i, i] > m[k, k]:
+            if m[i][i] > m[k][k]:
                 k = i
         one_minus_cos = 1.0 - cos_theta
         axis = np.empty(3)
-        axis[k] = math.sqrt(max((m[k, k] - cos_theta) / one_minus_cos, 0.0))
+        axis[k] = math.sqrt(max((m[k][k] - cos_theta) / one_minus_cos, 0.0))
         for i in range(3):
             if i != k:
-                axis[i] = (m[i, k] + m[k, i]) / (2.0 * one_minus_cos * axis[k])
+                axis[i] = (m[i][k] + m[k][i]) / (2.0 * one_minus_cos * axis[k])
         if axis[0] * vee_x + axis[1] * vee_y + axis[2] * vee_z < 0.0:  # the sign of sin(theta) axis
             theta = -theta
         for i in range(3):
             error[start + i] = theta * axis[i]
+
+
+@kernel
+def _row_dot(a: np.ndarray, i: int, b: np.ndarray, j: int) -> float:  # pragma: no cover - compiled
+    """Row ``i`` of ``a`` times row ``j`` of ``b`` (3 entries, summed left to right): entry (i, j) of a b^T."""
+    return a[i, 0] * b[j, 0] + a[i, 1] * b[j, 1] + a[i, 2] * b[j, 2]
