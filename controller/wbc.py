@@ -218,6 +218,8 @@ class WholeBodyController:
             [self.torque_limits, self.cop, self.friction], n, 2)
         self._torque_rows = self._c[rows_tau]  # tau = C_tau x + h_a
         self._support_loads = np.zeros(2)
+        self._zero = np.zeros(n, dtype=bool)  # the force variables of an unloaded foot, held at zero by its rows
+        self._unloaded = (False, False)
         jc_t = np.zeros((nv, self.layout.n_forces))
         robot = self.robot
         self._state = ConstraintState(robot, robot.mass_matrix, robot.bias_forces, jc_t, (True, True),
@@ -240,6 +242,13 @@ class WholeBodyController:
         loads = self._support_loads
         loads[0] = cmd.loads[0] if cmd.in_contact[0] else 0.0
         loads[1] = cmd.loads[1] if cmd.in_contact[1] else 0.0
+        unloaded = (loads[0] == 0.0, loads[1] == 0.0)
+        if unloaded != self._unloaded:
+            # zero normal bounds hold the foot's corner normals at zero, and through its friction rows its
+            # tangential forces and yaw moment: the solver may leave them out (QpWorkspace.solve's ``zero``)
+            self._unloaded = unloaded
+            for foot in range(2):
+                self._zero[self.layout.force_slice(foot)] = unloaded[foot]
         for con, views in self._eq_blocks:
             con.write(state, *views)
         for con, views in self._in_blocks:
@@ -249,7 +258,7 @@ class WholeBodyController:
         """Solve the assembled QP, retrying cold after a failed warm start; returns (last result, total
         iterations, total solve time [s])."""
         qp, solver = self.qp, self.config.solver
-        result = qp.solve(self._h, self._g, self._a, self._b, self._c, self._l, self._u)
+        result = qp.solve(self._h, self._g, self._a, self._b, self._c, self._l, self._u, self._zero)
         iterations, solve_time = result.iterations, result.solve_time_s
         if not result.solved and solver.warm_start:
             # a warm start across a contact change can trip the solver (ProxQP's infeasibility test): retry cold

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 import quadprog
 
-from controller.config import SolverConfig
+from controller.config import SolverConfig, WbcConfig
 from controller.qp_workspace import DaqpWorkspace, FaultInjectingQp, ProxQpWorkspace, QpStatus, make_workspace
+from controller.wbc import WholeBodyController
 
 # min 1/2 |x|^2 + g^T x  s.t.  x_1 + x_2 + x_3 = 1,  x_3 <= u
 H, A, B, C = np.eye(3), np.ones((1, 3)), np.ones(1), np.array([[0.0, 0.0, 1.0]])
@@ -106,6 +107,8 @@ def _feasible_cost(x: np.ndarray, qp: list[np.ndarray], tol: float) -> float:
 def _quadprog_solution(qp: list[np.ndarray]) -> np.ndarray:
     """The minimiser by quadprog (Goldfarb-Idnani, exact active set), an independent reference."""
     h, g, a, b, c, l, u = qp
+    stance = np.abs(a).max(axis=1) > 0.0  # a swing foot's contact rows are 0 = 0, which quadprog refuses
+    a, b = a[stance], b[stance]
     rows = np.vstack([a, c, -c])
     bounds = np.concatenate([b, l, -u])
     return quadprog.solve_qp(h, -g, rows.T, bounds, a.shape[0])[0]
@@ -149,3 +152,96 @@ def test_daqp_reports_its_iteration_limit() -> None:
 def test_bad_solver_settings_are_refused_by_name(field, value) -> None:
     with pytest.raises(ValueError, match=f"SolverConfig.{field}"):
         SolverConfig(**{field: value})
+
+
+# ------------------------------------------------------------------ variables held at zero (DAQP leaves them out)
+HELD_ROW = np.array([[0.0, 0.0, 1.0]])  # with bounds [0, 0]: x_3 = 0 at every feasible point
+
+
+def test_daqp_leaves_out_a_variable_held_at_zero_and_returns_the_whole_solution() -> None:
+    """x_3 held at zero by its own row: marked or not, the solution is the whole QP's, (0, 1, 0); marked, DAQP
+    gets 2 variables and the equality only, and the cold re-solve solves that reduced QP again."""
+    g, zero = -np.array([1.0, 2.0, 3.0]), np.array([False, False, True])
+    for marked, size in ((None, (3, 2)), (zero, (2, 1))):
+        workspace = DaqpWorkspace(SolverConfig())
+        result = workspace.solve(H, g, A, B, HELD_ROW, np.zeros(1), np.zeros(1), marked)
+        assert result.solved and workspace.solved_size == size
+        np.testing.assert_allclose(result.x, [0.0, 1.0, 0.0], atol=TOL)
+    assert result.x[2] == 0.0
+    cold = workspace.solve_cold()
+    assert cold.solved and workspace.solved_size == (2, 1)
+    np.testing.assert_allclose(cold.x, [0.0, 1.0, 0.0], atol=TOL)
+
+
+@pytest.mark.parametrize("bounds", [(0.5, 1.0), (np.nan, 0.0)])
+def test_daqp_solves_the_whole_qp_when_a_row_left_out_would_not_hold_at_zero(bounds) -> None:
+    """A marked x_3 whose row excludes 0 (0.5 <= x_3 <= 1), or has a NaN bound: the whole QP goes to DAQP (for
+    the first, x = (-1/2, 1/2, 1), the row's upper bound active)."""
+    lower, upper = np.array([bounds[0]]), np.array([bounds[1]])
+    workspace = DaqpWorkspace(SolverConfig())
+    result = workspace.solve(H, -np.array([1.0, 2.0, 3.0]), A, B, HELD_ROW, lower, upper,
+                             np.array([False, False, True]))
+    assert workspace.solved_size == (3, 2)
+    if np.isfinite(bounds[0]):
+        assert result.solved
+        np.testing.assert_allclose(result.x, [-0.5, 0.5, 1.0], atol=TOL)
+
+
+class _Recorder:
+    """A DAQP workspace that keeps copies of the data of its last solve."""
+
+    def __init__(self) -> None:
+        self.inner = DaqpWorkspace(SolverConfig())
+        self.data: tuple[np.ndarray, ...] = ()
+
+    def solve(self, *data: np.ndarray):
+        self.data = tuple(array.copy() for array in data)
+        return self.inner.solve(*data)
+
+    def solve_cold(self):
+        return self.inner.solve_cold()
+
+
+def test_daqp_without_an_unloaded_foot_solves_the_whole_body_qp(robot, random_state, stand_command) -> None:
+    """Whole-body QPs of double, single (the right foot unloaded: its 7 force variables and its 17 rows left out)
+    and again double support, warm-started in turn: each solution is quadprog's of the whole QP, to 1e-6, the
+    unloaded foot's forces exactly zero, and the warm start across the contact changes gives the cold solution."""
+    recorder = _Recorder()
+    wbc = WholeBodyController(robot, WbcConfig(), qp=recorder)
+    q, v = random_state(3, velocity_std=0.2)
+    robot.update(q, v, wbc.extra_frames)
+    n, m = wbc.layout.n, wbc.dynamics.n_rows + wbc.contacts.n_rows + wbc.torque_limits.n_rows + wbc.cop.n_rows \
+        + wbc.friction.n_rows
+    right = wbc.layout.force_slice(1)
+    dropped_rows = wbc.contacts.n_rows // 2 + wbc.layout.points_per_foot + 1 + wbc.friction.rows_per_foot
+    cases = [((True, True), (1.0, 1.0), (n, m)), ((True, False), (1.0, 0.0), (n - 7, m - dropped_rows)),
+             ((True, True), (0.5, 0.5), (n, m))]
+    for in_contact, loads, size in cases:
+        output = wbc.step(q, v, stand_command(in_contact=in_contact, loads=loads), update_model=False)
+        assert output.ok and recorder.inner.solved_size == size
+        *qp, zero = recorder.data
+        x = np.concatenate([output.v_dot, output.force_variables])
+        cost = _feasible_cost(x, qp, 1e-8)
+        np.testing.assert_allclose(x, _quadprog_without(qp, zero), atol=1e-6)
+        cold = DaqpWorkspace(SolverConfig(warm_start=False)).solve(*qp, zero)
+        np.testing.assert_allclose(cold.x, x, atol=1e-9)
+        whole = DaqpWorkspace(SolverConfig()).solve(*qp)  # no variable left out
+        assert whole.solved and cost <= _feasible_cost(whole.x, qp, 1e-5) + 1e-9 * abs(cost)
+        if not in_contact[1]:
+            assert zero[right].all() and not zero[: right.start].any()
+            assert not x[right].any()
+
+
+def _quadprog_without(qp: list[np.ndarray], zero: np.ndarray) -> np.ndarray:
+    """quadprog's minimiser of ``qp`` with the variables ``zero`` set to zero and the rows left with no
+    coefficient dropped (the whole single-support QP is degenerate for quadprog: its unloaded foot's corner rows
+    and their sum are all active), in numpy, independently of the workspace's kernel."""
+    h, g, a, b, c, l, u = qp
+    free = ~zero
+    a, c = a[:, free], c[:, free]
+    stance, involved = np.abs(a).max(axis=1) > 0.0, np.abs(c).max(axis=1) > 0.0
+    y = _quadprog_solution([h[np.ix_(free, free)], g[free], a[stance], b[stance], c[involved], l[involved],
+                            u[involved]])
+    x = np.zeros(zero.shape)
+    x[free] = y
+    return x

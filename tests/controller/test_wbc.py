@@ -56,15 +56,18 @@ def _state(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
 # ---------------------------------------------------------------------------------------------------- assembly
 def test_assembled_qp_is_the_sum_of_the_terms(robot, random_state, stand_command) -> None:
     """H, g are the tasks' and regularisers' objectives summed; A, b and C, l, u the constraints' rows stacked
-    in the documented order ([floating base; contacts], [torques; CoP; friction])."""
+    in the documented order ([floating base; contacts], [torques; CoP; friction]); the variables marked zero
+    are the unloaded foot's forces."""
     qp = RecordingQp()
     wbc = WholeBodyController(robot, WbcConfig(), qp=qp)
     q, v = random_state(20, velocity_std=0.2)
     robot.update(q, v, wbc.extra_frames)
     cmd = replace(stand_command(in_contact=(True, False), loads=(1.0, 0.0)), swing_weight_scale=(1.0, 3.0))
     wbc.step(q, v, cmd, update_model=False)
-    h, g, a, b, c, lower, upper = qp.data[-1]
+    h, g, a, b, c, lower, upper, zero = qp.data[-1]
     nv = robot.nv
+    # the unloaded right foot's force variables are marked as held at zero, the left foot's and v_dot not
+    np.testing.assert_array_equal(zero, np.arange(wbc.layout.n) >= wbc.layout.force_slice(1).start)
     expected_h, expected_g = wbc.acc_reg.compute_qp_objective(robot)
     for task in wbc.tasks:
         task_h, task_g = task.compute_qp_objective(robot)
