@@ -303,8 +303,9 @@ def _reduce(h: np.ndarray, g: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.nd
     if n_free == n:
         return n, 0
     for r in range(n_free):
+        h_row, offset = h[free[r]], r * n_free
         for s in range(n_free):
-            h_out[r * n_free + s] = h[free[r], free[s]]
+            h_out[offset + s] = h_row[free[s]]
         g_out[r] = g[free[r]]
     n_rows = 0
     for i in range(n_eq + c.shape[0]):
