@@ -124,6 +124,7 @@ class RobotModel:
         self._mass_matrix, self._bias_forces = data.M, data.nle
         self._com_pos, self._com_vel, self._com_jacobian = data.com[0], data.vcom[0], data.Jcom
         self._centroidal_map = data.Ag
+        self._centroidal_momentum = data.hg.vector
         # the placements' rotations and translations are views of data.oMf, which Pinocchio rewrites in place
         self._sole_rotation = [data.oMf[fid].rotation for fid in self.sole_ids]
         self._sole_translation = [data.oMf[fid].translation for fid in self.sole_ids]
@@ -272,8 +273,8 @@ class RobotModel:
 
     @property
     def centroidal_momentum(self) -> np.ndarray:
-        """Centroidal momentum [linear (N s); angular (N m s)] (6,)."""
-        return self.data.hg.vector
+        """Centroidal momentum [linear (N s); angular (N m s)] (6,), a view rewritten by each :meth:`update`."""
+        return self._centroidal_momentum
 
     def sole_placement(self, k: int) -> pin.SE3:
         """World placement of sole k (0 left, 1 right)."""
@@ -304,8 +305,12 @@ class RobotModel:
         return self.data.oMf[fid]
 
     def frame_rotation(self, fid: int) -> np.ndarray:
-        """World rotation of frame ``fid`` at the last :meth:`update` (frame passed in ``extra_frames``)."""
-        return self._frame_rotation[fid]
+        """World rotation of frame ``fid`` at the last :meth:`update` (3, 3): a view of its placement, which each
+        update rewrites in place, kept from the first call."""
+        rotation = self._frame_rotation.get(fid)
+        if rotation is None:
+            rotation = self._frame_rotation[fid] = self.data.oMf[fid].rotation
+        return rotation
 
     def frame_angular_jacobian(self, fid: int) -> np.ndarray:
         """Angular rows of the frame Jacobian (3, nv), world axes (frame passed in ``extra_frames``)."""

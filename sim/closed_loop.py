@@ -158,12 +158,12 @@ class ClosedLoop:
         robot = self.robot
         normal_forces, cops = self.sensing.contacts.sole_cops(self.data)
         soles = np.array([robot.sole_translation(0), robot.sole_translation(1)])
-        base_rotation = robot.frame_placement(self._pelvis).rotation
+        base_rotation = robot.frame_rotation(self._pelvis)
         base_rpy = rpy_of(base_rotation)
         if self._body == self._pelvis:
             body_rpy = base_rpy.copy()
         else:
-            body_rpy = rpy_of(robot.frame_placement(self._body).rotation)
+            body_rpy = rpy_of(robot.frame_rotation(self._body))
         measured = MeasuredState(t, robot.com_pos.copy(), robot.com_vel.copy(), soles, normal_forces, base_rpy,
                                  base_rotation @ v[3:6], robot.centroidal_momentum[3:].copy(), body_rpy)
         return measured, normal_forces, cops
