@@ -258,7 +258,8 @@ class WholeBodyController:
         """Solve the assembled QP, retrying cold after a failed warm start; returns (last result, total
         iterations, total solve time [s])."""
         qp, solver = self.qp, self.config.solver
-        result = qp.solve(self._h, self._g, self._a, self._b, self._c, self._l, self._u, self._zero)
+        zero = self._zero if self._unloaded[0] or self._unloaded[1] else None
+        result = qp.solve(self._h, self._g, self._a, self._b, self._c, self._l, self._u, zero)
         iterations, solve_time = result.iterations, result.solve_time_s
         if not result.solved and solver.warm_start:
             # a warm start across a contact change can trip the solver (ProxQP's infeasibility test): retry cold

@@ -195,7 +195,7 @@ class _Recorder:
         self.data: tuple[np.ndarray, ...] = ()
 
     def solve(self, *data: np.ndarray):
-        self.data = tuple(array.copy() for array in data)
+        self.data = tuple(None if array is None else array.copy() for array in data)
         return self.inner.solve(*data)
 
     def solve_cold(self):
@@ -227,15 +227,19 @@ def test_daqp_without_an_unloaded_foot_solves_the_whole_body_qp(robot, random_st
         np.testing.assert_allclose(cold.x, x, atol=1e-9)
         whole = DaqpWorkspace(SolverConfig()).solve(*qp)  # no variable left out
         assert whole.solved and cost <= _feasible_cost(whole.x, qp, 1e-5) + 1e-9 * abs(cost)
-        if not in_contact[1]:
+        if in_contact[1]:
+            assert zero is None  # nothing to leave out: no mask
+        else:
             assert zero[right].all() and not zero[: right.start].any()
             assert not x[right].any()
 
 
-def _quadprog_without(qp: list[np.ndarray], zero: np.ndarray) -> np.ndarray:
+def _quadprog_without(qp: list[np.ndarray], zero: np.ndarray | None) -> np.ndarray:
     """quadprog's minimiser of ``qp`` with the variables ``zero`` set to zero and the rows left with no
     coefficient dropped (the whole single-support QP is degenerate for quadprog: its unloaded foot's corner rows
     and their sum are all active), in numpy, independently of the workspace's kernel."""
+    if zero is None:
+        return _quadprog_solution(qp)
     h, g, a, b, c, l, u = qp
     free = ~zero
     a, c = a[:, free], c[:, free]

@@ -26,7 +26,7 @@ class RecordingQp:
 
     def solve(self, *data: np.ndarray) -> QpResult:
         self.calls.append("solve")
-        self.data.append(tuple(array.copy() for array in data))
+        self.data.append(tuple(None if array is None else array.copy() for array in data))
         return self.inner.solve(*data)
 
     def solve_cold(self) -> QpResult:
