@@ -10,6 +10,7 @@ exceeds a threshold after a minimum fraction of the swing, whichever comes first
 from __future__ import annotations
 
 import bisect
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,6 +79,8 @@ class ContactSchedule:
         self._touchdowns = self.actual_touchdown.tolist()
         self._liftoff_times = [s.liftoff_time for s in self.steps]
         self._by_foot = [[i for i, s in enumerate(self.steps) if s.foot == k] for k in range(2)]
+        # per foot: how many of its first steps are over (touched down, load ramp ended) from which time on
+        self._over: list[tuple[int, float]] = [(0, -math.inf), (0, -math.inf)]
 
     def retime(self, index: int, liftoff_time: float, touchdown_time: float) -> None:
         """Give step ``index`` new lift-off and scheduled touch-down times [s] (step-timing adaptation). A
@@ -89,6 +92,7 @@ class ContactSchedule:
         landed_early = self._touchdowns[index] < old.touchdown_time
         self.steps[index] = StepTiming(old.foot, liftoff_time, touchdown_time)
         self._liftoff_times[index] = liftoff_time
+        self._over[old.foot] = (0, -math.inf)
         if not landed_early:
             self._set_touchdown(index, touchdown_time)
 
@@ -96,6 +100,7 @@ class ContactSchedule:
         """Step ``index`` touches down at ``time`` [s] (both copies of the touch-down times)."""
         self.actual_touchdown[index] = time
         self._touchdowns[index] = float(self.actual_touchdown[index])
+        self._over[self.steps[index].foot] = (0, -math.inf)
 
     @property
     def end_time(self) -> float:
@@ -113,11 +118,18 @@ class ContactSchedule:
                     self._set_touchdown(i, t)
 
     def foot_state(self, t: float, foot: int) -> FootContactState:
-        """In-contact flag, load and step index of ``foot`` at time t."""
+        """In-contact flag, load and step index of ``foot`` at time t.
+
+        The foot's steps that are over (touched down and their load ramp ended) change nothing, so the scan
+        starts after those it found over at an earlier call, when ``t`` is not earlier than that call's."""
         load = 1.0
         index = -1
-        steps, touchdowns = self.steps, self._touchdowns
-        for i in self._by_foot[foot]:
+        steps, touchdowns, order = self.steps, self._touchdowns, self._by_foot[foot]
+        first, since = self._over[foot]
+        if t < since:
+            first = 0
+        for position in range(first, len(order)):
+            i = order[position]
             s = steps[i]
             touchdown = touchdowns[i]
             if t < s.liftoff_time:
@@ -129,6 +141,8 @@ class ContactSchedule:
             ramp_end = max(s.touchdown_time, touchdown) + self.double_support
             if t < ramp_end:
                 load = min(load, smoothstep((t - touchdown) / (ramp_end - touchdown)))
+            else:  # over: the foot's steps are in chronological order, so those before it are over too
+                self._over[foot] = (position + 1, t)
             index = -1
         return FootContactState(True, load, index)
 

@@ -72,3 +72,39 @@ def test_touchdown_times_stay_in_step_with_their_python_copy() -> None:
     assert s._touchdowns == s.actual_touchdown.tolist() == [1.55, 2.5]
     assert all(type(time) is float for time in s._touchdowns)
     assert s.foot_state(1.56, RIGHT).in_contact and type(s.foot_state(1.60, RIGHT).load) is float
+
+
+def _scanned_state(s: ContactSchedule, t: float, foot: int) -> tuple[bool, float, int]:
+    """The foot's state by a scan of all its steps (no step skipped as over)."""
+    load, index = 1.0, -1
+    for i, step in enumerate(s.steps):
+        if step.foot != foot:
+            continue
+        touchdown = float(s.actual_touchdown[i])
+        if t < step.liftoff_time:
+            return True, min(load, smoothstep((step.liftoff_time - t) / s.double_support)), i
+        if t < touchdown:
+            return False, 0.0, i
+        ramp_end = max(step.touchdown_time, touchdown) + s.double_support
+        if t < ramp_end:
+            load = min(load, smoothstep((t - touchdown) / (ramp_end - touchdown)))
+        index = -1
+    return True, load, index
+
+
+def test_steps_over_are_skipped_without_changing_any_state() -> None:
+    """Twelve steps, times mostly increasing with some going back, early touch-downs and a retimed step on the
+    way: every state is the full scan's, bit for bit (the steps over are only skipped from the time they were
+    found over)."""
+    steps = [StepTiming(RIGHT if k % 2 == 0 else LEFT, 1.0 + 0.8 * k, 1.64 + 0.8 * k) for k in range(12)]
+    s = ContactSchedule(steps, 0.16, 30.0, 0.6)
+    rng = np.random.default_rng(0)
+    t = 0.0
+    for tick in range(12000):
+        t = max(0.0, t + (1e-3 if tick % 500 else -0.37) + rng.uniform(0.0, 1e-4))
+        if tick == 4000:
+            s.retime(5, s.steps[5].liftoff_time, s.steps[5].touchdown_time - 0.1)
+        s.update(t, np.array([100.0, 100.0]))  # forces above the threshold: early touch-downs
+        for foot in (LEFT, RIGHT):
+            state = s.foot_state(t, foot)
+            assert (state.in_contact, state.load, state.step_index) == _scanned_state(s, t, foot)
