@@ -153,8 +153,8 @@ class DaqpWorkspace:
 
     Variables marked ``zero`` (an unloaded foot's forces) are left out, with the rows that involve no other
     variable (that foot's zero contact rows, CoP and friction rows), after checking that each of those rows
-    holds at zero; if one does not, the whole QP is solved, and DAQP reports it infeasible. The duals are kept
-    in the rows of the whole QP, so a warm start carries over a contact change.
+    holds at zero. If one does not (a wrong mark, or an infeasible QP, which DAQP then reports), the whole QP is
+    solved. The duals are kept in the rows of the whole QP, so a warm start carries over a contact change.
 
     Args:
         settings: ``eps_abs`` is DAQP's primal feasibility tolerance, ``max_iter`` its active-set iteration limit.
