@@ -203,9 +203,10 @@ class _Recorder:
 
 
 def test_daqp_without_an_unloaded_foot_solves_the_whole_body_qp(robot, random_state, stand_command) -> None:
-    """Whole-body QPs of double, single (the right foot unloaded: its 7 force variables and its 17 rows left out)
-    and again double support, warm-started in turn: each solution is quadprog's of the whole QP, to 1e-6, the
-    unloaded foot's forces exactly zero, and the warm start across the contact changes gives the cold solution."""
+    """Whole-body QPs of double support, single support with the right foot unloaded (its 7 force variables and its
+    17 rows left out), double, and single with the left foot unloaded (the variables kept are not contiguous),
+    warm-started in turn: each solution is quadprog's of the whole QP, to 1e-6, the unloaded foot's forces exactly
+    zero, and the warm start across the contact changes gives the cold solution."""
     recorder = _Recorder()
     wbc = WholeBodyController(robot, WbcConfig(), qp=recorder)
     q, v = random_state(3, velocity_std=0.2)
@@ -215,7 +216,7 @@ def test_daqp_without_an_unloaded_foot_solves_the_whole_body_qp(robot, random_st
     right = wbc.layout.force_slice(1)
     dropped_rows = wbc.contacts.n_rows // 2 + wbc.layout.points_per_foot + 1 + wbc.friction.rows_per_foot
     cases = [((True, True), (1.0, 1.0), (n, m)), ((True, False), (1.0, 0.0), (n - 7, m - dropped_rows)),
-             ((True, True), (0.5, 0.5), (n, m))]
+             ((True, True), (0.5, 0.5), (n, m)), ((False, True), (0.0, 1.0), (n - 7, m - dropped_rows))]
     for in_contact, loads, size in cases:
         output = wbc.step(q, v, stand_command(in_contact=in_contact, loads=loads), update_model=False)
         assert output.ok and recorder.inner.solved_size == size
@@ -227,11 +228,12 @@ def test_daqp_without_an_unloaded_foot_solves_the_whole_body_qp(robot, random_st
         np.testing.assert_allclose(cold.x, x, atol=1e-9)
         whole = DaqpWorkspace(SolverConfig()).solve(*qp)  # no variable left out
         assert whole.solved and cost <= _feasible_cost(whole.x, qp, 1e-5) + 1e-9 * abs(cost)
-        if in_contact[1]:
+        if all(in_contact):
             assert zero is None  # nothing to leave out: no mask
         else:
-            assert zero[right].all() and not zero[: right.start].any()
-            assert not x[right].any()
+            unloaded = right if not in_contact[1] else wbc.layout.force_slice(0)
+            assert zero[unloaded].all() and zero.sum() == unloaded.stop - unloaded.start
+            assert not x[unloaded].any()
 
 
 def _quadprog_without(qp: list[np.ndarray], zero: np.ndarray | None) -> np.ndarray:
