@@ -146,6 +146,11 @@ def count(tree: Path, work: Path, ticks: int, warmup: int) -> dict[str, float]:
               "replay", str(recording), str(replayed)], env)
         return self_instructions(out)
 
+    # a replay outside valgrind first compiles what numba's cache lacks: a kernel the replay calls with another
+    # array layout than the recorded loop did (its inputs are copies), so that both counted replays load the same
+    # kernels instead of one compiling what the other then loads
+    _run(f"warming the kernels' cache of {tree}", [sys.executable, str(script), str(tree), "replay", str(recording),
+                                                   str(warmup + ticks)], env)
     with ThreadPoolExecutor(max_workers=2) as pool:
         short, long = pool.map(replay, (warmup, warmup + ticks))
     return per_tick(short, long, ticks)

@@ -159,6 +159,25 @@ def test_controller_instructions_options_reach_the_counts_and_the_json(monkeypat
     assert "ratio_to_baseline" not in json.loads(out.read_text())
 
 
+def test_controller_instructions_fills_the_kernels_cache_before_the_counted_replays(monkeypatch, tmp_path) -> None:
+    """The inputs are recorded, then replayed once outside valgrind (what numba's cache lacks for the replay is
+    compiled there, not in one of the counted replays), then replayed short and long under callgrind; the
+    per-tick figure is the difference over the ticks between them (the running replaced)."""
+    from collections import Counter
+
+    bench = _load("controller_instructions")
+    commands: list[list[str]] = []
+    monkeypatch.setattr(bench, "_run", lambda what, command, env: commands.append(command))
+    monkeypatch.setattr(bench, "self_instructions",
+                        lambda out: Counter({"/lib/daqp.so": 1000.0 * int(out.name.split(".")[1])}))
+    assert bench.count(bench.ROOT, tmp_path, 10, 2) == {"daqp": 1000.0}
+    capture, warm, *counted = commands
+    assert capture[3] == "capture" and capture[5] == "12"
+    assert warm[0] == sys.executable and warm[3:] == ["replay", capture[4], "12"]
+    assert sorted(command[-1] for command in counted) == ["12", "2"]
+    assert all(command[0] == "valgrind" for command in counted)
+
+
 @pytest.mark.slow
 def test_controller_instructions_replays_the_controller_under_callgrind(tmp_path) -> None:
     if shutil.which("valgrind") is None:
