@@ -135,7 +135,10 @@ def count(tree: Path, work: Path, ticks: int, warmup: int) -> dict[str, float]:
     script = work / "replay.py"
     script.write_text(REPLAY_SCRIPT)
     recording = work / "inputs.pkl"
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}  # no BLAS threads spinning
+    # no BLAS threads spinning; numba compiles for a generic CPU in every run: it keys its cache by the host CPU,
+    # which reads as another one under valgrind (benchmarks/nmpc_instructions.py, NUMBA_ENV), so that the counted
+    # replays would miss the cache and compile, one of them loading what the other had just compiled
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0", "NUMBA_CPU_NAME": "generic"}
     _run(f"recording the inputs with {tree}", [sys.executable, str(script), str(tree), "capture", str(recording),
                                                 str(warmup + ticks), str(CAPTURE_START_TICK)], env)
 
@@ -146,9 +149,8 @@ def count(tree: Path, work: Path, ticks: int, warmup: int) -> dict[str, float]:
               "replay", str(recording), str(replayed)], env)
         return self_instructions(out)
 
-    # a replay outside valgrind first compiles what numba's cache lacks: a kernel the replay calls with another
-    # array layout than the recorded loop did (its inputs are copies), so that both counted replays load the same
-    # kernels instead of one compiling what the other then loads
+    # a replay outside valgrind first compiles what numba's cache lacks, so that both counted replays load the
+    # same kernels
     _run(f"warming the kernels' cache of {tree}", [sys.executable, str(script), str(tree), "replay", str(recording),
                                                    str(warmup + ticks)], env)
     with ThreadPoolExecutor(max_workers=2) as pool:
