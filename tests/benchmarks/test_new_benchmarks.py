@@ -161,13 +161,15 @@ def test_controller_instructions_options_reach_the_counts_and_the_json(monkeypat
 
 def test_controller_instructions_fills_the_kernels_cache_before_the_counted_replays(monkeypatch, tmp_path) -> None:
     """The inputs are recorded, then replayed once outside valgrind (what numba's cache lacks for the replay is
-    compiled there, not in one of the counted replays), then replayed short and long under callgrind; the
-    per-tick figure is the difference over the ticks between them (the running replaced)."""
+    compiled there, not in one of the counted replays; numba compiles for one generic CPU in every run), then
+    replayed short and long under callgrind; the per-tick figure is the difference over the ticks between them
+    (the running replaced)."""
     from collections import Counter
 
     bench = _load("controller_instructions")
     commands: list[list[str]] = []
-    monkeypatch.setattr(bench, "_run", lambda what, command, env: commands.append(command))
+    envs: list[dict[str, str]] = []
+    monkeypatch.setattr(bench, "_run", lambda what, command, env: (commands.append(command), envs.append(env)))
     monkeypatch.setattr(bench, "self_instructions",
                         lambda out: Counter({"/lib/daqp.so": 1000.0 * int(out.name.split(".")[1])}))
     assert bench.count(bench.ROOT, tmp_path, 10, 2) == {"daqp": 1000.0}
@@ -176,6 +178,8 @@ def test_controller_instructions_fills_the_kernels_cache_before_the_counted_repl
     assert warm[0] == sys.executable and warm[3:] == ["replay", capture[4], "12"]
     assert sorted(command[-1] for command in counted) == ["12", "2"]
     assert all(command[0] == "valgrind" for command in counted)
+    # one CPU for numba in every run: the cache the warm-up fills is the one the counted replays read
+    assert {env["NUMBA_CPU_NAME"] for env in envs} == {"generic"}
 
 
 @pytest.mark.slow
