@@ -233,8 +233,8 @@ class DaqpWorkspace:
         warm = self.settings.warm_start and self._duals is not None
         if zero is not None and self._reduced is not None:
             reduced = self._reduced
-            no_duals = reduced.no_duals
-            n_free, n_rows = _reduce(h, g, a, b, c, l, u, zero, self._duals if warm else no_duals, warm,
+            # without a warm start the kernel reads no duals: its own output buffer stands in for them
+            n_free, n_rows = _reduce(h, g, a, b, c, l, u, zero, self._duals if warm else reduced.duals, warm,
                                      self._EQUALITY_SENSE, reduced.free, reduced.kept, reduced.h, reduced.g,
                                      reduced.rows, reduced.upper, reduced.lower, reduced.sense, reduced.duals)
             if 0 <= n_free < h.shape[0] and n_rows >= 0:
@@ -269,7 +269,6 @@ class _ReducedQp:
         self.h, self.g, self.rows = np.zeros(n * n), np.zeros(n), np.zeros(m * n)
         self.upper, self.lower, self.duals = np.zeros(m), np.zeros(m), np.zeros(m)
         self.sense = np.zeros(m, dtype=np.intc)
-        self.no_duals = np.zeros(m)
         self.x = np.zeros(n)
         self._views: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
 
