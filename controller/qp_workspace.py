@@ -67,12 +67,16 @@ class QpWorkspace(Protocol):
     """What the whole-body controller needs from a dense QP solver (dimensions fixed by the first call)."""
 
     def solve(self, h: np.ndarray, g: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray, l: np.ndarray,
-              u: np.ndarray, zero: np.ndarray | None = None) -> QpResult:
+              u: np.ndarray, zero: np.ndarray | None = None, deferred: int = 0) -> QpResult:
         """Solve the QP with these data, warm-started from the previous result when configured.
 
         ``zero`` (boolean, one entry per variable) marks variables that every feasible point holds at zero, such
         as the contact forces of an unloaded foot. A workspace may solve without them and without the rows that
-        involve no other variable; the solution it returns is the whole x, the marked entries zero."""
+        involve no other variable; the solution it returns is the whole x, the marked entries zero.
+
+        ``deferred``: the number of C's last rows expected to hold at the solution without being active, such
+        as joint-torque limits. A workspace may solve without them first and keep that solution when it
+        satisfies them (it is then the whole QP's optimum); otherwise it solves the whole QP."""
 
     def solve_cold(self) -> QpResult:
         """Solve the last QP again from a cold start."""
@@ -120,8 +124,9 @@ class ProxQpWorkspace:
         return qp
 
     def solve(self, h: np.ndarray, g: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray, l: np.ndarray,
-              u: np.ndarray, zero: np.ndarray | None = None) -> QpResult:
-        """Solve the QP; ``zero`` is not used (ProxQP's dimensions are fixed by its first solve)."""
+              u: np.ndarray, zero: np.ndarray | None = None, deferred: int = 0) -> QpResult:
+        """Solve the QP; ``zero`` and ``deferred`` are not used (ProxQP's dimensions are fixed by its first
+        solve)."""
         t0 = time.perf_counter()
         qp = self._qp
         if qp is None:
@@ -154,7 +159,10 @@ class DaqpWorkspace:
     Variables marked ``zero`` (an unloaded foot's forces) are left out, with the rows that involve no other
     variable (that foot's zero contact rows, CoP and friction rows), after checking that each of those rows
     holds at zero. If one does not (a wrong mark, or an infeasible QP, which DAQP then reports), the whole QP is
-    solved. The duals are kept in the rows of the whole QP, so a warm start carries over a contact change.
+    solved. The ``deferred`` last rows of C (the joint-torque limits) are left out of a first solve; its solution
+    is kept if it satisfies them, since it is then the whole QP's optimum, and the QP is solved with them
+    otherwise (or if that first solve fails). The duals are kept in the rows of the whole QP, so a warm start
+    carries over a contact change and a deferred row's activation.
 
     Args:
         settings: ``eps_abs`` is DAQP's primal feasibility tolerance, ``max_iter`` its active-set iteration limit.
@@ -174,16 +182,21 @@ class DaqpWorkspace:
         self._rows: np.ndarray | None = None
         self._upper = self._lower = np.zeros(0)
         self._sense = np.zeros(0, dtype=np.intc)
-        self._objective: tuple[np.ndarray, np.ndarray] | None = None
-        self._duals: np.ndarray | None = None
+        self._data: tuple | None = None  # the arguments of the last solve()
+        # the duals of the last solved QP, in the whole QP's rows, and the buffer the next solve writes
+        self._duals, self._candidate = np.zeros(0), np.zeros(0)
+        self._has_duals = False
         self._reduced: _ReducedQp | None = None
-        self._last_reduced: tuple[int, int] | None = None  # (variables, rows) of the last solve if it was reduced
+        self._leading: dict[int, tuple[np.ndarray, ...]] = {}  # rows -> views of the stacked QP's leading rows
+        self._stacked = False  # the last solve()'s rows are in the stacked buffers
+        self._last_size: tuple[int, int] = (0, 0)  # (variables, rows) of the last QP handed to DAQP
 
     def _allocate(self, n: int, n_eq: int, m: int) -> None:
         self._rows = np.empty((m, n))
         self._upper, self._lower = np.empty(m), np.empty(m)
         self._sense = np.zeros(m, dtype=np.intc)
         self._sense[:n_eq] = self._EQUALITY_SENSE
+        self._duals, self._candidate = np.zeros(m), np.zeros(m)
         self._reduced = _ReducedQp(n, m)
 
     def _stack(self, a: np.ndarray, b: np.ndarray, c: np.ndarray, l: np.ndarray, u: np.ndarray) -> None:
@@ -196,18 +209,35 @@ class DaqpWorkspace:
         self._upper[n_eq:] = u
         self._lower[n_eq:] = l
 
-    def _run(self, t0: float, duals: np.ndarray | None) -> QpResult:
-        assert self._objective is not None and self._rows is not None
-        h, g = self._objective
-        x, _, flag, info = self._daqp.solve(h, g, self._rows, self._upper, self._lower, self._sense,
-                                            dual_start=duals, primal_tol=self.settings.eps_abs,
-                                            iter_limit=self.settings.max_iter)
+    def _leading_rows(self, rows: int) -> tuple[np.ndarray, ...]:
+        """(rows, upper, lower, sense) of the stacked QP's first ``rows`` rows (views, kept per size)."""
+        views = self._leading.get(rows)
+        if views is None:
+            assert self._rows is not None
+            views = self._leading[rows] = (self._rows[:rows], self._upper[:rows], self._lower[:rows],
+                                           self._sense[:rows])
+        return views
+
+    def _run(self, t0: float, rows: int, warm: bool) -> QpResult:
+        """DAQP on the stacked QP's first ``rows`` rows; the duals go to :attr:`_candidate` (zeros after them)."""
+        h, g, a, b, c, l, u = self._data[:7]
+        if not self._stacked:
+            self._stack(a, b, c, l, u)
+            self._stacked = True
+        stacked, upper, lower, sense = self._leading_rows(rows)
+        x, _, flag, info = self._daqp.solve(h, g, stacked, upper, lower, sense,
+                                            dual_start=self._duals[:rows] if warm else None,
+                                            primal_tol=self.settings.eps_abs, iter_limit=self.settings.max_iter)
         status = self._STATUS.get(flag, QpStatus.FAILED)
-        self._duals = info["lam"] if status is QpStatus.SOLVED else None
+        if status is QpStatus.SOLVED:
+            _copy_padded(info["lam"], self._candidate)
+        self._last_size = (h.shape[0], rows)
         return QpResult(np.asarray(x), status, int(info["iterations"]), time.perf_counter() - t0,
                         f"daqp exit flag {flag}")
 
     def _run_reduced(self, t0: float, size: tuple[int, int], warm: bool) -> QpResult:
+        """DAQP on the reduced QP that :func:`_reduce` wrote; the duals go to :attr:`_candidate`, in the whole
+        QP's rows."""
         reduced = self._reduced
         assert reduced is not None
         h, g, rows, upper, lower, sense, duals = reduced.views(*size)
@@ -216,47 +246,65 @@ class DaqpWorkspace:
         status = self._STATUS.get(flag, QpStatus.FAILED)
         _scatter(np.asarray(x), reduced.free, reduced.x)
         if status is QpStatus.SOLVED:
-            full = self._duals if self._duals is not None else np.empty(self._upper.shape[0])
-            _scatter(info["lam"], reduced.kept, full)
-            self._duals = full
-        else:
-            self._duals = None
+            _scatter(info["lam"], reduced.kept, self._candidate)
+        self._last_size = size
         return QpResult(reduced.x, status, int(info["iterations"]), time.perf_counter() - t0,
                         f"daqp exit flag {flag}")
 
+    def _solve_rows(self, t0: float, inequalities: int, warm: bool) -> QpResult:
+        """The last QP with only the first ``inequalities`` rows of C; without its ``zero`` variables when they
+        can be left out."""
+        h, g, a, b, c, l, u, zero, _ = self._data
+        reduced = self._reduced
+        if zero is not None and reduced is not None:
+            # without a warm start the kernel reads no duals: its own output buffer stands in for them
+            n_free, n_rows = _reduce(h, g, a, b, c, l, u, inequalities, zero, self._duals if warm else reduced.duals,
+                                     warm, self._EQUALITY_SENSE, reduced.free, reduced.kept, reduced.h, reduced.g,
+                                     reduced.rows, reduced.upper, reduced.lower, reduced.sense, reduced.duals)
+            if 0 <= n_free < h.shape[0] and n_rows >= 0:
+                return self._run_reduced(t0, (n_free, n_rows), warm)
+        return self._run(t0, a.shape[0] + inequalities, warm)
+
+    def _solve(self, t0: float, warm: bool) -> QpResult:
+        """The last QP, its deferred rows first left out; the duals kept for the next warm start (none if the
+        solve failed)."""
+        c, l, u, deferred = self._data[4], self._data[5], self._data[6], self._data[8]
+        self._stacked = False
+        n_c = c.shape[0]
+        if deferred == 0:
+            result = self._solve_rows(t0, n_c, warm)
+        else:
+            kept = n_c - deferred
+            first = self._solve_rows(t0, kept, warm)
+            if first.solved and _rows_hold(c, l, u, first.x, kept):
+                result = first
+            else:  # a deferred row is violated (or the first solve failed): the whole QP, from the same start
+                result = self._solve_rows(t0, n_c, warm)
+                result = result._replace(iterations=result.iterations + first.iterations)
+        self._has_duals = result.solved
+        if result.solved:
+            self._duals, self._candidate = self._candidate, self._duals
+        return result
+
     def solve(self, h: np.ndarray, g: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray, l: np.ndarray,
-              u: np.ndarray, zero: np.ndarray | None = None) -> QpResult:
+              u: np.ndarray, zero: np.ndarray | None = None, deferred: int = 0) -> QpResult:
         t0 = time.perf_counter()
         if self._rows is None:
             self._allocate(h.shape[0], a.shape[0], a.shape[0] + c.shape[0])
-        self._objective = (h, g)
-        warm = self.settings.warm_start and self._duals is not None
-        if zero is not None and self._reduced is not None:
-            reduced = self._reduced
-            # without a warm start the kernel reads no duals: its own output buffer stands in for them
-            n_free, n_rows = _reduce(h, g, a, b, c, l, u, zero, self._duals if warm else reduced.duals, warm,
-                                     self._EQUALITY_SENSE, reduced.free, reduced.kept, reduced.h, reduced.g,
-                                     reduced.rows, reduced.upper, reduced.lower, reduced.sense, reduced.duals)
-            if 0 <= n_free < h.shape[0] and n_rows >= 0:
-                self._last_reduced = (n_free, n_rows)
-                return self._run_reduced(t0, self._last_reduced, warm)
-        self._last_reduced = None
-        self._stack(a, b, c, l, u)
-        return self._run(t0, self._duals if warm else None)
+        if not 0 <= deferred <= c.shape[0]:
+            raise ValueError(f"deferred must be within 0..{c.shape[0]} (the rows of C), got {deferred}")
+        self._data = (h, g, a, b, c, l, u, zero, deferred)
+        return self._solve(t0, self.settings.warm_start and self._has_duals)
 
     @property
     def solved_size(self) -> tuple[int, int]:
         """(variables, rows) of the last QP handed to DAQP: the whole QP's, or the reduced one's."""
-        if self._last_reduced is not None:
-            return self._last_reduced
-        return (0, 0) if self._rows is None else (self._rows.shape[1], self._rows.shape[0])
+        return self._last_size
 
     def solve_cold(self) -> QpResult:
-        if self._objective is None:
+        if self._data is None:
             raise RuntimeError("solve() must come first")
-        if self._last_reduced is not None:
-            return self._run_reduced(time.perf_counter(), self._last_reduced, False)
-        return self._run(time.perf_counter(), None)
+        return self._solve(time.perf_counter(), False)
 
 
 class _ReducedQp:
@@ -285,11 +333,13 @@ class _ReducedQp:
 
 @kernel
 def _reduce(h: np.ndarray, g: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray, l: np.ndarray,
-            u: np.ndarray, zero: np.ndarray, duals: np.ndarray, warm: bool, equality_sense: int, free: np.ndarray,
-            kept: np.ndarray, h_out: np.ndarray, g_out: np.ndarray, rows_out: np.ndarray, upper_out: np.ndarray,
-            lower_out: np.ndarray, sense_out: np.ndarray, duals_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover
-    """Write the QP without the variables marked ``zero`` and without the rows that involve no other variable,
-    flat, into the ``_out`` buffers (the stacked rows [A; C] with bounds [b; l] .. [b; u], DAQP's senses and,
+            u: np.ndarray, n_c: int, zero: np.ndarray, duals: np.ndarray, warm: bool, equality_sense: int,
+            free: np.ndarray, kept: np.ndarray, h_out: np.ndarray, g_out: np.ndarray, rows_out: np.ndarray,
+            upper_out: np.ndarray, lower_out: np.ndarray, sense_out: np.ndarray,
+            duals_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover - compiled
+    """Write the QP with only the first ``n_c`` rows of C, without the variables marked ``zero`` and without the
+    rows that involve no other variable, flat, into the ``_out`` buffers (the stacked rows [A; C] with bounds
+    [b; l] .. [b; u], DAQP's senses and,
     when ``warm``, the kept rows' duals), ``free`` and ``kept`` the indices of the variables and rows kept.
     Returns (variables, rows) kept; rows -1 if a row left out does not hold at zero (its bounds exclude 0, or
     are NaN); (n, 0), with nothing written, when no variable is marked."""
@@ -307,7 +357,7 @@ def _reduce(h: np.ndarray, g: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.nd
             h_out[offset + s] = h_row[free[s]]
         g_out[r] = g[free[r]]
     n_rows = 0
-    for i in range(n_eq + c.shape[0]):
+    for i in range(n_eq + n_c):
         row = a[i] if i < n_eq else c[i - n_eq]
         lower = b[i] if i < n_eq else l[i - n_eq]
         upper = b[i] if i < n_eq else u[i - n_eq]
@@ -330,6 +380,28 @@ def _reduce(h: np.ndarray, g: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.nd
             duals_out[n_rows] = duals[i]
         n_rows += 1
     return n_free, n_rows
+
+
+@kernel
+def _rows_hold(c: np.ndarray, l: np.ndarray, u: np.ndarray, x: np.ndarray, first: int) -> bool:  # pragma: no cover
+    """Whether ``l <= C x <= u`` holds in each row from ``first`` on (False for a NaN)."""
+    for i in range(first, c.shape[0]):
+        value = 0.0
+        row = c[i]
+        for j in range(x.shape[0]):
+            value += row[j] * x[j]
+        if not (l[i] <= value <= u[i]):
+            return False
+    return True
+
+
+@kernel
+def _copy_padded(values: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out[:len(values)] = values`` and zeros after."""
+    for i in range(values.shape[0]):
+        out[i] = values[i]
+    for i in range(values.shape[0], out.shape[0]):
+        out[i] = 0.0
 
 
 @kernel
@@ -366,12 +438,12 @@ class FaultInjectingQp:
         return QpResult(self._nan, QpStatus.NOT_RUN, 0, 0.0, "fault injected")
 
     def solve(self, h: np.ndarray, g: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray, l: np.ndarray,
-              u: np.ndarray, zero: np.ndarray | None = None) -> QpResult:
+              u: np.ndarray, zero: np.ndarray | None = None, deferred: int = 0) -> QpResult:
         if self.failing:
             if self._nan.shape != g.shape:
                 self._nan = np.full(g.shape, np.nan)
             return self._failed()
-        return self.inner.solve(h, g, a, b, c, l, u, zero)
+        return self.inner.solve(h, g, a, b, c, l, u, zero, deferred)
 
     def solve_cold(self) -> QpResult:
         return self._failed() if self.failing else self.inner.solve_cold()

@@ -13,7 +13,8 @@ stacked rows are allocated once).
 
 The tasks come from :func:`~controller.tasks.build_tasks` and are assembled by one
 :class:`~controller.tasks.TaskStack`; each constraint writes its rows into its block of the preallocated
-A, b, C, l, u. The torques follow from the actuated rows. A failed solve returns the previous torques,
+A, b, C, l, u; the torque limits come last in C, and the solver may defer them (solve without them, then
+check them). The torques follow from the actuated rows. A failed solve returns the previous torques,
 decayed and joint-damped, with status :attr:`WbcStatus.FALLBACK` and the reason in
 ``WbcOutput.failure_reason``; the torques are never NaN.
 """
@@ -193,7 +194,7 @@ class WholeBodyController:
         self.pelvis_id = robot.frame_id(config.pelvis_frame)
         self.torso_id = robot.frame_id(config.torso_frame) if config.torso_frame else None
         self.extra_frames = tuple(dict.fromkeys(fid for task in self.tasks for fid in task.frames))
-        # constraints: equalities [floating base; contacts], inequalities [torques; CoP; friction]
+        # constraints: equalities [floating base; contacts], inequalities [CoP; friction; torques]
         self.dynamics = FloatingBaseDynamics(layout)
         self.contacts = ContactAcceleration(layout, config.gains.contact_damping)
         self.torque_limits = TorqueLimits(layout, robot.torque_limits * config.torque_limit_margin)
@@ -214,8 +215,9 @@ class WholeBodyController:
         self._g = np.zeros(n)
         self._g_v = self._g[:nv]
         self._a, (self._b,), self._eq_blocks, _ = _stack_constraints([self.dynamics, self.contacts], n, 1)
-        self._c, (self._l, self._u), self._in_blocks, (rows_tau, _, _) = _stack_constraints(
-            [self.torque_limits, self.cop, self.friction], n, 2)
+        # the torque limits last: the solver may defer them (QpWorkspace.solve's ``deferred``)
+        self._c, (self._l, self._u), self._in_blocks, (_, _, rows_tau) = _stack_constraints(
+            [self.cop, self.friction, self.torque_limits], n, 2)
         self._torque_rows = self._c[rows_tau]  # tau = C_tau x + h_a
         self._support_loads = np.zeros(2)
         self._zero = np.zeros(n, dtype=bool)  # the force variables of an unloaded foot, held at zero by its rows
@@ -259,7 +261,9 @@ class WholeBodyController:
         iterations, total solve time [s])."""
         qp, solver = self.qp, self.config.solver
         zero = self._zero if self._unloaded[0] or self._unloaded[1] else None
-        result = qp.solve(self._h, self._g, self._a, self._b, self._c, self._l, self._u, zero)
+        # the torque limits are seldom active: the solver may solve without them first, then check them
+        result = qp.solve(self._h, self._g, self._a, self._b, self._c, self._l, self._u, zero,
+                          self.torque_limits.n_rows)
         iterations, solve_time = result.iterations, result.solve_time_s
         if not result.solved and solver.warm_start:
             # a warm start across a contact change can trip the solver (ProxQP's infeasibility test): retry cold

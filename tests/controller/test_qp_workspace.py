@@ -187,6 +187,58 @@ def test_daqp_solves_the_whole_qp_when_a_row_left_out_would_not_hold_at_zero(bou
         np.testing.assert_allclose(result.x, [-0.5, 0.5, 1.0], atol=TOL)
 
 
+# ------------------------------------------------------------------ deferred rows (DAQP checks them after)
+def test_daqp_keeps_the_solution_without_deferred_rows_that_hold() -> None:
+    """x_3 <= 1 deferred and inactive at (3, 2, 1) - 5/3: DAQP gets the equality only, and the solution is the
+    whole QP's; the cold re-solve defers the row again."""
+    workspace = DaqpWorkspace(SolverConfig())
+    result = workspace.solve(H, -np.array([3.0, 2.0, 1.0]), A, B, C, LOWER, UPPER, None, 1)
+    assert result.solved and workspace.solved_size == (3, 1)
+    np.testing.assert_allclose(result.x, [4.0 / 3.0, 1.0 / 3.0, -2.0 / 3.0], atol=TOL)
+    cold = workspace.solve_cold()
+    assert cold.solved and workspace.solved_size == (3, 1)
+    np.testing.assert_allclose(cold.x, result.x, atol=TOL)
+
+
+@pytest.mark.parametrize("zero", [None, np.array([False, False, False, True])])
+def test_daqp_solves_with_a_deferred_row_the_first_solve_violates(zero) -> None:
+    """x_3 <= 1 deferred, but the QP without it has x_3 = 4/3: the whole QP is solved, x = (-1/2, 1/2, 1), its
+    iterations those of both solves. The row's dual is kept: the next solve, warm-started, takes fewer.
+    With a fourth variable held at zero by its own row and marked, the same through the reduced QP."""
+    h, a, c = np.eye(4), np.array([[1.0, 1.0, 1.0, 0.0]]), np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]])
+    lower, upper = np.array([0.0, -1.0e20]), np.array([0.0, 1.0])
+    g = -np.array([1.0, 2.0, 3.0, 0.0])
+    without = DaqpWorkspace(SolverConfig()).solve(h, g, a, B, c[:1], lower[:1], upper[:1], zero)
+    assert without.solved and without.x[2] > 1.0 + 0.3  # the deferred row is violated by the first solve
+    workspace = DaqpWorkspace(SolverConfig())
+    result = workspace.solve(h, g, a, B, c, lower, upper, zero, 1)
+    assert result.solved and workspace.solved_size == ((3, 2) if zero is not None else (4, 3))
+    np.testing.assert_allclose(result.x, [-0.5, 0.5, 1.0, 0.0], atol=TOL)
+    assert result.iterations == without.iterations + DaqpWorkspace(SolverConfig()).solve(
+        h, g, a, B, c, lower, upper, zero).iterations
+    warm = workspace.solve(h, g, a, B, c, lower, upper, zero, 1)
+    np.testing.assert_allclose(warm.x, result.x, atol=TOL)
+    # the first solve fails the check again; the whole QP, warm-started at its solution, takes DAQP's one
+    # confirming iteration (measured 1 + 1 against 1 + 2 cold)
+    assert warm.iterations < result.iterations
+
+
+def test_daqp_solves_the_whole_qp_when_the_first_solve_fails() -> None:
+    """Without its deferred row the QP is infeasible (x_1 + x_2 + x_3 = 1, each x_i <= -0.1): the whole QP is
+    solved, and reported infeasible as well."""
+    c = np.vstack([np.eye(3), C])
+    lower, upper = np.full(4, -1.0e20), np.array([-0.1, -0.1, -0.1, 1.0])
+    workspace = DaqpWorkspace(SolverConfig())
+    result = workspace.solve(H, np.zeros(3), A, B, c, lower, upper, None, 1)
+    assert result.primal_infeasible and workspace.solved_size == (3, 5)
+
+
+@pytest.mark.parametrize("deferred", [-1, 2])
+def test_daqp_refuses_more_deferred_rows_than_c_has(deferred) -> None:
+    with pytest.raises(ValueError, match="deferred"):
+        DaqpWorkspace(SolverConfig()).solve(H, np.zeros(3), A, B, C, LOWER, UPPER, None, deferred)
+
+
 class _Recorder:
     """A DAQP workspace that keeps copies of the data of its last solve."""
 
@@ -195,7 +247,7 @@ class _Recorder:
         self.data: tuple[np.ndarray, ...] = ()
 
     def solve(self, *data: np.ndarray):
-        self.data = tuple(None if array is None else array.copy() for array in data)
+        self.data = tuple(array.copy() if isinstance(array, np.ndarray) else array for array in data)
         return self.inner.solve(*data)
 
     def solve_cold(self):
@@ -206,7 +258,8 @@ def test_daqp_without_an_unloaded_foot_solves_the_whole_body_qp(robot, random_st
     """Whole-body QPs of double support, single support with the right foot unloaded (its 7 force variables and its
     17 rows left out), double, and single with the left foot unloaded (the variables kept are not contiguous),
     warm-started in turn: each solution is quadprog's of the whole QP, to 1e-6, the unloaded foot's forces exactly
-    zero, and the warm start across the contact changes gives the cold solution."""
+    zero, and the warm start across the contact changes gives the cold solution. The torque limits, inactive here,
+    are deferred: the QP handed to DAQP has none of their rows, and the solution is that of the QP with them."""
     recorder = _Recorder()
     wbc = WholeBodyController(robot, WbcConfig(), qp=recorder)
     q, v = random_state(3, velocity_std=0.2)
@@ -215,12 +268,14 @@ def test_daqp_without_an_unloaded_foot_solves_the_whole_body_qp(robot, random_st
         + wbc.friction.n_rows
     right = wbc.layout.force_slice(1)
     dropped_rows = wbc.contacts.n_rows // 2 + wbc.layout.points_per_foot + 1 + wbc.friction.rows_per_foot
+    m -= wbc.torque_limits.n_rows  # deferred, and inactive
     cases = [((True, True), (1.0, 1.0), (n, m)), ((True, False), (1.0, 0.0), (n - 7, m - dropped_rows)),
              ((True, True), (0.5, 0.5), (n, m)), ((False, True), (0.0, 1.0), (n - 7, m - dropped_rows))]
     for in_contact, loads, size in cases:
         output = wbc.step(q, v, stand_command(in_contact=in_contact, loads=loads), update_model=False)
         assert output.ok and recorder.inner.solved_size == size
-        *qp, zero = recorder.data
+        *qp, zero, deferred = recorder.data
+        assert deferred == wbc.torque_limits.n_rows
         x = np.concatenate([output.v_dot, output.force_variables])
         cost = _feasible_cost(x, qp, 1e-8)
         np.testing.assert_allclose(x, _quadprog_without(qp, zero), atol=1e-6)

@@ -26,7 +26,7 @@ class RecordingQp:
 
     def solve(self, *data: np.ndarray) -> QpResult:
         self.calls.append("solve")
-        self.data.append(tuple(None if array is None else array.copy() for array in data))
+        self.data.append(tuple(array.copy() if isinstance(array, np.ndarray) else array for array in data))
         return self.inner.solve(*data)
 
     def solve_cold(self) -> QpResult:
@@ -56,15 +56,16 @@ def _state(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
 # ---------------------------------------------------------------------------------------------------- assembly
 def test_assembled_qp_is_the_sum_of_the_terms(robot, random_state, stand_command) -> None:
     """H, g are the tasks' and regularisers' objectives summed; A, b and C, l, u the constraints' rows stacked
-    in the documented order ([floating base; contacts], [torques; CoP; friction]); the variables marked zero
-    are the unloaded foot's forces."""
+    in the documented order ([floating base; contacts], [CoP; friction; torques]); the variables marked zero
+    are the unloaded foot's forces, and the torque rows are the ones the solver may defer."""
     qp = RecordingQp()
     wbc = WholeBodyController(robot, WbcConfig(), qp=qp)
     q, v = random_state(20, velocity_std=0.2)
     robot.update(q, v, wbc.extra_frames)
     cmd = replace(stand_command(in_contact=(True, False), loads=(1.0, 0.0)), swing_weight_scale=(1.0, 3.0))
     wbc.step(q, v, cmd, update_model=False)
-    h, g, a, b, c, lower, upper, zero = qp.data[-1]
+    h, g, a, b, c, lower, upper, zero, deferred = qp.data[-1]
+    assert deferred == wbc.torque_limits.n_rows == robot.nv - 6
     nv = robot.nv
     # the unloaded right foot's force variables are marked as held at zero, the left foot's and v_dot not
     np.testing.assert_array_equal(zero, np.arange(wbc.layout.n) >= wbc.layout.force_slice(1).start)
@@ -80,7 +81,7 @@ def test_assembled_qp_is_the_sum_of_the_terms(robot, random_state, stand_command
     rows = [con.compute_qp_constraints(state) for con in (wbc.dynamics, wbc.contacts)]
     np.testing.assert_array_equal(a, np.vstack([r[0] for r in rows]))
     np.testing.assert_array_equal(b, np.concatenate([r[1] for r in rows]))
-    rows = [con.compute_qp_constraints(state) for con in (wbc.torque_limits, wbc.cop, wbc.friction)]
+    rows = [con.compute_qp_constraints(state) for con in (wbc.cop, wbc.friction, wbc.torque_limits)]
     for actual, i in ((c, 0), (lower, 1), (upper, 2)):
         np.testing.assert_array_equal(actual, np.concatenate([r[i] for r in rows]))
 
