@@ -33,7 +33,7 @@ from sim.falls import Fall, FallDetector
 from sim.health import HealthMonitor
 from sim.observers import Observer, TickRecord
 from sim.push import PushSchedule
-from sim.state import StateConverter, rpy_of
+from sim.state import MEASURED_SIZE, StateConverter, measured_values
 
 FALL_CHECK_PERIOD = 10
 """Ticks between two fall checks."""
@@ -152,20 +152,25 @@ class ClosedLoop:
         self._tick = 0
         self._previous_tick_s = math.nan
         self.record: TickRecord | None = None
+        self._measure_values(np.empty(MEASURED_SIZE))  # its kernel loaded now, not in the loop
 
     # ------------------------------------------------------------------ one tick
-    def _measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[MeasuredState, np.ndarray, list]:
+    def _measure_values(self, values: np.ndarray) -> np.ndarray:
+        """:func:`~sim.state.measured_values` of the robot model into ``values``; returns the base's rotation."""
         robot = self.robot
-        normal_forces, cops = self.sensing.contacts.sole_cops(self.data)
-        soles = np.array([robot.sole_translation(0), robot.sole_translation(1)])
         base_rotation = robot.frame_rotation(self._pelvis)
-        base_rpy = rpy_of(base_rotation)
-        if self._body == self._pelvis:
-            body_rpy = base_rpy.copy()
-        else:
-            body_rpy = rpy_of(robot.frame_rotation(self._body))
-        measured = MeasuredState(t, robot.com_pos.copy(), robot.com_vel.copy(), soles, normal_forces, base_rpy,
-                                 base_rotation @ v[3:6], robot.centroidal_momentum[3:].copy(), body_rpy)
+        measured_values(robot.com_pos, robot.com_vel, robot.sole_translation(0), robot.sole_translation(1),
+                        base_rotation, robot.frame_rotation(self._body), robot.centroidal_momentum, values)
+        return base_rotation
+
+    def _measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[MeasuredState, np.ndarray, list]:
+        normal_forces, cops = self.sensing.contacts.sole_cops(self.data)
+        # the state's vectors: views of one new array, written by one kernel and one product
+        values = np.empty(MEASURED_SIZE)
+        base_rotation = self._measure_values(values)
+        np.matmul(base_rotation, v[3:6], out=values[18:21])  # the base's angular velocity, world axes
+        measured = MeasuredState(t, values[0:3], values[3:6], values[6:12].reshape(2, 3), normal_forces,
+                                 values[12:15], values[18:21], values[21:24], values[15:18])
         return measured, normal_forces, cops
 
     def tick(self) -> Termination | None:

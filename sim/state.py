@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from controller.jit import kernel
+
 BASE_NQ = 7
 """Configuration size of the free joint (position + unit quaternion)."""
 BASE_NV = 6
@@ -117,8 +119,38 @@ def base_velocity_map(qpos: np.ndarray) -> np.ndarray:
     return velocity_map
 
 
-def rpy_of(rotation: np.ndarray) -> np.ndarray:
-    """(roll, pitch, yaw) of R = Rz Ry Rx [rad]."""
-    (r00, _, _), (r10, _, _), (r20, r21, r22) = rotation.tolist()  # Python floats: cheaper than 5 numpy reads
-    pitch = -math.asin(max(-1.0, min(1.0, r20)))
-    return np.array([math.atan2(r21, r22), pitch, math.atan2(r10, r00)])
+MEASURED_SIZE = 24
+"""Length of :func:`measured_values`' output: CoM position and velocity, the two soles, the base's and the body's
+roll, pitch, yaw, the base's angular velocity and the angular momentum, 3 each."""
+
+
+@kernel
+def _rpy_into(rotation: np.ndarray, out: np.ndarray, offset: int) -> None:  # pragma: no cover - compiled
+    """(roll, pitch, yaw) of R = Rz Ry Rx into ``out[offset : offset + 3]`` [rad]; the sine of the pitch is
+    clamped to [-1, 1] (a NaN read as 1)."""
+    sine = rotation[2, 0]
+    if not sine <= 1.0:  # min(1.0, sine) of Python floats
+        sine = 1.0
+    if not sine >= -1.0:
+        sine = -1.0
+    out[offset] = math.atan2(rotation[2, 1], rotation[2, 2])
+    out[offset + 1] = -math.asin(sine)
+    out[offset + 2] = math.atan2(rotation[1, 0], rotation[0, 0])
+
+
+@kernel
+def measured_values(com_position: np.ndarray, com_velocity: np.ndarray, sole_left: np.ndarray,
+                    sole_right: np.ndarray, base_rotation: np.ndarray, body_rotation: np.ndarray, momentum: np.ndarray,
+                    out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """The measured state's vectors into ``out`` (:data:`MEASURED_SIZE`), 3 each: the CoM position and velocity,
+    the left and right soles, the roll, pitch and yaw of ``base_rotation`` and of ``body_rotation``, and the
+    angular part of the centroidal ``momentum`` (6,) at 21..23; 18..20, the base's angular velocity in the world,
+    are left to the caller (numpy's matrix product, whose rounding a loop does not reproduce)."""
+    for i in range(3):
+        out[i] = com_position[i]
+        out[3 + i] = com_velocity[i]
+        out[6 + i] = sole_left[i]
+        out[9 + i] = sole_right[i]
+        out[21 + i] = momentum[3 + i]
+    _rpy_into(base_rotation, out, 12)
+    _rpy_into(body_rotation, out, 15)
