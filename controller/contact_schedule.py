@@ -12,6 +12,7 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,9 +37,9 @@ class StepTiming:
     touchdown_time: float
 
 
-@dataclass(frozen=True)
-class FootContactState:
-    """Contact state of one foot at one tick.
+class FootContactState(NamedTuple):
+    """Contact state of one foot at one tick (a named tuple: immutable, and cheaper to build each tick than a
+    frozen dataclass).
 
     Attributes:
         in_contact: stance (constraint active).
