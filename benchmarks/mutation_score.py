@@ -11,7 +11,8 @@ Control path (the NMPC's SQP loop, QP assembly, warm start and data update were 
 ``planner/nmpc.py`` and are part of it):
 
     planner/nmpc.py planner/sqp.py planner/qp_assembly.py planner/warm_start.py planner/update_data.py
-    planner/constraints/*.py controller/wbc.py controller/tasks/*.py controller/constraints/*.py
+    planner/constraints/*.py controller/wbc.py controller/qp_workspace.py controller/tasks/*.py
+    controller/constraints/*.py
 
 Test command per module (run from the scratch copy's root; a mutant is *killed* when the command exits non-zero
 or runs past its timeout, *survived* when it passes):
@@ -76,6 +77,7 @@ CONTROL_PATH_GROUPS: dict[str, list[str]] = {
     ],
     "planner/constraints/": ["planner/constraints/*.py"],
     "controller/wbc.py": ["controller/wbc.py"],
+    "controller/qp_workspace.py": ["controller/qp_workspace.py"],
     "controller/tasks/": ["controller/tasks/*.py"],
     "controller/constraints/": ["controller/constraints/*.py"],
 }

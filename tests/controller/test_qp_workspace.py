@@ -141,6 +141,14 @@ def test_daqp_warm_start_starts_from_the_previous_active_set() -> None:
     assert cold.solve(*qp).iterations == cold.solve(*qp).iterations == first.iterations
 
 
+def test_daqp_reports_an_unbounded_qp_as_dual_infeasible() -> None:
+    """x_3 has no curvature and no bound, and the cost falls along it: DAQP's exit flag -3."""
+    result = DaqpWorkspace(SolverConfig()).solve(np.diag([1.0, 1.0, 0.0]), np.array([0.0, 0.0, -1.0]),
+                                                 np.zeros((0, 3)), np.zeros(0), np.array([[1.0, 0.0, 0.0]]),
+                                                 np.array([-1.0]), np.array([1.0]))
+    assert result.status is QpStatus.DUAL_INFEASIBLE and not result.solved and result.detail == "daqp exit flag -3"
+
+
 def test_daqp_reports_its_iteration_limit() -> None:
     qp = _recorded_ticks()[1]
     result = DaqpWorkspace(SolverConfig(max_iter=1)).solve(*qp)
@@ -173,18 +181,20 @@ def test_daqp_leaves_out_a_variable_held_at_zero_and_returns_the_whole_solution(
     np.testing.assert_allclose(cold.x, [0.0, 1.0, 0.0], atol=TOL)
 
 
-@pytest.mark.parametrize("bounds", [(0.5, 1.0), (np.nan, 0.0)])
-def test_daqp_solves_the_whole_qp_when_a_row_left_out_would_not_hold_at_zero(bounds) -> None:
-    """A marked x_3 whose row excludes 0 (0.5 <= x_3 <= 1), or has a NaN bound: the whole QP goes to DAQP (for
-    the first, x = (-1/2, 1/2, 1), the row's upper bound active)."""
+@pytest.mark.parametrize("bounds, solution", [((0.5, 1.0), (-0.5, 0.5, 1.0)), ((-1.0, -0.5), (0.25, 1.25, -0.5)),
+                                              ((np.nan, 0.0), None)])
+def test_daqp_solves_the_whole_qp_when_a_row_left_out_would_not_hold_at_zero(bounds, solution) -> None:
+    """A marked x_3 whose row excludes 0 from above (0.5 <= x_3 <= 1) or from below (-1 <= x_3 <= -0.5), or has a
+    NaN bound: the whole QP goes to DAQP, and for the first two the row's bound nearest the unconstrained
+    x_3 = 4/3 is active."""
     lower, upper = np.array([bounds[0]]), np.array([bounds[1]])
     workspace = DaqpWorkspace(SolverConfig())
     result = workspace.solve(H, -np.array([1.0, 2.0, 3.0]), A, B, HELD_ROW, lower, upper,
                              np.array([False, False, True]))
     assert workspace.solved_size == (3, 2)
-    if np.isfinite(bounds[0]):
+    if solution is not None:
         assert result.solved
-        np.testing.assert_allclose(result.x, [-0.5, 0.5, 1.0], atol=TOL)
+        np.testing.assert_allclose(result.x, solution, atol=TOL)
 
 
 # ------------------------------------------------------------------ deferred rows (DAQP checks them after)
