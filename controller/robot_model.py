@@ -123,6 +123,7 @@ class RobotModel:
         data = self.data
         self._mass_matrix, self._bias_forces = data.M, data.nle
         self._com_pos, self._com_vel, self._com_jacobian = data.com[0], data.vcom[0], data.Jcom
+        self._com_acceleration_view = data.acom[0]  # read as the CoM drift after the zero-acceleration pass
         self._centroidal_map = data.Ag
         self._centroidal_momentum = data.hg.vector
         # the placements' rotations and translations are views of data.oMf, which Pinocchio rewrites in place
@@ -224,7 +225,7 @@ class RobotModel:
                 frame_rotation[fid] = data.oMf[fid].rotation
             self._frame_drift[fid] = pin.getFrameClassicalAcceleration(model, data, fid, LWA).angular.copy()
         pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, False)
-        self._com_drift = data.acom[0].copy()
+        self._com_drift = self._com_acceleration_view.copy()
         self._centroidal_angular_drift = None
 
     # ------------------------------------------------------------------ accessors
