@@ -152,7 +152,9 @@ class ClosedLoop:
         self._tick = 0
         self._previous_tick_s = math.nan
         self.record: TickRecord | None = None
-        self._measure_values(np.empty(MEASURED_SIZE))  # its kernel loaded now, not in the loop
+        # their kernels loaded now, not in the loop
+        self._to_pinocchio(*self._views.of(data)[:2])
+        self._measure_values(np.empty(MEASURED_SIZE))
 
     # ------------------------------------------------------------------ one tick
     def _measure_values(self, values: np.ndarray) -> np.ndarray:

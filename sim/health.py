@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from controller.jit import all_finite
+from controller.jit import all_finite, kernel
 from sim.data_views import DataViews
 
 LOGGER = logging.getLogger("sim.mujoco")
@@ -57,10 +57,12 @@ class HealthMonitor:
         self.limits = limits
         self._max_jump = limits.max_base_speed_mps * float(model.opt.timestep)
         self._watched = np.array([int(kind) for kind in _WATCHED_WARNINGS])
-        self._counts: list[int] = data.warning.number[self._watched].tolist()
-        self._base: list[float] = data.qpos[:3].tolist()
+        self._counts = data.warning.number[self._watched].astype(np.int64)  # the watched counters' last values
+        self._base = data.qpos[:3].copy()  # the pelvis position after the last step [m]
         self.messages: list[str] = []
         self._views = DataViews("qpos", "qvel", "warning.number")
+        qpos, _, warning_number = self._views.of(data)
+        _step_problem(warning_number, self._watched, self._counts, qpos, self._base)  # its kernel loaded now
 
     def check_state(self, data: mujoco.MjData) -> str | None:
         """A reason when the state is not finite, else None."""
@@ -79,16 +81,10 @@ class HealthMonitor:
     def check_step(self, data: mujoco.MjData) -> str | None:
         """After ``mj_step``: a reason when MuJoCo warned (and reset) or the base jumped, else None."""
         qpos, _, warning_number = self._views.of(data)
-        counts = warning_number[self._watched].tolist()
-        if counts != self._counts:
-            index = next(k for k, (now, before) in enumerate(zip(counts, self._counts)) if now != before)
-            self._counts = counts
+        index, jump = _step_problem(warning_number, self._watched, self._counts, qpos, self._base)
+        if index >= 0:
             detail = f": {self.messages[-1]}" if self.messages else ""
             return f"MuJoCo warning {_WATCHED_WARNINGS[index].name} at t = {data.time:.3f} s{detail}"
-        x, y, z = qpos[:3].tolist()
-        x0, y0, z0 = self._base
-        jump = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2)
-        self._base = [x, y, z]
         if not jump <= self._max_jump:
             return (f"the pelvis jumped {jump:.3g} m in one {self.model.opt.timestep:g} s tick at t = {data.time:.3f} s "
                     f"(bound {self.limits.max_base_speed_mps:g} m/s)")
@@ -109,3 +105,24 @@ class HealthMonitor:
             yield
         finally:
             mujoco.set_mju_user_warning(previous)
+
+
+@kernel
+def _step_problem(warning_number: np.ndarray, watched: np.ndarray, counts: np.ndarray, qpos: np.ndarray,
+                  base: np.ndarray) -> tuple[int, float]:  # pragma: no cover - compiled
+    """After a step: (the position in ``watched`` of the first warning whose counter moved from ``counts``, -1 if
+    none; how far the pelvis ``qpos[:3]`` moved from ``base`` [m], 0 when a warning moved). Updates ``counts`` when
+    a counter moved, else ``base``."""
+    moved = -1
+    for k in range(watched.shape[0]):
+        if warning_number[watched[k]] != counts[k]:
+            moved = k
+            break
+    if moved >= 0:
+        for k in range(watched.shape[0]):
+            counts[k] = warning_number[watched[k]]
+        return moved, 0.0
+    dx, dy, dz = qpos[0] - base[0], qpos[1] - base[1], qpos[2] - base[2]
+    for i in range(3):
+        base[i] = qpos[i]
+    return -1, math.sqrt(dx * dx + dy * dy + dz * dz)

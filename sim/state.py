@@ -68,8 +68,7 @@ def mujoco_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray,
 
 class StateConverter:
     """:func:`mujoco_to_pinocchio` for one robot size without its checks, for the loop's every tick (which has
-    checked the state's finiteness already): the configuration is gathered in one indexing with the quaternion's
-    order swapped, the same numbers as the element-by-element copy.
+    checked the state's finiteness already), in one kernel.
 
     Args:
         nq, nv: sizes of the MuJoCo configuration and velocity (free joint included); nv = nq - 1 >= 6.
@@ -77,23 +76,37 @@ class StateConverter:
 
     def __init__(self, nq: int, nv: int) -> None:
         _check_dimensions(nq, nv, f"nq {nq} and nv {nv}")
-        # Pinocchio q[i] = MuJoCo qpos[order[i]]: (x, y, z, qx, qy, qz, qw, joints...)
-        self._order = np.array([0, 1, 2, 4, 5, 6, 3, *range(BASE_NQ, nq)], dtype=np.intp)
 
     def to_pinocchio(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Pinocchio (q, v), new arrays, of the float64 MuJoCo (qpos, qvel) of the size given at construction."""
-        q = qpos[self._order]
-        v = qvel.copy()
-        v[0:3] = _rotate_to_base(qpos[3:7].tolist(), qvel[0:3].tolist())
+        """Pinocchio (q, v), new arrays, of the float64 MuJoCo (qpos, qvel) of the size given at construction (one
+        kernel: the same numbers as the element-by-element conversion)."""
+        q, v = np.empty(qpos.shape[0]), np.empty(qvel.shape[0])
+        _to_pinocchio_into(qpos, qvel, q, v)
         return q, v
 
 
-def _rotate_to_base(quat_wxyz: list[float], vector: list[float]) -> list[float]:
-    """R^T u of the world vector u, R the rotation of the quaternion (w, x, y, z), on Python floats (a tick's
-    numpy calls on 3-vectors cost more than the arithmetic)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _rotation_rows(quat_wxyz)
-    a, b, c = vector
-    return [r00 * a + r10 * b + r20 * c, r01 * a + r11 * b + r21 * c, r02 * a + r12 * b + r22 * c]
+@kernel
+def _to_pinocchio_into(qpos: np.ndarray, qvel: np.ndarray, q: np.ndarray,
+                       v: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Pinocchio's (q, v) of MuJoCo's (qpos, qvel) into ``q``, ``v``: the quaternion (w, x, y, z) reordered to
+    (x, y, z, w), the base's world linear velocity rotated into the base frame by R^T, R the rotation of
+    :func:`_rotation_rows` (its arithmetic, in its order), the rest copied."""
+    for i in range(3):
+        q[i] = qpos[i]
+    q[3], q[4], q[5], q[6] = qpos[4], qpos[5], qpos[6], qpos[3]
+    for i in range(BASE_NQ, qpos.shape[0]):
+        q[i] = qpos[i]
+    for i in range(3, qvel.shape[0]):
+        v[i] = qvel[i]
+    w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
+    scale = 2.0 / (w * w + x * x + y * y + z * z)
+    r00, r01, r02 = 1.0 - scale * (y * y + z * z), scale * (x * y - w * z), scale * (x * z + w * y)
+    r10, r11, r12 = scale * (x * y + w * z), 1.0 - scale * (x * x + z * z), scale * (y * z - w * x)
+    r20, r21, r22 = scale * (x * z - w * y), scale * (y * z + w * x), 1.0 - scale * (x * x + y * y)
+    a, b, c = qvel[0], qvel[1], qvel[2]
+    v[0] = r00 * a + r10 * b + r20 * c
+    v[1] = r01 * a + r11 * b + r21 * c
+    v[2] = r02 * a + r12 * b + r22 * c
 
 
 def pinocchio_to_mujoco(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -19,7 +19,7 @@ from sim.health import HealthMonitor
 from sim.observers import TorqueObserver
 from sim.push import Push, PushSchedule
 from sim.scene import SOLE_CONTACT_SENSOR_DIM, SOLE_CONTACT_SENSORS, SOLE_SITES, load_model
-from sim.state import StateConverter, _rotate_to_base
+from sim.state import StateConverter, _rotation_rows
 
 from test_contacts_reference import recorded_states
 
@@ -29,7 +29,10 @@ def _elementwise_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.nd
     q[3:6] = qpos[4:7]
     q[6] = qpos[3]
     v = qvel.copy()
-    v[0:3] = _rotate_to_base(qpos[3:7].tolist(), qvel[0:3].tolist())
+    # R^T u on Python floats, R the rotation of the quaternion (w, x, y, z)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _rotation_rows(qpos[3:7].tolist())
+    a, b, c = qvel[0:3].tolist()
+    v[0:3] = [r00 * a + r10 * b + r20 * c, r01 * a + r11 * b + r21 * c, r02 * a + r12 * b + r22 * c]
     return q, v
 
 
