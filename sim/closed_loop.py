@@ -170,7 +170,7 @@ class ClosedLoop:
         # the state's vectors: views of one new array, written by one kernel and one product
         values = np.empty(MEASURED_SIZE)
         base_rotation = self._measure_values(values)
-        np.matmul(base_rotation, v[3:6], out=values[18:21])  # the base's angular velocity, world axes
+        base_rotation.dot(v[3:6], out=values[18:21])  # the base's angular velocity, world axes (numpy's product)
         measured = MeasuredState(t, values[0:3], values[3:6], values[6:12].reshape(2, 3), normal_forces,
                                  values[12:15], values[18:21], values[21:24], values[15:18])
         return measured, normal_forces, cops

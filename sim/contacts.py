@@ -81,12 +81,23 @@ class ContactMeasurement:
 
 def combine_cops(normal_forces, cops) -> np.ndarray | None:
     """Global CoP of feet on a common plane: the force-weighted mean of the feet's CoPs (each foot's moment
-    vanishes about its own CoP); None when no foot has a CoP."""
-    active = [(float(force), cop) for force, cop in zip(normal_forces, cops) if cop is not None]
-    if not active:
+    vanishes about its own CoP); None when no foot has a CoP.
+
+    In Python floats, in the order of the weights' product with the CoPs' rows over their sum (the products
+    added in turn to zero, the weights summed from the first): the same numbers as that numpy form, signed zeros
+    included, at a fraction of its calls."""
+    total: float | None = None
+    x_sum = y_sum = z_sum = 0.0
+    for force, cop in zip(normal_forces, cops):
+        if cop is None:
+            continue
+        weight = float(force)
+        x, y, z = cop.tolist() if isinstance(cop, np.ndarray) else cop
+        total = weight if total is None else total + weight
+        x_sum, y_sum, z_sum = x_sum + weight * x, y_sum + weight * y, z_sum + weight * z
+    if total is None:
         return None
-    weights = np.array([force for force, _ in active])
-    return weights @ np.array([cop for _, cop in active]) / weights.sum()
+    return np.array([x_sum, y_sum, z_sum]) / total  # numpy's division: a zero total gives NaN, not an exception
 
 
 _OTHER = 2

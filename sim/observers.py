@@ -159,7 +159,7 @@ class SlipObserver:
         self.max_slip = 0.0
 
     def on_tick(self, tick: TickRecord) -> None:
-        soles = tick.measured.sole_positions
+        soles = tick.measured.sole_positions.tolist()  # Python floats: the same differences as the arrays', cheaper
         for k, foot in enumerate(tick.reference.feet):
             contact = foot.in_contact
             if contact and not self._was_in_contact[k]:
@@ -168,7 +168,7 @@ class SlipObserver:
                 self.per_step.append(self._current[k])
                 self._anchor[k] = None
             if contact and tick.cops[k] is not None and tick.time - self._since[k] >= self.settle_s:
-                x, y = soles[k][:2].tolist()  # Python floats: the same differences as the arrays', cheaper
+                x, y = soles[k][0], soles[k][1]
                 if self._anchor[k] is None:
                     self._anchor[k] = x, y
                     self._current[k] = 0.0
@@ -223,7 +223,8 @@ class SupportCopObserver:
             self.missing += 1
             self.outside += 1
             return
-        local_x, local_y, _ = (tick.robot.sole_rotation(k).T @ (cop - tick.measured.sole_positions[k])).tolist()
+        # R^T (cop - sole) as ndarray.dot: the same bits as the @ operator, a third of its time on a transposed view
+        local_x, local_y, _ = tick.robot.sole_rotation(k).T.dot(cop - tick.measured.sole_positions[k]).tolist()
         half_length, half_width = self._half[k]
         margin = min(half_length - abs(local_x), half_width - abs(local_y))
         self.min_margin = min(self.min_margin, margin)

@@ -13,7 +13,7 @@ from types import SimpleNamespace
 import mujoco
 import numpy as np
 
-from sim.contacts import ContactSensor
+from sim.contacts import ContactSensor, combine_cops
 from sim.falls import FallDetector
 from sim.health import HealthMonitor
 from sim.observers import TorqueObserver
@@ -168,3 +168,29 @@ def test_data_views_are_the_datas_arrays_and_follow_another_data():
     assert views.of(second)[0][0] == second.qpos[0] != 1.25  # made again for another data
     (xfrc,) = DataViews("xfrc_applied").of(first)
     assert np.shares_memory(xfrc, first.xfrc_applied)
+
+
+def _numpy_combined_cop(normal_forces, cops):
+    """The force-weighted mean of the CoPs as numpy computes it: the weights' product with the rows, over their sum."""
+    active = [(float(force), cop) for force, cop in zip(normal_forces, cops) if cop is not None]
+    if not active:
+        return None
+    weights = np.array([force for force, _ in active])
+    return weights @ np.array([cop for _, cop in active]) / weights.sum()
+
+
+def test_the_combined_cop_is_numpys_weighted_mean_bit_for_bit():
+    """Both feet, either alone, none, and products of -0.0 (a zero force on a negative coordinate): the same bits
+    as numpy's form; two feet of 100 and 300 N give the point a quarter of the way between their CoPs."""
+    rng = np.random.default_rng(8)
+    for _ in range(2000):
+        forces = rng.uniform(0.0, 400.0, 2)
+        both = [rng.normal(size=3), rng.normal(size=3)]
+        for cops in (both, [both[0], None], [None, both[1]]):
+            assert combine_cops(forces, cops).tobytes() == _numpy_combined_cop(forces, cops).tobytes()
+    signed_zero = [np.array([-1.0, 0.5, -0.0]), None]
+    np.testing.assert_array_equal(np.signbit(combine_cops(np.array([2.0, 0.0]), signed_zero)),
+                                  np.signbit(_numpy_combined_cop(np.array([2.0, 0.0]), signed_zero)))
+    assert combine_cops(np.array([1.0, 2.0]), [None, None]) is None
+    np.testing.assert_allclose(combine_cops([100.0, 300.0], [np.zeros(3), np.array([0.4, 0.0, 0.0])]),
+                               [0.3, 0.0, 0.0], atol=1e-15)
