@@ -253,7 +253,7 @@ class NmpcReference:
         tau = t - self._blend.start
         if tau < self.loop.blend_time:
             self._fade_entries[:] = quintic_fade_entries(tau, self.loop.blend_time)
-            channels += self._fade @ self._blend.offsets
+            channels += self._fade.dot(self._blend.offsets)  # the @ operator's bits, faster at (3, 3) @ (3, 5)
         return channels
 
     def _dcm_error(self, t: float, measured: MeasuredState, previous: np.ndarray | None) -> np.ndarray | None:

@@ -84,7 +84,7 @@ class ContactLayout:
 
     def foot_wrenches(self, f_hat: np.ndarray) -> np.ndarray:
         """(2, 4) per foot [f_x, f_y, f_z, tau_z] [N, N m] from the normalised variables."""
-        return (self._wrenches @ f_hat).reshape(2, 4)
+        return self._wrenches.dot(f_hat).reshape(2, 4)  # the @ operator's bits, a quarter of its time here
 
     def wrench_matrix(self) -> np.ndarray:
         """The (8, n_f) read-only map of :meth:`foot_wrenches`: the two feet's [f_x, f_y, f_z, tau_z] [N, N m] are

@@ -74,10 +74,10 @@ class TaskStack:
                     self._velocity_reference, a, b)
         for task, a_out in self._self_weighted:
             task.write_weighted_jacobian(robot, a_out)
-        np.matmul(a, robot.v, out=jv)
+        a.dot(robot.v, out=jv)  # ndarray.dot: np.matmul's bits, in less than half its time at this size
         _negative_target(jv, self._kd, b, self._negative_b)
         np.matmul(a.T, a, out=h_vv)
-        np.matmul(self._negative_b, a, out=g_v)
+        self._negative_b.dot(a, out=g_v)
 
     def _write_rows(self, robot: RobotModel) -> None:
         """The Jacobian rows A (one copy of all tasks' Jacobians; an inactive task and one that weights its own
