@@ -298,7 +298,7 @@ class WholeBodyController:
                                   build_time)
         v_dot = x[: robot.nv].copy()
         f_hat = x[robot.nv :]
-        tau = self._torque_rows @ x  # M_a v_dot - J_c,a^T f_hat
+        tau = self._torque_rows.dot(x)  # M_a v_dot - J_c,a^T f_hat (the @ operator's bits)
         _add_bias_and_clamp(tau, robot.bias_forces, robot.torque_limits)  # + h_a, within the limits
         self.previous_tau = tau
         wrenches = self.layout.foot_wrenches(f_hat)

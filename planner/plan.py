@@ -198,7 +198,8 @@ class Plan:
             p0, v0, a0, w0 = self._starts()
             self._interval_channels = np.stack([
                 np.hstack([p0, a0]), np.hstack([v0, w0]), np.hstack([self.com_acc, self.theta_acc])], axis=1)
-        return self._propagation_matrix(tau) @ self._interval_channels[index]
+        # ndarray.dot: the @ operator's bits, a third of its time at (3, 3) @ (3, 5)
+        return self._propagation_matrix(tau).dot(self._interval_channels[index])
 
     def _propagation_matrix(self, tau: float) -> np.ndarray:
         """(3, 3) propagation over ``tau`` [s] at constant acceleration: value + rate tau + acc tau^2 / 2,
