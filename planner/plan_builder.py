@@ -52,7 +52,7 @@ def _final_dcm_offset(data: UpdateData, acc: np.ndarray, steps_rel: np.ndarray) 
     if not sched.step_end_in_horizon:
         return np.zeros(2)
     state_row, input_row = data.prediction.dcm_rows_at(sched.time_remaining, data.omega0)
-    return data.x_hat[:2] @ state_row + acc[:2] @ input_row - steps_rel[0, :2]
+    return data.x_hat[:2].dot(state_row) + acc[:2].dot(input_row) - steps_rel[0, :2]
 
 
 def make_plan(

@@ -161,7 +161,7 @@ class QpAssembler:
         are the assembler's: the next assembly overwrites them (a problem kept for later is copied).
         """
         lower, upper, b_s, g_s = self._step_data
-        _scaled_step(self._bounds, self._c @ x0, self._c_inv_norm, self._b, self._a @ x0, self._a_inv_norm, gradient,
+        _scaled_step(self._bounds, self._c.dot(x0), self._c_inv_norm, self._b, self._a.dot(x0), self._a_inv_norm, gradient,
                      self._var_scale, lower, upper, b_s, g_s)
         return QpProblem(
             H=self._hessian_scaled, g=g_s, A=self._a_scaled, b=b_s, C=self._c_scaled, l=lower, u=upper,

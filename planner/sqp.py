@@ -174,7 +174,7 @@ class SqpLoop:
         x = x0
         for _ in range(cfg.sqp_max_iterations):
             assembler.assemble_iterate_rows(data, x)
-            step = self.step_solver.solve(assembler.step_problem(x, hessian @ x + h_lin))
+            step = self.step_solver.solve(assembler.step_problem(x, hessian.dot(x) + h_lin))
             stats.qp_statuses.append(step.qp_status)
             if step.result is None:
                 failed_first = stats.iterations == 0

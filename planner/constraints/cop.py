@@ -149,5 +149,5 @@ class CopConstraint(ConstraintFamily):
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
         value, jac = self._evaluate(data, x0, with_jacobian=True)
         assert jac is not None
-        upper = jac @ x0 - value
+        upper = jac.dot(x0) - value
         return jac, self._lower, upper

@@ -76,7 +76,7 @@ class DcmOffsetConstraint(ConstraintFamily):
         if not data.schedule.step_end_in_horizon:
             return self._inactive
         state_row, input_row = self.prediction.dcm_rows_at(data.schedule.time_remaining, data.omega0)
-        self._offsets[0] = state_row @ data.x_hat[0]  # the free response's final DCM, x and y
-        self._offsets[1] = state_row @ data.x_hat[1]
+        self._offsets[0] = state_row.dot(data.x_hat[0])  # the free response's final DCM, x and y
+        self._offsets[1] = state_row.dot(data.x_hat[1])
         _dcm_offset_rows(input_row, self._offsets, data.dcm_bounds, self._c, self._lower, self._upper)
         return self._c, self._lower, self._upper

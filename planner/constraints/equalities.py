@@ -113,7 +113,7 @@ class _HeldChannelEquality(_SelectionEquality):
             reference = self._reference(data, channel)
             reference_prev = np.concatenate([[reference[0]], reference[:-1]])
             state = data.x_hat[channel]
-            parts.append(-self._kp * (self._prev_ps @ state - reference_prev) - self._kd * (self._prev_vs @ state))
+            parts.append(-self._kp * (self._prev_ps.dot(state) - reference_prev) - self._kd * self._prev_vs.dot(state))
         return np.concatenate(parts)
 
 

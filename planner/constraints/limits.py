@@ -118,7 +118,7 @@ class ComHeightBandConstraint(ConstraintFamily):
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
         sch = data.schedule
-        _height_band(sch.sample_terrain, sch.com_height, self.prediction.pps @ data.x_hat[2],
+        _height_band(sch.sample_terrain, sch.com_height, self.prediction.pps.dot(data.x_hat[2]),
                      self.config.limits.com_height_band, self._lower, self._upper)
         return self._c, self._lower, self._upper
 
@@ -203,8 +203,8 @@ class BodyAngleConstraint(ConstraintFamily):
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
         lower, upper = _cached_bounds(self._bounds_cache, data.schedule.sample_left, self._bounds)
         n2 = self._pps_all.shape[0]
-        self._free[:n2] = self._pps_all @ data.x_hat[3]  # roll, pitch
-        self._free[n2:] = self._pps_all @ data.x_hat[4]
+        self._free[:n2] = self._pps_all.dot(data.x_hat[3])  # roll, pitch
+        self._free[n2:] = self._pps_all.dot(data.x_hat[4])
         _shifted_bounds(lower, upper, self._free, self._lower, self._upper)
         return self._c, self._lower, self._upper
 
@@ -239,7 +239,7 @@ class ForwardPitchRateConstraint(ConstraintFamily):
         return self.layout.horizon_steps
 
     def rows(self, data: UpdateData, x0: np.ndarray) -> Rows:
-        free = self.prediction.pvs @ data.x_hat[4]
+        free = self.prediction.pvs.dot(data.x_hat[4])
         return self._c, self._lower, self._upper - free
 
 
