@@ -339,8 +339,8 @@ def _reduce(h: np.ndarray, g: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.nd
             duals_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover - compiled
     """Write the QP with only the first ``n_c`` rows of C, without the variables marked ``zero`` and without the
     rows that involve no other variable, flat, into the ``_out`` buffers (the stacked rows [A; C] with bounds
-    [b; l] .. [b; u], DAQP's senses and,
-    when ``warm``, the kept rows' duals), ``free`` and ``kept`` the indices of the variables and rows kept.
+    [b; l] .. [b; u], DAQP's senses and, when ``warm``, the kept rows' duals), ``free`` and ``kept`` the indices
+    of the variables and rows kept.
     Returns (variables, rows) kept; rows -1 if a row left out does not hold at zero (its bounds exclude 0, or
     are NaN); (n, 0), with nothing written, when no variable is marked."""
     n, n_eq = h.shape[0], a.shape[0]
