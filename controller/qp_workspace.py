@@ -186,6 +186,7 @@ class DaqpWorkspace:
         # the duals of the last solved QP, in the whole QP's rows, and the buffer the next solve writes
         self._duals, self._candidate = np.zeros(0), np.zeros(0)
         self._has_duals = False
+        self._row_indices = np.zeros(0, dtype=np.int64)
         self._reduced: _ReducedQp | None = None
         self._leading: dict[int, tuple[np.ndarray, ...]] = {}  # rows -> views of the stacked QP's leading rows
         self._stacked = False  # the last solve()'s rows are in the stacked buffers
@@ -197,6 +198,7 @@ class DaqpWorkspace:
         self._sense = np.zeros(m, dtype=np.intc)
         self._sense[:n_eq] = self._EQUALITY_SENSE
         self._duals, self._candidate = np.zeros(m), np.zeros(m)
+        self._row_indices = np.arange(m)  # the stacked QP's rows, for its duals' scatter
         self._reduced = _ReducedQp(n, m)
 
     def _stack(self, a: np.ndarray, b: np.ndarray, c: np.ndarray, l: np.ndarray, u: np.ndarray) -> None:
@@ -230,7 +232,7 @@ class DaqpWorkspace:
                                             primal_tol=self.settings.eps_abs, iter_limit=self.settings.max_iter)
         status = self._STATUS.get(flag, QpStatus.FAILED)
         if status is QpStatus.SOLVED:
-            _copy_padded(info["lam"], self._candidate)
+            _scatter(info["lam"], self._row_indices, self._candidate)  # zeros after its ``rows`` rows
         self._last_size = (h.shape[0], rows)
         return QpResult(np.asarray(x), status, int(info["iterations"]), time.perf_counter() - t0,
                         f"daqp exit flag {flag}")
@@ -268,7 +270,7 @@ class DaqpWorkspace:
     def _solve(self, t0: float, warm: bool) -> QpResult:
         """The last QP, its deferred rows first left out; the duals kept for the next warm start (none if the
         solve failed)."""
-        c, l, u, deferred = self._data[4], self._data[5], self._data[6], self._data[8]
+        _, _, _, _, c, l, u, _, deferred = self._data
         self._stacked = False
         n_c = c.shape[0]
         if deferred == 0:
@@ -393,15 +395,6 @@ def _rows_hold(c: np.ndarray, l: np.ndarray, u: np.ndarray, x: np.ndarray, first
         if not (l[i] <= value <= u[i]):
             return False
     return True
-
-
-@kernel
-def _copy_padded(values: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """``out[:len(values)] = values`` and zeros after."""
-    for i in range(values.shape[0]):
-        out[i] = values[i]
-    for i in range(values.shape[0], out.shape[0]):
-        out[i] = 0.0
 
 
 @kernel

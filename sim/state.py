@@ -25,10 +25,11 @@ BASE_NV = 6
 """Velocity size of the free joint (linear + angular)."""
 
 
-def _rotation_rows(quat_wxyz: list[float]) -> tuple[tuple[float, float, float], ...]:
-    """Rows of the rotation matrix of a quaternion (w, x, y, z), normalised here, as Python floats:
-    R = I + s (w [v]x + [v]x^2) with s = 2 / |q|^2."""
-    w, x, y, z = quat_wxyz
+@kernel
+def _rotation_rows(w: float, x: float, y: float,
+                   z: float) -> tuple[tuple[float, float, float], ...]:  # pragma: no cover - compiled
+    """Rows of the rotation matrix of a quaternion (w, x, y, z), normalised here: R = I + s (w [v]x + [v]x^2) with
+    s = 2 / |q|^2 (the one formula of the conversions, from Python and from the loop's kernel)."""
     scale = 2.0 / (w * w + x * x + y * y + z * z)
     return (
         (1.0 - scale * (y * y + z * z), scale * (x * y - w * z), scale * (x * z + w * y)),
@@ -39,7 +40,7 @@ def _rotation_rows(quat_wxyz: list[float]) -> tuple[tuple[float, float, float], 
 
 def quat_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:
     """Rotation matrix (3, 3) of a unit quaternion given as (w, x, y, z)."""
-    return np.array(_rotation_rows(np.asarray(quat_wxyz, dtype=float).tolist()))
+    return np.array(_rotation_rows(*np.asarray(quat_wxyz, dtype=float).tolist()))
 
 
 def _check_dimensions(nq: int, nv: int, got: str) -> None:
@@ -90,7 +91,7 @@ def _to_pinocchio_into(qpos: np.ndarray, qvel: np.ndarray, q: np.ndarray,
                        v: np.ndarray) -> None:  # pragma: no cover - compiled
     """Pinocchio's (q, v) of MuJoCo's (qpos, qvel) into ``q``, ``v``: the quaternion (w, x, y, z) reordered to
     (x, y, z, w), the base's world linear velocity rotated into the base frame by R^T, R the rotation of
-    :func:`_rotation_rows` (its arithmetic, in its order), the rest copied."""
+    :func:`_rotation_rows`, the rest copied."""
     for i in range(3):
         q[i] = qpos[i]
     q[3], q[4], q[5], q[6] = qpos[4], qpos[5], qpos[6], qpos[3]
@@ -98,11 +99,7 @@ def _to_pinocchio_into(qpos: np.ndarray, qvel: np.ndarray, q: np.ndarray,
         q[i] = qpos[i]
     for i in range(3, qvel.shape[0]):
         v[i] = qvel[i]
-    w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
-    scale = 2.0 / (w * w + x * x + y * y + z * z)
-    r00, r01, r02 = 1.0 - scale * (y * y + z * z), scale * (x * y - w * z), scale * (x * z + w * y)
-    r10, r11, r12 = scale * (x * y + w * z), 1.0 - scale * (x * x + z * z), scale * (y * z - w * x)
-    r20, r21, r22 = scale * (x * z - w * y), scale * (y * z + w * x), 1.0 - scale * (x * x + y * y)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _rotation_rows(qpos[3], qpos[4], qpos[5], qpos[6])
     a, b, c = qvel[0], qvel[1], qvel[2]
     v[0] = r00 * a + r10 * b + r20 * c
     v[1] = r01 * a + r11 * b + r21 * c

@@ -19,7 +19,7 @@ from sim.health import HealthMonitor
 from sim.observers import TorqueObserver
 from sim.push import Push, PushSchedule
 from sim.scene import SOLE_CONTACT_SENSOR_DIM, SOLE_CONTACT_SENSORS, SOLE_SITES, load_model
-from sim.state import StateConverter, _rotation_rows
+from sim.state import StateConverter
 
 from test_contacts_reference import recorded_states
 
@@ -29,8 +29,12 @@ def _elementwise_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.nd
     q[3:6] = qpos[4:7]
     q[6] = qpos[3]
     v = qvel.copy()
-    # R^T u on Python floats, R the rotation of the quaternion (w, x, y, z)
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _rotation_rows(qpos[3:7].tolist())
+    # R^T u on Python floats, R = I + s (w [v]x + [v]x^2) of the quaternion (w, x, y, z), s = 2 / |q|^2
+    w, x, y, z = qpos[3:7].tolist()
+    s = 2.0 / (w * w + x * x + y * y + z * z)
+    r00, r01, r02 = 1.0 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)
+    r10, r11, r12 = s * (x * y + w * z), 1.0 - s * (x * x + z * z), s * (y * z - w * x)
+    r20, r21, r22 = s * (x * z - w * y), s * (y * z + w * x), 1.0 - s * (x * x + y * y)
     a, b, c = qvel[0:3].tolist()
     v[0:3] = [r00 * a + r10 * b + r20 * c, r01 * a + r11 * b + r21 * c, r02 * a + r12 * b + r22 * c]
     return q, v
