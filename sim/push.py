@@ -3,7 +3,8 @@
 A :class:`Push` is a constant horizontal force on a body during ``[time_s, time_s + duration_s)``. It is what the
 command line parses, what the scenarios validate and record, and what MuJoCo receives. MuJoCo keeps
 ``xfrc_applied`` until it is overwritten, so :meth:`PushSchedule.apply` must be called before every ``mj_step``: it
-writes the sum of the active pushes of each managed body and zero otherwise. With a fixed timestep ``dt`` a push of
+writes the sum of the active pushes of each managed body and zero otherwise (between pushes it leaves the zeros it
+wrote as they are: the pushes own those rows). With a fixed timestep ``dt`` a push of
 duration ``T`` is active for exactly ``round(T / dt)`` steps, so the impulse delivered is ``F * T``.
 """
 
@@ -107,9 +108,9 @@ class PushSchedule:
         self._managed = sorted(set(self._body_ids))
         self._forces = [push.force for push in self.pushes]
         self.applied_steps = [0] * len(self.pushes)
-        self._zero = np.zeros(3)
         self._timestep = float(model.opt.timestep)  # read once: ``model.opt`` makes a new object at every access
         self._views = DataViews("xfrc_applied")
+        self._cleared: mujoco.MjData | None = None  # the data whose managed rows the last call zeroed, no push active
 
     def _body_id(self, push: Push) -> int:
         body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, push.body)
@@ -137,6 +138,7 @@ class PushSchedule:
         self._body_ids[index] = body_id
         self._managed = sorted(set(self._body_ids) | set(self._managed))
         self._forces[index] = push.force
+        self._cleared = None  # a newly managed body's row is zeroed by the next call
 
     def active_force(self, time: float) -> np.ndarray:
         """Sum of the active push forces (N, world) at ``time``."""
@@ -148,13 +150,15 @@ class PushSchedule:
 
     def apply(self, data: mujoco.MjData) -> bool:
         """Write the active pushes into ``data.xfrc_applied``; returns whether any push is active."""
-        (xfrc_applied,), time, timestep = self._views.of(data), data.time, self._timestep
+        time, timestep = data.time, self._timestep
+        active = [index for index, push in enumerate(self.pushes) if push.is_active(time, timestep)]
+        if not active and self._cleared is data:
+            return False  # the managed rows hold the zeros the last call wrote
+        (xfrc_applied,) = self._views.of(data)
         for body_id in self._managed:
             xfrc_applied[body_id, :] = 0.0
-        any_active = False
-        for index, (push, body_id) in enumerate(zip(self.pushes, self._body_ids)):
-            if push.is_active(time, timestep):
-                xfrc_applied[body_id, 0:3] += self._forces[index]
-                self.applied_steps[index] += 1
-                any_active = True
-        return any_active
+        for index in active:
+            xfrc_applied[self._body_ids[index], 0:3] += self._forces[index]
+            self.applied_steps[index] += 1
+        self._cleared = None if active else data
+        return bool(active)

@@ -85,3 +85,38 @@ def test_the_first_active_step_is_the_first_step_the_push_acts_in(time_s, durati
         assert first == active[0]
     else:
         assert first * dt >= push.end_s and not push.is_active(first * dt, dt)
+
+
+def test_the_schedule_owns_its_bodies_rows_between_pushes():
+    """Overlapping pushes add up; after them the managed rows are zero, and a row written between pushes stays as
+    written until the schedule writes again (another data, a push, a replaced push), when it is zeroed."""
+    model = load_model("flat", "finite")
+    first, second = mujoco.MjData(model), mujoco.MjData(model)
+    pushes = [Push(10.0, 0.0, 0.002, 0.003), Push(20.0, 90.0, 0.003, 0.001), Push(5.0, 0.0, 0.010, 0.001)]
+    schedule = PushSchedule(model, pushes)
+    body = model.body(pushes[0].body).id
+    written = []
+    for step in range(9):
+        first.time = step * 0.001
+        active = schedule.apply(first)
+        written.append((active, first.xfrc_applied[body, :3].tolist()))
+    assert written == [(False, [0.0, 0.0, 0.0])] * 2 + [(True, [10.0, 0.0, 0.0])] + [
+        (True, pytest.approx([10.0, 20.0, 0.0], abs=1e-12))] + [(True, [10.0, 0.0, 0.0])] + [(False, [0.0, 0.0, 0.0])] * 4
+    assert schedule.applied_steps == [3, 1, 0]
+    first.xfrc_applied[body, 2] = 7.0  # someone else's force, between the pushes
+    assert not schedule.apply(first) and first.xfrc_applied[body, 2] == 7.0
+    second.xfrc_applied[body, 2] = 7.0
+    second.time = first.time
+    assert not schedule.apply(second) and np.all(second.xfrc_applied == 0.0)  # another data: zeroed
+    first.time = 0.010
+    assert schedule.apply(first)
+    assert first.xfrc_applied[body].tolist() == [5.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    first.time = 0.011
+    assert not schedule.apply(first) and np.all(first.xfrc_applied == 0.0)
+    later = PushSchedule(model, [Push(1.0, 0.0, 0.020, 0.001)])
+    assert not later.apply(first) and np.all(first.xfrc_applied == 0.0)
+    thigh = model.body("RThighUpLeg").id
+    first.xfrc_applied[thigh, 0] = 3.0
+    assert not later.apply(first) and first.xfrc_applied[thigh, 0] == 3.0  # not a managed body
+    later.replace_push(0, Push(1.0, 0.0, 0.030, 0.001, body="RThighUpLeg"), from_step=12)
+    assert not later.apply(first) and np.all(first.xfrc_applied == 0.0)  # now managed: zeroed
