@@ -152,6 +152,11 @@ class ClosedLoop:
         self._tick = 0
         self._previous_tick_s = math.nan
         self.record: TickRecord | None = None
+        # what the measured state reads: views the robot model keeps and each update rewrites in place
+        robot = self.robot
+        self._measured_sources = (robot.com_pos, robot.com_vel, robot.sole_translation(0), robot.sole_translation(1),
+                                  robot.frame_rotation(self._pelvis), robot.frame_rotation(self._body),
+                                  robot.centroidal_momentum)
         # their kernels loaded now, not in the loop
         self._to_pinocchio(*self._views.of(data)[:2])
         self._measure_values(np.empty(MEASURED_SIZE))
@@ -159,11 +164,9 @@ class ClosedLoop:
     # ------------------------------------------------------------------ one tick
     def _measure_values(self, values: np.ndarray) -> np.ndarray:
         """:func:`~sim.state.measured_values` of the robot model into ``values``; returns the base's rotation."""
-        robot = self.robot
-        base_rotation = robot.frame_rotation(self._pelvis)
-        measured_values(robot.com_pos, robot.com_vel, robot.sole_translation(0), robot.sole_translation(1),
-                        base_rotation, robot.frame_rotation(self._body), robot.centroidal_momentum, values)
-        return base_rotation
+        sources = self._measured_sources
+        measured_values(*sources, values)
+        return sources[4]
 
     def _measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[MeasuredState, np.ndarray, list]:
         normal_forces, cops = self.sensing.contacts.sole_cops(self.data)

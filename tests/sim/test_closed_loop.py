@@ -7,6 +7,7 @@ import math
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 
 from controller.locomotion import LocomotionController
 from controller.robot_model import RobotModel
@@ -148,21 +149,30 @@ def test_the_measured_state_carries_the_models_momentum_and_the_base_rate_in_wor
 
     from controller.robot_description import COMAN
 
-    checks = []
+    checks, velocities = [], []
 
     class _Measured:
         def on_tick(self, tick) -> None:
             measured, robot = tick.measured, tick.robot
             rotation = robot.frame_placement(robot.frame_id(COMAN.pelvis)).rotation
+            soles = np.stack([robot.sole_translation(k) for k in range(2)])
+            pelvis_rpy = pin.rpy.matrixToRpy(rotation)
             checks.append(np.allclose(measured.angular_momentum, robot.centroidal_momentum[3:], rtol=0, atol=1e-15)
                           and measured.angular_momentum.shape == (3,)
-                          and np.allclose(measured.base_angular_velocity, rotation @ robot.v[3:6], rtol=0, atol=1e-15))
+                          and np.allclose(measured.base_angular_velocity, rotation @ robot.v[3:6], rtol=0, atol=1e-15)
+                          # the model's state of this tick, not of an earlier one
+                          and np.array_equal(measured.com_position, robot.com_pos)
+                          and np.array_equal(measured.com_velocity, robot.com_vel)
+                          and np.array_equal(measured.sole_positions, soles)
+                          and np.allclose(measured.base_rpy, pelvis_rpy, rtol=0, atol=1e-12))
+            velocities.append(robot.com_vel.copy())
 
     loop = _loop([_Measured()])
     start = time.perf_counter()
     outcome = loop.run(0.02)
     elapsed = time.perf_counter() - start
     assert len(checks) == 20 and all(checks)
+    assert np.abs(np.diff(velocities, axis=0)).max() > 0.0  # the state moves from tick to tick
     assert 0.0 < outcome.wall_time_s <= elapsed
 
 
