@@ -42,6 +42,8 @@ class LoopSeries:
         push_force: (n, 3) applied push force [N].
         angular_momentum ... cmp_offset_ref: the angular-momentum chain, planned against measured
             (:class:`sim.momentum.MomentumSample`, one row per sample; empty when not sampled).
+
+    Sampled for the verdict alone (``SeriesObserver(verdict_only=True)``), only ``t`` and ``com`` have rows.
     """
 
     t: np.ndarray
@@ -87,14 +89,20 @@ class SeriesObserver:
         decimation: ticks between samples.
         sample_momentum: sample the angular-momentum chain too (:class:`sim.momentum.MomentumSampler`, a
             Pinocchio pass and the contact wrenches per sample); without it its fields stay empty.
+        verdict_only: sample only the time and the CoM, what a run's verdict reads (``scenarios.verdict``), for
+            runs whose series are not kept; every other field stays empty. Not with ``sample_momentum``.
     """
 
     def __init__(self, pushes: PushSchedule, gravity: float, decimation: int = SERIES_DECIMATION,
-                 sample_momentum: bool = True) -> None:
+                 sample_momentum: bool = True, verdict_only: bool = False) -> None:
+        if verdict_only and sample_momentum:
+            raise ValueError("SeriesObserver: verdict_only samples the time and the CoM alone, not the momentum chain "
+                             "(sample_momentum)")
         self.pushes = pushes
         self.gravity = gravity
         self.decimation = decimation
         self.sample_momentum = sample_momentum
+        self.verdict_only = verdict_only
         self._rows: dict[str, list] = {name: [] for name in LoopSeries.__dataclass_fields__}
         self._momentum: MomentumSampler | None = None
         if sample_momentum:  # its kernel loaded now, not in the loop: on views laid out as the sensor's wrenches
@@ -107,6 +115,8 @@ class SeriesObserver:
         measured, ref, rows = tick.measured, tick.reference, self._rows
         rows["t"].append(tick.time)
         rows["com"].append(measured.com_position.copy())
+        if self.verdict_only:
+            return
         rows["com_ref"].append(np.array(ref.com_position, dtype=float))
         rows["base_rpy"].append(measured.base_rpy.copy())
         rows["body_rpy"].append(np.asarray(measured.realising_body_rpy))
