@@ -559,3 +559,22 @@ def test_nmpc_timing_interleaves_the_back_ends_and_gives_each_runs_median(monkey
     assert out["a"]["sqp_iterations_min"] == 2 and out["a"]["eps_median"] == pytest.approx(1.5e-9)
     assert out["a"]["qp_us_median"] == pytest.approx(np.median([20.0, 30.0] * 2))  # each run's first QP left out
     assert bench.measure(3, "a", 1, None, 0.0)["t_ms_median_per_repeat"] == [5.1]
+
+
+def test_loop_parts_times_every_part_outside_the_controller_and_leaves_the_loop_as_it_was() -> None:
+    import mujoco
+
+    from sim import closed_loop
+
+    loop_parts = _load("loop_parts")
+    run = closed_loop.ClosedLoop.run
+    out = loop_parts.one_run(series=False, duration_s=0.05)
+    assert closed_loop.ClosedLoop.run is run and closed_loop.mujoco is mujoco
+    assert out["ticks"] == 50
+    parts = out["parts_us"]
+    assert {"MuJoCo's step", "measured state", "push schedule", "state conversion", "health check_state",
+            "health check_step", "health check_torque", "observer SeriesObserver", "observer TorqueObserver"} <= set(parts)
+    assert all(value > 0.0 for value in parts.values())
+    assert 0.0 < sum(parts.values()) < out["outside_controller_mean_us"]
+    assert out["rest_us"] == pytest.approx(out["outside_controller_mean_us"] - sum(parts.values()))
+    assert loop_parts.timer_cost_us(200) > 0.0
