@@ -20,7 +20,7 @@ median of it (``loop_timing.py``'s figure, with the timers in it) is given too.
 Each timer adds about ``timer_us`` (measured on a call that does nothing, and given in the output) to the tick,
 counted in its part. Pin it to one core:
 
-    taskset -c 1 python benchmarks/loop_parts.py [--series] [--json out.json]
+    taskset -c 1 python benchmarks/loop_parts.py [--series] [--duration S] [--json out.json]
 """
 
 from __future__ import annotations
@@ -35,12 +35,12 @@ from pathlib import Path
 import mujoco
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from loop_timing import TARGET_OUTSIDE_CONTROLLER_US
 
 from scenarios import Experiment, run_experiment
 from sim import closed_loop
-
-TARGET_OUTSIDE_CONTROLLER_US = 80.0
-"""Speed-issue target: median time of a tick outside the controller and the reference [us]."""
 
 
 class _Timed:
@@ -100,28 +100,29 @@ def _install_timers(loop: closed_loop.ClosedLoop, totals: dict[str, float]) -> N
     loop.observers = (*(_TimedObserver(observer, totals) for observer in loop.observers), _InsideTime(totals))
 
 
-def timer_cost_us(calls: int = 20000) -> float:
-    """Wall time one timer adds to a call that does nothing [us] (the best of five rounds)."""
-    timed = _Timed("nothing", lambda: None, {})
+def _best_time_s(function: Callable[[], object], calls: int) -> float:
+    """Wall time of ``calls`` calls of ``function``, the best of five rounds [s]."""
     best = float("inf")
     for _ in range(5):
         start = time.perf_counter()
         for _ in range(calls):
-            timed()
+            function()
         best = min(best, time.perf_counter() - start)
-    bare = float("inf")
-    nothing = timed.function
-    for _ in range(5):
-        start = time.perf_counter()
-        for _ in range(calls):
-            nothing()
-        bare = min(bare, time.perf_counter() - start)
-    return (best - bare) / calls * 1e6
+    return best
+
+
+def timer_cost_us(calls: int = 20000) -> float:
+    """Wall time one timer adds to a call that does nothing [us]."""
+    def nothing() -> None:
+        return None
+
+    timed = _Timed("nothing", nothing, {})
+    return (_best_time_s(timed, calls) - _best_time_s(nothing, calls)) / calls * 1e6
 
 
 def one_run(series: bool, duration_s: float | None = None) -> dict:
-    """The parts' mean time per tick [us] in one push run (``duration_s``: a shorter run without the push, for
-    tests), the tick outside the controller (median and mean) and the run's ticks."""
+    """The parts' mean time per tick [us] in one push run (``duration_s``: a run that long without the push
+    instead), the tick outside the controller (median and mean), the run's ticks and its kept series samples."""
     totals: dict[str, float] = {}
     original_run = closed_loop.ClosedLoop.run
 
@@ -140,7 +141,9 @@ def one_run(series: bool, duration_s: float | None = None) -> dict:
     ticks = result.loop.outcome.ticks
     outside_us = (totals.pop("tick") - totals.pop("inside")) / ticks * 1e6
     parts = {name: total / ticks * 1e6 for name, total in sorted(totals.items(), key=lambda item: -item[1])}
-    return {"ticks": ticks, "verdict": result.verdict.value, "parts_us": parts,
+    series = result.loop.series
+    return {"ticks": ticks, "verdict": result.verdict.value, "series_samples": 0 if series is None else series.t.size,
+            "parts_us": parts,
             "outside_controller_median_us": result.loop.timing.outside_controller_us.median,
             "outside_controller_mean_us": outside_us, "rest_us": outside_us - sum(parts.values())}
 
@@ -149,11 +152,17 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--series", action="store_true", help="record the 100 Hz series too (as `run_sim.py push` "
                         "does; loop_timing.py runs without them)")
+    parser.add_argument("--duration", type=float, help="a run of this many seconds without the push instead (a "
+                        "quick look) [s]")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
-    out = one_run(args.series)
+    if args.duration is not None and not args.duration > 0.0:
+        parser.error(f"--duration must be > 0 s, got {args.duration:g}")
+    out = one_run(args.series, args.duration)
+    out["series"] = args.series
     out["timer_us"] = timer_cost_us()
-    print(f"push 150 N, {out['ticks']} ticks, {out['verdict']}; the tick outside the controller: median "
+    run = "push 150 N" if args.duration is None else f"{args.duration:g} s without a push"
+    print(f"{run}, {out['ticks']} ticks, {out['verdict']}; the tick outside the controller: median "
           f"{out['outside_controller_median_us']:.1f} us, mean {out['outside_controller_mean_us']:.1f} us "
           f"(target <= {TARGET_OUTSIDE_CONTROLLER_US:g} us, median); each timer adds about {out['timer_us']:.2f} us")
     for name, value in out["parts_us"].items():

@@ -111,7 +111,7 @@ def run_loop(
     called once just before the first push acts; the push it returns is applied instead of ``pushes[0]``
     (which must be the only push), and must not act earlier. ``sample_momentum``: the series sample the
     angular-momentum chain too (off where only the verdict reads the series). ``full_series``: False samples only
-    the series' time and CoM, what the verdict reads (the other fields stay empty; not with ``sample_momentum``)."""
+    the series' time and CoM, what the verdict reads (the other fields stay empty, the momentum chain's too)."""
     model, data, controller = setup.model, setup.data, setup.controller
     robot, wbc = controller.robot, controller.wbc
     schedule = PushSchedule(model, pushes)
@@ -121,7 +121,8 @@ def run_loop(
         "timing": TimingObserver(), "push": PushObserver(schedule),
     }
     if record_series:
-        observers["series"] = SeriesObserver(schedule, setup.facts.gravity, sample_momentum=sample_momentum,
+        observers["series"] = SeriesObserver(schedule, setup.facts.gravity,
+                                             sample_momentum=sample_momentum and full_series,
                                              verdict_only=not full_series)
     torso = wbc.config.body_rotation == "torso" and wbc.torso_id is not None
     loop = ClosedLoop(model, data, controller, source, schedule, (*observers.values(), *extra_observers),
@@ -219,8 +220,7 @@ def run_experiment(
     pushes = () if resolved.push is None else (resolved.push,)
     # the series are always sampled, the CoM's at least (the verdict reads it); the rest only when they are kept
     loop, push_observer = run_loop(setup, source, resolved.duration_s, pushes, True, progress, stop_requested,
-                                   at_push=at_push, sample_momentum=experiment.record_series,
-                                   full_series=experiment.record_series)
+                                   at_push=at_push, full_series=experiment.record_series)
     if at_push is not None and pushes:  # the push applied: the one ``at_push`` returned
         resolved = replace(resolved, push=push_observer.pushes.pushes[0])
     stepping = isinstance(spec, SteppingScenario)

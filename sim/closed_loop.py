@@ -154,26 +154,20 @@ class ClosedLoop:
         self.record: TickRecord | None = None
         # what the measured state reads: views the robot model keeps and each update rewrites in place
         robot = self.robot
+        self._base_rotation = robot.frame_rotation(self._pelvis)
         self._measured_sources = (robot.com_pos, robot.com_vel, robot.sole_translation(0), robot.sole_translation(1),
-                                  robot.frame_rotation(self._pelvis), robot.frame_rotation(self._body),
-                                  robot.centroidal_momentum)
+                                  self._base_rotation, robot.frame_rotation(self._body), robot.centroidal_momentum)
         # their kernels loaded now, not in the loop
         self._to_pinocchio(*self._views.of(data)[:2])
-        self._measure_values(np.empty(MEASURED_SIZE))
+        measured_values(*self._measured_sources, np.empty(MEASURED_SIZE))
 
     # ------------------------------------------------------------------ one tick
-    def _measure_values(self, values: np.ndarray) -> np.ndarray:
-        """:func:`~sim.state.measured_values` of the robot model into ``values``; returns the base's rotation."""
-        sources = self._measured_sources
-        measured_values(*sources, values)
-        return sources[4]
-
     def _measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[MeasuredState, np.ndarray, list]:
         normal_forces, cops = self.sensing.contacts.sole_cops(self.data)
         # the state's vectors: views of one new array, written by one kernel and one product
         values = np.empty(MEASURED_SIZE)
-        base_rotation = self._measure_values(values)
-        base_rotation.dot(v[3:6], out=values[18:21])  # the base's angular velocity, world axes (numpy's product)
+        measured_values(*self._measured_sources, values)
+        self._base_rotation.dot(v[3:6], out=values[18:21])  # the base's angular velocity, world axes (numpy's product)
         measured = MeasuredState(t, values[0:3], values[3:6], values[6:12].reshape(2, 3), normal_forces,
                                  values[12:15], values[18:21], values[21:24], values[15:18])
         return measured, normal_forces, cops

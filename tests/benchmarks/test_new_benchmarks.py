@@ -578,3 +578,18 @@ def test_loop_parts_times_every_part_outside_the_controller_and_leaves_the_loop_
     assert 0.0 < sum(parts.values()) < out["outside_controller_mean_us"]
     assert out["rest_us"] == pytest.approx(out["outside_controller_mean_us"] - sum(parts.values()))
     assert loop_parts.timer_cost_us(200) > 0.0
+
+
+def test_loop_parts_options_reach_the_run_and_the_json_and_a_bad_duration_is_refused(tmp_path, capsys) -> None:
+    loop_parts = _load("loop_parts")
+    figures = {}
+    for series in (False, True):
+        path = tmp_path / f"parts-{series}.json"
+        loop_parts.main([*(["--series"] if series else []), "--duration", "0.05", "--json", str(path)])
+        figures[series] = json.loads(path.read_text())
+    assert figures[False]["ticks"] == figures[True]["ticks"] == 50
+    assert (figures[False]["series"], figures[True]["series"]) == (False, True)
+    assert (figures[False]["series_samples"], figures[True]["series_samples"]) == (0, 5)  # kept only with --series
+    with pytest.raises(SystemExit):
+        loop_parts.main(["--duration", "-1"])
+    assert "--duration must be > 0 s, got -1" in capsys.readouterr().err.strip().splitlines()[-1]

@@ -39,7 +39,7 @@ def test_the_momentum_chain_is_sampled_only_when_asked_for_and_nothing_else_chan
 
 
 def test_a_series_for_the_verdict_alone_samples_the_time_and_the_com_and_nothing_else():
-    full, verdict = _series(False), _series(False, full_series=False)
+    full, verdict = _series(False), _series(True, full_series=False)  # the momentum chain goes with the rest
     np.testing.assert_array_equal(verdict.t, full.t)
     np.testing.assert_array_equal(verdict.com, full.com)
     assert full.t.size == round(DURATION_S * 100)
