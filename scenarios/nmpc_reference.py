@@ -30,6 +30,7 @@ from controller.reference import (
 )
 from planner import GaitSchedule, Nmpc, NmpcConfig, NmpcState, Plan
 from planner.ipf_model import natural_frequency
+from planner.jit import kernel
 from planner.qp_solvers import QP_SOLVERS
 from planner.step_timing import StepTimingSearch
 from planner.warm_up import load_kernels_once
@@ -92,34 +93,70 @@ FADE_ENTRIES = 9
 """Entries of the (3, 3) fade map of :func:`quintic_fade_matrix`."""
 
 
-def quintic_fade_entries(tau: float, duration: float) -> tuple[float, ...]:
-    """The entries of :func:`quintic_fade_matrix` row by row, as Python floats (the 1 kHz path fills a buffer
-    with them instead of building an array).
+_REFERENCE_VALUES = 24
+"""Entries of :func:`_write_reference_values`' array: the CoM's position, velocity and acceleration, the body
+angles, their rates and accelerations, the flywheel's momentum rate and its momentum (3 each)."""
+
+
+@kernel
+def _write_reference_values(channels: np.ndarray, inertia_x: float, inertia_y: float, yaw: float, roll_axis: bool,
+                            pitch_axis: bool, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Write the reference's vectors at one tick into ``out`` (24,) from the (3, 5) ``channels`` (rows value,
+    rate, acceleration; columns CoM x, y, z, body roll, pitch): the CoM's rows, the body angles with the held
+    ``yaw`` (its rate and acceleration zero), the flywheel's momentum rate (I_x, I_y) * the angles' accelerations,
+    and its momentum (I_x, I_y) * their rates on the axes handed over (zero on the others and on z)."""
+    for row in range(3):
+        for k in range(3):
+            out[3 * row + k] = channels[row, k]
+        out[9 + 3 * row] = channels[row, 3]
+        out[10 + 3 * row] = channels[row, 4]
+        out[11 + 3 * row] = 0.0
+    out[11] = yaw
+    out[18] = inertia_x * channels[2, 3]
+    out[19] = inertia_y * channels[2, 4]
+    out[20] = 0.0
+    out[21] = inertia_x * channels[1, 3] if roll_axis else 0.0
+    out[22] = inertia_y * channels[1, 4] if pitch_axis else 0.0
+    out[23] = 0.0
+
+
+@kernel
+def write_quintic_fade(tau: float, duration: float, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Write the entries of :func:`quintic_fade_matrix` row by row into ``out`` (9,) (the 1 kHz path fills its
+    buffer with them instead of building an array).
 
     With s = tau / d, delta(tau) = e0 (1 - 10 s^3 + 15 s^4 - 6 s^5) + e1 d (s - 6 s^3 + 8 s^4 - 3 s^5)
     + e2 d^2 (s^2 - 3 s^3 + 3 s^4 - s^5) / 2; the rows are it and its first two derivatives.
-    Zero after ``duration``.
+    Zero after ``duration``. The powers are ``math.pow``'s (libm's, as Python's ``**`` of floats), so the
+    entries are those of the same formula in Python, bit for bit.
     """
     if tau >= duration:
-        return (0.0,) * FADE_ENTRIES
-    d, s = duration, tau / duration
-    s2, s3, s4, s5 = s * s, s**3, s**4, s**5
-    return (
-        1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5, d * (s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5),
-        0.5 * d * d * (s2 - 3.0 * s3 + 3.0 * s4 - s5),
-        (-30.0 * s2 + 60.0 * s3 - 30.0 * s4) / d, 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
-        d * (s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4),
-        (-60.0 * s + 180.0 * s2 - 120.0 * s3) / (d * d), (-36.0 * s + 96.0 * s2 - 60.0 * s3) / d,
-        1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3,
-    )
+        for k in range(FADE_ENTRIES):
+            out[k] = 0.0
+        return
+    d = duration
+    s = tau / d
+    s2 = s * s
+    s3, s4, s5 = math.pow(s, 3.0), math.pow(s, 4.0), math.pow(s, 5.0)
+    out[0] = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5
+    out[1] = d * (s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5)
+    out[2] = 0.5 * d * d * (s2 - 3.0 * s3 + 3.0 * s4 - s5)
+    out[3] = (-30.0 * s2 + 60.0 * s3 - 30.0 * s4) / d
+    out[4] = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4
+    out[5] = d * (s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4)
+    out[6] = (-60.0 * s + 180.0 * s2 - 120.0 * s3) / (d * d)
+    out[7] = (-36.0 * s + 96.0 * s2 - 60.0 * s3) / d
+    out[8] = 1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3
 
 
 def quintic_fade_matrix(tau: float, duration: float) -> np.ndarray:
     """(3, 3) map from an offset's (value, rate, acceleration) at the start of a fade to the (value, rate,
     acceleration) at ``tau`` [s] of the quintic that reaches zero with zero rate and acceleration at ``duration``
-    (:func:`quintic_fade_entries`). Zero after ``duration``.
+    (:func:`write_quintic_fade`). Zero after ``duration``.
     """
-    return np.array(quintic_fade_entries(tau, duration)).reshape(3, 3)
+    entries = np.empty(FADE_ENTRIES)
+    write_quintic_fade(float(tau), float(duration), entries)
+    return entries.reshape(3, 3)
 
 
 def quintic_fade(
@@ -201,6 +238,9 @@ class NmpcReference:
         self._last_time: float | None = None
         self._fade = np.zeros((3, 3))
         self._fade_entries = self._fade.reshape(FADE_ENTRIES)  # a view: filling it fills the fade map
+        # the per-tick kernels loaded now, not in the loop
+        write_quintic_fade(0.0, loop.blend_time, self._fade_entries)
+        _write_reference_values(self._fade, 0.0, 0.0, 0.0, False, False, np.empty(_REFERENCE_VALUES))
 
     # -- measured state -----------------------------------------------------------------------------------------
     @staticmethod
@@ -252,7 +292,7 @@ class NmpcReference:
         channels = self._plan_channels(t)
         tau = t - self._blend.start
         if tau < self.loop.blend_time:
-            self._fade_entries[:] = quintic_fade_entries(tau, self.loop.blend_time)
+            write_quintic_fade(tau, self.loop.blend_time, self._fade_entries)
             channels += self._fade.dot(self._blend.offsets)  # the @ operator's bits, faster at (3, 3) @ (3, 5)
         return channels
 
@@ -342,17 +382,15 @@ class NmpcReference:
                 self._next_update += self.loop.update_period
         channels = self._channels(t)
         assert self.plan is not None
-        # the body angles as Python floats: the same numbers as the array's, cheaper to read one by one
-        (roll, pitch), (roll_rate, pitch_rate), (roll_acc, pitch_acc) = channels[:, 3:].tolist()
+        # the reference's vectors: views of one new array, written by one kernel
         config, axes = self.config, self._momentum_axes
-        momentum = None if axes is None else np.array([config.inertia_x * roll_rate if axes[0] else 0.0,
-                                                       config.inertia_y * pitch_rate if axes[1] else 0.0, 0.0])
+        values = np.empty(_REFERENCE_VALUES)
+        _write_reference_values(channels, config.inertia_x, config.inertia_y, self.initial_yaw,
+                                axes is not None and axes[0], axes is not None and axes[1], values)
         return ControllerReference(
-            t, channels[0, :3].copy(), channels[1, :3].copy(), channels[2, :3].copy(),
-            np.array([roll, pitch, self.initial_yaw]), np.array([roll_rate, pitch_rate, 0.0]),
-            np.array([roll_acc, pitch_acc, 0.0]),
+            t, values[0:3], values[3:6], values[6:9], values[9:12], values[12:15], values[15:18],
             (self._foot_reference(t, LEFT, measured), self._foot_reference(t, RIGHT, measured)),
-            np.array([config.inertia_x * roll_acc, config.inertia_y * pitch_acc, 0.0]), momentum, axes or ALL_AXES,
+            values[18:21], None if axes is None else values[21:24], axes or ALL_AXES,
         )
 
     def _foot_reference(self, t: float, foot: int, measured: MeasuredState) -> FootReference:

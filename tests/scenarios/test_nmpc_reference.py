@@ -11,8 +11,8 @@ from scenarios.nmpc_reference import (
     NmpcLoopConfig,
     NmpcReference,
     quintic_fade,
-    quintic_fade_entries,
     quintic_fade_matrix,
+    write_quintic_fade,
 )
 
 COM_HEIGHT = 0.508
@@ -38,17 +38,32 @@ def test_quintic_fade_boundary_conditions():
     np.testing.assert_allclose((plus[1] - minus[1]) / (2 * h), middle[2], rtol=1e-5, atol=1e-5)
 
 
-def test_quintic_fade_entries_are_the_matrix_row_by_row():
-    """The 1 kHz path fills a buffer with the entries: the same numbers, bit for bit, as the matrix; zero after
-    the fade."""
-    for tau in (0.0, 0.013, 0.1499, 0.2999):
-        entries = quintic_fade_entries(tau, 0.3)
-        assert len(entries) == 9 and all(type(entry) is float for entry in entries)
-        np.testing.assert_array_equal(np.array(entries).reshape(3, 3), quintic_fade_matrix(tau, 0.3))
-    np.testing.assert_array_equal(quintic_fade_matrix(0.013, 0.3)[0, 0], 1.0 - 10.0 * (0.013 / 0.3) ** 3
-                                  + 15.0 * (0.013 / 0.3) ** 4 - 6.0 * (0.013 / 0.3) ** 5)
-    assert quintic_fade_entries(0.3, 0.3) == (0.0,) * 9
-    np.testing.assert_array_equal(quintic_fade_matrix(0.4, 0.3), np.zeros((3, 3)))
+def _fade_entries_in_python(tau: float, d: float) -> list[float]:
+    """The fade map's entries, the formula of :func:`write_quintic_fade` evaluated by Python."""
+    s = tau / d
+    s2, s3, s4, s5 = s * s, s**3, s**4, s**5
+    return [1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5, d * (s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5),
+            0.5 * d * d * (s2 - 3.0 * s3 + 3.0 * s4 - s5), (-30.0 * s2 + 60.0 * s3 - 30.0 * s4) / d,
+            1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4, d * (s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4),
+            (-60.0 * s + 180.0 * s2 - 120.0 * s3) / (d * d), (-36.0 * s + 96.0 * s2 - 60.0 * s3) / d,
+            1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3]
+
+
+def test_the_fade_kernel_writes_the_formula_bit_for_bit_and_zero_after_the_fade():
+    """The 1 kHz path fills its buffer with the compiled entries: the numbers of the same formula in Python, bit
+    for bit (libm's powers, no fused multiply-add), over the whole fade; the matrix is them row by row; zero from
+    the fade's end on, whatever the buffer held."""
+    rng = np.random.default_rng(3)
+    buffer = np.empty(9)
+    for tau in [0.0, 0.013, 0.1499, 0.2999, *rng.uniform(0.0, 0.3, 2000)]:
+        write_quintic_fade(float(tau), 0.3, buffer)
+        assert buffer.tolist() == _fade_entries_in_python(float(tau), 0.3), tau
+        np.testing.assert_array_equal(quintic_fade_matrix(tau, 0.3), buffer.reshape(3, 3))
+    np.testing.assert_array_equal(quintic_fade_matrix(0.0, 0.3), np.eye(3))
+    for tau in (0.3, 0.4):
+        buffer[:] = 1.0
+        write_quintic_fade(tau, 0.3, buffer)
+        np.testing.assert_array_equal(buffer, np.zeros(9))
 
 
 def test_quintic_fade_is_the_quintic_through_its_boundary_conditions():
@@ -540,3 +555,24 @@ def test_the_reference_holds_the_initial_yaw_at_rest_and_gives_the_plans_body_an
     np.testing.assert_array_equal(reference.body_rpy_rate[:2], channels[1, 3:])
     np.testing.assert_array_equal(reference.body_rpy_acceleration[:2], channels[2, 3:])
     assert abs(reference.body_rpy_rate[1]) > 0.0  # the plans lean the flywheel after the CoM's jump
+
+
+def test_the_references_com_rows_are_the_channels_and_each_tick_gets_its_own_vectors():
+    """The CoM's position, velocity and acceleration are the sampled channels' rows, bit for bit; the vectors of
+    one tick are not those of the next (each tick writes a new array), and none overlaps another."""
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), _stepping_gait(), SOLES, num_steps=2)
+    reference = _drive(source, 150, (0.3, 0.0, 0.0))
+    channels = source._channels(0.149)
+    for row, vector in enumerate((reference.com_position, reference.com_velocity, reference.com_acceleration)):
+        np.testing.assert_array_equal(vector, channels[row, :3])
+    vectors = (reference.com_position, reference.com_velocity, reference.com_acceleration, reference.body_rpy,
+               reference.body_rpy_rate, reference.body_rpy_acceleration, reference.angular_momentum_rate)
+    kept = [vector.copy() for vector in vectors]
+    following = source.reference(0.150, MeasuredState(0.150, np.array([0.0, 0.0, COM_HEIGHT]),
+                                                      np.array([0.3, 0.0, 0.0]), SOLES, np.array([150.0, 150.0]),
+                                                      np.zeros(3)))
+    for vector, before in zip(vectors, kept):
+        np.testing.assert_array_equal(vector, before)
+        assert not np.shares_memory(vector, following.com_position)
+    for i, first in enumerate(vectors):
+        assert all(not np.shares_memory(first, second) for second in vectors[i + 1:])
