@@ -92,10 +92,16 @@ class Push:
                 return step
         return guess + 2  # shorter than a step and between two: it never acts, nothing before it does either
 
-    def is_active(self, time: float, timestep: float = 0.0) -> bool:
-        """Whether the push acts during the step starting at ``time``; half a step of tolerance absorbs round-off."""
+    def active_window(self, timestep: float = 0.0) -> tuple[float, float]:
+        """(start, end) [s]: the push acts during the steps of length ``timestep`` whose start time t has start <= t
+        < end; half a step of tolerance absorbs round-off."""
         tolerance = 0.5 * timestep
-        return self.time_s - tolerance <= time < self.end_s - tolerance
+        return self.time_s - tolerance, self.end_s - tolerance
+
+    def is_active(self, time: float, timestep: float = 0.0) -> bool:
+        """Whether the push acts during the step starting at ``time`` (:meth:`active_window`)."""
+        start, end = self.active_window(timestep)
+        return start <= time < end
 
 
 class PushSchedule:
@@ -109,6 +115,7 @@ class PushSchedule:
         self._forces = [push.force for push in self.pushes]
         self.applied_steps = [0] * len(self.pushes)
         self._timestep = float(model.opt.timestep)  # read once: ``model.opt`` makes a new object at every access
+        self._windows = [push.active_window(self._timestep) for push in self.pushes]  # read at every step
         self._views = DataViews("xfrc_applied")
         self._cleared: mujoco.MjData | None = None  # the data whose managed rows the last call zeroed, no push active
 
@@ -138,6 +145,7 @@ class PushSchedule:
         self._body_ids[index] = body_id
         self._managed = sorted(set(self._body_ids) | set(self._managed))
         self._forces[index] = push.force
+        self._windows[index] = push.active_window(self._timestep)
         self._cleared = None  # a newly managed body's row is zeroed by the next call
 
     def active_force(self, time: float) -> np.ndarray:
@@ -150,8 +158,8 @@ class PushSchedule:
 
     def apply(self, data: mujoco.MjData) -> bool:
         """Write the active pushes into ``data.xfrc_applied``; returns whether any push is active."""
-        time, timestep = data.time, self._timestep
-        active = [index for index, push in enumerate(self.pushes) if push.is_active(time, timestep)]
+        time = data.time
+        active = [index for index, (start, end) in enumerate(self._windows) if start <= time < end]
         if not active and self._cleared is data:
             return False  # the managed rows hold the zeros the last call wrote
         (xfrc_applied,) = self._views.of(data)

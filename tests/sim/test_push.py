@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.push import Push, PushSchedule
+from sim.push import DEFAULT_PUSH_BODY, Push, PushSchedule
 from sim.scene import load_model
 
 
@@ -120,3 +120,23 @@ def test_the_schedule_owns_its_bodies_rows_between_pushes():
     assert not later.apply(first) and first.xfrc_applied[thigh, 0] == 3.0  # not a managed body
     later.replace_push(0, Push(1.0, 0.0, 0.030, 0.001, body="RThighUpLeg"), from_step=12)
     assert not later.apply(first) and np.all(first.xfrc_applied == 0.0)  # now managed: zeroed
+
+
+def test_a_replaced_push_acts_in_its_own_window_and_the_old_one_no_longer():
+    """A push replaced by one at another time and with another force acts in the new push's steps alone, with its
+    force, counted under its index."""
+    model = load_model("flat", "finite")
+    data = mujoco.MjData(model)
+    schedule = PushSchedule(model, [Push(10.0, 0.0, 0.002, 0.002)])
+    schedule.replace_push(0, Push(30.0, 90.0, 0.005, 0.002), from_step=0)
+    body = model.body(DEFAULT_PUSH_BODY).id
+    acted = []
+    for step in range(9):
+        data.time = step * 0.001
+        acted.append(schedule.apply(data))
+        if acted[-1]:
+            np.testing.assert_allclose(data.xfrc_applied[body, :3], [0.0, 30.0, 0.0], atol=1e-12)
+    assert acted == [False] * 5 + [True] * 2 + [False] * 2
+    assert schedule.applied_steps == [2]
+    np.testing.assert_allclose(schedule.active_force(0.005), [0.0, 30.0, 0.0], atol=1e-12)
+    assert not schedule.active_force(0.002).any()
