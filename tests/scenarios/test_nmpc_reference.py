@@ -576,3 +576,37 @@ def test_the_references_com_rows_are_the_channels_and_each_tick_gets_its_own_vec
         assert not np.shares_memory(vector, following.com_position)
     for i, first in enumerate(vectors):
         assert all(not np.shares_memory(first, second) for second in vectors[i + 1:])
+
+
+@pytest.mark.parametrize("axes", [(False, True, True), (True, False, True), (False, False, True)])
+def test_each_axis_of_the_momentum_is_handed_over_by_its_own_flag(axes):
+    """With the roll and the pitch of the plan both turning, each of the momentum's x and y reads I times its
+    angle's rate when its axis is handed over and zero when it is not, whatever the other axes' flags; z is zero."""
+    config = NmpcConfig.finite_feet(com_height=COM_HEIGHT, strategies=Strategies.from_names("ankle,hip"))
+    source = NmpcReference(config, _stepping_gait(), SOLES, num_steps=2,
+                           loop=NmpcLoopConfig(momentum_only_with_slack=True))
+    _drive(source, 301, (0.4, 0.5, 0.0))
+    source._momentum_axes = axes  # kept until the next update (0.4 s)
+    t = 0.301
+    reference = source.reference(t, MeasuredState(t, np.array([0.0, 0.0, COM_HEIGHT]), np.array([0.4, 0.5, 0.0]),
+                                                  SOLES, np.array([150.0, 150.0]), np.zeros(3)))
+    rates = reference.body_rpy_rate
+    assert abs(rates[0]) > 0.01 and abs(rates[1]) > 0.01
+    assert reference.angular_momentum_axes == axes
+    expected = [config.inertia_x * rates[0] if axes[0] else 0.0, config.inertia_y * rates[1] if axes[1] else 0.0, 0.0]
+    assert reference.angular_momentum.tolist() == expected
+
+
+def test_an_update_record_keeps_the_plans_first_entries():
+    """Each update's record carries the plan's next step (planned and nominal), its first CoP and support, and
+    its slacks, as copies (the plan's own arrays are not the record's)."""
+    source = NmpcReference(NmpcConfig.finite_feet(com_height=COM_HEIGHT), _stepping_gait(), SOLES, num_steps=2)
+    _drive(source, 250, (0.3, 0.1, 0.0))
+    record, plan = source.updates[-1], source.plan
+    assert record.time == pytest.approx(0.2)
+    assert not np.array_equal(plan.step_locations_ref[0], plan.step_locations_ref[1])
+    for kept, planned in ((record.step_location, plan.step_locations[0]),
+                          (record.step_location_ref, plan.step_locations_ref[0]), (record.planned_cop, plan.cop[0]),
+                          (record.support_location, plan.support_location[0]), (record.slacks, plan.slacks)):
+        np.testing.assert_array_equal(kept, planned)
+        assert not np.shares_memory(kept, planned)

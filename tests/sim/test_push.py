@@ -71,9 +71,9 @@ def test_push_on_unknown_body_is_rejected(mj_model):
 
 
 @pytest.mark.parametrize("time_s, duration_s", [(2.4, 0.1), (0.0, 0.05), (1.2345, 0.0101), (2.4003, 0.0002),
-                                                (2.0005, 0.01)],
+                                                (2.0005, 0.01), (0.0055000000000000005, 0.01)],
                          ids=["on-a-step", "at-zero", "between-steps", "shorter-than-a-step",
-                              "half-a-step-rounded-down"])
+                              "half-a-step-rounded-down", "half-a-step-rounded-up"])
 def test_the_first_active_step_is_the_first_step_the_push_acts_in(time_s, duration_s):
     """The index a branched run pauses at: the first step whose start the push covers (found by scanning every
     step), or, for a push that falls between two step starts and never acts, an index after its end."""
