@@ -405,8 +405,10 @@ def report(mutants: list[Mutant]) -> dict:
     control_path_only = all(_group_of(m.module) in CONTROL_PATH_GROUPS for m in mutants)
     print(row("**control path**" if control_path_only else "**all sampled**", overall))
     if overall["run"]:
+        without = overall["score_without_equivalent"]
+        left_out = "no mutant but equivalent ones" if without is None else f"{100 * without:.1f} %"
         print(f"\nmutation score: {100 * overall['score']:.1f} % killed "
-              f"({100 * overall['score_without_equivalent']:.1f} % with the {overall['equivalent']} equivalent "
+              f"({left_out} with the {overall['equivalent']} equivalent "
               f"mutants left out); target {100 * TARGET_KILLED:.0f} %")
     survivors = [m for m in mutants if m.outcome == "survived"]
     if survivors:

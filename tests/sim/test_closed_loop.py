@@ -8,6 +8,7 @@ import math
 import mujoco
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from controller.locomotion import LocomotionController
 from controller.robot_model import RobotModel
@@ -89,7 +90,7 @@ def test_a_full_run_calls_the_observers_every_tick():
 def test_the_falls_are_checked_at_the_last_tick_and_the_progress_runs_from_zero_below_one(monkeypatch):
     """A fall in the ticks after the last periodic check is still found at the run's last tick (never a silent
     "no fall"); the progress callback gets increasing fractions in [0, 1)."""
-    from sim.closed_loop import FALL_CHECK_PERIOD
+    from sim.closed_loop import FALL_CHECK_PERIOD, PROGRESS_UPDATES
 
     loop = _loop()
     n_ticks = 3 * FALL_CHECK_PERIOD + 2  # the last tick is not a multiple of the period
@@ -101,6 +102,8 @@ def test_the_falls_are_checked_at_the_last_tick_and_the_progress_runs_from_zero_
     assert checked[-1] == n_ticks  # after the last tick's step
     assert fractions and fractions[0] == 0.0 and all(0.0 <= f < 1.0 for f in fractions)
     assert fractions == sorted(fractions) and len(set(fractions)) == len(fractions)
+    every = max(1, n_ticks // PROGRESS_UPDATES)  # every so many ticks, not once
+    assert fractions == [index / n_ticks for index in range(0, n_ticks, every)]
 
 
 def test_each_tick_times_its_parts_within_the_previous_ticks_wall_time():
@@ -179,3 +182,14 @@ def test_the_measured_state_carries_the_models_momentum_and_the_base_rate_in_wor
 def test_the_real_time_factor_is_simulated_over_wall_time():
     assert LoopOutcome(10.0, 4.0, None, 10000).real_time_factor == 2.5
     assert math.isnan(LoopOutcome(10.0, 0.0, None, 10000).real_time_factor)
+
+
+def test_a_termination_is_immutable():
+    """What ended a run is a record: its fields cannot be changed after the loop made it."""
+    from dataclasses import FrozenInstanceError
+
+    from sim.closed_loop import Termination
+
+    termination = Termination(Ending.FELL, 1.0, "pelvis too low")
+    with pytest.raises(FrozenInstanceError):
+        termination.reason = "no fall"  # type: ignore[misc]

@@ -72,3 +72,10 @@ def test_the_planned_cmp_offset_is_the_plans_rate_over_its_normal_force(robot, m
     np.testing.assert_allclose(sample.cmp_offset_ref, [2.0 / normal, 1.0 / normal], rtol=1e-15)
     qp_rate = sample.angular_momentum_rate_qp  # a fallback tick has no QP solution: NaN on the three axes
     assert qp_rate.shape == (3,) and np.isnan(qp_rate).all()
+    # a plan without a flywheel (no momentum planned) reads zero planned momentum on the three axes
+    assert sample.angular_momentum_ref.tolist() == [0.0, 0.0, 0.0]
+    planned = np.array([0.2, -0.1, 0.0])
+    tick.reference.angular_momentum = planned
+    with_momentum = MomentumSampler(mj_model, robot.model).sample(tick)
+    assert with_momentum.angular_momentum_ref.tolist() == planned.tolist()
+    assert not np.shares_memory(with_momentum.angular_momentum_ref, planned)

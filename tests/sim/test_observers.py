@@ -38,12 +38,12 @@ def _reference(contact=(True, True), liftoff=(math.inf, math.inf)) -> Controller
 
 
 def _tick(index=0, time=0.0, torque=np.zeros(2), contact=(True, True), cops=None, soles=SOLES, output=None,
-          rotation=np.eye(3), liftoff=(math.inf, math.inf)) -> TickRecord:
+          rotation=np.eye(3), liftoff=(math.inf, math.inf), data=None) -> TickRecord:
     measured = MeasuredState(time, np.zeros(3), np.zeros(3), soles, np.array([150.0, 150.0]), np.zeros(3))
     cops = [soles[0].copy(), soles[1].copy()] if cops is None else cops
     output = output or SimpleNamespace(ok=True, status_text="solved", solve_time_s=0.0)
     return TickRecord(index, time, measured, _reference(contact, liftoff), output, torque, np.array([150.0, 150.0]),
-                      cops, _Robot(rotation), None)  # type: ignore[arg-type]
+                      cops, _Robot(rotation), data)  # type: ignore[arg-type]
 
 
 def test_torque_observer_ratio_and_largest_step():
@@ -168,8 +168,11 @@ def test_the_push_observer_notes_the_stance_foot_and_its_side_of_the_com(stance,
     observer = PushObserver(pushes)  # type: ignore[arg-type]
     feet = tuple(FootReference(k == stance, 1.0 if k == stance else 0.0, SOLES[k].copy()) for k in range(2))
     measured = SimpleNamespace(sole_positions=SOLES, com_position=np.array([0.0, com_y, 0.6]))
-    for time in (2.3, 2.4, 2.45):
-        observer.on_tick(SimpleNamespace(time=time, reference=SimpleNamespace(feet=feet), measured=measured))
+    before = tuple(FootReference(k != stance, 1.0 if k != stance else 0.0, SOLES[k].copy()) for k in range(2))
+    observer.on_tick(SimpleNamespace(time=2.3, reference=SimpleNamespace(feet=before), measured=measured))
+    for time in (2.4, 2.45):  # the push's first tick, then one during it with the other foot down
+        observer.on_tick(SimpleNamespace(time=time, reference=SimpleNamespace(feet=feet if time == 2.4 else before),
+                                         measured=measured))
     assert observer.report() == (PushContact(stance, sign),)
 
 
@@ -185,3 +188,41 @@ def test_a_series_without_the_momentum_chain_has_empty_fields_of_their_widths():
     defaults = {f.name: f.default_factory() for f in fields(LoopSeries) if f.name in MOMENTUM_FIELDS}
     assert set(defaults) == set(MOMENTUM_FIELDS)
     assert {name: value.shape for name, value in defaults.items()} == {name: (0, w) for name, w in widths.items()}
+
+
+def test_the_slip_report_closes_both_feet_open_stances():
+    """A run that ends with both soles settled and down reports each foot's open stance as a period of its own."""
+    observer = SlipObserver(settle_s=0.01)
+    soles = SOLES.copy()
+    for index in range(31):  # both latch at the 10 ms tick; then the left drifts 1 mm, the right 2 mm, in x
+        soles = soles.copy()
+        if index > 10:
+            soles[0, 0] += 0.0001 if index <= 20 else 0.0
+            soles[1, 0] += 0.0001
+        observer.on_tick(_tick(time=0.001 * index, soles=soles))
+    figures = observer.report()
+    assert figures.max_foot_slip_per_step_m == pytest.approx((0.001, 0.002), abs=1e-9)
+    assert figures.max_foot_slip_m == pytest.approx(0.002, abs=1e-9)
+
+
+def test_the_solver_report_is_immutable():
+    from dataclasses import FrozenInstanceError
+
+    figures = SolverObserver().report()
+    with pytest.raises(FrozenInstanceError):
+        figures.failures = 0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize("tilt", [0.0, 0.3, math.pi / 2, 2.5])
+def test_the_series_sole_tilt_is_each_soles_angle_from_the_vertical(tilt):
+    """The sole's tilt is the angle between its normal and the world's z, for any roll of the sole (acos of its
+    rotation's zz entry, clamped against round-off)."""
+    from sim.series import SeriesObserver
+
+    rotation = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(tilt), -math.sin(tilt)],
+                         [0.0, math.sin(tilt), math.cos(tilt)]])
+    data = SimpleNamespace(qpos=np.zeros(3), ctrl=np.zeros(2))
+    pushes = SimpleNamespace(active_force=lambda time: np.zeros(3), model=None)
+    observer = SeriesObserver(pushes, 9.81, decimation=1, sample_momentum=False)  # type: ignore[arg-type]
+    observer.on_tick(_tick(rotation=rotation, data=data))
+    np.testing.assert_allclose(observer.report().sole_tilt[0], [tilt, tilt], atol=1e-12)
