@@ -135,3 +135,48 @@ def test_the_hand_over_of_every_future_step_matches_a_per_sample_computation():
                     expected[foot - 2] = 1.0 - share
         np.testing.assert_array_equal(sched.E_c[i], expected)
     assert blended == 4  # two samples in the double support of step 5, two in that of step 6
+
+
+def test_lip_reference_refuses_one_foothold_too_few() -> None:
+    """A horizon spanning n steps needs n + 1 footholds (the current support and one per step); n are refused."""
+    gait = GaitSchedule(step_period=0.8)
+    sched = horizon_schedule(gait, 0.3, 0, "left", 0.0, 0.1, 10, 2, 0.47)
+    n_steps = sched.step_durations.size
+    footholds = np.zeros((n_steps + 1, 2))
+    lip_reference(sched, 0.1, 4.5, np.zeros(2), footholds)
+    with pytest.raises(ValueError, match=f"needs {n_steps + 1} footholds, got {n_steps}"):
+        lip_reference(sched, 0.1, 4.5, np.zeros(2), footholds[:n_steps])
+
+
+def test_a_com_height_schedule_must_be_pairs() -> None:
+    with pytest.raises(ValueError, match=r"\(t, h_c\) pairs"):
+        GaitSchedule(step_period=0.8, com_height_schedule=[(0.0, 0.47, 1.0), (1.0, 0.40, 1.0)])
+    with pytest.raises(ValueError, match=r"\(t, h_c\) pairs"):
+        GaitSchedule(step_period=0.8, com_height_schedule=[(0.0,), (1.0,)])
+
+
+@pytest.mark.parametrize("t", [1, np.float64(1.0), np.array(1.0)], ids=["int", "numpy-float", "0-d-array"])
+def test_a_scalar_time_of_any_type_gives_a_python_int_step_index(t) -> None:
+    """The step index of a scalar time is a Python int whatever the scalar's type, the same as its float's."""
+    gait = GaitSchedule(step_period=0.8, step_ends=(0.8, 1.6, 2.4))
+    index = gait.step_index(t)
+    assert type(index) is int and index == gait.step_index(1.0) == 1
+
+
+def test_a_tabulated_terrains_heights_are_kept_read_only_and_a_callable_terrain_is_asked_each_time() -> None:
+    """The next steps' heights of a tabulated terrain are built once per step and shared, so read-only; a terrain
+    given as a function is evaluated at every call."""
+    tabulated = GaitSchedule(step_period=0.8, terrain_heights=(0.0, 0.05, 0.10, 0.15, 0.20))
+    heights = tabulated.next_terrain_heights(0, 3)
+    np.testing.assert_array_equal(heights, [0.05, 0.10, 0.15])
+    assert not heights.flags.writeable and tabulated.next_terrain_heights(0, 3) is heights
+    calls: list[np.ndarray] = []
+
+    def terrain(steps):
+        calls.append(np.asarray(steps))
+        return 0.02 * np.asarray(steps, dtype=float)
+
+    sloped = GaitSchedule(step_period=0.8, terrain_heights=terrain)
+    for _ in range(2):
+        np.testing.assert_allclose(sloped.next_terrain_heights(1, 2), [0.04, 0.06])
+    assert [int(step) for step in calls] == [2, 3, 2, 3]  # step by step, at each call

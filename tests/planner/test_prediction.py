@@ -76,3 +76,15 @@ def test_dcm_rows_kept_from_the_last_call_are_those_of_the_times_asked() -> None
         pos, vel = pos + vel * s + 0.5 * x_dd[j] * s * s, vel + x_dd[j] * s
         assert state_row @ x_hat + input_row @ x_dd == pytest.approx(pos + vel / omega0, abs=1e-12)
         assert not state_row.flags.writeable and not input_row.flags.writeable
+
+
+def test_the_prediction_matrices_are_read_only_and_a_time_past_the_horizon_names_it() -> None:
+    """The matrices are shared by every update: none can be written. A time past the horizon is refused with the
+    horizon's length N_h dt in the message."""
+    p = prediction_matrices(0.1, 10)
+    for matrix in (p.pps, p.ppu, p.pvs, p.pvu):
+        assert not matrix.flags.writeable
+        with pytest.raises(ValueError, match="read-only"):
+            matrix[0, 0] = 1.0
+    with pytest.raises(ValueError, match=r"tau must be in \(0, 1\.0\] s, got 1\.5 s"):
+        p.rows_at(1.5)
