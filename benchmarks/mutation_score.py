@@ -24,8 +24,9 @@ or runs past its timeout, *survived* when it passes):
                       tests/scenarios/test_wbc_behaviour.py
 
 Beyond the control path, ``--modules`` may name the NMPC-to-controller bridge (``scenarios/nmpc_reference.py``:
-``tests/scenarios/test_nmpc_reference.py``, then the fast ``tests/scenarios``) and ``sim/*.py`` (``tests/sim``, then
-the fast ``tests/scenarios``).
+``tests/scenarios/test_nmpc_reference.py``, then the fast ``tests/scenarios``), ``sim/*.py`` (``tests/sim``, then
+the fast ``tests/scenarios``), the rest of ``scenarios/`` (the same as the bridge) and ``cli/*.py`` (the fast
+``tests/cli``, then the fast ``tests/scenarios``).
 
 Each command's timeout is ``--timeout-factor`` (5) times its clean run, at least 10 s more than the clean run.
 
@@ -89,9 +90,11 @@ BEYOND_CONTROL_PATH_GROUPS: dict[str, list[str]] = {
     ],
     "the bridge (scenarios/nmpc_reference.py)": ["scenarios/nmpc_reference.py"],
     "sim/": ["sim/*.py"],
+    "the experiments and the command line (scenarios/ but the bridge, cli/)": ["scenarios/*.py", "cli/*.py"],
 }
 """Modules ``--modules`` may name besides the control path's: the rest of the NMPC's update, the NMPC-to-controller
-bridge and the simulation."""
+bridge, the simulation, and the experiments and command line above them (the bridge matches its own group
+first)."""
 GROUPS = {**CONTROL_PATH_GROUPS, **BEYOND_CONTROL_PATH_GROUPS}
 
 PYTEST = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m", "not slow and not gate"]
@@ -100,6 +103,7 @@ TEST_STAGES: dict[str, list[list[str]]] = {
     "controller": [PYTEST + ["tests/controller"], PYTEST + ["tests/scenarios/test_wbc_behaviour.py"]],
     "scenarios": [PYTEST + ["tests/scenarios/test_nmpc_reference.py"], PYTEST + ["tests/scenarios"]],
     "sim": [PYTEST + ["tests/sim", "tests/model"], PYTEST + ["tests/scenarios"]],
+    "cli": [PYTEST + ["tests/cli"], PYTEST + ["tests/scenarios"]],
 }
 """Per top-level package, the test commands a mutant runs against, in order; the next runs only if one passes."""
 
