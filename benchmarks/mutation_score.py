@@ -26,7 +26,8 @@ or runs past its timeout, *survived* when it passes):
 Beyond the control path, ``--modules`` may name the NMPC-to-controller bridge (``scenarios/nmpc_reference.py``:
 ``tests/scenarios/test_nmpc_reference.py``, then the fast ``tests/scenarios``), ``sim/*.py`` (``tests/sim``, then
 the fast ``tests/scenarios``), the rest of ``scenarios/`` (the same as the bridge) and ``cli/*.py`` (the fast
-``tests/cli``, then the fast ``tests/scenarios``).
+``tests/cli``, then the fast ``tests/scenarios``). A ``scenarios/`` mutant that passes those runs the fast
+``tests/cli`` too (the command line tests the experiments' refusals).
 
 Each command's timeout is ``--timeout-factor`` (5) times its clean run, at least 10 s more than the clean run.
 
@@ -101,7 +102,8 @@ PYTEST = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", 
 TEST_STAGES: dict[str, list[list[str]]] = {
     "planner": [PYTEST + ["tests/planner"]],
     "controller": [PYTEST + ["tests/controller"], PYTEST + ["tests/scenarios/test_wbc_behaviour.py"]],
-    "scenarios": [PYTEST + ["tests/scenarios/test_nmpc_reference.py"], PYTEST + ["tests/scenarios"]],
+    "scenarios": [PYTEST + ["tests/scenarios/test_nmpc_reference.py"], PYTEST + ["tests/scenarios"],
+                  PYTEST + ["tests/cli"]],
     "sim": [PYTEST + ["tests/sim", "tests/model"], PYTEST + ["tests/scenarios"]],
     "cli": [PYTEST + ["tests/cli"], PYTEST + ["tests/scenarios"]],
 }

@@ -81,6 +81,7 @@ def test_a_passing_gate_exits_0_with_the_table_the_junit_report_and_the_json(tmp
                     ["stairs", "recovered", "recovered", "-", "pass"]]
     assert "PASSED: 3 passed, 0 failed; wall time" in out
     assert [line.split(":")[1].strip() for line in err.splitlines()] == ["PASS forward", "PASS right", "PASS stairs"]
+    assert junit.read_text(encoding="utf-8").startswith("<?xml version='1.0' encoding='utf-8'?>")  # declared UTF-8
     suite = ET.parse(junit).getroot().find("testsuite")
     cases = suite.findall("testcase")
     assert [case.get("name") for case in cases] == ["forward", "right", "stairs"]

@@ -206,7 +206,8 @@ def rungs() -> list[float]:
     return [result.max_push_N for result in run(ladder(0.0)).searches]
 
 
-@pytest.mark.parametrize("offset, status", [(0.05, CheckStatus.PASS), (-0.05, CheckStatus.FAIL)])
+@pytest.mark.parametrize("offset, status", [(0.05, CheckStatus.PASS), (0.0, CheckStatus.PASS),
+                                            (-0.05, CheckStatus.FAIL)])
 def test_the_ladder_order_passes_within_its_margin_and_fails_beyond_it(offset, status):
     ankle, ankle_hip, top = rungs()
     assert ankle_hip < ankle < top  # the synthetic {ankle, hip} is weaker than {ankle}

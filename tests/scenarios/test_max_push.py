@@ -25,9 +25,16 @@ def test_search_brackets_the_threshold_to_the_resolution(candidates):
 
 
 def test_search_reports_progress():
+    """After each round, the share of the runs a search of that range and resolution needs that it has run."""
+    from scenarios.max_push import _expected_runs
+
     fractions: list[float] = []
-    find_max_push(MaxPushQuery(direction_deg=0.0), threshold_verdict, parallel_candidates=2, progress=fractions.append)
-    assert fractions and fractions == sorted(fractions) and 0.0 < fractions[-1] <= 1.0
+    result = find_max_push(MaxPushQuery(direction_deg=0.0), threshold_verdict, parallel_candidates=2,
+                           progress=fractions.append)
+    expected = _expected_runs(400.0, 5.0, 2)  # the two ends, then 4 rounds of 2 candidates
+    assert expected == 10 and len(result.trials) == 2 + 2 * len(fractions)
+    assert fractions == [min(1.0, (2 + 2 * (round_ + 1)) / expected) for round_ in range(len(fractions))]
+    assert fractions[0] < 1.0
 
 
 def test_search_edges():
@@ -87,3 +94,17 @@ def test_a_search_json_names_the_solvers_its_trials_run():
     assert asked["solvers"] == {"nmpc": "proxqp", "whole_body": "proxqp"}
     lip = find_max_push(MaxPushQuery(planner="lip", wbc_solver="proxqp"), verdict).to_json()
     assert lip["solvers"] == {"nmpc": None, "whole_body": "proxqp"}
+
+
+def test_a_sweep_in_one_process_reports_each_searchs_progress_in_its_share():
+    """One worker runs the searches one after the other: the first reports within [0, 1/2], the second within
+    [1/2, 1], each its own fractions shifted by its index and scaled by the number of searches."""
+    queries = [MaxPushQuery(direction_deg=0.0), MaxPushQuery(direction_deg=90.0)]
+    fractions: list[float] = []
+    results = sweep_max_push(queries, threshold_verdict, processes=1, progress=fractions.append)
+    alone = [[], []]
+    for query, own in zip(queries, alone):
+        find_max_push(query, threshold_verdict, progress=own.append)
+    assert [r.max_push_N for r in results] == [find_max_push(q, threshold_verdict).max_push_N for q in queries]
+    assert fractions == [f / 2 for f in alone[0]] + [(1 + f) / 2 for f in alone[1]]
+    assert alone[0] and alone[1] and fractions == sorted(fractions)
