@@ -240,7 +240,7 @@ class NmpcReference:
         self._fade_entries = self._fade.reshape(FADE_ENTRIES)  # a view: filling it fills the fade map
         # the per-tick kernels loaded now, not in the loop
         write_quintic_fade(0.0, loop.blend_time, self._fade_entries)
-        _write_reference_values(self._fade, 0.0, 0.0, 0.0, False, False, np.empty(_REFERENCE_VALUES))
+        _write_reference_values(np.zeros((3, 5)), 0.0, 0.0, 0.0, False, False, np.empty(_REFERENCE_VALUES))
 
     # -- measured state -----------------------------------------------------------------------------------------
     @staticmethod

@@ -148,18 +148,20 @@ class PushSchedule:
         self._windows[index] = push.active_window(self._timestep)
         self._cleared = None  # a newly managed body's row is zeroed by the next call
 
+    def _active(self, time: float) -> list[int]:
+        """Indices of the pushes acting during the step that starts at ``time`` [s] (their kept windows)."""
+        return [index for index, (start, end) in enumerate(self._windows) if start <= time < end]
+
     def active_force(self, time: float) -> np.ndarray:
         """Sum of the active push forces (N, world) at ``time``."""
         total = np.zeros(3)
-        for push, force in zip(self.pushes, self._forces):
-            if push.is_active(time, self._timestep):
-                total += force
+        for index in self._active(time):
+            total += self._forces[index]
         return total
 
     def apply(self, data: mujoco.MjData) -> bool:
         """Write the active pushes into ``data.xfrc_applied``; returns whether any push is active."""
-        time = data.time
-        active = [index for index, (start, end) in enumerate(self._windows) if start <= time < end]
+        active = self._active(data.time)
         if not active and self._cleared is data:
             return False  # the managed rows hold the zeros the last call wrote
         (xfrc_applied,) = self._views.of(data)
