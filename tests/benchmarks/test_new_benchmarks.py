@@ -593,3 +593,25 @@ def test_loop_parts_options_reach_the_run_and_the_json_and_a_bad_duration_is_ref
     with pytest.raises(SystemExit):
         loop_parts.main(["--duration", "-1"])
     assert "--duration must be > 0 s, got -1" in capsys.readouterr().err.strip().splitlines()[-1]
+
+
+def test_mutation_score_groups_the_experiments_and_the_command_line_and_runs_their_tests(capsys) -> None:
+    """The bridge keeps its own group; the rest of scenarios/ and cli/ fall in the new one; every group's package
+    has test stages, and a scenarios/ mutant that passes the scenarios' tests runs the command line's too. A module
+    of no group is refused; the summary of a run of equivalent survivors alone prints (it used to fail)."""
+    score = _load("mutation_score")
+    experiments = "the experiments and the command line (scenarios/ but the bridge, cli/)"
+    assert score._group_of("scenarios/nmpc_reference.py") == "the bridge (scenarios/nmpc_reference.py)"
+    assert score._group_of("scenarios/verdict.py") == score._group_of("cli/main.py") == experiments
+    for patterns in score.GROUPS.values():
+        assert all(pattern.split("/")[0] in score.TEST_STAGES for pattern in patterns)
+    assert score.TEST_STAGES["scenarios"][-1][-1] == "tests/cli"
+    assert score.TEST_STAGES["cli"][0][-1] == "tests/cli"
+    with pytest.raises(KeyError):
+        score._group_of("viz/plots.py")
+    equivalent = score.Mutant("cli/main.py", "core/NumberReplacer", 0, 1, 0, "x = 1", outcome="survived",
+                              equivalent="a reason")
+    figures = score.report([equivalent])
+    out = capsys.readouterr().out
+    assert "no mutant but equivalent ones with the 1 equivalent mutants left out" in out
+    assert figures["overall"]["score_without_equivalent"] is None
