@@ -92,10 +92,11 @@ BEYOND_CONTROL_PATH_GROUPS: dict[str, list[str]] = {
     "the bridge (scenarios/nmpc_reference.py)": ["scenarios/nmpc_reference.py"],
     "sim/": ["sim/*.py"],
     "the experiments and the command line (scenarios/ but the bridge, cli/)": ["scenarios/*.py", "cli/*.py"],
+    "the outputs (viz/: recordings and plots)": ["viz/*.py"],
 }
 """Modules ``--modules`` may name besides the control path's: the rest of the NMPC's update, the NMPC-to-controller
-bridge, the simulation, and the experiments and command line above them (the bridge matches its own group
-first)."""
+bridge, the simulation, the experiments and command line above them (the bridge matches its own group first), and
+the outputs they write (the Rerun recordings and the plots)."""
 GROUPS = {**CONTROL_PATH_GROUPS, **BEYOND_CONTROL_PATH_GROUPS}
 
 PYTEST = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m", "not slow and not gate"]
@@ -106,6 +107,7 @@ TEST_STAGES: dict[str, list[list[str]]] = {
                   PYTEST + ["tests/cli"]],
     "sim": [PYTEST + ["tests/sim", "tests/model"], PYTEST + ["tests/scenarios"]],
     "cli": [PYTEST + ["tests/cli"], PYTEST + ["tests/scenarios"]],
+    "viz": [PYTEST + ["tests/viz"], PYTEST + ["tests/cli"]],
 }
 """Per top-level package, the test commands a mutant runs against, in order; the next runs only if one passes."""
 

@@ -607,8 +607,10 @@ def test_mutation_score_groups_the_experiments_and_the_command_line_and_runs_the
         assert all(pattern.split("/")[0] in score.TEST_STAGES for pattern in patterns)
     assert score.TEST_STAGES["scenarios"][-1][-1] == "tests/cli"
     assert score.TEST_STAGES["cli"][0][-1] == "tests/cli"
+    assert score._group_of("viz/recorder.py") == "the outputs (viz/: recordings and plots)"
+    assert score.TEST_STAGES["viz"][0][-1] == "tests/viz"
     with pytest.raises(KeyError):
-        score._group_of("viz/plots.py")
+        score._group_of("models/coman_mjcf/derive.py")
     equivalent = score.Mutant("cli/main.py", "core/NumberReplacer", 0, 1, 0, "x = 1", outcome="survived",
                               equivalent="a reason")
     figures = score.report([equivalent])
