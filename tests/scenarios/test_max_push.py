@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import threading
+from concurrent.futures import Executor, Future
+
 import pytest
 
 from scenarios.errors import ConfigError
-from scenarios.max_push import MaxPushQuery, Trial, find_max_push, sweep_max_push
+from scenarios.max_push import MaxPushQuery, Trial, bisect_side_by_side, find_max_push, sweep_max_push
 from scenarios.result import Verdict
 
 
@@ -108,3 +111,35 @@ def test_a_sweep_in_one_process_reports_each_searchs_progress_in_its_share():
     assert [r.max_push_N for r in results] == [find_max_push(q, threshold_verdict).max_push_N for q in queries]
     assert fractions == [f / 2 for f in alone[0]] + [(1 + f) / 2 for f in alone[1]]
     assert alone[0] and alone[1] and fractions == sorted(fractions)
+
+
+class _OneSearchStalls(Executor):
+    """Runs every submission at once but those of the query ``stalled``, which never start (a busy worker)."""
+
+    def __init__(self, stalled: MaxPushQuery) -> None:
+        self.stalled, self.pending = stalled, []
+
+    def submit(self, fn, /, *args, **kwargs):  # type: ignore[override]
+        future: Future = Future()
+        if args[0] == self.stalled:
+            self.pending.append(future)
+        else:
+            future.set_result(fn(*args))
+        return future
+
+
+def test_a_stop_inside_a_round_keeps_the_searches_that_completed_it_after_one_that_did_not():
+    """The first search's round is cut short by the stop; the second search, listed after it, ran its round
+    (both ends, 400 N recovered: its bracket is final) and keeps it, reported as finished."""
+    stalled, strong = MaxPushQuery(direction_deg=0.0), MaxPushQuery(direction_deg=45.0)
+    executor = _OneSearchStalls(stalled)
+    stop = threading.Event()
+    threading.Timer(0.1, stop.set).start()
+    finished: list[tuple[int, float]] = []
+    results = bisect_side_by_side([stalled, strong], threshold_verdict, executor, stop_requested=stop.is_set,
+                                  on_finished=lambda index, result: finished.append((index, result.max_push_N)),
+                                  poll_interval_s=0.01)
+    assert executor.pending and all(future.cancelled() for future in executor.pending)
+    assert results[0].tried == [] and results[0].fallen_above_N == 400.0
+    assert results[1].tried == [(0.0, True), (400.0, True)] and results[1].fallen_above_N is None
+    assert finished == [(1, 400.0)]
