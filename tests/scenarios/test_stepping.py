@@ -75,6 +75,29 @@ def test_passage_is_walked_under_the_ceiling_and_up_the_step():
     assert under.size and under.min() < series.com_ref[0, 2] - 0.03
 
 
+def test_the_passage_lowers_the_com_in_full_while_its_nominal_walk_is_under_the_ceiling():
+    """The passage's geometry and its h_c schedule agree (no simulation): the ceiling ends before the 2 cm step
+    (the paper walks the passage, then climbs the step), and the schedule holds its full lowering from before the
+    nominal walk's support foot comes within one step length of the ceiling until after it is one step length
+    past it (the support foot of step j at j step lengths from the start, stepping from 0.6 s). The closed loop
+    walks slower than that, and its CoM is 0.1 m past the ceiling at 6.26 s, inside the hold (to 7.0 s); the slow
+    test above runs it."""
+    from scenarios.config import ClosedLoopConfig
+
+    spec = SCENARIOS["passage"]
+    assert PASSAGE["ceiling_start"] < PASSAGE["ceiling_end"] < PASSAGE["step_edge"]
+    times = np.array([t for t, _ in spec.com_height_offsets])
+    offsets = np.array([offset for _, offset in spec.com_height_offsets])
+    lowering = offsets.min()
+    assert lowering < 0.0 and offsets[0] == offsets[-1] == 0.0
+    start, margin = ClosedLoopConfig().stepping_start_time_s, spec.step_length
+    t = np.arange(0.0, spec.duration_s, 0.01)
+    support_x = spec.step_length * np.maximum(np.floor((t - start) / spec.step_period), 0.0)
+    near = (support_x >= PASSAGE["ceiling_start"] - margin) & (support_x <= PASSAGE["ceiling_end"] + margin)
+    assert near.any()
+    assert np.interp(t[near], times, offsets) == pytest.approx(lowering, abs=1e-12)
+
+
 @pytest.mark.slow
 def test_stairs_are_climbed():
     """Three 5 cm steps with the step-to gait: both feet end on the top level, nothing but the soles touched."""
