@@ -89,13 +89,23 @@ BEYOND_CONTROL_PATH_GROUPS: dict[str, list[str]] = {
         "planner/costs.py", "planner/plan_builder.py", "planner/prediction.py", "planner/gait.py",
         "planner/lip_reference.py", "planner/qp_solvers.py", "planner/quadprog_call.py", "planner/least_distance.py",
     ],
+    "planner, the model and the step timing (IPF model, step timing, flywheel bound, plan, problem, state)": [
+        "planner/ipf_model.py", "planner/step_timing.py", "planner/flywheel_bound.py", "planner/plan.py",
+        "planner/problem.py", "planner/state.py", "planner/status.py",
+    ],
+    "controller, the reference path (contact schedule, swing, LIP baseline, robot model, locomotion)": [
+        "controller/contact_schedule.py", "controller/swing_trajectory.py", "controller/lip_reference.py",
+        "controller/robot_model.py", "controller/locomotion.py", "controller/standing_reference.py",
+        "controller/initial_posture.py", "controller/reference.py",
+    ],
     "the bridge (scenarios/nmpc_reference.py)": ["scenarios/nmpc_reference.py"],
     "sim/": ["sim/*.py"],
     "the experiments and the command line (scenarios/ but the bridge, cli/)": ["scenarios/*.py", "cli/*.py"],
     "the outputs (viz/: recordings and plots)": ["viz/*.py"],
 }
-"""Modules ``--modules`` may name besides the control path's: the rest of the NMPC's update, the NMPC-to-controller
-bridge, the simulation, the experiments and command line above them (the bridge matches its own group first), and
+"""Modules ``--modules`` may name besides the control path's: the rest of the NMPC's update, the NMPC's model and
+its step timing, the controller's reference path (what turns a reference into the whole-body QP's command, and the
+LIP baseline), the NMPC-to-controller bridge, the simulation, the experiments and command line above them (the bridge matches its own group first), and
 the outputs they write (the Rerun recordings and the plots)."""
 GROUPS = {**CONTROL_PATH_GROUPS, **BEYOND_CONTROL_PATH_GROUPS}
 

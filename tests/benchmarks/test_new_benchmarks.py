@@ -608,6 +608,8 @@ def test_mutation_score_groups_the_experiments_and_the_command_line_and_runs_the
     assert score.TEST_STAGES["scenarios"][-1][-1] == "tests/cli"
     assert score.TEST_STAGES["cli"][0][-1] == "tests/cli"
     assert score._group_of("viz/recorder.py") == "the outputs (viz/: recordings and plots)"
+    assert score._group_of("planner/step_timing.py").startswith("planner, the model and the step timing")
+    assert score._group_of("controller/lip_reference.py").startswith("controller, the reference path")
     assert score.TEST_STAGES["viz"][0][-1] == "tests/viz"
     with pytest.raises(KeyError):
         score._group_of("models/coman_mjcf/derive.py")
