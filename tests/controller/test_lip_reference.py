@@ -65,3 +65,108 @@ def test_footstep_adjustment_steps_towards_the_dcm_error() -> None:
     assert out is not None and not out.feet[RIGHT].in_contact
     assert out.feet[RIGHT].target_position[0] > 0.02
     assert out.feet[RIGHT].target_position[0] <= gait.max_footstep_adjustment + 1e-12
+
+
+def test_the_plan_before_its_first_breakpoint_and_after_the_last_of_a_long_one() -> None:
+    """Before the first breakpoint the VRP is held at its first point (the closed form of the integral); after the
+    last, the DCM rests on the last point, also for a plan of more breakpoints than CPython caches small
+    integers for (an identity test of the segment index would fail there)."""
+    omega = 4.0
+    times = np.array([0.5, 1.0, 1.3, 2.0])
+    points = np.array([[0.0, 0.1], [0.05, 0.1], [0.05, -0.1], [0.1, 0.0]])
+    plan = VrpPlan(times, points, omega)
+    for t in (0.0, 0.3, 0.49):
+        np.testing.assert_allclose(plan.dcm(t), dcm_from_vrp(t, times, points, omega), atol=1e-12)
+        np.testing.assert_array_equal(plan.vrp(t), points[0])
+    long_times = np.arange(300) * 0.1
+    long_points = np.random.default_rng(2).normal(0.0, 0.1, (300, 2))
+    long_plan = VrpPlan(long_times, long_points, omega)
+    for t in (long_times[-1], long_times[-1] + 0.5):
+        np.testing.assert_array_equal(long_plan.dcm(t), long_points[-1])
+        np.testing.assert_array_equal(long_plan.vrp(t), long_points[-1])
+
+
+def test_the_plan_is_affine_in_the_footstep_adjustments() -> None:
+    """The plan rebuilt from the nominal one and its map (each tick an adjustment moves) equals the plan built
+    from the adjusted footsteps."""
+    ref = LipSteppingReference(GaitConfig(n_steps=4, step_length=0.1), COM, SOLES)
+    adjustments = np.random.default_rng(1).normal(0.0, 0.03, (4, 2))
+    np.testing.assert_allclose(ref._vrp_plan(adjustments).points, ref._vrp_plan_direct(adjustments).points,
+                               atol=1e-15)
+
+
+def _pushed(t: float, velocity: tuple[float, float], normal_forces: tuple[float, float]) -> MeasuredState:
+    return MeasuredState(t, COM.copy(), np.array([*velocity, 0.0]), SOLES.copy(), np.array(normal_forces),
+                         np.zeros(3))
+
+
+def test_a_landed_steps_adjustment_enters_the_plan_after_its_touch_down() -> None:
+    """Absolute mode: the right foot's landing point moves forward during its swing; after its touch-down
+    (1.24 s) the plan's footstep follows it through the filter, so that the next step's VRP stands on the
+    landed foot."""
+    gait = GaitConfig(n_steps=2)
+    ref = LipSteppingReference(gait, COM, SOLES)
+    nominal = ref._vrp_plan_direct(np.zeros((2, 2)))
+    for k in range(650, 1700):
+        t = k * 1e-3
+        if t < 1.14:  # a forward DCM error until the landing point is locked
+            measured = _pushed(t, (0.3, 0.0), (300.0, 0.0))
+        elif t < 1.24:
+            measured = _pushed(t, (0.0, 0.0), (300.0, 0.0))
+        else:
+            measured = _pushed(t, (0.0, 0.0), (150.0, 150.0) if t < 1.4 else (0.0, 300.0))
+        ref.reference(t, measured)
+    landed = ref.landing_adjustments[0]
+    assert landed[0] > 0.02
+    np.testing.assert_allclose(ref.adjustments[0], landed, atol=1e-4)
+    np.testing.assert_allclose(ref.vrp(1.7), nominal.vrp(1.7) + ref.adjustments[0], atol=1e-12)
+
+
+def test_the_landing_point_keeps_the_minimum_step_width_to_the_stance_sole() -> None:
+    """A DCM error towards the stance side would cross the legs: the right foot lands at the minimum width."""
+    gait = GaitConfig(n_steps=2, min_step_width=0.13)
+    ref = LipSteppingReference(gait, COM, SOLES)
+    out = None
+    for k in range(650, 1130):
+        t = k * 1e-3
+        out = ref.reference(t, _pushed(t, (0.0, 0.3), (300.0, 0.0)))
+    assert out is not None and not out.feet[RIGHT].in_contact
+    assert out.feet[RIGHT].target_position[1] == pytest.approx(SOLES[LEFT, 1] - 0.13, abs=1e-5)  # -0.0226 unbounded
+
+
+def test_relative_adjustments_enter_the_plan_at_once_and_rebuild_it_only_beyond_their_tolerance() -> None:
+    """Relative mode: the plan's footstep follows the filtered landing point within the tolerance at every tick,
+    and the plan is rebuilt only for a move beyond it (the landing point settles at its bound on both axes, in
+    ever smaller moves)."""
+    gait = GaitConfig(n_steps=2, relative_footstep_adjustment=True)
+    ref = LipSteppingReference(gait, COM, SOLES)
+    plan, planned, rebuilds = ref._plan, ref.adjustments[0].copy(), 0
+    for k in range(650, 1130):
+        t = k * 1e-3
+        ref.reference(t, _pushed(t, (0.5, -0.5), (300.0, 0.0)))
+        assert np.abs(ref.adjustments[0] - ref.landing_adjustments[0]).max() <= 1e-6
+        if ref._plan is not plan:
+            assert np.abs(ref.adjustments[0] - planned).max() > 1e-6
+            rebuilds += 1
+        plan, planned = ref._plan, ref.adjustments[0].copy()
+    np.testing.assert_allclose(ref.adjustments[0], [gait.max_footstep_adjustment, -gait.max_footstep_adjustment],
+                               atol=1e-5)
+    assert 0 < rebuilds < 480
+
+
+def test_point_feet_in_double_support_put_the_vrp_on_the_segment_between_the_feet() -> None:
+    """DCM tracking on point feet: r = r_ref + k (xi_meas - xi_ref), projected on the segment between the two
+    contact points, and the CoM acceleration is the LIP's about it; beyond a foot the VRP stays at that foot."""
+    gait = GaitConfig(n_steps=2, footstep_adjustment_gain=0.0)
+    t = 0.1  # double support before the first step
+    for velocity_y in (0.02, -0.5):
+        ref = LipSteppingReference(gait, COM, SOLES, point_feet=True)
+        assert ref.track_measured_com
+        xi_ref, r_ref = ref.dcm(t), ref.vrp(t)
+        out = ref.reference(t, _pushed(t, (0.1, velocity_y), (150.0, 150.0)))
+        xi_measured = COM[:2] + np.array([0.1, velocity_y]) / ref.omega
+        r_y = np.clip(r_ref[1] + gait.dcm_feedback_gain * (xi_measured[1] - xi_ref[1]), SOLES[RIGHT, 1],
+                      SOLES[LEFT, 1])
+        assert (r_y == SOLES[RIGHT, 1]) == (velocity_y < 0.0)
+        np.testing.assert_allclose(out.com_acceleration[:2], ref.omega**2 * (COM[:2] - np.array([0.0, r_y])),
+                                   atol=1e-12)

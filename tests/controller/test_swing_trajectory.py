@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -17,6 +19,13 @@ def test_quintic_boundary_conditions() -> None:
     np.testing.assert_allclose([p[0], v[0], a[0]], [0.0, 1.0, 2.0], atol=1e-12)
     p, v, a = seg.evaluate(2.0 - 1e-12)
     np.testing.assert_allclose([p[0], v[0], a[0]], [3.0, -1.0, 0.5], atol=1e-8)
+
+
+def test_a_segment_is_frozen() -> None:
+    """A swing keeps its segments between ticks and re-plans by making new ones: none is changed in place."""
+    seg = QuinticSegment.from_boundary(1.0, 2.0, [0.0], [1.0], [2.0], [3.0], [-1.0], [0.5])
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        seg.t1 = 3.0  # type: ignore[misc]
 
 
 def _basis_evaluation(segment: QuinticSegment, t: float) -> tuple[np.ndarray, np.ndarray]:
