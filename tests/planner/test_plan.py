@@ -44,6 +44,15 @@ def test_state_at_is_continuous_and_hits_the_samples(plan_and_config) -> None:
         plan.state_at(plan.horizon_end + 0.05)
     with pytest.raises(ValueError, match="outside the plan"):
         plan.state_at(np.array([plan.time - 0.01]))
+    # times up to the tolerance past either end are in the plan (the array path: that end included), beyond not
+    from planner.plan import _TIME_TOLERANCE
+
+    edges = np.array([plan.time - _TIME_TOLERANCE, plan.horizon_end + _TIME_TOLERANCE])
+    inside = edges + np.array([0.5, -0.5]) * _TIME_TOLERANCE  # the scalar path, whose rounding differs at the ends
+    np.testing.assert_allclose(plan.state_at(edges).com_pos, [plan.state_at(float(t)).com_pos for t in inside],
+                               rtol=0, atol=1e-8)
+    with pytest.raises(ValueError, match="outside the plan"):
+        plan.state_at(np.array([plan.horizon_end + 2.0 * _TIME_TOLERANCE]))
     # the scalar fast path and the vectorised path agree
     times = plan.time + np.array([0.0, 0.0371, 0.5, plan.horizon_end - plan.time])
     vec = plan.state_at(times)

@@ -189,3 +189,39 @@ def test_candidate_cost_is_the_full_cost_of_the_plan():
                       + np.sum(np.asarray(w.gamma) * acceleration**2) + np.sum(np.asarray(w.delta) * steps**2)
                       + w.slack * np.sum(plan.slacks**2))
     assert candidate.cost == pytest.approx(expected, rel=1e-9)
+
+
+def test_a_candidates_score_adds_the_timing_cost_and_keeps_a_slack_at_the_tolerance_feasible():
+    """The cost that ranks a timing is the plan's cost (4) plus timing_cost times the squared shifts of the
+    touch-down and of the next step's duration from the nominal ones, early or late; a plan whose largest CoP slack
+    equals the tolerance is feasible, one above it is not."""
+    config = _config()
+    candidate = Nmpc(config, GAIT).solve(_mid_swing_state(config, -0.2))
+    timing = config.step_timing
+    assert candidate.feasible
+    search = StepTimingSearch(timing)
+    for touchdown, duration in ((0.8, 0.8), (0.7, 0.8), (0.9, 0.65), (0.62, 0.95)):
+        choice = search._score(GAIT, 0, candidate, touchdown, duration)
+        shift = (touchdown - 0.8) ** 2 + (duration - 0.8) ** 2
+        assert choice.cost == pytest.approx(candidate.cost + timing.timing_cost * shift, rel=1e-12, abs=0.0)
+        assert (choice.touchdown_s, choice.next_duration_s) == (touchdown, duration)
+    slack = float(np.abs(candidate.plan.slacks).max())
+    assert slack > 0.0
+    at_tolerance = StepTimingSearch(dataclasses.replace(timing, slack_tolerance_m=slack))
+    assert at_tolerance._score(GAIT, 0, candidate, 0.8, 0.8).feasible
+    below = StepTimingSearch(dataclasses.replace(timing, slack_tolerance_m=np.nextafter(slack, 0.0)))
+    assert not below._score(GAIT, 0, candidate, 0.8, 0.8).feasible
+
+
+def test_an_updates_solve_time_is_its_wall_time():
+    import time
+
+    config = _config()
+    # not searched, searched, and a touch-down too close to move (0.05 s before it)
+    for lateral_velocity, dcm_error, time_s in ((0.0, 0.005, 0.3), (-0.4, 0.1, 0.3), (-0.4, 0.1, 0.75)):
+        search = StepTimingSearch(config.step_timing)
+        start = time.perf_counter()
+        decision = search.update(Nmpc(config, GAIT), _mid_swing_state(config, lateral_velocity, time_s), dcm_error)
+        wall = time.perf_counter() - start
+        assert decision.searched == (dcm_error > 0.05 and time_s < 0.7)
+        assert 0.0 < decision.solve_time_s <= wall
