@@ -170,3 +170,40 @@ def test_point_feet_in_double_support_put_the_vrp_on_the_segment_between_the_fee
         assert (r_y == SOLES[RIGHT, 1]) == (velocity_y < 0.0)
         np.testing.assert_allclose(out.com_acceleration[:2], ref.omega**2 * (COM[:2] - np.array([0.0, r_y])),
                                    atol=1e-12)
+
+
+def test_the_vrp_starts_under_the_com_with_the_soles_anywhere() -> None:
+    """Finite feet: the plan's VRP is offset from the soles by the CoM's initial offset from their midpoint, so it
+    starts under the CoM wherever the robot stands."""
+    soles = SOLES + np.array([0.3, 0.1, 0.0])
+    com = np.array([0.32, 0.09, 0.5])
+    ref = LipSteppingReference(GaitConfig(n_steps=2), com, soles)
+    np.testing.assert_allclose(ref.vrp(0.0), com[:2], atol=1e-15)
+
+
+def test_relative_adjustments_leave_a_robot_on_its_plan_where_the_plan_puts_it() -> None:
+    """Relative mode with a lateral VRP offset: a robot that follows the reference's own CoM exactly gets no
+    correction (the nominal touch-down DCM offset is taken from the stance foot's own VRP point)."""
+    gait = GaitConfig(n_steps=2, relative_footstep_adjustment=True, lateral_vrp_offset=0.02,
+                      footstep_adjustment_deadband=0.005)
+    ref = LipSteppingReference(gait, COM, SOLES)
+    com, velocity = COM.copy(), np.zeros(3)
+    for k in range(0, 1130):
+        t = k * 1e-3
+        forces = (300.0, 0.0) if 0.6 <= t else (150.0, 150.0)
+        out = ref.reference(t, MeasuredState(t, com, velocity, SOLES.copy(), np.array(forces), np.zeros(3)))
+        com, velocity = out.com_position.copy(), out.com_velocity.copy()
+    np.testing.assert_array_equal(ref.landing_adjustments[0], 0.0)
+
+
+def test_the_landing_point_is_frozen_from_its_lock_time_on() -> None:
+    """At the lock time itself (``footstep_lock_time`` before the touch-down) the landing point no longer moves."""
+    gait = GaitConfig(n_steps=2)
+    ref = LipSteppingReference(gait, COM, SOLES)
+    lock = ref.schedule.steps[0].touchdown_time - gait.footstep_lock_time
+    for k in range(650, 1100):
+        ref.reference(k * 1e-3, _pushed(k * 1e-3, (0.3, 0.0), (300.0, 0.0)))
+    before = ref.landing_adjustments[0].copy()
+    assert before[0] > 0.02
+    ref.reference(lock, _pushed(lock, (0.6, 0.0), (300.0, 0.0)))
+    np.testing.assert_array_equal(ref.landing_adjustments[0], before)

@@ -156,3 +156,11 @@ def test_cached_data_views_follow_every_update(robot: RobotModel, copy_model: bo
             np.testing.assert_array_equal(kept, fresh, err_msg=name)
     if copy_model:
         assert model.mass_matrix.ctypes.data != robot.mass_matrix.ctypes.data
+
+
+def test_sole_corners_are_the_rectangle_in_the_documented_order() -> None:
+    from controller.robot_model import SoleSpec
+
+    corners = SoleSpec("sole", half_length=0.1, half_width=0.05).corners()
+    np.testing.assert_array_equal(corners, [[0.1, 0.05, 0.0], [0.1, -0.05, 0.0], [-0.1, 0.05, 0.0],
+                                            [-0.1, -0.05, 0.0]])  # front-left, front-right, back-left, back-right

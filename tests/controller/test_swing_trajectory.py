@@ -112,3 +112,18 @@ def test_a_swing_retimed_earlier_lands_at_the_new_time_on_the_new_target() -> No
     ts = np.arange(1.2, 1.45, 1e-3)
     positions = np.array([traj.evaluate(t)[0] for t in ts])
     assert np.abs(np.diff(positions, axis=0)).max() < 2e-3  # no jump: under 2 mm per ms (measured 0.9 mm)
+
+
+def test_a_lateral_move_alone_re_plans_from_its_tolerance_on() -> None:
+    """A landing point moved sideways only is re-planned once it moved by the re-targeting tolerance, and not
+    for a smaller move (which the filtered targets make every tick)."""
+    from controller.swing_trajectory import _RETARGET_TOLERANCE
+
+    start = np.array([0.0, -0.07, 0.0])
+    for move, replanned in ((2.0 * _RETARGET_TOLERANCE, True), (0.5 * _RETARGET_TOLERANCE, False)):
+        traj = SwingTrajectory(start, 1.0, start.copy(), 1.64, CONFIG)
+        target = start + np.array([0.0, move, 0.0])
+        traj.retarget(1.2, target, 1.64)
+        landing, _, _ = traj.evaluate(1.64 - 1e-12)
+        assert bool(traj.target[1] == target[1]) is replanned
+        assert landing[1] == pytest.approx(target[1] if replanned else start[1], abs=1e-9)
