@@ -31,6 +31,10 @@ def test_panels_draw_the_run(closed_loop_result, mj_model):
     np.testing.assert_allclose(_line(axes[1], "measured").get_ydata(), s.cop[:, 0])
     planned = _line(axes[2], "planned (NMPC)")
     np.testing.assert_allclose(planned.get_ydata(), n.planned_cop[:, 1])
+    np.testing.assert_allclose(_line(axes[0], "planned final DCM").get_xydata(),
+                               n.step_location[:, :2] + n.final_dcm_offset)
+    for k, axis in enumerate("xy"):
+        np.testing.assert_array_equal(_line(axes[3], f"DCM {axis}").get_ydata(), s.dcm[:, k])
     np.testing.assert_allclose(_line(axes[3], "final offset x").get_ydata(), n.final_dcm_offset[:, 0])
     for k, axis in enumerate("xy"):
         off_plan = _line(axes[3], f"DCM {axis} minus the plan's, at updates")
@@ -40,6 +44,12 @@ def test_panels_draw_the_run(closed_loop_result, mj_model):
     np.testing.assert_allclose(ratio, np.max(np.abs(s.tau) / mj_model.actuator_ctrlrange[:, 1], axis=1))
     np.testing.assert_allclose(_line(axes[9], "solve time [ms]").get_ydata(), n.solve_ms)
     push = closed_loop_result.push.push
+    k = int(np.argmax(np.linalg.norm(s.push_force, axis=1)))  # the arrow: the push's largest sample, at the CoM
+    (arrow,) = axes[0].texts
+    np.testing.assert_array_equal(arrow.xy, s.com[k, :2])
+    assert _line(axes[0], f"push {push.force_N:.0f} N").get_xydata().size == 0  # its legend entry
+    labelled = [ax.get_title() for ax in axes if any(p.get_label() == "push" for p in ax.patches)]
+    assert labelled == ["CoP x", "CoP y"]  # every time panel shades the push; the CoP panels name it
     shaded = [p for p in axes[1].patches if p.get_label() == "push"]
     assert len(shaded) == 1 and shaded[0].get_x() == pytest.approx(push.time_s)
     assert fig.get_suptitle().endswith(closed_loop_result.verdict.value)

@@ -144,3 +144,40 @@ def test_whole_body_qp_failures_are_marked(closed_loop_result, mj_model, tmp_pat
     np.testing.assert_allclose(times, [0.5, 1.25], atol=1e-9)
     np.testing.assert_array_equal(flags, [1.0, 1.0])
     assert "logs/status/wbc" in recording_entities(path)
+
+
+def test_the_angular_momentum_chain_and_the_torque_limits_are_recorded(closed_loop_result, recording):
+    """The hip strategy's chain, planned against measured, at every 100 Hz sample (issue 15's recording), and the
+    torque ratio's limits as lines over the whole run."""
+    s = closed_loop_result.loop.series
+    assert s.angular_momentum.shape[0] == s.t.size
+    for k, axis in enumerate("xy"):
+        for key, values in ((f"angular_momentum_{axis}", s.angular_momentum[:, k]),
+                            (f"angular_momentum_{axis}_ref", s.angular_momentum_ref[:, k]),
+                            (f"angular_momentum_rate_{axis}_ref", s.angular_momentum_rate_ref[:, k]),
+                            (f"angular_momentum_rate_{axis}_qp", s.angular_momentum_rate_qp[:, k]),
+                            (f"angular_momentum_rate_{axis}_contact", s.angular_momentum_rate_contact[:, k]),
+                            (f"cmp_offset_{axis}", s.cmp_offset[:, k]), (f"cmp_offset_{axis}_ref", s.cmp_offset_ref[:, k])):
+            times, recorded = read_scalar_series(recording, SCALAR_ENTITIES[key])
+            valid = np.isfinite(values)
+            assert valid.any(), key
+            np.testing.assert_allclose(times, s.t[valid], atol=1e-9, err_msg=key)
+            np.testing.assert_allclose(recorded, values[valid], rtol=0, atol=1e-12, err_msg=key)
+    for key, value in (("torque_ratio_limit_max", 1.0), ("torque_ratio_limit_min", -1.0)):
+        times, recorded = read_scalar_series(recording, SCALAR_ENTITIES[key])
+        np.testing.assert_allclose(times, s.t[[0, -1]], atol=1e-9)
+        np.testing.assert_array_equal(recorded, [value, value])
+
+
+def test_a_series_without_momentum_samples_records_no_momentum(closed_loop_result, mj_model, tmp_path):
+    s = closed_loop_result.loop.series
+    empty = np.zeros((0, 3))
+    fields = {name: empty for name in ("angular_momentum", "angular_momentum_ref", "angular_momentum_rate_ref",
+                                       "angular_momentum_rate_qp", "angular_momentum_rate_contact", "cmp_offset",
+                                       "cmp_offset_ref")}
+    without = dataclasses.replace(closed_loop_result, loop=dataclasses.replace(
+        closed_loop_result.loop, series=dataclasses.replace(s, **fields)))
+    path = record_closed_loop(without, tmp_path / "no_momentum.rrd", mj_model)
+    entities = recording_entities(path)
+    assert not any(entity.startswith(("plots/angular_momentum", "plots/cmp_offset")) for entity in entities)
+    assert SCALAR_ENTITIES["cop_x"] in entities

@@ -62,6 +62,7 @@ def test_terrain_boxes_from_footholds():
     np.testing.assert_allclose(centers[:, 2] + halves[:, 2], [0.05, 0.1])  # tops at the foothold heights
     np.testing.assert_allclose(centers[:, 2] - halves[:, 2], 0.0)  # resting on the floor
     np.testing.assert_allclose(centers[0, 0] - halves[0, 0], 0.075)  # tread starts halfway between footholds
+    np.testing.assert_allclose(centers[0, 0] + halves[0, 0], 0.225)  # and ends halfway to the next height's
     np.testing.assert_allclose(centers[1, 0] + halves[1, 0], 0.45 + 0.20)  # last tread: one sole length on
     np.testing.assert_allclose(centers[:, 1] + halves[:, 1], 0.07 + 0.05)  # covers every foothold laterally
     empty_centers, _ = terrain_boxes_from_footholds(np.zeros((3, 3)), (0.1, 0.05))

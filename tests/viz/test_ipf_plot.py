@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from matplotlib.image import imread
 
 from viz.ipf_plot import ipf_figure, plot_ipf
 from viz.plot_formats import SUPPORTED_PLOT_FORMATS
+from viz.style import DEFAULT_PLOT_STYLE
 
 IPF_PANELS = ["", "CoP x vs support region", "CoP y vs support region", "final DCM offset at each landing",
               "CoM height", "body angles", "CoP slacks"]
@@ -58,3 +61,33 @@ def test_point_feet_are_drawn_as_markers(point_feet_ipf_result):
     plane = ipf_figure(point_feet_ipf_result).axes[0]
     feet = _line(plane, "point feet")
     assert feet.get_marker() == "s" and len(feet.get_xdata()) == len(point_feet_ipf_result.steps) + 1
+
+
+def test_the_final_dcm_of_every_step_and_the_push_are_drawn_where_they_are(ipf_result):
+    """The plane: each step's final DCM at its landing plus its offset, the push's arrow ending at the CoM when
+    the push starts; the offsets panel: each step's x and y offsets and bounds at its end, x drawn half the
+    marker offset before and y half after."""
+    fig = ipf_figure(ipf_result)
+    plane, offsets = fig.axes[0], fig.axes[3]
+    finals = np.array([line.get_xydata()[0] for line in plane.get_lines() if line.get_marker() == "x"])
+    np.testing.assert_allclose(finals, [s.landing[:2] + s.final_dcm_offset for s in ipf_result.steps])
+    p, push = ipf_result.plant, ipf_result.push
+    (arrow,) = plane.texts
+    np.testing.assert_array_equal(arrow.xy, p.com_pos[int(np.searchsorted(p.t, push.time_s)), :2])
+    t_end = np.array([s.t_end for s in ipf_result.steps])
+    half = 0.5 * DEFAULT_PLOT_STYLE.marker_time_offset_s
+    bounds = np.array([s.bounds for s in ipf_result.steps])
+    for k, (axis, shift) in enumerate((("x", -half), ("y", half))):
+        np.testing.assert_allclose(_line(offsets, f"offset {axis}").get_xdata(), t_end + shift)
+        (lines,) = [c for c in offsets.collections if c.get_label() == f"bounds {axis} (10)"]
+        segments = np.array(lines.get_segments())
+        np.testing.assert_allclose(segments[:, :, 0], np.column_stack([t_end + shift] * 2))
+        np.testing.assert_allclose(segments[:, :, 1], bounds[:, 2 * k: 2 * k + 2])
+
+
+def test_a_run_that_ends_before_its_push_draws_the_arrow_at_its_last_sample(ipf_result):
+    """A diverged run can stop before its push: the arrow is drawn at the last CoM sample, not refused."""
+    late = dataclasses.replace(ipf_result.push, time_s=float(ipf_result.plant.t[-1]) + 1.0)
+    result = dataclasses.replace(ipf_result, scenario=dataclasses.replace(ipf_result.scenario, push=late))
+    (arrow,) = ipf_figure(result).axes[0].texts
+    np.testing.assert_array_equal(arrow.xy, ipf_result.plant.com_pos[-1, :2])

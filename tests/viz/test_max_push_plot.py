@@ -47,3 +47,14 @@ def test_several_directions_add_a_polar_chart_per_planner(tmp_path):
 def test_no_results_is_refused(tmp_path):
     with pytest.raises(ValueError, match="no max-push results"):
         plot_max_push([], tmp_path / "none.png")
+
+
+def test_a_polar_line_is_closed_only_around_three_directions_or_more():
+    for directions in ((0.0, 90.0), (0.0, 90.0, 180.0)):
+        rows = [_search(d, 100.0 + d) for d in directions]
+        (line,) = max_push_figure(rows).axes[1].get_lines()
+        closed = len(directions) > 2
+        np.testing.assert_allclose(line.get_ydata(), [100.0 + d for d in directions] + ([100.0] if closed else []))
+    one = [_search(0.0, 150.0), _search(90.0, 120.0, planner="lip")]  # one direction per line
+    for line in max_push_figure(one).axes[1].get_lines():
+        assert len(line.get_ydata()) == 1

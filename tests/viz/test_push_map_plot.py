@@ -60,3 +60,14 @@ def test_no_map_or_a_bad_suffix_is_refused(tmp_path):
         push_map_figure([])
     with pytest.raises(ValueError):
         plot_push_map([_map({}, PushMapGrid(1, 1))], tmp_path / "map.txt")
+
+
+def test_the_figure_grows_by_one_map_width_per_map():
+    from viz.push_map_plot import MAP_SIZE_IN
+
+    grid = PushMapGrid(2, 1)
+    one = _map({(0.0, 0.0): 200.0, (180.0, 0.0): 150.0}, grid)
+    two = _map({(0.0, 0.0): 100.0}, grid, MapSet(planner="lip"))
+    (width_1, height_1), (width_2, height_2) = (push_map_figure(maps).get_size_inches() for maps in ([one], [one, two]))
+    assert width_2 - width_1 == pytest.approx(MAP_SIZE_IN)
+    assert height_1 == height_2 and MAP_SIZE_IN < height_1 < MAP_SIZE_IN + 1.0  # a map and its title

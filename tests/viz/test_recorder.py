@@ -56,3 +56,18 @@ def test_reading_a_missing_entity_names_it(tmp_path):
         rec.series("plots/a", np.arange(2), np.arange(2))
     with pytest.raises(KeyError, match="plots/nope"):
         read_scalar_series(tmp_path / "r.rrd", "plots/nope")
+
+
+def test_empty_series_record_nothing_and_one_sample_series_are_recorded(tmp_path):
+    path = tmp_path / "edge.rrd"
+    with Recorder(path, closed_loop_blueprint()) as rec:
+        rec.strips_series("world/none", np.zeros(0), [], (0, 0, 1, 1))
+        rec.text_series("logs/none", [], [], [])
+        rec.strips_series("world/one", np.array([0.5]), [[np.zeros((2, 3))]], (0, 0, 1, 1))
+        rec.text_series("logs/one", [0.5], ["one"], ["WARN"])
+    entities = recording_entities(path)
+    assert "world/one" in entities and "logs/one" in entities
+    assert "world/none" not in entities and "logs/none" not in entities
+    times, strips = read_strips_series(path, "world/one")
+    np.testing.assert_allclose(times, [0.5], atol=1e-9)
+    assert len(strips) == 1 and strips[0][0].shape == (2, 3)
