@@ -161,6 +161,12 @@ def _modules(base: Path) -> list[str]:
     return modules
 
 
+def _survivor_modules(previous: dict) -> list[str]:
+    """The modules of an earlier run's survivors (what ``--rerun-survivors`` re-runs when no ``--modules`` is
+    given), in order."""
+    return sorted({m["module"] for m in previous["mutants"] if m["outcome"] == "survived"})
+
+
 def _group_of(module: str) -> str:
     for group, patterns in GROUPS.items():
         if any(Path(module).match(pattern) for pattern in patterns):
@@ -461,7 +467,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="write the results here")
     parser.add_argument("--modules", nargs="*", help="restrict to these modules (paths from the repo root)")
     parser.add_argument("--ids", nargs="*", help="run exactly these mutant ids (module:operator:occurrence)")
-    parser.add_argument("--rerun-survivors", type=Path, help="re-run the survivors of an earlier --json file")
+    parser.add_argument("--rerun-survivors", type=Path, help="re-run the survivors of an earlier --json file (in "
+                        "their own modules unless --modules is given)")
     parser.add_argument("--report", type=Path, help="print an earlier --json run again (current equivalents)")
     parser.add_argument("--timeout-factor", type=float, default=5.0)
     parser.add_argument("--list", action="store_true", help="print the mutant counts per module and exit")
@@ -482,7 +489,8 @@ def main(argv: list[str] | None = None) -> int:
         args.workdir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="mutation-score-", dir=args.workdir) as tmp:
         repo = _scratch_copy(Path(tmp), args.rev, args.overlay)
-        modules = args.modules or _modules(repo)
+        previous = json.loads(args.rerun_survivors.read_text()) if args.rerun_survivors else None
+        modules = args.modules or (_survivor_modules(previous) if previous else _modules(repo))
         for module in modules:
             try:
                 _group_of(module)
@@ -498,8 +506,7 @@ def main(argv: list[str] | None = None) -> int:
         by_id = {m.id: m for m in everything}
         if args.report:
             return _re_report(args.report, by_id)
-        if args.rerun_survivors:
-            previous = json.loads(args.rerun_survivors.read_text())
+        if previous:
             args.ids = [m["id"] for m in previous["mutants"] if m["outcome"] == "survived"]
         if args.ids:
             missing = [i for i in args.ids if i not in by_id]

@@ -613,6 +613,10 @@ def test_mutation_score_groups_the_experiments_and_the_command_line_and_runs_the
     assert score.TEST_STAGES["viz"][0][-1] == "tests/viz"
     with pytest.raises(KeyError):
         score._group_of("models/coman_mjcf/derive.py")
+    earlier = {"mutants": [{"module": "viz/style.py", "outcome": "survived"}, {"module": "viz/read.py",
+                                                                               "outcome": "killed"},
+                           {"module": "viz/geometry.py", "outcome": "survived"}]}
+    assert score._survivor_modules(earlier) == ["viz/geometry.py", "viz/style.py"]  # a re-run's own modules
     equivalent = score.Mutant("cli/main.py", "core/NumberReplacer", 0, 1, 0, "x = 1", outcome="survived",
                               equivalent="a reason")
     figures = score.report([equivalent])
