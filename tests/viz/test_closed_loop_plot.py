@@ -40,6 +40,13 @@ def test_panels_draw_the_run(closed_loop_result, mj_model):
         off_plan = _line(axes[3], f"DCM {axis} minus the plan's, at updates")
         np.testing.assert_array_equal(off_plan.get_xdata(), n.t)
         np.testing.assert_array_equal(off_plan.get_ydata(), n.dcm_error[:, k])
+    momentum, cmp_x, cmp_y = axes[10:13]
+    for k, axis in enumerate("xy"):
+        np.testing.assert_array_equal(_line(momentum, f"L_{axis} measured").get_ydata(), s.angular_momentum[:, k])
+        np.testing.assert_array_equal(_line(momentum, f"L_{axis} planned").get_ydata(), s.angular_momentum_ref[:, k])
+        panel = (cmp_x, cmp_y)[k]
+        np.testing.assert_array_equal(_line(panel, "measured (contact moment)").get_ydata(), s.cmp_offset[:, k])
+        np.testing.assert_array_equal(_line(panel, "planned (flywheel)").get_ydata(), s.cmp_offset_ref[:, k])
     ratio = _line(axes[7], "max |tau| / limit").get_ydata()
     np.testing.assert_allclose(ratio, np.max(np.abs(s.tau) / mj_model.actuator_ctrlrange[:, 1], axis=1))
     np.testing.assert_allclose(_line(axes[9], "solve time [ms]").get_ydata(), n.solve_ms)

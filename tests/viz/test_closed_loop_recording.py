@@ -11,6 +11,7 @@ import pytest
 
 from sim.scene import RobotFacts, load_model
 from viz.closed_loop_recording import record_closed_loop
+from viz.closed_loop_view import ClosedLoopView
 from viz.entities import (
     E_COP,
     E_COP_PLANNED,
@@ -23,7 +24,7 @@ from viz.entities import (
     SLACK_NAMES,
     torque_ratio_entity,
 )
-from viz.geometry import support_bounds
+from viz.geometry import support_bounds, support_height
 from viz.read import (
     count_timed_rows,
     has_blueprint,
@@ -181,3 +182,23 @@ def test_a_series_without_momentum_samples_records_no_momentum(closed_loop_resul
     entities = recording_entities(path)
     assert not any(entity.startswith(("plots/angular_momentum", "plots/cmp_offset")) for entity in entities)
     assert SCALAR_ENTITIES["cop_x"] in entities
+
+
+def test_the_com_height_is_recorded_above_the_supporting_soles(closed_loop_result, recording):
+    s = closed_loop_result.loop.series
+    ground = support_height(s.sole_pos, s.in_contact)
+    for key, values in (("com_height", s.com[:, 2] - ground), ("com_height_ref", s.com_ref[:, 2] - ground)):
+        times, recorded = read_scalar_series(recording, SCALAR_ENTITIES[key])
+        np.testing.assert_allclose(times, s.t, atol=1e-9)
+        np.testing.assert_allclose(recorded, values, rtol=0, atol=1e-12, err_msg=key)
+
+
+def test_each_planned_footstep_has_the_size_of_the_swing_foot(closed_loop_result, mj_model):
+    """With soles of two sizes, each update's footstep is drawn with the sole of the foot it is planned for (the
+    swing foot, opposite the update's support side)."""
+    view = ClosedLoopView.of(closed_loop_result, RobotFacts.from_model(mj_model))
+    sizes = np.array([[0.10, 0.05], [0.12, 0.06]])  # left, right
+    halves = dataclasses.replace(view, sole_half_sizes=sizes).swing_half_sizes()
+    support = view.nmpc.support_side
+    assert {"left", "right"} <= set(support)
+    np.testing.assert_array_equal(halves, [sizes[1] if side == "left" else sizes[0] for side in support])
