@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from viz.ipf_plot import ipf_figure, plot_ipf
+from viz.ipf_plot import ipf_figure, plot_ipf, references_at_steps
 from viz.plot_formats import SUPPORTED_PLOT_FORMATS
 from viz.style import DEFAULT_PLOT_STYLE
 
@@ -91,3 +91,13 @@ def test_a_run_that_ends_before_its_push_draws_the_arrow_at_its_last_sample(ipf_
     result = dataclasses.replace(ipf_result, scenario=dataclasses.replace(ipf_result.scenario, push=late))
     (arrow,) = ipf_figure(result).axes[0].texts
     np.testing.assert_array_equal(arrow.xy, ipf_result.plant.com_pos[-1, :2])
+
+
+def test_each_steps_reference_is_the_last_update_before_it_ended_and_the_legend_names_them(ipf_result):
+    u = ipf_result.updates
+    expected = [u.step_locations_ref[np.flatnonzero(u.t < step.t_end)[-1], 0] for step in ipf_result.steps
+                if (u.t < step.t_end).any()]
+    assert len(expected) >= 2
+    np.testing.assert_array_equal(references_at_steps(ipf_result), expected)
+    legend = [text.get_text() for text in ipf_figure(ipf_result).axes[0].get_legend().get_texts()]
+    assert "final DCM of a step" in legend and "bound region (10)" in legend and "reference footholds" in legend
