@@ -37,6 +37,11 @@ def test_panels_draw_the_run(ipf_result):
     assert len(feet) == len(ipf_result.steps) + 1
     assert (feet[0].get_width(), feet[0].get_height()) == pytest.approx((0.20, 0.10))
     np.testing.assert_allclose(_line(axes[1], "CoP x").get_ydata(), ipf_result.plant.cop[:, 0])
+    for col in range(2):  # the support region's bounds about the support foot, lower then upper
+        lower, upper = [line for line in axes[1 + col].get_lines() if line.get_linestyle() == "--"][:2]
+        bounds = ipf_result.cop_bounds[col]
+        np.testing.assert_allclose(lower.get_ydata(), ipf_result.plant.support_location[:, col] + bounds[0])
+        np.testing.assert_allclose(upper.get_ydata(), ipf_result.plant.support_location[:, col] + bounds[1])
     np.testing.assert_allclose(_line(axes[3], "offset y").get_ydata(), [s.final_dcm_offset[1] for s in ipf_result.steps])
     assert len(axes[6].get_lines()) == 4  # the four slacks
     assert any("push" in text.get_text() for text in plane.get_legend().get_texts())

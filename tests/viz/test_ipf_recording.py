@@ -18,6 +18,7 @@ from viz.entities import (
     SLACK_NAMES,
 )
 from viz.ipf_recording import record_ipf
+from viz.style import DEFAULT_RECORDING_STYLE
 from viz.read import (
     has_blueprint,
     read_arrows_series,
@@ -96,6 +97,10 @@ def test_steps_final_dcm_and_landed_feet(ipf_result, ipf_recording):
     np.testing.assert_allclose(finals[-1][:, :2], [s.landing[:2] + s.final_dcm_offset for s in steps], atol=1e-6)
     _, regions = read_strips_series(ipf_recording, E_DCM_REGION)
     np.testing.assert_allclose(regions[-1][0][:, 0].min(), steps[-1].landing[0] + steps[-1].bounds[0], atol=1e-6)
+    lift = DEFAULT_RECORDING_STYLE.footstep_lift_m
+    for step, (region,) in zip(steps, regions):  # each region drawn just above its landing, as the footsteps
+        np.testing.assert_allclose(region[:, 2], step.landing[2] + lift, atol=1e-6)
+    assert any(step.landing[2] > 0.0 for step in steps)  # the stairs: a lift added to a height, not multiplied
     _, landed_offset = read_scalar_series(ipf_recording, SCALAR_ENTITIES["final_dcm_offset_x_landed"])
     np.testing.assert_allclose(landed_offset, [s.final_dcm_offset[0] for s in steps], atol=1e-12)
     entities = recording_entities(ipf_recording)
