@@ -106,3 +106,13 @@ def test_each_steps_reference_is_the_last_update_before_it_ended_and_the_legend_
     np.testing.assert_array_equal(references_at_steps(ipf_result), expected)
     legend = [text.get_text() for text in ipf_figure(ipf_result).axes[0].get_legend().get_texts()]
     assert "final DCM of a step" in legend and "bound region (10)" in legend and "reference footholds" in legend
+
+
+def test_each_steps_bound_region_is_drawn_about_its_landing(ipf_result):
+    plane = ipf_figure(ipf_result).axes[0]
+    outlines = [p for p in plane.patches if p.get_facecolor()[3] == 0.0 and p.get_edgecolor()[:3] != (0.0, 0.0, 0.0)]
+    regions = [(p.get_x(), p.get_y(), p.get_width(), p.get_height()) for p in outlines]
+    for step in ipf_result.steps:
+        b = step.bounds
+        expected = (step.landing[0] + b[0], step.landing[1] + b[2], b[1] - b[0], b[3] - b[2])
+        assert any(np.allclose(found, expected, atol=1e-12) for found in regions), expected
