@@ -1,4 +1,5 @@
-"""Reading a recording back without a viewer (tests, scripts): entities, scalar series, points, strips, arrows."""
+"""Reading a recording back without a viewer (tests, scripts): entities, scalar series, points, strips, arrows,
+and static components (legend names and colours)."""
 
 from __future__ import annotations
 
@@ -84,3 +85,23 @@ def read_arrows_series(path: Path | str, entity: str) -> tuple[np.ndarray, list[
 def count_timed_rows(path: Path | str, entity: str, column: str) -> int:
     """Number of timed rows of ``column`` (e.g. ``Transform3D:translation``) of ``entity``."""
     return len(_rows(path, entity, column))
+
+
+def read_static(path: Path | str, entity: str, column: str) -> list[Any]:
+    """The last static value of ``column`` (e.g. ``SeriesLines:colors``, packed 0xRRGGBBAA) of ``entity``.
+
+    Raises:
+        KeyError: the entity has no static ``column``.
+    """
+    wanted, found = _entity(entity), None
+    for chunk in _chunks(path):
+        if chunk.entity_path != wanted:
+            continue
+        batch = chunk.to_record_batch()
+        if TIMELINE in batch.schema.names or column not in batch.schema.names:
+            continue
+        values = [value for value in batch.column(column).to_pylist() if value is not None]
+        found = values[-1] if values else found
+    if found is None:
+        raise KeyError(f"no static {column} of {entity!r} in {path}")
+    return found

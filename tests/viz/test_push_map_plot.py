@@ -71,3 +71,14 @@ def test_the_figure_grows_by_one_map_width_per_map():
     (width_1, height_1), (width_2, height_2) = (push_map_figure(maps).get_size_inches() for maps in ([one], [one, two]))
     assert width_2 - width_1 == pytest.approx(MAP_SIZE_IN)
     assert height_1 == height_2 and MAP_SIZE_IN < height_1 < MAP_SIZE_IN + 1.0  # a map and its title
+
+
+def test_maps_side_by_side_and_a_map_without_a_finished_cell_drawn_blank():
+    grid = PushMapGrid(2, 1)
+    maps = [_map({(0.0, 0.0): 100.0}, grid), _map({}, grid, MapSet(planner="lip")), _map({}, grid, MapSet(seed=1))]
+    polar = [ax for ax in push_map_figure(maps).axes if ax.name == "polar"]
+    lefts = [ax.get_position().x0 for ax in polar]
+    assert len(polar) == 3 and lefts == sorted(lefts) and len(set(lefts)) == 3  # one column each, in order
+    blank = push_map_figure(maps[1:])  # no finite delta-v anywhere: the scale is 0..1, every cell masked
+    (mesh, *_), *_ = [ax.collections for ax in blank.axes if ax.name == "polar"]
+    assert mesh.norm.vmax == 1.0 and np.ma.getmaskarray(mesh.get_array()).all()

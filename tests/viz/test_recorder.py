@@ -10,6 +10,7 @@ from viz.read import (
     read_arrows_series,
     read_points_series,
     read_scalar_series,
+    read_static,
     read_strips_series,
     recording_entities,
 )
@@ -71,3 +72,15 @@ def test_empty_series_record_nothing_and_one_sample_series_are_recorded(tmp_path
     times, strips = read_strips_series(path, "world/one")
     np.testing.assert_allclose(times, [0.5], atol=1e-9)
     assert len(strips) == 1 and strips[0][0].shape == (2, 3)
+
+
+def test_a_legend_carries_its_name_and_its_colour_when_given_one(tmp_path):
+    path = tmp_path / "legend.rrd"
+    with Recorder(path, closed_loop_blueprint()) as rec:
+        rec.legend("plots/coloured", "coloured", (1.0, 0.5, 0.0, 1.0))
+        rec.legend("plots/plain", "plain")
+    assert read_static(path, "plots/coloured", "SeriesLines:names") == ["coloured"]
+    assert read_static(path, "plots/coloured", "SeriesLines:colors") == [0xFF7F00FF]  # packed 0xRRGGBBAA
+    assert read_static(path, "plots/plain", "SeriesLines:names") == ["plain"]
+    with pytest.raises(KeyError, match="SeriesLines:colors"):
+        read_static(path, "plots/plain", "SeriesLines:colors")  # the viewer picks one

@@ -45,3 +45,12 @@ def test_the_floor_is_a_slab_whose_top_is_the_ground():
     centre = np.asarray(box.centers.as_arrow_array().to_pylist()[0])
     half = np.asarray(box.half_sizes.as_arrow_array().to_pylist()[0])
     assert centre[2] + half[2] == 0.0 and half[2] == np.float32(0.02)
+
+
+def test_every_size_of_both_styles_is_positive():
+    for style in (DEFAULT_PLOT_STYLE, DEFAULT_RECORDING_STYLE):
+        sizes = {field.name: getattr(style, field.name) for field in dataclasses.fields(style)
+                 if isinstance(getattr(style, field.name), (int, float)) and not isinstance(getattr(style, field.name), bool)}
+        assert len(sizes) > 5, type(style).__name__
+        for name, value in sizes.items():
+            assert value > 0.0, (type(style).__name__, name, value)
