@@ -105,8 +105,8 @@ BEYOND_CONTROL_PATH_GROUPS: dict[str, list[str]] = {
 }
 """Modules ``--modules`` may name besides the control path's: the rest of the NMPC's update, the NMPC's model and
 its step timing, the controller's reference path (what turns a reference into the whole-body QP's command, and the
-LIP baseline), the NMPC-to-controller bridge, the simulation, the experiments and command line above them (the bridge matches its own group first), and
-the outputs they write (the Rerun recordings and the plots)."""
+LIP baseline), the NMPC-to-controller bridge, the simulation, the experiments and command line above them (the
+bridge matches its own group first), and the outputs they write (the Rerun recordings and the plots)."""
 GROUPS = {**CONTROL_PATH_GROUPS, **BEYOND_CONTROL_PATH_GROUPS}
 
 PYTEST = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m", "not slow and not gate"]
