@@ -71,6 +71,8 @@ class ContactSchedule:
     ) -> None:
         if double_support_duration <= 0.0:
             raise ValueError("double_support_duration must be > 0")
+        if not 0.0 <= touchdown_min_swing_fraction <= 1.0:  # NaN refused too
+            raise ValueError(f"touchdown_min_swing_fraction must be within [0, 1], got {touchdown_min_swing_fraction}")
         self.steps = list(steps)
         self.double_support = double_support_duration
         self.force_threshold = touchdown_force_threshold

@@ -108,3 +108,23 @@ def test_steps_over_are_skipped_without_changing_any_state() -> None:
         for foot in (LEFT, RIGHT):
             state = s.foot_state(t, foot)
             assert (state.in_contact, state.load, state.step_index) == _scanned_state(s, t, foot)
+
+
+@pytest.mark.parametrize(("t", "force", "landed"), [
+    (0.6 + 0.59 * 0.64, 300.0, False),  # before the minimum swing fraction (0.6)
+    (0.6 + 0.61 * 0.64, 300.0, True),
+    (1.21, 300.0, True),  # late in the first step of a run, which lifts off at 0.6 s
+    (1.0, 30.0, False),  # at the force threshold: not above it
+    (1.0, 30.01, True),
+])
+def test_an_early_touchdown_needs_its_swing_fraction_and_a_force_above_the_threshold(t, force, landed) -> None:
+    s = ContactSchedule([StepTiming(RIGHT, 0.6, 1.24), StepTiming(LEFT, 1.4, 2.04)], 0.16, 30.0, 0.6)
+    s.update(t, np.array([300.0, force]))  # (left, right)
+    assert s.actual_touchdown[0] == (t if landed else 1.24)
+    assert s.foot_state(t + 1e-3, RIGHT).in_contact is landed
+
+
+@pytest.mark.parametrize("fraction", [-0.1, 1.1, float("nan")])
+def test_a_swing_fraction_outside_0_1_is_refused_by_name(fraction) -> None:
+    with pytest.raises(ValueError, match="touchdown_min_swing_fraction"):
+        ContactSchedule([StepTiming(RIGHT, 0.6, 1.24)], 0.16, 30.0, fraction)

@@ -207,3 +207,14 @@ def test_the_landing_point_is_frozen_from_its_lock_time_on() -> None:
     assert before[0] > 0.02
     ref.reference(lock, _pushed(lock, (0.6, 0.0), (300.0, 0.0)))
     np.testing.assert_array_equal(ref.landing_adjustments[0], before)
+
+
+def test_walking_lands_step_k_at_k_plus_one_step_lengths() -> None:
+    gait = GaitConfig(n_steps=3, step_length=0.1, footstep_adjustment_gain=0.0)
+    ref = LipSteppingReference(gait, COM, SOLES)
+    for k, step in enumerate(ref.schedule.steps):
+        t = 0.5 * (step.liftoff_time + step.touchdown_time)
+        foot = ref.reference(t, _pushed(t, (0.0, 0.0), (300.0, 300.0))).feet[step.foot]
+        assert not foot.in_contact
+        np.testing.assert_allclose(foot.target_position[:2], [SOLES[step.foot, 0] + (k + 1) * 0.1,
+                                                              SOLES[step.foot, 1]], atol=1e-15)

@@ -55,3 +55,25 @@ def test_rotate_by_exp_is_pinocchios_exponential(angle: float) -> None:
         out = np.empty((3, 3))
         rotate_by_exp(start, log, scale, out)
         np.testing.assert_allclose(out, start @ pin.exp3(scale * log), rtol=0, atol=4e-16)
+
+
+def test_the_swing_tasks_weight_blends_geometrically_from_its_lift_off_factor_to_one(robot) -> None:
+    """At lift-off the swing foot's tasks weigh ``liftoff_weight_factor`` times more (the hand-over from the stance
+    constraint), half-way through the blend its square root, after the blend one; the stance foot's stays one."""
+    from controller.config import SwingConfig
+
+    swing = SwingConfig()
+    controller = LocomotionController(robot, WbcConfig(), swing)
+    q, v = robot.q_reference.copy(), np.zeros(robot.nv)
+    controller.update_model(q, v)
+    z3 = np.zeros(3)
+    target = robot.sole_translation(1).copy() + np.array([0.1, 0.0, 0.0])
+    for elapsed, scale in ((0.0, swing.liftoff_weight_factor), (0.5 * swing.liftoff_blend_duration,
+                                                                 swing.liftoff_weight_factor**0.5),
+                           (swing.liftoff_blend_duration, 1.0)):
+        t = 1.0 + elapsed
+        feet = (FootReference(True, 1.0, robot.sole_translation(0).copy()),
+                FootReference(False, 0.0, target, 0.0, 1.0, 1.64))
+        command = controller.command(ControllerReference(t, robot.com_pos.copy(), z3, z3, z3, z3, z3, feet))
+        assert command.swing_weight_scale[0] == 1.0
+        assert command.swing_weight_scale[1] == pytest.approx(scale, rel=1e-12)

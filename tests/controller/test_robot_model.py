@@ -164,3 +164,13 @@ def test_sole_corners_are_the_rectangle_in_the_documented_order() -> None:
     corners = SoleSpec("sole", half_length=0.1, half_width=0.05).corners()
     np.testing.assert_array_equal(corners, [[0.1, 0.05, 0.0], [0.1, -0.05, 0.0], [-0.1, 0.05, 0.0],
                                             [-0.1, -0.05, 0.0]])  # front-left, front-right, back-left, back-right
+
+
+def test_a_model_without_a_free_flyer_root_is_refused(robot: RobotModel) -> None:
+    fixed = pin.buildModelFromXML(
+        '<robot name="arm"><link name="base"/><link name="tip"><inertial><mass value="1"/>'
+        '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<joint name="j" type="revolute"><parent link="base"/><child link="tip"/><axis xyz="0 0 1"/>'
+        '<limit effort="1" velocity="1" lower="-1" upper="1"/></joint></robot>')
+    with pytest.raises(ValueError, match="free flyer"):
+        RobotModel(fixed, robot.soles, np.ones(fixed.nv))

@@ -53,6 +53,8 @@ def test_candidates_respect_the_swing_bounds():
     touchdowns = {t for t, _ in candidates}
     assert min(touchdowns) == pytest.approx(lower) and max(touchdowns) == pytest.approx(upper)
     assert {round(d, 6) for _, d in candidates} == {0.8, 0.6, 0.4}  # T, 0.75 T, 0.5 T (swing 0.24 s >= 0.2 s)
+    # every pair of the grid once, the current one (first) included
+    assert len(set(candidates)) == len(candidates) == len(touchdowns) * 3
     assert next_durations(GAIT, StepTimingConfig(min_swing_s=0.3)) == pytest.approx([0.8, 0.6])  # 0.4 s too short
     # a touch-down closer than min_time_to_touchdown_s is not moved
     assert timing_candidates(GAIT, 0, 0.75, config) == [(pytest.approx(0.8), pytest.approx(0.8))]
@@ -150,6 +152,12 @@ def test_the_steps_after_a_changed_timing_are_searched_as_configured(steps_after
     decision = search.update(nmpc, _right_stance_state(config, nmpc.gait, 1, 0.1), dcm_error_m=0.005)
     assert decision.searched == (steps_after == 1)
     assert decision.searched or decision.candidates == ()
+    if decision.searched:  # a local search: the current touch-down and its two neighbours on the grid
+        current, grid = decision.touchdown_s, config.step_timing.touchdown_grid_s
+        lower, upper = touchdown_bounds(nmpc.gait, 1, nmpc.gait.liftoff_time(1) + 0.1, config.step_timing)
+        assert lower < current - grid and current + grid < upper
+        assert sorted({round(c.touchdown_s, 9) for c in decision.candidates}) == pytest.approx(
+            [current - grid, current, current + grid])
     assert decision.touchdown_s == pytest.approx(nmpc.gait.step_start_time(1) + GAIT.step_period)  # kept
     later = search.update(nmpc, _mid_swing_state(config, 0.0, nmpc.gait.liftoff_time(2) + 0.1, step=2),
                           dcm_error_m=0.005)
