@@ -213,6 +213,19 @@ def test_the_solver_report_is_immutable():
         figures.failures = 0  # type: ignore[misc]
 
 
+def test_every_report_record_of_the_observers_is_frozen():
+    """The figures an observer reports go into the run's result: each record is a frozen dataclass."""
+    import dataclasses
+
+    import sim.observers as observers
+
+    records = [value for name, value in vars(observers).items()
+               if name.endswith("Figures") and dataclasses.is_dataclass(value) and value.__module__ == observers.__name__]
+    assert len(records) >= 5 and observers.SupportCopFigures in records
+    for record in records:
+        assert record.__dataclass_params__.frozen, record.__name__
+
+
 @pytest.mark.parametrize("tilt", [0.0, 0.3, math.pi / 2, 2.5])
 def test_the_series_sole_tilt_is_each_soles_angle_from_the_vertical(tilt):
     """The sole's tilt is the angle between its normal and the world's z, for any roll of the sole (acos of its

@@ -43,3 +43,24 @@ def test_hard_cop_has_zero_slacks() -> None:
     rel = hard.cop - hard.support_location[:, :2]
     # inside the sole (0.2 x 0.1 m): measured excess -2.8e-15 m (on the lateral edge)
     assert np.max(np.abs(rel[:, 0]) - 0.1) <= 1e-14 and np.max(np.abs(rel[:, 1]) - 0.05) <= 1e-14
+
+
+def test_step_off_holds_every_footstep_of_a_three_step_layout() -> None:
+    """N_f = 3: the fixed-footstep rows select the x and y of each of the three future steps (2 N_f rows)."""
+    from planner import GaitSchedule, Nmpc, NmpcConfig
+    from planner.constraints import FixedFootstepEquality
+
+    from planner_testing import walking_state
+
+    cfg = NmpcConfig.finite_feet(strategies=Strategies(step=False), horizon_steps=9, num_future_steps=3)
+    gait = GaitSchedule(step_period=0.4)
+    nmpc = Nmpc(cfg, gait)
+    (family,) = [f for f in nmpc.equalities if isinstance(f, FixedFootstepEquality)]
+    assert family.num_rows == 6
+    data = nmpc.build_data(walking_state(cfg, gait, time=0.1, extra_velocity=(0.3, -0.2)))
+    c, lower, upper = family.rows(data, np.zeros(nmpc.layout.size))
+    x = np.random.default_rng(4).normal(0.0, 0.1, nmpc.layout.size)
+    np.testing.assert_array_equal(c @ x, np.concatenate([x[nmpc.layout.step(0)], x[nmpc.layout.step(1)]]))
+    np.testing.assert_array_equal(lower, upper)
+    plan = nmpc.update(walking_state(cfg, gait, time=0.1, extra_velocity=(0.3, -0.2)))
+    np.testing.assert_allclose(plan.step_locations[:, :2], plan.step_locations_ref[:, :2], rtol=0, atol=1e-12)
