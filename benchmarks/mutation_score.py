@@ -27,7 +27,10 @@ Beyond the control path, ``--modules`` may name the NMPC-to-controller bridge (`
 ``tests/scenarios/test_nmpc_reference.py``, then the fast ``tests/scenarios``), ``sim/*.py`` (``tests/sim``, then
 the fast ``tests/scenarios``), the rest of ``scenarios/`` (the same as the bridge) and ``cli/*.py`` (the fast
 ``tests/cli``, then the fast ``tests/scenarios``). A ``scenarios/`` mutant that passes those runs the fast
-``tests/cli`` too (the command line tests the experiments' refusals).
+``tests/cli`` too (the command line tests the experiments' refusals). The NMPC's model and step timing
+(``planner/ipf_model.py``, ``step_timing.py``, ...) run ``tests/planner``; the controller's reference path
+(``controller/lip_reference.py``, ``contact_schedule.py``, ...) the controller's stages; the outputs
+(``viz/*.py``) the fast ``tests/viz``, then the fast ``tests/cli``.
 
 Each command's timeout is ``--timeout-factor`` (5) times its clean run, at least 10 s more than the clean run.
 
@@ -161,10 +164,14 @@ def _modules(base: Path) -> list[str]:
     return modules
 
 
-def _survivor_modules(previous: dict) -> list[str]:
-    """The modules of an earlier run's survivors (what ``--rerun-survivors`` re-runs when no ``--modules`` is
-    given), in order."""
-    return sorted({m["module"] for m in previous["mutants"] if m["outcome"] == "survived"})
+def _survivors(previous: dict) -> list[dict]:
+    """The survivors of an earlier ``--json`` run (what ``--rerun-survivors`` re-runs)."""
+    return [m for m in previous["mutants"] if m["outcome"] == "survived"]
+
+
+def _modules_of(mutants: list[dict]) -> list[str]:
+    """The modules of ``mutants``, each once, in order (a re-run's modules when no ``--modules`` is given)."""
+    return sorted({m["module"] for m in mutants})
 
 
 def _group_of(module: str) -> str:
@@ -477,6 +484,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--overlay", nargs="*", default=[],
                         help="with --rev: working-tree paths copied over the commit's files (e.g. new tests)")
     args = parser.parse_args(argv)
+    survivors = _survivors(json.loads(args.rerun_survivors.read_text())) if args.rerun_survivors else None
+    if survivors == []:  # nothing to re-run: not a sample of the default modules instead
+        parser.error(f"--rerun-survivors {args.rerun_survivors}: the run has no survivors to re-run")
 
     import cosmic_ray  # noqa: F401  (fail early without the extra)
     from importlib.metadata import version
@@ -489,8 +499,7 @@ def main(argv: list[str] | None = None) -> int:
         args.workdir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="mutation-score-", dir=args.workdir) as tmp:
         repo = _scratch_copy(Path(tmp), args.rev, args.overlay)
-        previous = json.loads(args.rerun_survivors.read_text()) if args.rerun_survivors else None
-        modules = args.modules or (_survivor_modules(previous) if previous else _modules(repo))
+        modules = args.modules or (_modules_of(survivors) if survivors else _modules(repo))
         for module in modules:
             try:
                 _group_of(module)
@@ -506,8 +515,8 @@ def main(argv: list[str] | None = None) -> int:
         by_id = {m.id: m for m in everything}
         if args.report:
             return _re_report(args.report, by_id)
-        if previous:
-            args.ids = [m["id"] for m in previous["mutants"] if m["outcome"] == "survived"]
+        if survivors:
+            args.ids = [m["id"] for m in survivors]
         if args.ids:
             missing = [i for i in args.ids if i not in by_id]
             if missing:

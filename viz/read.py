@@ -3,6 +3,7 @@ and static components (legend names and colours)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -25,16 +26,22 @@ def _times_of(batch: Any) -> np.ndarray:
     return np.asarray(batch.column(TIMELINE).cast("int64").to_numpy(zero_copy_only=False), dtype=float) * 1e-9
 
 
-def _rows(path: Path | str, entity: str, column: str) -> list[tuple[float, Any]]:
-    """(time s, value) of every timed row of ``column`` of ``entity``, sorted by time (stable)."""
+def _batches(path: Path | str, entity: str, column: str, timed: bool) -> Iterator[Any]:
+    """The record batches of ``entity`` that hold ``column``: those on the timeline (``timed``) or the static ones."""
     wanted = _entity(entity)
-    rows: list[tuple[float, Any]] = []
     for chunk in _chunks(path):
         if chunk.entity_path != wanted:
             continue
         batch = chunk.to_record_batch()
-        if TIMELINE not in batch.schema.names or column not in batch.schema.names:
-            continue
+        names = batch.schema.names
+        if column in names and (TIMELINE in names) == timed:
+            yield batch
+
+
+def _rows(path: Path | str, entity: str, column: str) -> list[tuple[float, Any]]:
+    """(time s, value) of every timed row of ``column`` of ``entity``, sorted by time (stable)."""
+    rows: list[tuple[float, Any]] = []
+    for batch in _batches(path, entity, column, timed=True):
         rows += list(zip(_times_of(batch).tolist(), batch.column(column).to_pylist()))
     if not rows:
         raise KeyError(f"no {column} of {entity!r} in {path}")
@@ -93,13 +100,8 @@ def read_static(path: Path | str, entity: str, column: str) -> list[Any]:
     Raises:
         KeyError: the entity has no static ``column``.
     """
-    wanted, found = _entity(entity), None
-    for chunk in _chunks(path):
-        if chunk.entity_path != wanted:
-            continue
-        batch = chunk.to_record_batch()
-        if TIMELINE in batch.schema.names or column not in batch.schema.names:
-            continue
+    found = None
+    for batch in _batches(path, entity, column, timed=False):
         values = [value for value in batch.column(column).to_pylist() if value is not None]
         found = values[-1] if values else found
     if found is None:

@@ -616,10 +616,20 @@ def test_mutation_score_groups_the_experiments_and_the_command_line_and_runs_the
     earlier = {"mutants": [{"module": "viz/style.py", "outcome": "survived"}, {"module": "viz/read.py",
                                                                                "outcome": "killed"},
                            {"module": "viz/geometry.py", "outcome": "survived"}]}
-    assert score._survivor_modules(earlier) == ["viz/geometry.py", "viz/style.py"]  # a re-run's own modules
+    assert score._modules_of(score._survivors(earlier)) == ["viz/geometry.py", "viz/style.py"]  # a re-run's own
     equivalent = score.Mutant("cli/main.py", "core/NumberReplacer", 0, 1, 0, "x = 1", outcome="survived",
                               equivalent="a reason")
     figures = score.report([equivalent])
     out = capsys.readouterr().out
     assert "no mutant but equivalent ones with the 1 equivalent mutants left out" in out
     assert figures["overall"]["score_without_equivalent"] is None
+
+
+def test_mutation_score_refuses_to_rerun_a_run_without_survivors(tmp_path, capsys) -> None:
+    """An empty re-run would otherwise fall through to a sample of the default modules: refused in one line."""
+    earlier = tmp_path / "all_killed.json"
+    earlier.write_text(json.dumps({"mutants": [{"id": "viz/style.py:core/NumberReplacer:0", "module": "viz/style.py",
+                                                "outcome": "killed"}]}))
+    with pytest.raises(SystemExit):
+        _load("mutation_score").main(["--rerun-survivors", str(earlier)])
+    assert "--rerun-survivors" in capsys.readouterr().err.strip().splitlines()[-1]

@@ -59,9 +59,7 @@ def test_footstep_adjustment_steps_towards_the_dcm_error() -> None:
     out = None
     for k in range(150):  # a forward DCM error held for 0.15 s of the swing (the adjustment is filtered)
         t = t0 + k * 1e-3
-        pushed = MeasuredState(t, COM.copy(), np.array([0.3, 0.0, 0.0]), SOLES.copy(), np.array([300.0, 0.0]),
-                               np.zeros(3))
-        out = ref.reference(t, pushed)
+        out = ref.reference(t, _pushed(t, (0.3, 0.0), (300.0, 0.0)))
     assert out is not None and not out.feet[RIGHT].in_contact
     assert out.feet[RIGHT].target_position[0] > 0.02
     assert out.feet[RIGHT].target_position[0] <= gait.max_footstep_adjustment + 1e-12
@@ -188,7 +186,7 @@ def test_relative_adjustments_leave_a_robot_on_its_plan_where_the_plan_puts_it()
                       footstep_adjustment_deadband=0.005)
     ref = LipSteppingReference(gait, COM, SOLES)
     com, velocity = COM.copy(), np.zeros(3)
-    for k in range(0, 1130):
+    for k in range(1130):
         t = k * 1e-3
         forces = (300.0, 0.0) if 0.6 <= t else (150.0, 150.0)
         out = ref.reference(t, MeasuredState(t, com, velocity, SOLES.copy(), np.array(forces), np.zeros(3)))

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import threading
-from concurrent.futures import Executor, Future
 
 import pytest
 
+from executor_testing import StallingExecutor
 from scenarios.errors import ConfigError
 from scenarios.max_push import MaxPushQuery, Trial, bisect_side_by_side, find_max_push, sweep_max_push
 from scenarios.result import Verdict
@@ -113,26 +113,11 @@ def test_a_sweep_in_one_process_reports_each_searchs_progress_in_its_share():
     assert alone[0] and alone[1] and fractions == sorted(fractions)
 
 
-class _OneSearchStalls(Executor):
-    """Runs every submission at once but those of the query ``stalled``, which never start (a busy worker)."""
-
-    def __init__(self, stalled: MaxPushQuery) -> None:
-        self.stalled, self.pending = stalled, []
-
-    def submit(self, fn, /, *args, **kwargs):  # type: ignore[override]
-        future: Future = Future()
-        if args[0] == self.stalled:
-            self.pending.append(future)
-        else:
-            future.set_result(fn(*args))
-        return future
-
-
 def test_a_stop_inside_a_round_keeps_the_searches_that_completed_it_after_one_that_did_not():
     """The first search's round is cut short by the stop; the second search, listed after it, ran its round
     (both ends, 400 N recovered: its bracket is final) and keeps it, reported as finished."""
     stalled, strong = MaxPushQuery(direction_deg=0.0), MaxPushQuery(direction_deg=45.0)
-    executor = _OneSearchStalls(stalled)
+    executor = StallingExecutor(lambda args: args[0] != stalled)  # the first search's runs never start
     stop = threading.Event()
     threading.Timer(0.1, stop.set).start()
     finished: list[tuple[int, float]] = []

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import math
 import threading
-from concurrent.futures import Executor, Future
 
 import numpy as np
 import pytest
 
+from executor_testing import StallingExecutor, first_submissions
 from planner import Strategies
 from scenarios.errors import ConfigError
 from scenarios.max_push import MaxPushQuery, Trial, _InlineExecutor, find_max_push
@@ -165,24 +165,8 @@ def test_a_stored_cell_of_another_configuration_is_not_read(tmp_path):
     assert store.load(configuration) is None
 
 
-class _StallingExecutor(Executor):
-    """Runs the first ``ready`` submissions at once; the others never start (a busy cluster)."""
-
-    def __init__(self, ready: int) -> None:
-        self.ready, self.pending = ready, []
-
-    def submit(self, fn, /, *args, **kwargs):  # type: ignore[override]
-        future: Future = Future()
-        if self.ready > 0:
-            self.ready -= 1
-            future.set_result(fn(*args))
-        else:
-            self.pending.append(future)
-        return future
-
-
 def test_a_stop_request_cancels_the_trials_not_started_and_keeps_the_finished_cells():
-    executor = _StallingExecutor(ready=2)  # the shared 0 N trial and 400 N at 0 deg; no other 400 N
+    executor = StallingExecutor(first_submissions(2))  # the shared 0 N trial and 400 N at 0 deg; no other 400 N
     grid = PushMapGrid(4, 1)
     stop = threading.Event()
     threading.Timer(0.2, stop.set).start()
